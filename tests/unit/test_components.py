@@ -15,7 +15,7 @@ import pytest
 
 import hevsim
 from hevsim.components import battery, engine, motor, transmission, vehicle
-from hevsim.components.interpolation import interp1, interp2, interp2_page
+from hevsim.components.interpolation import cell, cell_near, interp1, interp2, interp2_page
 from hevsim.control import driver
 from hevsim.control.power_management import honda_ima, thesis_rules
 from hevsim.powertrains.layout import P
@@ -38,22 +38,34 @@ PAGES = np.stack([T2, 10.0 * T2, -T2])
 
 def test_interp1_exact_at_grid_points_linear_between_and_clamped() -> None:
     """Piecewise-linear look-up: exact at knots, midpoint = mean, held outside the grid."""
-    assert [interp1(X, V1, x) for x in X] == list(V1)
+    assert [interp1(X, V1, x, 0)[0] for x in X] == list(V1)
     for i in range(len(X) - 1):
         for t in (0.25, 0.5, 0.75):
             x = X[i] + t * (X[i + 1] - X[i])
-            assert interp1(X, V1, x) == pytest.approx(V1[i] + t * (V1[i + 1] - V1[i]), abs=1e-15)
-    assert interp1(X, V1, -10.0) == V1[0]
-    assert interp1(X, V1, 100.0) == V1[-1]
+            assert interp1(X, V1, x, 0)[0] == pytest.approx(V1[i] + t * (V1[i + 1] - V1[i]), abs=1e-15)
+    assert interp1(X, V1, -10.0, 0)[0] == V1[0]
+    assert interp1(X, V1, 100.0, 0)[0] == V1[-1]
+
+
+def test_search_from_any_starting_cell_finds_the_bisection_cell() -> None:
+    """The look-ups start from the cell read a step before; wherever they start, the cell and
+    fraction found are bisection's, at knots, between them and outside the grid."""
+    grid = MAPS.gearbox_torque_nm  # 50 uneven knots
+    points = np.concatenate([grid, 0.5 * (grid[1:] + grid[:-1]), [-1e4, 1e4, np.nextafter(grid[-1], 0.0)]])
+    for x in points:
+        expected = cell(grid, x)
+        for start in range(grid.size - 1):
+            assert cell_near(grid, x, start) == expected
+        assert interp1(grid, grid, x, start)[1] == expected[0]
 
 
 def test_interp2_and_page_exact_at_grid_points() -> None:
     """Bilinear look-up returns the table itself at every (x, y) node, on every page."""
     for i, x in enumerate(X):
         for j, y in enumerate(Y):
-            assert interp2(X, Y, T2, x, y) == T2[i, j]
+            assert interp2(X, Y, T2, x, y, (0, 0))[0] == T2[i, j]
             for page in range(PAGES.shape[0]):
-                assert interp2_page(X, Y, PAGES, page, x, y) == PAGES[page, i, j]
+                assert interp2_page(X, Y, PAGES, page, x, y, (0, 0))[0] == PAGES[page, i, j]
 
 
 def test_interp2_bilinear_between_and_clamped_outside() -> None:
@@ -62,20 +74,20 @@ def test_interp2_bilinear_between_and_clamped_outside() -> None:
     x, y = 1.0 + tx * 2.0, -2.0 + ty * 2.0  # cell i = 1, j = 0
     expected = ((1 - tx) * (1 - ty) * T2[1, 0] + (1 - tx) * ty * T2[1, 1]
                 + tx * (1 - ty) * T2[2, 0] + tx * ty * T2[2, 1])
-    assert interp2(X, Y, T2, x, y) == pytest.approx(expected, abs=1e-14)
-    assert interp2_page(X, Y, PAGES, 1, x, y) == pytest.approx(10.0 * expected, abs=1e-13)
+    assert interp2(X, Y, T2, x, y, (0, 0))[0] == pytest.approx(expected, abs=1e-14)
+    assert interp2_page(X, Y, PAGES, 1, x, y, (0, 0))[0] == pytest.approx(10.0 * expected, abs=1e-13)
     # Linear along an edge: halfway between two nodes at fixed y.
-    assert interp2(X, Y, T2, 5.0, 2.0) == pytest.approx(0.5 * (T2[2, 2] + T2[3, 2]))
+    assert interp2(X, Y, T2, 5.0, 2.0, (0, 0))[0] == pytest.approx(0.5 * (T2[2, 2] + T2[3, 2]))
     for (x, y), (i, j) in {(-1.0, -5.0): (0, 0), (99.0, 99.0): (3, 2), (-1.0, 99.0): (0, 2),
                            (99.0, 0.0): (3, 1), (3.0, -9.0): (2, 0)}.items():
-        assert interp2(X, Y, T2, x, y) == T2[i, j]
-        assert interp2_page(X, Y, PAGES, 2, x, y) == PAGES[2, i, j]
+        assert interp2(X, Y, T2, x, y, (0, 0))[0] == T2[i, j]
+        assert interp2_page(X, Y, PAGES, 2, x, y, (0, 0))[0] == PAGES[2, i, j]
 
 
 # --- engine (ADVISOR FC_INSIGHT: ANL test data of the 1.0 L Insight engine) -----------------------
 
 def fuel(speed: float, torque: float) -> float:
-    return engine.fuel_rate(speed, torque, MAPS.fuel_speed_rad_s, MAPS.fuel_torque_nm, MAPS.fuel_rate_g_s)
+    return engine.fuel_rate(speed, torque, MAPS.fuel_speed_rad_s, MAPS.fuel_torque_nm, MAPS.fuel_rate_g_s, (0, 0))[0]
 
 
 def test_fuel_rate_equals_the_map_at_every_grid_point() -> None:
@@ -129,17 +141,17 @@ def test_throttle_torque_between_closed_throttle_and_full_load() -> None:
     assert engine.throttle_torque(0.5, t_ct, t_max) == pytest.approx(0.5 * (t_ct + t_max))
 
 
-def test_full_load_torque_on_the_curve_and_zero_from_max_speed() -> None:
-    """fc_max_trq at its speeds; 0 at and above the governed speed (6000 rpm)."""
-    grid, curve = MAPS.engine_speed_rad_s, MAPS.engine_full_load_nm
+def test_torque_curves_on_the_curves_and_no_full_load_from_max_speed() -> None:
+    """fc_max_trq and fc_ctrq at their speeds; full load 0 at and above the governed speed (6000 rpm)."""
+    grid, curve, closed = MAPS.engine_speed_rad_s, MAPS.engine_full_load_nm, MAPS.engine_closed_throttle_nm
     w_max = INSIGHT.parameters[P.ENGINE_MAX_SPEED_RAD_S]
     below = grid < w_max
     assert below.sum() == 11
-    for w, t in zip(grid[below], curve[below]):
-        assert engine.full_load_torque(w, grid, curve, w_max) == t
+    for w, t, t_ct in zip(grid[below], curve[below], closed[below]):
+        assert engine.torque_curves(w, grid, curve, closed, w_max, 0)[:2] == (t, t_ct)
     assert curve[0] == pytest.approx(77.146044)  # 56.9 lb·ft at 800 rpm
     for w in (w_max, w_max + 1e-9, 2.0 * w_max):
-        assert engine.full_load_torque(w, grid, curve, w_max) == 0.0
+        assert engine.torque_curves(w, grid, curve, closed, w_max, 0)[0] == 0.0
 
 
 # --- motor (ADVISOR MC_INSIGHT_draft) ----------------------------------------------------------
@@ -176,15 +188,15 @@ def test_motor_efficiency_equals_the_map_at_grid_points() -> None:
     assert table.shape == (18, 20)
     for i, w in enumerate(speeds):
         for j, t in enumerate(torques):
-            assert motor.efficiency(w, t, speeds, torques, table) == table[i, j]
-            assert motor.efficiency(-w, t, speeds, torques, table) == table[i, j]
+            assert motor.efficiency(w, t, speeds, torques, table, (0, 0))[0] == table[i, j]
+            assert motor.efficiency(-w, t, speeds, torques, table, (0, 0))[0] == table[i, j]
     # First row of insight_motor_efficiency_map.csv: 0 rpm, -36 N·m, 54.17 %.
-    assert motor.efficiency(0.0, -36.0, speeds, torques, table) == 0.5417
+    assert motor.efficiency(0.0, -36.0, speeds, torques, table, (0, 0))[0] == 0.5417
 
 
 def test_motor_torque_limit_curve() -> None:
     """mc_max_trq: 46.5 N·m up to 2000 rpm, 15.9 N·m at 6000 rpm, held beyond 8500 rpm."""
-    limit = lambda w: motor.torque_limit(w, MAPS.motor_limit_speed_rad_s, MAPS.motor_max_torque_nm)  # noqa: E731
+    limit = lambda w: motor.torque_limit(w, MAPS.motor_limit_speed_rad_s, MAPS.motor_max_torque_nm, 0)[0]  # noqa: E731
     assert limit(1000 * RAD_S_PER_RPM) == 46.5
     assert limit(-1000 * RAD_S_PER_RPM) == 46.5
     assert limit(6000 * RAD_S_PER_RPM) == pytest.approx(15.9)
@@ -293,7 +305,7 @@ def test_gearbox_loss_torque_is_never_negative() -> None:
         for w in (0.0, 3.0, 55.0, 250.0):
             for t in (-800.0, -40.0, 0.0, 7.0, 900.0):
                 assert transmission.loss_torque(gear, w, t, MAPS.gearbox_speed_rad_s, MAPS.gearbox_torque_nm,
-                                                MAPS.gearbox_loss_nm) >= 0.0
+                                                MAPS.gearbox_loss_nm, (0, 0))[0] >= 0.0
 
 
 # --- vehicle (thesis eqs. 22-24 with its constants) --------------------------------------------

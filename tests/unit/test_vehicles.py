@@ -167,7 +167,7 @@ def test_constant_gearbox_efficiency_gives_five_percent_loss() -> None:
     for gear in range(5):
         for w in (0.0, 12.3, 400.0):
             for t in (-900.0, -3.0, 0.0, 47.5, 1200.0):
-                assert loss_torque(gear, w, t, speed, torque, loss) == pytest.approx(0.05 * abs(t), rel=1e-12, abs=1e-12)
+                assert loss_torque(gear, w, t, speed, torque, loss, (0, 0))[0] == pytest.approx(0.05 * abs(t), rel=1e-12, abs=1e-12)
 
 
 # --- tables found beside the file ---------------------------------------------------------------

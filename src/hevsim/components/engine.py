@@ -7,18 +7,19 @@ Speeds in rad/s, torques in N·m at the crankshaft, fuel rates in g/s.
 from __future__ import annotations
 
 import numpy as np
-from ..jit import compiled
 
-from .interpolation import cell, interp1
+from ..jit import compiled
+from .interpolation import bilerp, cell_near, lerp
 
 
 @compiled
-def full_load_torque(speed_rad_s: float, speed_grid: np.ndarray, max_torque_nm: np.ndarray,
-                     max_speed_rad_s: float) -> float:
-    """Wide-open-throttle torque T_max(ω), N·m; zero at and above the governed speed."""
-    if speed_rad_s >= max_speed_rad_s:
-        return 0.0
-    return interp1(speed_grid, max_torque_nm, speed_rad_s)
+def torque_curves(speed_rad_s: float, speed_grid: np.ndarray, max_torque_nm: np.ndarray, closed_throttle_nm: np.ndarray,
+                  max_speed_rad_s: float, near: int) -> tuple[float, float, int]:
+    """(wide-open-throttle torque T_max(ω), closed-throttle torque T_ct(ω)) in N·m, both on one
+    speed grid, and the grid cell read; T_max is zero at and above the governed speed."""
+    i, t = cell_near(speed_grid, speed_rad_s, near)
+    full_load = lerp(max_torque_nm, i, t) if speed_rad_s < max_speed_rad_s else 0.0
+    return full_load, lerp(closed_throttle_nm, i, t), i
 
 
 @compiled
@@ -32,21 +33,19 @@ def throttle_torque(throttle: float, closed_throttle_nm: float, full_load_nm: fl
 
 
 @compiled
-def fuel_rate(speed_rad_s: float, torque_nm: float, speed_grid: np.ndarray,
-              torque_grid: np.ndarray, fuel_g_s: np.ndarray) -> float:
-    """Fuel rate ṁ_f(ω, T) of a fired engine, g/s: bilinear on the measured map.
+def fuel_rate(speed_rad_s: float, torque_nm: float, speed_grid: np.ndarray, torque_grid: np.ndarray,
+              fuel_g_s: np.ndarray, near: tuple[int, int]) -> tuple[float, tuple[int, int]]:
+    """Fuel rate ṁ_f(ω, T) of a fired engine, g/s: bilinear on the measured map; and the cell read.
 
     Below the map's lowest torque (7.6 N·m for the Insight) the rate is extended linearly
     along the lowest two torque columns, the Willans-line behaviour of SI engines (fuel rate
     affine in brake torque at fixed speed), down to idle at zero brake torque; it never goes
     negative. Above the grid it is clamped. Speed is clamped to the map.
     """
-    i, ts = cell(speed_grid, speed_rad_s)
+    i, ts = cell_near(speed_grid, speed_rad_s, near[0])
     if torque_nm >= torque_grid[0]:
-        j, tt = cell(torque_grid, torque_nm)
+        j, tt = cell_near(torque_grid, torque_nm, near[1])
     else:
         j = 0
         tt = (torque_nm - torque_grid[0]) / (torque_grid[1] - torque_grid[0])
-    low = fuel_g_s[i, j] + tt * (fuel_g_s[i, j + 1] - fuel_g_s[i, j])
-    high = fuel_g_s[i + 1, j] + tt * (fuel_g_s[i + 1, j + 1] - fuel_g_s[i + 1, j])
-    return max(low + ts * (high - low), 0.0)
+    return max(bilerp(fuel_g_s, i, ts, j, tt), 0.0), (i, j)

@@ -4,11 +4,12 @@ Every look-up clamps to the table's edges (a map says nothing outside its grid);
 deliberate extrapolation, the engine's fuel rate below the lowest measured torque, lives in
 ``engine.fuel_rate``. Grids must be strictly increasing; the loader checks that.
 
-The cell search is a bisection. Step to step the operating point moves little, so the CPU
-predicts its branches and the search costs almost nothing on the step's chain of dependent
-arithmetic; an index computed as (x − x₀)/Δx would sit on that chain and, measured, makes the
-loop slower, even on the regular grids. Indices are unsigned inside: numba then skips the
-negative-index wrap-around on every access.
+Step to step an operating point moves little, so each look-up is handed the cell the same
+look-up read a step before (``near``) and returns the cell it reads now: the search tries that
+cell first, a test the CPU predicts, and bisects only when the point has left it. Pass 0 when
+there is no previous look-up. An index computed as (x − x₀)/Δx would sit on the step's chain of
+dependent arithmetic and, measured, makes the loop slower, even on the regular grids. Indices
+are unsigned inside: numba then skips the negative-index wrap-around on every access.
 """
 
 from __future__ import annotations
@@ -61,30 +62,40 @@ def lerp(values: np.ndarray, i: int, t: float) -> float:
 
 
 @compiled
-def interp1(grid: np.ndarray, values: np.ndarray, x: float) -> float:
-    """Piecewise-linear ``values(x)`` on ``grid``, clamped at both ends."""
-    i, t = cell(grid, x)
-    return lerp(values, i, t)
-
-
-@inlined
-def interp2(x_grid: np.ndarray, y_grid: np.ndarray, table: np.ndarray, x: float, y: float) -> float:
-    """Bilinear ``table[x, y]`` (rows along ``x_grid``, columns along ``y_grid``), clamped."""
-    i, tx = cell(x_grid, x)
-    j, ty = cell(y_grid, y)
-    i, j = np.uint64(i), np.uint64(j)
-    low = table[i, j] + ty * (table[i, j + ONE] - table[i, j])
-    high = table[i + ONE, j] + ty * (table[i + ONE, j + ONE] - table[i + ONE, j])
+def bilerp(table: np.ndarray, i: int, tx: float, j: int, ty: float) -> float:
+    """``table`` fractions ``tx`` and ``ty`` across cell (``i``, ``j``) of its two grids."""
+    u, v = np.uint64(i), np.uint64(j)
+    low = table[u, v] + ty * (table[u, v + ONE] - table[u, v])
+    high = table[u + ONE, v] + ty * (table[u + ONE, v + ONE] - table[u + ONE, v])
     return low + tx * (high - low)
 
 
+@compiled
+def interp1(grid: np.ndarray, values: np.ndarray, x: float, near: int) -> tuple[float, int]:
+    """Piecewise-linear ``values(x)`` on ``grid``, clamped at both ends, and the cell it read;
+    the search starts at cell ``near`` (see ``cell_near``)."""
+    i, t = cell_near(grid, x, near)
+    return lerp(values, i, t), i
+
+
 @inlined
-def interp2_page(x_grid: np.ndarray, y_grid: np.ndarray, tables: np.ndarray, page: int, x: float, y: float) -> float:
-    """Bilinear ``tables[page, x, y]``, clamped: one page of a stack of maps (one per gear)
-    without making a view of it."""
-    i, tx = cell(x_grid, x)
-    j, ty = cell(y_grid, y)
-    i, j, k = np.uint64(i), np.uint64(j), np.uint64(page)
-    low = tables[k, i, j] + ty * (tables[k, i, j + ONE] - tables[k, i, j])
-    high = tables[k, i + ONE, j] + ty * (tables[k, i + ONE, j + ONE] - tables[k, i + ONE, j])
-    return low + tx * (high - low)
+def interp2(x_grid: np.ndarray, y_grid: np.ndarray, table: np.ndarray, x: float, y: float,
+            near: tuple[int, int]) -> tuple[float, tuple[int, int]]:
+    """Bilinear ``table[x, y]`` (rows along ``x_grid``, columns along ``y_grid``), clamped, and
+    the cell (i, j) it read; the search starts at cell ``near``."""
+    i, tx = cell_near(x_grid, x, near[0])
+    j, ty = cell_near(y_grid, y, near[1])
+    return bilerp(table, i, tx, j, ty), (i, j)
+
+
+@inlined
+def interp2_page(x_grid: np.ndarray, y_grid: np.ndarray, tables: np.ndarray, page: int, x: float, y: float,
+                 near: tuple[int, int]) -> tuple[float, tuple[int, int]]:
+    """Bilinear ``tables[page, x, y]``, clamped, and the cell (i, j) it read: one page of a
+    stack of maps (one per gear) without making a view of it."""
+    i, tx = cell_near(x_grid, x, near[0])
+    j, ty = cell_near(y_grid, y, near[1])
+    u, v, k = np.uint64(i), np.uint64(j), np.uint64(page)
+    low = tables[k, u, v] + ty * (tables[k, u, v + ONE] - tables[k, u, v])
+    high = tables[k, u + ONE, v] + ty * (tables[k, u + ONE, v + ONE] - tables[k, u + ONE, v])
+    return low + tx * (high - low), (i, j)

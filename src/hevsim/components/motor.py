@@ -7,22 +7,22 @@ torque loads it (generating, battery charges). Speeds rad/s, torques N·m, power
 from __future__ import annotations
 
 import numpy as np
-from ..jit import compiled
 
+from ..jit import compiled
 from .interpolation import interp1, interp2
 
 
 @compiled
-def torque_limit(speed_rad_s: float, speed_grid: np.ndarray, max_torque_nm: np.ndarray) -> float:
-    """Largest torque magnitude the machine can give at this speed, N·m (same both ways)."""
-    return interp1(speed_grid, max_torque_nm, abs(speed_rad_s))
+def torque_limit(speed_rad_s: float, speed_grid: np.ndarray, max_torque_nm: np.ndarray, near: int) -> tuple[float, int]:
+    """Largest torque magnitude the machine can give at this speed, N·m (same both ways), and the cell read."""
+    return interp1(speed_grid, max_torque_nm, abs(speed_rad_s), near)
 
 
 @compiled
-def efficiency(speed_rad_s: float, torque_nm: float, speed_grid: np.ndarray,
-               torque_grid: np.ndarray, efficiency_map: np.ndarray) -> float:
-    """Motor-plus-inverter efficiency η(ω, T), 0..1, bilinear on the map."""
-    return interp2(speed_grid, torque_grid, efficiency_map, abs(speed_rad_s), torque_nm)
+def efficiency(speed_rad_s: float, torque_nm: float, speed_grid: np.ndarray, torque_grid: np.ndarray,
+               efficiency_map: np.ndarray, near: tuple[int, int]) -> tuple[float, tuple[int, int]]:
+    """Motor-plus-inverter efficiency η(ω, T), 0..1, bilinear on the map, and the cell read."""
+    return interp2(speed_grid, torque_grid, efficiency_map, abs(speed_rad_s), torque_nm, near)
 
 
 @compiled

@@ -8,8 +8,8 @@ spin and mesh losses resist rotation whichever way power flows.
 from __future__ import annotations
 
 import numpy as np
-from ..jit import compiled
 
+from ..jit import compiled
 from .interpolation import interp2_page
 
 
@@ -28,10 +28,11 @@ def gear_for_speed(speed_mps: float, upshift_speeds_mps: np.ndarray) -> int:
 
 
 @compiled
-def loss_torque(gear: int, output_speed_rad_s: float, output_torque_nm: float,
-                speed_grid: np.ndarray, torque_grid: np.ndarray, loss_nm: np.ndarray) -> float:
-    """Gearbox loss torque at the wheel side, N·m (≥ 0), for this gear and operating point."""
-    return max(interp2_page(speed_grid, torque_grid, loss_nm, gear, output_speed_rad_s, output_torque_nm), 0.0)
+def loss_torque(gear: int, output_speed_rad_s: float, output_torque_nm: float, speed_grid: np.ndarray,
+                torque_grid: np.ndarray, loss_nm: np.ndarray, near: tuple[int, int]) -> tuple[float, tuple[int, int]]:
+    """Gearbox loss torque at the wheel side, N·m (≥ 0), for this gear and operating point, and the cell read."""
+    loss, cell = interp2_page(speed_grid, torque_grid, loss_nm, gear, output_speed_rad_s, output_torque_nm, near)
+    return max(loss, 0.0), cell
 
 
 @compiled

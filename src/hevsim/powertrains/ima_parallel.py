@@ -15,7 +15,7 @@ import numpy as np
 from numba import prange
 
 from ..components import battery, engine, engine_thermal, motor, transmission, vehicle
-from ..components.interpolation import cell_near, interp1, lerp
+from ..components.interpolation import cell_near, lerp
 from ..control import driver as drivers
 from ..control.power_management import honda_ima, thesis_rules
 from ..jit import compiled, compiled_parallel, inlined
@@ -26,17 +26,20 @@ engine_fuel_rate = inlined(engine.fuel_rate.py_func)
 
 
 @inlined
-def scaled_torque_limit(speed_rad_s: float, limit_speed: np.ndarray, max_torque: np.ndarray, p: np.ndarray) -> float:
-    """The machine's torque limit, N·m, times its torque scale (a larger or smaller motor)."""
-    return p[P.MOTOR_TORQUE_SCALE] * motor.torque_limit(speed_rad_s, limit_speed, max_torque)
+def scaled_torque_limit(speed_rad_s: float, limit_speed: np.ndarray, max_torque: np.ndarray, p: np.ndarray,
+                        near: int) -> tuple[float, int]:
+    """The machine's torque limit, N·m, times its torque scale (a larger or smaller motor), and the cell read."""
+    limit, i = motor.torque_limit(speed_rad_s, limit_speed, max_torque, near)
+    return p[P.MOTOR_TORQUE_SCALE] * limit, i
 
 
 @inlined
 def scaled_efficiency(speed_rad_s: float, torque_nm: float, map_speed: np.ndarray, map_torque: np.ndarray,
-                      efficiency_map: np.ndarray, p: np.ndarray) -> float:
+                      efficiency_map: np.ndarray, p: np.ndarray, near: tuple[int, int]) -> tuple[float, tuple[int, int]]:
     """Efficiency of the torque-scaled machine: its map read at the same fraction of its torque
-    (ADVISOR's mc_trq_scale convention), so a scaled motor keeps the map's shape."""
-    return motor.efficiency(speed_rad_s, torque_nm / p[P.MOTOR_TORQUE_SCALE], map_speed, map_torque, efficiency_map)
+    (ADVISOR's mc_trq_scale convention), so a scaled motor keeps the map's shape; and the cell read."""
+    return motor.efficiency(speed_rad_s, torque_nm / p[P.MOTOR_TORQUE_SCALE], map_speed, map_torque,
+                            efficiency_map, near)
 
 
 @inlined
@@ -53,24 +56,25 @@ def crank_capacity_nm(gear: int, full_load_nm: float, motor_max_nm: float, p: np
 @inlined
 def limit_motor(torque_nm: float, speed_rad_s: float, t_max: float, soc: float, accessory_w: float,
                 open_circuit_v: float, r_discharge: float, r_charge: float, map_speed: np.ndarray,
-                map_torque: np.ndarray, efficiency_map: np.ndarray, p: np.ndarray):
+                map_torque: np.ndarray, efficiency_map: np.ndarray, p: np.ndarray, near: tuple[int, int]):
     """Cap a motor torque request by the machine's curve (``t_max``, N·m, at this speed), the SOC
     window and the battery's power limits (SPEC.md §2.5). Returns (torque N·m, Limit, the
-    machine's efficiency at that torque, so the power flows need not look it up again). At zero
-    torque the efficiency returned is 1: any value gives zero electrical power there."""
+    machine's efficiency at that torque, so the power flows need not look it up again, and the
+    efficiency map's cell last read). At zero torque the efficiency returned is 1: any value
+    gives zero electrical power there."""
     if speed_rad_s <= 0.0:
-        return 0.0, Limit.NONE, 1.0
+        return 0.0, Limit.NONE, 1.0, near
     limit = Limit.NONE
     if abs(torque_nm) > t_max:
         torque_nm = min(max(torque_nm, -t_max), t_max)
         limit = Limit.MOTOR_TORQUE
     if torque_nm > 0.0 and soc <= p[P.SOC_LOW]:
-        return 0.0, Limit.SOC_LOW, 1.0
+        return 0.0, Limit.SOC_LOW, 1.0, near
     if torque_nm < 0.0 and soc >= p[P.SOC_HIGH]:
-        return 0.0, Limit.SOC_HIGH, 1.0
+        return 0.0, Limit.SOC_HIGH, 1.0, near
     if torque_nm == 0.0:
-        return 0.0, limit, 1.0
-    eta = scaled_efficiency(speed_rad_s, torque_nm, map_speed, map_torque, efficiency_map, p)
+        return 0.0, limit, 1.0, near
+    eta, near = scaled_efficiency(speed_rad_s, torque_nm, map_speed, map_torque, efficiency_map, p, near)
     terminal_w = motor.electrical_power(torque_nm, speed_rad_s, eta) + accessory_w
     discharge_max = battery.discharge_power_limit(open_circuit_v, r_discharge, p[P.BATTERY_MIN_VOLTAGE_V])
     charge_max = battery.charge_power_limit(open_circuit_v, r_charge, p[P.BATTERY_MAX_VOLTAGE_V])
@@ -81,20 +85,23 @@ def limit_motor(torque_nm: float, speed_rad_s: float, t_max: float, soc: float, 
         torque_nm = min(motor.torque_for_electrical_power(-charge_max - accessory_w, speed_rad_s, eta), 0.0)
         limit = Limit.BATTERY_POWER
     else:
-        return torque_nm, limit, eta
+        return torque_nm, limit, eta, near
     if torque_nm == 0.0:
-        return 0.0, limit, 1.0
-    return torque_nm, limit, scaled_efficiency(speed_rad_s, torque_nm, map_speed, map_torque, efficiency_map, p)
+        return 0.0, limit, 1.0, near
+    eta, near = scaled_efficiency(speed_rad_s, torque_nm, map_speed, map_torque, efficiency_map, p, near)
+    return torque_nm, limit, eta, near
 
 
 @inlined
 def wheel_output(input_nm: float, gear: int, ratio: float, wheel_speed_rad_s: float, loss_speed: np.ndarray,
-                 loss_torque: np.ndarray, loss_nm: np.ndarray) -> tuple[float, float]:
-    """(wheel torque, gearbox loss torque) in N·m for a crank torque through this gear."""
+                 loss_torque: np.ndarray, loss_nm: np.ndarray, near: tuple[int, int]):
+    """(wheel torque, gearbox loss torque) in N·m for a crank torque through this gear, and the
+    loss map's cell last read."""
     loss = 0.0
     if wheel_speed_rad_s > 0.0:
-        loss = transmission.loss_torque(gear, wheel_speed_rad_s, ratio * input_nm, loss_speed, loss_torque, loss_nm)
-    return transmission.wheel_torque(input_nm, ratio, loss, wheel_speed_rad_s), loss
+        loss, near = transmission.loss_torque(gear, wheel_speed_rad_s, ratio * input_nm, loss_speed, loss_torque,
+                                              loss_nm, near)
+    return transmission.wheel_torque(input_nm, ratio, loss, wheel_speed_rad_s), loss, near
 
 
 @compiled
@@ -131,7 +138,9 @@ def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, b
     totals[Tot.SOC_MAX] = soc
     curves_at_w = np.nan  # the crank speed the full-load, closed-throttle and motor curves were last read at
     full_load = closed = motor_max = 0.0
-    i_soc = 0
+    # The cell each look-up read last: the next one starts its search there.
+    engine_cell = motor_limit_cell = soc_cell = 0
+    efficiency_cell = gearbox_cell = fuel_cell = (0, 0)
 
     for k in range(speed_desired_mps.shape[0] - 1):
         v_des = speed_desired_mps[k]
@@ -143,10 +152,11 @@ def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, b
         limit_w = max(input_w, launch)
 
         if limit_w != curves_at_w:  # unchanged at rest and while launching (at the launch speed)
-            full_load = engine.full_load_torque(limit_w, engine_speed_rad_s, engine_full_load_nm,
-                                                p[P.ENGINE_MAX_SPEED_RAD_S])
-            closed = interp1(engine_speed_rad_s, engine_closed_throttle_nm, limit_w)
-            motor_max = scaled_torque_limit(limit_w, motor_limit_speed_rad_s, motor_max_torque_nm, p)
+            full_load, closed, engine_cell = engine.torque_curves(
+                limit_w, engine_speed_rad_s, engine_full_load_nm, engine_closed_throttle_nm,
+                p[P.ENGINE_MAX_SPEED_RAD_S], engine_cell)
+            motor_max, motor_limit_cell = scaled_torque_limit(limit_w, motor_limit_speed_rad_s, motor_max_torque_nm,
+                                                              p, motor_limit_cell)
             curves_at_w = limit_w
         f_roll = vehicle.rolling_resistance(mass, g, p[P.ROLLING_RESISTANCE], grade[k])
         f_aero = vehicle.aerodynamic_drag(v, p[P.AIR_DENSITY_KG_M3], p[P.DRAG_COEFFICIENT], p[P.FRONTAL_AREA_M2])
@@ -204,21 +214,23 @@ def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, b
             motor_nm = min(motor_nm, 0.0)
         if floor and engine_w > 0.0:
             carry_nm = accessory_w / engine_w  # shaft torque of the accessory power, before losses
-            motor_nm = min(motor_nm, -carry_nm / scaled_efficiency(engine_w, -carry_nm, motor_speed_rad_s,
-                                                                   motor_torque_nm, motor_efficiency, p))
+            carry_eta, efficiency_cell = scaled_efficiency(engine_w, -carry_nm, motor_speed_rad_s, motor_torque_nm,
+                                                           motor_efficiency, p, efficiency_cell)
+            motor_nm = min(motor_nm, -carry_nm / carry_eta)
 
         # --- limits ---------------------------------------------------------------------------
-        i_soc, t_soc = cell_near(battery_soc, soc, i_soc)  # the SOC moves little in a step
-        voc = lerp(battery_open_circuit_v, i_soc, t_soc)
-        r_dis = lerp(battery_discharge_resistance_ohm, i_soc, t_soc)
-        r_chg = lerp(battery_charge_resistance_ohm, i_soc, t_soc)
+        soc_cell, t_soc = cell_near(battery_soc, soc, soc_cell)
+        voc = lerp(battery_open_circuit_v, soc_cell, t_soc)
+        r_dis = lerp(battery_discharge_resistance_ohm, soc_cell, t_soc)
+        r_chg = lerp(battery_charge_resistance_ohm, soc_cell, t_soc)
         motor_request = motor_nm
         if engine_w == limit_w:  # engaged above the launch speed, or slipping at it: curves read already
             t_max = motor_max
         else:
-            t_max = scaled_torque_limit(engine_w, motor_limit_speed_rad_s, motor_max_torque_nm, p)
-        motor_nm, limit, eta = limit_motor(motor_nm, engine_w, t_max, soc, accessory_w, voc, r_dis, r_chg,
-                                           motor_speed_rad_s, motor_torque_nm, motor_efficiency, p)
+            t_max = scaled_torque_limit(engine_w, motor_limit_speed_rad_s, motor_max_torque_nm, p, 0)[0]
+        motor_nm, limit, eta, efficiency_cell = limit_motor(
+            motor_nm, engine_w, t_max, soc, accessory_w, voc, r_dis, r_chg, motor_speed_rad_s, motor_torque_nm,
+            motor_efficiency, p, efficiency_cell)
         if clutch == Clutch.OPEN:
             engine_nm = -motor_nm  # idling engine drives the generator, nothing reaches the wheels
         elif fills:
@@ -227,9 +239,9 @@ def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, b
             if engine_w == limit_w:
                 engine_full, engine_closed = full_load, closed
             else:
-                engine_full = engine.full_load_torque(engine_w, engine_speed_rad_s, engine_full_load_nm,
-                                                      p[P.ENGINE_MAX_SPEED_RAD_S])
-                engine_closed = interp1(engine_speed_rad_s, engine_closed_throttle_nm, engine_w)
+                engine_full, engine_closed, _ = engine.torque_curves(
+                    engine_w, engine_speed_rad_s, engine_full_load_nm, engine_closed_throttle_nm,
+                    p[P.ENGINE_MAX_SPEED_RAD_S], 0)
             if engine_nm > engine_full:
                 engine_nm = engine_full
                 limit = Limit.ENGINE_TORQUE
@@ -241,18 +253,19 @@ def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, b
 
         # --- gearbox, brakes ------------------------------------------------------------------
         input_nm = engine_nm + motor_nm if clutch != Clutch.OPEN else 0.0
-        wheel_nm, loss_nm = wheel_output(input_nm, gear, ratio, wheel_w, gearbox_speed_rad_s, gearbox_torque_nm,
-                                         gearbox_loss_nm)
+        wheel_nm, loss_nm, gearbox_cell = wheel_output(input_nm, gear, ratio, wheel_w, gearbox_speed_rad_s,
+                                                       gearbox_torque_nm, gearbox_loss_nm, gearbox_cell)
         if brake > 0.0 and motor_nm < 0.0 and -wheel_nm / r > brake_force_demand:
             # the powertrain alone brakes harder than asked: give back regeneration first
             give_back = min((-wheel_nm / r - brake_force_demand) * r / ratio, -motor_nm)
             motor_nm += give_back
-            eta = scaled_efficiency(engine_w, motor_nm, motor_speed_rad_s, motor_torque_nm, motor_efficiency, p)
+            eta, efficiency_cell = scaled_efficiency(engine_w, motor_nm, motor_speed_rad_s, motor_torque_nm,
+                                                     motor_efficiency, p, efficiency_cell)
             if clutch == Clutch.OPEN:
                 engine_nm = -motor_nm
             input_nm = engine_nm + motor_nm if clutch != Clutch.OPEN else 0.0
-            wheel_nm, loss_nm = wheel_output(input_nm, gear, ratio, wheel_w, gearbox_speed_rad_s, gearbox_torque_nm,
-                                         gearbox_loss_nm)
+            wheel_nm, loss_nm, gearbox_cell = wheel_output(input_nm, gear, ratio, wheel_w, gearbox_speed_rad_s,
+                                                           gearbox_torque_nm, gearbox_loss_nm, gearbox_cell)
         friction_n = max(brake_force_demand - max(-wheel_nm / r, 0.0), 0.0) if brake > 0.0 else 0.0
         if (brake > 0.0 and speed_desired_mps[k] > 0.0 and v < p[P.REGEN_MIN_SPEED_MPS]
                 and limit == Limit.NONE and motor_nm == 0.0):
@@ -289,7 +302,8 @@ def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, b
         fuel_g_s = 0.0
         cold_multiplier = 1.0
         if engine_on and not fuel_cut:
-            fuel_g_s = engine_fuel_rate(engine_w, engine_nm, fuel_speed_rad_s, fuel_torque_nm, fuel_rate_g_s)
+            fuel_g_s, fuel_cell = engine_fuel_rate(engine_w, engine_nm, fuel_speed_rad_s, fuel_torque_nm, fuel_rate_g_s,
+                                                   fuel_cell)
             if thermal:
                 cold_multiplier = engine_thermal.cold_fuel_multiplier(
                     temperature, thermostat, p[P.COLD_EFFICIENCY_OFFSET_C], p[P.COLD_EFFICIENCY_LAG_K],
