@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 import pandas as pd
@@ -83,62 +83,79 @@ class Summary:
         return asdict(self)
 
 
+# Summary fields that are a run total as it stands (nested ones with dotted names).
+TOTAL_FIELDS = {
+    "distance_m": Tot.DISTANCE_M, "fuel_g": Tot.FUEL_G, "fuel_energy_j": Tot.FUEL_ENERGY_J,
+    "energy_regen_braking_j": Tot.REGEN_BRAKING_J, "energy_charge_engine_j": Tot.CHARGE_ENGINE_J,
+    "energy_assist_j": Tot.ASSIST_J, "energy_accessory_j": Tot.ACCESSORY_J,
+    "soc_end": Tot.SOC_END, "soc_min": Tot.SOC_MIN, "soc_max": Tot.SOC_MAX,
+    "wheel_energy_positive_j": Tot.WHEEL_POSITIVE_J, "wheel_energy_braking_j": Tot.WHEEL_BRAKING_J,
+    "speed_error_max_mps": Tot.SPEED_ERROR_MAX_MPS, "time_outside_epa_band_s": Tot.TIME_OUTSIDE_BAND_S,
+    "engine_on_s": Tot.ENGINE_ON_S, "cold_engine_extra_fuel_g": Tot.COLD_ENGINE_EXTRA_FUEL_G,
+    **{f"time_in_mode_s.{m.name.lower()}": Tot.MODE_TIME_S + m for m in Mode},
+    "energy_balance_j.fuel_j": Tot.FUEL_ENERGY_J, "energy_balance_j.battery_j": Tot.BATTERY_CHEMICAL_J,
+    **{f"energy_balance_j.{name}": index for name, index in LOSS_TERMS.items()},
+}
+# ... and those that are a parameter of the run.
+PARAMETER_FIELDS = {
+    "soc_start": P.SOC_INITIAL, "vehicle.mass_kg": P.MASS_KG,
+    "vehicle.rolling_resistance_coefficient": P.ROLLING_RESISTANCE, "vehicle.drag_coefficient": P.DRAG_COEFFICIENT,
+    "vehicle.frontal_area_m2": P.FRONTAL_AREA_M2,
+}
+_NESTED = [name for name in (*TOTAL_FIELDS, *PARAMETER_FIELDS) if "." in name]
+# The summary's columns in the order of Summary's fields, nested ones where their group is.
+COLUMNS = [name for field_ in fields(Summary)
+           for name in ([n for n in _NESTED if n.startswith(field_.name + ".")] or [field_.name])]
+_TOTAL_SLOTS = np.array(list(TOTAL_FIELDS.values()))
+_PARAMETER_SLOTS = np.array(list(PARAMETER_FIELDS.values()))
+
+
 def summary_columns(totals: np.ndarray, parameters: np.ndarray, vehicle, cycle_name: str, dt_s: float,
                     duration_s: float, cycle_distance_m: float) -> dict[str, np.ndarray]:
-    """The summary fields of a matrix of run totals, one row per run (one for ``simulate``, one
-    per variant for ``simulate_batch``), column-wise; nested fields flattened with dots. Fields
-    the same for every row (the cycle, the time step) stay scalars."""
-    t, p = totals, parameters
-    thermal = p[:, P.THERMAL_MODEL] > 0.0
-    fuel_l = t[:, Tot.FUEL_G] / vehicle.spec.engine.fuel_density_g_per_l
-    distance = t[:, Tot.DISTANCE_M]
-    l_per_100km, mpg = fuel_economy(fuel_l, distance)
-    consumed = t[:, Tot.ASSIST_J] + t[:, Tot.ACCESSORY_J]
-    sources = {"fuel_j": t[:, Tot.FUEL_ENERGY_J], "battery_j": t[:, Tot.BATTERY_CHEMICAL_J]}
-    sinks = {name: t[:, index] for name, index in LOSS_TERMS.items()}
-    residual = sum(sources.values()) - sum(sinks.values())
-    columns = {
-        "vehicle_name": vehicle.name, "cycle": cycle_name, "dt_s": dt_s, "duration_s": duration_s,
-        "cycle_distance_m": cycle_distance_m, "distance_m": distance, "fuel_g": t[:, Tot.FUEL_G], "fuel_l": fuel_l,
-        "fuel_l_per_100km": l_per_100km, "mpg_us": mpg, "fuel_energy_j": t[:, Tot.FUEL_ENERGY_J],
-        "energy_regen_braking_j": t[:, Tot.REGEN_BRAKING_J], "energy_charge_engine_j": t[:, Tot.CHARGE_ENGINE_J],
-        "energy_consumed_j": consumed, "energy_assist_j": t[:, Tot.ASSIST_J],
-        "energy_accessory_j": t[:, Tot.ACCESSORY_J],
-        "battery_net_energy_j": consumed - t[:, Tot.REGEN_BRAKING_J] - t[:, Tot.CHARGE_ENGINE_J],
-        "soc_start": p[:, P.SOC_INITIAL], "soc_end": t[:, Tot.SOC_END], "soc_min": t[:, Tot.SOC_MIN],
-        "soc_max": t[:, Tot.SOC_MAX], "wheel_energy_positive_j": t[:, Tot.WHEEL_POSITIVE_J],
-        "wheel_energy_braking_j": t[:, Tot.WHEEL_BRAKING_J], "speed_error_max_mps": t[:, Tot.SPEED_ERROR_MAX_MPS],
-        "speed_error_rms_mps": np.sqrt(t[:, Tot.SPEED_ERROR_SQUARED_S] / duration_s) if duration_s > 0 else 0.0,
-        "time_outside_epa_band_s": t[:, Tot.TIME_OUTSIDE_BAND_S],
-        "share_outside_epa_band": t[:, Tot.TIME_OUTSIDE_BAND_S] / duration_s if duration_s > 0 else 0.0,
-        "trace_followed": t[:, Tot.TIME_OUTSIDE_BAND_S] <= FOLLOWED_MAX_TIME_OUTSIDE_BAND_S + 1e-9,
-        "engine_on_s": t[:, Tot.ENGINE_ON_S],
-        "engine_temperature_start_c": np.where(thermal, p[:, P.ENGINE_TEMPERATURE_INITIAL_C], np.nan),
-        "engine_temperature_end_c": np.where(thermal, t[:, Tot.ENGINE_TEMPERATURE_END_C], np.nan),
-        "cold_engine_extra_fuel_g": t[:, Tot.COLD_ENGINE_EXTRA_FUEL_G],
-        **{f"time_in_mode_s.{m.name.lower()}": t[:, Tot.MODE_TIME_S + m] for m in Mode},
-        **{f"energy_balance_j.{name}": column for name, column in {**sources, **sinks}.items()},
-        "energy_balance_residual_j": residual,
-        "vehicle.mass_kg": p[:, P.MASS_KG], "vehicle.rolling_resistance_coefficient": p[:, P.ROLLING_RESISTANCE],
-        "vehicle.drag_coefficient": p[:, P.DRAG_COEFFICIENT], "vehicle.frontal_area_m2": p[:, P.FRONTAL_AREA_M2],
-    }
-    return columns
+    """The summary fields of the totals and parameters of one run (1-D: each field a NumPy
+    scalar) or of many (one row per run: each field a column), nested fields flattened with
+    dots. Fields the same for every run (the cycle, the time step) stay plain scalars."""
+    t, p = totals.T, parameters.T  # t[Tot.X]: that total, of the run or of every run
+    columns = {"vehicle_name": vehicle.name, "cycle": cycle_name, "dt_s": dt_s, "duration_s": duration_s,
+               "cycle_distance_m": cycle_distance_m,
+               **dict(zip(TOTAL_FIELDS, t[_TOTAL_SLOTS], strict=True)),
+               **dict(zip(PARAMETER_FIELDS, p[_PARAMETER_SLOTS], strict=True))}
+    fuel_l = t[Tot.FUEL_G] / vehicle.spec.engine.fuel_density_g_per_l
+    columns["fuel_l"] = fuel_l
+    columns["fuel_l_per_100km"], columns["mpg_us"] = fuel_economy(fuel_l, t[Tot.DISTANCE_M])
+    consumed = t[Tot.ASSIST_J] + t[Tot.ACCESSORY_J]
+    columns["energy_consumed_j"] = consumed
+    columns["battery_net_energy_j"] = consumed - t[Tot.REGEN_BRAKING_J] - t[Tot.CHARGE_ENGINE_J]
+    outside = t[Tot.TIME_OUTSIDE_BAND_S]
+    per_second = 1.0 / duration_s if duration_s > 0 else 0.0
+    columns["speed_error_rms_mps"] = np.sqrt(t[Tot.SPEED_ERROR_SQUARED_S] * per_second)
+    columns["share_outside_epa_band"] = outside * per_second
+    columns["trace_followed"] = outside <= FOLLOWED_MAX_TIME_OUTSIDE_BAND_S + 1e-9
+    thermal = p[P.THERMAL_MODEL] > 0.0
+    columns["engine_temperature_start_c"] = np.where(thermal, p[P.ENGINE_TEMPERATURE_INITIAL_C], np.nan)
+    columns["engine_temperature_end_c"] = np.where(thermal, t[Tot.ENGINE_TEMPERATURE_END_C], np.nan)
+    sources = t[Tot.FUEL_ENERGY_J] + t[Tot.BATTERY_CHEMICAL_J]
+    # Summed term by term, so a run's residual does not depend on how many runs share the matrix.
+    columns["energy_balance_residual_j"] = sources - sum(t[index] for index in LOSS_TERMS.values())
+    return {name: columns[name] for name in COLUMNS}
 
 
 def summarise(totals: np.ndarray, *, vehicle, cycle_name: str, dt_s: float, duration_s: float,
               cycle_distance_m: float, parameters: np.ndarray) -> Summary:
-    """The Summary of one run: row 0 of ``summary_columns``, its dotted names nested again."""
-    columns = summary_columns(totals[None, :], parameters[None, :], vehicle, cycle_name, dt_s, duration_s,
-                              cycle_distance_m)
-    fields: dict = {}
-    for name, column in columns.items():
-        value = column[0].item() if isinstance(column, np.ndarray) else column
+    """The Summary of one run: ``summary_columns`` as Python values, dotted names nested again."""
+    columns = summary_columns(totals, parameters, vehicle, cycle_name, dt_s, duration_s, cycle_distance_m)
+    values: dict = {}
+    for name, value in columns.items():
+        if isinstance(value, np.floating):
+            value = float(value)  # 20 times quicker than .item()
+        elif isinstance(value, np.bool_ | np.ndarray):
+            value = value.item()
         group, _, key = name.partition(".")
         if key:
-            fields.setdefault(group, {})[key] = value
+            values.setdefault(group, {})[key] = value
         else:
-            fields[name] = value
-    return Summary(**fields)
+            values[name] = value
+    return Summary(**values)
 
 
 def trace_frame(trace: np.ndarray) -> pd.DataFrame:
