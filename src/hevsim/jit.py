@@ -17,6 +17,6 @@ numba then inlines them into their caller, sparing a call that passes each array
 
 from numba import njit
 
-compiled = njit(cache=True, error_model="numpy", _nrt=False)
-inlined = njit(cache=True, error_model="numpy", _nrt=False, inline="always")
-compiled_parallel = njit(cache=True, error_model="numpy", _nrt=False, parallel=True)
+compiled = njit(cache=True, error_model="numpy", _nrt=False, fastmath={"arcp", "contract"})
+inlined = njit(cache=True, error_model="numpy", _nrt=False, inline="always", fastmath={"arcp", "contract"})
+compiled_parallel = njit(cache=True, error_model="numpy", _nrt=False, parallel=True, fastmath={"arcp", "contract"})
