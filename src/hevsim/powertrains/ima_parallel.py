@@ -125,6 +125,16 @@ def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, b
     final_drive_scale = p[P.FINAL_DRIVE_SCALE]
     strategy = int(p[P.STRATEGY_KIND])
     driver_kind = int(p[P.DRIVER_KIND])
+    capacity_ah = p[P.BATTERY_CAPACITY_AH]
+    coulombic = p[P.BATTERY_COULOMBIC_EFFICIENCY]
+    heat_capacity = p[P.ENGINE_HEAT_CAPACITY_J_PER_K]
+    conductance = p[P.ENGINE_CONDUCTANCE_W_PER_K]
+    ambient = p[P.AMBIENT_C]
+    exhaust_low, exhaust_high = p[P.EXHAUST_FRACTION_AT_LOW_SPEED], p[P.EXHAUST_FRACTION_AT_HIGH_SPEED]
+    fuel_low_w, fuel_high_w = fuel_speed_rad_s[0], fuel_speed_rad_s[-1]
+    lhv = p[P.FUEL_LHV_J_PER_G]
+    c0, c2, j_wheel, j_crank = (p[P.MASS_FACTOR_CONSTANT], p[P.MASS_FACTOR_PER_RATIO_SQ], p[P.WHEEL_INERTIA_KG_M2],
+                                p[P.CRANK_INERTIA_KG_M2])
 
     totals[:] = 0.0
     v = speed_desired_mps[0]
