@@ -290,15 +290,16 @@ def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, b
             accel = 0.0  # at rest: brakes and static friction hold the car, no work is done
         else:
             accel = net_n / m_eff
-            if v + accel * dt_s < 0.0:
-                # comes to rest within the step: the brakes (then the tyres) ease off to stop it at zero
-                accel = -v / dt_s
-                excess = m_eff * accel - net_n
-                friction_n -= excess
-                if friction_n < 0.0:
-                    f_roll += friction_n
-                    friction_n = 0.0
         v_next = v + accel * dt_s
+        if v_next < 0.0:
+            # comes to rest within the step: the brakes (then the tyres) ease off to stop it at zero
+            accel = -v / dt_s
+            v_next = 0.0
+            excess = m_eff * accel - net_n
+            friction_n -= excess
+            if friction_n < 0.0:
+                f_roll += friction_n
+                friction_n = 0.0
         v_mid = 0.5 * (v + v_next)
 
         # --- power flows at the step's mean speed ---------------------------------------------
