@@ -13,6 +13,7 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
+from .components.interpolation import KNOTS
 from .powertrains.layout import Mode
 from .results import Result
 from .simulate import epa_band
@@ -63,11 +64,12 @@ def brake_efficiency_map(maps, lhv_j_per_g: float, subdivisions: int = 8):
 
     η = T·ω / (ṁ·LHV), masked where torque ≤ 0, where no fuel flows and above full load.
     """
+    speed_knots, torque_knots = maps.fuel_speed_rad_s[KNOTS], maps.fuel_torque_nm[KNOTS]
     fine = [np.interp(np.linspace(0, g.size - 1, subdivisions * (g.size - 1) + 1), np.arange(g.size), g)
-            for g in (np.asarray(maps.fuel_speed_rad_s), np.asarray(maps.fuel_torque_nm))]
-    fuel_w = lhv_j_per_g * bilinear(maps.fuel_speed_rad_s, maps.fuel_torque_nm, maps.fuel_rate_g_s, *fine)
+            for g in (speed_knots, torque_knots)]
+    fuel_w = lhv_j_per_g * bilinear(speed_knots, torque_knots, maps.fuel_rate_g_s, *fine)
     speed, torque = np.meshgrid(*fine, indexing="ij")
-    full_load = np.interp(speed, maps.engine_speed_rad_s, maps.engine_full_load_nm)
+    full_load = np.interp(speed, maps.engine_speed_rad_s[KNOTS], maps.engine_full_load_nm)
     with np.errstate(divide="ignore", invalid="ignore"):
         eta = 100.0 * torque * speed / fuel_w
     hidden = (torque <= 0.0) | (fuel_w <= 0.0) | (torque > full_load + 1e-9) | ~np.isfinite(eta)
@@ -180,7 +182,7 @@ def engine_panel(fig, ax, trace, vehicle) -> None:
     ax.clabel(lines, fmt="%g %%", fontsize=8)
     bar = fig.colorbar(filled, cax=ax.inset_axes([1.01, 0.0, 0.02, 1.0]), ticks=np.arange(0.0, top + 0.1, 5.0))
     bar.set_label("brake efficiency (%)")
-    full_rpm = np.asarray(maps.engine_speed_rad_s) / RAD_S_PER_RPM
+    full_rpm = maps.engine_speed_rad_s[KNOTS] / RAD_S_PER_RPM
     full_nm = np.asarray(maps.engine_full_load_nm)
     ceiling = 1.08 * max(full_nm.max(), torque.max())
     ax.plot(full_rpm, full_nm, color="black", lw=2.0, zorder=3, label="full load")

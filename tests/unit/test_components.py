@@ -15,7 +15,7 @@ import pytest
 
 import hevsim
 from hevsim.components import battery, engine, motor, transmission, vehicle
-from hevsim.components.interpolation import cell, cell_near, interp1, interp2, interp2_page
+from hevsim.components.interpolation import KNOTS, cell, cell_near, grid, interp1, interp2, interp2_page
 from hevsim.control import driver
 from hevsim.control.power_management import honda_ima, thesis_rules
 from hevsim.powertrains.layout import P
@@ -34,38 +34,46 @@ Y = np.array([-2.0, 0.0, 2.0])
 V1 = np.array([1.0, 3.0, -1.0, 5.0])
 T2 = np.array([[0.0, 1.0, 4.0], [2.0, 3.0, 8.0], [-4.0, 0.0, 16.0], [1.0, 5.0, 9.0]])
 PAGES = np.stack([T2, 10.0 * T2, -T2])
+GX, GY = grid(X), grid(Y)
+
+
+def test_a_grid_is_its_knots_and_the_reciprocals_of_its_widths() -> None:
+    np.testing.assert_array_equal(GX, [[0.0, 1.0, 3.0, 7.0], [1.0, 0.5, 0.25, 0.0]])
+    knots = MAPS.gearbox_torque_nm[KNOTS]
+    np.testing.assert_allclose(MAPS.gearbox_torque_nm[1, :-1] * np.diff(knots), 1.0, rtol=1e-15)
 
 
 def test_interp1_exact_at_grid_points_linear_between_and_clamped() -> None:
     """Piecewise-linear look-up: exact at knots, midpoint = mean, held outside the grid."""
-    assert [interp1(X, V1, x, 0)[0] for x in X] == list(V1)
+    assert [interp1(GX, V1, x, 0)[0] for x in X] == list(V1)
     for i in range(len(X) - 1):
         for t in (0.25, 0.5, 0.75):
             x = X[i] + t * (X[i + 1] - X[i])
-            assert interp1(X, V1, x, 0)[0] == pytest.approx(V1[i] + t * (V1[i + 1] - V1[i]), abs=1e-15)
-    assert interp1(X, V1, -10.0, 0)[0] == V1[0]
-    assert interp1(X, V1, 100.0, 0)[0] == V1[-1]
+            assert interp1(GX, V1, x, 0)[0] == pytest.approx(V1[i] + t * (V1[i + 1] - V1[i]), abs=1e-15)
+    assert interp1(GX, V1, -10.0, 0)[0] == V1[0]
+    assert interp1(GX, V1, 100.0, 0)[0] == V1[-1]
 
 
 def test_search_from_any_starting_cell_finds_the_bisection_cell() -> None:
     """The look-ups start from the cell read a step before; wherever they start, the cell and
     fraction found are bisection's, at knots, between them and outside the grid."""
-    grid = MAPS.gearbox_torque_nm  # 50 uneven knots
-    points = np.concatenate([grid, 0.5 * (grid[1:] + grid[:-1]), [-1e4, 1e4, np.nextafter(grid[-1], 0.0)]])
+    torques = MAPS.gearbox_torque_nm  # 50 uneven knots
+    knots = torques[KNOTS]
+    points = np.concatenate([knots, 0.5 * (knots[1:] + knots[:-1]), [-1e4, 1e4, np.nextafter(knots[-1], 0.0)]])
     for x in points:
-        expected = cell(grid, x)
-        for start in range(grid.size - 1):
-            assert cell_near(grid, x, start) == expected
-        assert interp1(grid, grid, x, start)[1] == expected[0]
+        expected = cell(torques, x)
+        for start in range(knots.size - 1):
+            assert cell_near(torques, x, start) == expected
+        assert interp1(torques, knots, x, start)[1] == expected[0]
 
 
 def test_interp2_and_page_exact_at_grid_points() -> None:
     """Bilinear look-up returns the table itself at every (x, y) node, on every page."""
     for i, x in enumerate(X):
         for j, y in enumerate(Y):
-            assert interp2(X, Y, T2, x, y, (0, 0))[0] == T2[i, j]
+            assert interp2(GX, GY, T2, x, y, (0, 0))[0] == T2[i, j]
             for page in range(PAGES.shape[0]):
-                assert interp2_page(X, Y, PAGES, page, x, y, (0, 0))[0] == PAGES[page, i, j]
+                assert interp2_page(GX, GY, PAGES, page, x, y, (0, 0))[0] == PAGES[page, i, j]
 
 
 def test_interp2_bilinear_between_and_clamped_outside() -> None:
@@ -74,14 +82,14 @@ def test_interp2_bilinear_between_and_clamped_outside() -> None:
     x, y = 1.0 + tx * 2.0, -2.0 + ty * 2.0  # cell i = 1, j = 0
     expected = ((1 - tx) * (1 - ty) * T2[1, 0] + (1 - tx) * ty * T2[1, 1]
                 + tx * (1 - ty) * T2[2, 0] + tx * ty * T2[2, 1])
-    assert interp2(X, Y, T2, x, y, (0, 0))[0] == pytest.approx(expected, abs=1e-14)
-    assert interp2_page(X, Y, PAGES, 1, x, y, (0, 0))[0] == pytest.approx(10.0 * expected, abs=1e-13)
+    assert interp2(GX, GY, T2, x, y, (0, 0))[0] == pytest.approx(expected, abs=1e-14)
+    assert interp2_page(GX, GY, PAGES, 1, x, y, (0, 0))[0] == pytest.approx(10.0 * expected, abs=1e-13)
     # Linear along an edge: halfway between two nodes at fixed y.
-    assert interp2(X, Y, T2, 5.0, 2.0, (0, 0))[0] == pytest.approx(0.5 * (T2[2, 2] + T2[3, 2]))
+    assert interp2(GX, GY, T2, 5.0, 2.0, (0, 0))[0] == pytest.approx(0.5 * (T2[2, 2] + T2[3, 2]))
     for (x, y), (i, j) in {(-1.0, -5.0): (0, 0), (99.0, 99.0): (3, 2), (-1.0, 99.0): (0, 2),
                            (99.0, 0.0): (3, 1), (3.0, -9.0): (2, 0)}.items():
-        assert interp2(X, Y, T2, x, y, (0, 0))[0] == T2[i, j]
-        assert interp2_page(X, Y, PAGES, 2, x, y, (0, 0))[0] == PAGES[2, i, j]
+        assert interp2(GX, GY, T2, x, y, (0, 0))[0] == T2[i, j]
+        assert interp2_page(GX, GY, PAGES, 2, x, y, (0, 0))[0] == PAGES[2, i, j]
 
 
 # --- engine (ADVISOR FC_INSIGHT: ANL test data of the 1.0 L Insight engine) -----------------------
@@ -93,8 +101,8 @@ def fuel(speed: float, torque: float) -> float:
 def test_fuel_rate_equals_the_map_at_every_grid_point() -> None:
     """insight_engine_fuel_map.csv, 12 x 12 (speed x torque), reproduced exactly at its nodes."""
     assert MAPS.fuel_rate_g_s.shape == (12, 12)
-    for i, w in enumerate(MAPS.fuel_speed_rad_s):
-        for j, t in enumerate(MAPS.fuel_torque_nm):
+    for i, w in enumerate(MAPS.fuel_speed_rad_s[KNOTS]):
+        for j, t in enumerate(MAPS.fuel_torque_nm[KNOTS]):
             assert fuel(w, t) == MAPS.fuel_rate_g_s[i, j]
 
 
@@ -102,20 +110,20 @@ def test_peak_brake_efficiency_matches_advisor() -> None:
     """FC_INSIGHT (ANL data): peak T·ω/(ṁ·LHV) 39.6 % ±0.1 pt at 2218 rpm, 60.6 N·m; LHV 42 600 J/g."""
     lhv = INSIGHT.parameters[P.FUEL_LHV_J_PER_G]
     assert lhv == 42600.0
-    speed, torque = np.meshgrid(MAPS.fuel_speed_rad_s, MAPS.fuel_torque_nm, indexing="ij")
+    speed, torque = np.meshgrid(MAPS.fuel_speed_rad_s[KNOTS], MAPS.fuel_torque_nm[KNOTS], indexing="ij")
     rates = np.vectorize(fuel)(speed, torque)
     efficiency = speed * torque / (rates * lhv)
     i, j = np.unravel_index(np.argmax(efficiency), efficiency.shape)
     assert efficiency[i, j] == pytest.approx(0.396, abs=0.001)
-    assert MAPS.fuel_speed_rad_s[i] / RAD_S_PER_RPM == pytest.approx(2218.0, abs=0.5)
-    assert MAPS.fuel_torque_nm[j] == pytest.approx(60.6, abs=0.05)
+    assert MAPS.fuel_speed_rad_s[KNOTS, i] / RAD_S_PER_RPM == pytest.approx(2218.0, abs=0.5)
+    assert MAPS.fuel_torque_nm[KNOTS, j] == pytest.approx(60.6, abs=0.05)
 
 
 @pytest.mark.parametrize("i", [0, 3, 7, 11])
 def test_fuel_rate_below_the_map_is_the_willans_line_and_never_negative(i: int) -> None:
     """Below 7.59 N·m the rate continues the lowest map segment (affine in T), floored at 0."""
-    w = MAPS.fuel_speed_rad_s[i]
-    t0, t1 = MAPS.fuel_torque_nm[:2]
+    w = MAPS.fuel_speed_rad_s[KNOTS, i]
+    t0, t1 = MAPS.fuel_torque_nm[KNOTS, :2]
     f0, f1 = MAPS.fuel_rate_g_s[i, :2]
     slope = (f1 - f0) / (t1 - t0)
     for torque in (5.0, 0.0, -3.0):
@@ -143,15 +151,15 @@ def test_throttle_torque_between_closed_throttle_and_full_load() -> None:
 
 def test_torque_curves_on_the_curves_and_no_full_load_from_max_speed() -> None:
     """fc_max_trq and fc_ctrq at their speeds; full load 0 at and above the governed speed (6000 rpm)."""
-    grid, curve, closed = MAPS.engine_speed_rad_s, MAPS.engine_full_load_nm, MAPS.engine_closed_throttle_nm
+    speeds, curve, closed = MAPS.engine_speed_rad_s, MAPS.engine_full_load_nm, MAPS.engine_closed_throttle_nm
     w_max = INSIGHT.parameters[P.ENGINE_MAX_SPEED_RAD_S]
-    below = grid < w_max
+    below = speeds[KNOTS] < w_max
     assert below.sum() == 11
-    for w, t, t_ct in zip(grid[below], curve[below], closed[below]):
-        assert engine.torque_curves(w, grid, curve, closed, w_max, 0)[:2] == (t, t_ct)
+    for w, t, t_ct in zip(speeds[KNOTS][below], curve[below], closed[below]):
+        assert engine.torque_curves(w, speeds, curve, closed, w_max, 0)[:2] == (t, t_ct)
     assert curve[0] == pytest.approx(77.146044)  # 56.9 lb·ft at 800 rpm
     for w in (w_max, w_max + 1e-9, 2.0 * w_max):
-        assert engine.torque_curves(w, grid, curve, closed, w_max, 0)[0] == 0.0
+        assert engine.torque_curves(w, speeds, curve, closed, w_max, 0)[0] == 0.0
 
 
 # --- motor (ADVISOR MC_INSIGHT_draft) ----------------------------------------------------------
@@ -186,8 +194,8 @@ def test_motor_efficiency_equals_the_map_at_grid_points() -> None:
     """mc_eff_map (18 speeds x 20 torques, percent/100) at every node; speed sign ignored."""
     speeds, torques, table = MAPS.motor_speed_rad_s, MAPS.motor_torque_nm, MAPS.motor_efficiency
     assert table.shape == (18, 20)
-    for i, w in enumerate(speeds):
-        for j, t in enumerate(torques):
+    for i, w in enumerate(speeds[KNOTS]):
+        for j, t in enumerate(torques[KNOTS]):
             assert motor.efficiency(w, t, speeds, torques, table, (0, 0))[0] == table[i, j]
             assert motor.efficiency(-w, t, speeds, torques, table, (0, 0))[0] == table[i, j]
     # First row of insight_motor_efficiency_map.csv: 0 rpm, -36 N·m, 54.17 %.
@@ -196,7 +204,9 @@ def test_motor_efficiency_equals_the_map_at_grid_points() -> None:
 
 def test_motor_torque_limit_curve() -> None:
     """mc_max_trq: 46.5 N·m up to 2000 rpm, 15.9 N·m at 6000 rpm, held beyond 8500 rpm."""
-    limit = lambda w: motor.torque_limit(w, MAPS.motor_limit_speed_rad_s, MAPS.motor_max_torque_nm, 0)[0]  # noqa: E731
+    def limit(w: float) -> float:
+        return motor.torque_limit(w, MAPS.motor_limit_speed_rad_s, MAPS.motor_max_torque_nm, 0)[0]
+
     assert limit(1000 * RAD_S_PER_RPM) == 46.5
     assert limit(-1000 * RAD_S_PER_RPM) == 46.5
     assert limit(6000 * RAD_S_PER_RPM) == pytest.approx(15.9)

@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 import hevsim
+from hevsim.components.interpolation import KNOTS, grid
 from hevsim.plots import brake_efficiency_map, cumulative, cumulative_battery_kwh, plot_run, trace_dt
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -78,15 +79,15 @@ def test_brake_efficiency_on_the_map_grid(nycc) -> None:
     maps, lhv = vehicle.maps, vehicle.spec.engine.fuel_lhv_j_per_g
     rpm, torque, eta = brake_efficiency_map(maps, lhv, subdivisions=1)
     i, j = 6, 5
-    expected = 100.0 * maps.fuel_torque_nm[j] * maps.fuel_speed_rad_s[i] / (maps.fuel_rate_g_s[i, j] * lhv)
-    assert eta[i, j] == pytest.approx(expected)
-    assert rpm[i, j] == pytest.approx(maps.fuel_speed_rad_s[i] * 60.0 / (2.0 * np.pi))
+    speed, torque = maps.fuel_speed_rad_s[KNOTS, i], maps.fuel_torque_nm[KNOTS, j]
+    assert eta[i, j] == pytest.approx(100.0 * torque * speed / (maps.fuel_rate_g_s[i, j] * lhv))
+    assert rpm[i, j] == pytest.approx(speed * 60.0 / (2.0 * np.pi))
     assert 20.0 < eta.max() < 45.0  # a petrol engine's peak brake efficiency
 
 
 def test_brake_efficiency_is_masked_at_and_below_zero_torque_and_above_full_load() -> None:
-    maps = SimpleNamespace(fuel_speed_rad_s=np.array([100.0, 200.0]), fuel_torque_nm=np.array([-10.0, 0.0, 50.0]),
-                           fuel_rate_g_s=np.full((2, 3), 1.0), engine_speed_rad_s=np.array([100.0, 200.0]),
+    maps = SimpleNamespace(fuel_speed_rad_s=grid([100.0, 200.0]), fuel_torque_nm=grid([-10.0, 0.0, 50.0]),
+                           fuel_rate_g_s=np.full((2, 3), 1.0), engine_speed_rad_s=grid([100.0, 200.0]),
                            engine_full_load_nm=np.array([50.0, 40.0]))
     _, _, eta = brake_efficiency_map(maps, 40_000.0, subdivisions=1)
     assert eta.mask[:, :2].all()

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import hevsim
+from hevsim.components.interpolation import KNOTS
 from hevsim.errors import InputError
 from hevsim.powertrains.layout import N_PARAMETERS, DriverKind, P, StrategyKind
 from hevsim.vehicles import list_vehicles, load_vehicle, tables
@@ -121,7 +122,7 @@ def test_insight_battery_pack_is_20_modules_in_series() -> None:
     """ESS_NIMH6 per-module Voc and resistances × 20: e.g. Voc(0.6) = 20 × 7.7294 V."""
     maps = load_vehicle("insight2000").maps
     module = np.genfromtxt(DATA / "insight_battery_module.csv", delimiter=",", names=True)
-    np.testing.assert_array_equal(maps.battery_soc, module["soc"])
+    np.testing.assert_array_equal(maps.battery_soc[KNOTS], module["soc"])
     np.testing.assert_allclose(maps.battery_open_circuit_v, 20 * module["voc_module_V"], rtol=1e-15)
     np.testing.assert_allclose(maps.battery_discharge_resistance_ohm, 20 * module["r_discharge_module_ohm"], rtol=1e-15)
     np.testing.assert_allclose(maps.battery_charge_resistance_ohm, 20 * module["r_charge_module_ohm"], rtol=1e-15)
@@ -167,7 +168,8 @@ def test_constant_gearbox_efficiency_gives_five_percent_loss() -> None:
     for gear in range(5):
         for w in (0.0, 12.3, 400.0):
             for t in (-900.0, -3.0, 0.0, 47.5, 1200.0):
-                assert loss_torque(gear, w, t, speed, torque, loss, (0, 0))[0] == pytest.approx(0.05 * abs(t), rel=1e-12, abs=1e-12)
+                loss_nm = loss_torque(gear, w, t, speed, torque, loss, (0, 0))[0]
+                assert loss_nm == pytest.approx(0.05 * abs(t), rel=1e-12, abs=1e-12)
 
 
 # --- tables found beside the file ---------------------------------------------------------------

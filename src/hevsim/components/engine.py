@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..jit import compiled
-from .interpolation import bilerp, cell_near, lerp
+from .interpolation import KNOTS, bilerp, cell_near, fraction, lerp
 
 
 @compiled
@@ -43,9 +43,9 @@ def fuel_rate(speed_rad_s: float, torque_nm: float, speed_grid: np.ndarray, torq
     negative. Above the grid it is clamped. Speed is clamped to the map.
     """
     i, ts = cell_near(speed_grid, speed_rad_s, near[0])
-    if torque_nm >= torque_grid[0]:
+    if torque_nm >= torque_grid[KNOTS, 0]:
         j, tt = cell_near(torque_grid, torque_nm, near[1])
     else:
         j = 0
-        tt = (torque_nm - torque_grid[0]) / (torque_grid[1] - torque_grid[0])
+        tt = fraction(torque_grid, np.uint64(0), torque_nm)  # negative: below the first cell
     return max(bilerp(fuel_g_s, i, ts, j, tt), 0.0), (i, j)

@@ -2,7 +2,8 @@
 
 Every look-up clamps to the table's edges (a map says nothing outside its grid); the one
 deliberate extrapolation, the engine's fuel rate below the lowest measured torque, lives in
-``engine.fuel_rate``. Grids must be strictly increasing; the loader checks that.
+``engine.fuel_rate``. A grid is two rows (``grid``): its knots, strictly increasing (the loader
+checks that), and the reciprocals of its cells' widths.
 
 Step to step an operating point moves little, so each look-up is handed the cell the same
 look-up read a step before (``near``) and returns the cell it reads now: the search tries that
@@ -19,6 +20,23 @@ import numpy as np
 from ..jit import compiled, inlined
 
 ONE = np.uint64(1)
+KNOTS, INVERSE_WIDTHS = 0, 1  # the two rows of a grid
+
+
+def grid(knots) -> np.ndarray:
+    """A grid as the look-ups read it: row ``KNOTS`` the strictly increasing knots, row
+    ``INVERSE_WIDTHS`` the reciprocal of each cell's width (0 after the last knot), so that
+    finding where a point lies in its cell takes a product, not a division."""
+    knots = np.asarray(knots, dtype=float)
+    inverse_widths = np.zeros_like(knots)
+    inverse_widths[:-1] = 1.0 / np.diff(knots)
+    return np.stack([knots, inverse_widths])
+
+
+@compiled
+def fraction(grid: np.ndarray, i: np.uint64, x: float) -> float:
+    """How far ``x`` lies across cell ``i``: 0 at its lower knot, 1 at its upper."""
+    return (x - grid[KNOTS, i]) * grid[INVERSE_WIDTHS, i]
 
 
 @compiled
@@ -27,29 +45,29 @@ def cell(grid: np.ndarray, x: float) -> tuple[int, float]:
 
     ``x`` outside the grid is clamped to its first or last point.
     """
-    n = grid.shape[0]
-    if x <= grid[0]:
+    n = grid.shape[1]
+    if x <= grid[KNOTS, 0]:
         return 0, 0.0
-    if x >= grid[n - 1]:
+    if x >= grid[KNOTS, n - 1]:
         return n - 2, 1.0
-    low = np.uint64(0)  # invariant: grid[low] <= x < grid[low + size]
+    low = np.uint64(0)  # invariant: knots[low] <= x < knots[low + size]
     size = np.uint64(n - 1)
     while size > ONE:
         half = size >> ONE
-        if grid[low + half] <= x:
+        if grid[KNOTS, low + half] <= x:
             low += half
         size -= half
-    return np.int64(low), (x - grid[low]) / (grid[low + ONE] - grid[low])
+    return np.int64(low), fraction(grid, low, x)
 
 
 @compiled
 def cell_near(grid: np.ndarray, x: float, i: int) -> tuple[int, float]:
     """``cell`` for an ``x`` that was in cell ``i`` a step ago: that cell is tried first and the
     grid searched only if ``x`` has left it. The result is ``cell``'s: a cell holds the ``x``
-    with grid[i] <= x < grid[i + 1], and anything else (the edges too) goes to ``cell``."""
+    with knots[i] <= x < knots[i + 1], and anything else (the edges too) goes to ``cell``."""
     u = np.uint64(i)
-    if grid[u] <= x < grid[u + ONE]:
-        return i, (x - grid[u]) / (grid[u + ONE] - grid[u])
+    if grid[KNOTS, u] <= x < grid[KNOTS, u + ONE]:
+        return i, fraction(grid, u, x)
     return cell(grid, x)
 
 

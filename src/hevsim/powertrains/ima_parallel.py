@@ -15,7 +15,7 @@ import numpy as np
 from numba import prange
 
 from ..components import battery, engine, engine_thermal, motor, transmission, vehicle
-from ..components.interpolation import cell_near, lerp
+from ..components.interpolation import KNOTS, cell_near, lerp
 from ..control import driver as drivers
 from ..control.power_management import honda_ima, thesis_rules
 from ..jit import compiled, compiled_parallel, inlined
@@ -131,7 +131,7 @@ def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, b
     conductance = p[P.ENGINE_CONDUCTANCE_W_PER_K]
     ambient = p[P.AMBIENT_C]
     exhaust_low, exhaust_high = p[P.EXHAUST_FRACTION_AT_LOW_SPEED], p[P.EXHAUST_FRACTION_AT_HIGH_SPEED]
-    fuel_low_w, fuel_high_w = fuel_speed_rad_s[0], fuel_speed_rad_s[-1]
+    fuel_low_w, fuel_high_w = fuel_speed_rad_s[KNOTS, 0], fuel_speed_rad_s[KNOTS, -1]
     lhv = p[P.FUEL_LHV_J_PER_G]
     c0, c2, j_wheel, j_crank = (p[P.MASS_FACTOR_CONSTANT], p[P.MASS_FACTOR_PER_RATIO_SQ], p[P.WHEEL_INERTIA_KG_M2],
                                 p[P.CRANK_INERTIA_KG_M2])
@@ -175,8 +175,7 @@ def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, b
         # --- driver --------------------------------------------------------------------------
         capacity_nm = crank_capacity_nm(gear, full_load, motor_max, p)
         if driver_kind == DriverKind.FEEDFORWARD_PI:
-            m_eff_guess = vehicle.effective_mass(mass, ratio, p[P.MASS_FACTOR_CONSTANT], p[P.MASS_FACTOR_PER_RATIO_SQ],
-                                                 p[P.WHEEL_INERTIA_KG_M2], p[P.CRANK_INERTIA_KG_M2], r)
+            m_eff_guess = vehicle.effective_mass(mass, ratio, c0, c2, j_wheel, j_crank, r)
             throttle, brake, integral_m = drivers.feedforward_pi(
                 v_des, v_des_next, v, integral_m, dt_s, m_eff_guess, mass, f_roll + f_aero + f_grade,
                 capacity_nm * ratio / r, g, p[P.PROPORTIONAL_GAIN_PER_S], p[P.INTEGRAL_GAIN_PER_S2])
@@ -282,9 +281,8 @@ def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, b
             limit = Limit.REGEN_SPEED
 
         # --- vehicle --------------------------------------------------------------------------
-        crank_inertia = p[P.CRANK_INERTIA_KG_M2] if clutch == Clutch.ENGAGED else 0.0
-        m_eff = vehicle.effective_mass(mass, ratio, p[P.MASS_FACTOR_CONSTANT], p[P.MASS_FACTOR_PER_RATIO_SQ],
-                                       p[P.WHEEL_INERTIA_KG_M2], crank_inertia, r)
+        crank_inertia = j_crank if clutch == Clutch.ENGAGED else 0.0
+        m_eff = vehicle.effective_mass(mass, ratio, c0, c2, j_wheel, crank_inertia, r)
         net_n = wheel_nm / r - friction_n - f_roll - f_aero - f_grade
         if v <= 0.0 and net_n <= 0.0:
             accel = 0.0  # at rest: brakes and static friction hold the car, no work is done
@@ -325,10 +323,10 @@ def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, b
         terminal_w = motor_elec_w + accessory_w
         r_now = r_dis if terminal_w > 0.0 else r_chg
         current_a = battery.current(terminal_w, voc, r_now)
-        stored_a = current_a if current_a > 0.0 else p[P.BATTERY_COULOMBIC_EFFICIENCY] * current_a
+        stored_a = current_a if current_a > 0.0 else coulombic * current_a
         chemical_w = voc * stored_a
 
-        fuel_w = fuel_g_s * p[P.FUEL_LHV_J_PER_G]
+        fuel_w = fuel_g_s * lhv
         engine_shaft_w = engine_nm * engine_w_mid
         motor_shaft_w = motor_nm * engine_w_mid
         wheel_power_w = wheel_nm * wheel_w_mid
@@ -406,13 +404,10 @@ def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, b
 
         # --- advance --------------------------------------------------------------------------
         if thermal:
-            share = engine_thermal.exhaust_fraction(engine_w_mid, fuel_speed_rad_s[0], fuel_speed_rad_s[-1],
-                                                    p[P.EXHAUST_FRACTION_AT_LOW_SPEED],
-                                                    p[P.EXHAUST_FRACTION_AT_HIGH_SPEED])
-            temperature = engine_thermal.temperature_step(
-                temperature, fuel_w - engine_shaft_w, share, p[P.ENGINE_CONDUCTANCE_W_PER_K],
-                p[P.ENGINE_HEAT_CAPACITY_J_PER_K], p[P.AMBIENT_C], thermostat, dt_s)
-        soc += battery.soc_rate(current_a, p[P.BATTERY_CAPACITY_AH], p[P.BATTERY_COULOMBIC_EFFICIENCY]) * dt_s
+            share = engine_thermal.exhaust_fraction(engine_w_mid, fuel_low_w, fuel_high_w, exhaust_low, exhaust_high)
+            temperature = engine_thermal.temperature_step(temperature, fuel_w - engine_shaft_w, share, conductance,
+                                                          heat_capacity, ambient, thermostat, dt_s)
+        soc += battery.soc_rate(current_a, capacity_ah, coulombic) * dt_s
         distance += v_mid * dt_s
         v = v_next
         error = speed_desired_mps[k + 1] - v

@@ -123,27 +123,29 @@ N_PARAMETERS = len(P)
 
 
 class Maps(NamedTuple):
-    """Tables, SI. Grids strictly increasing; 2-D tables have rows along the first grid."""
+    """Tables, SI; 2-D tables have rows along the first grid. A grid is two rows, as
+    ``components.interpolation.grid`` makes it: the strictly increasing knots (``grid[0]``),
+    then the reciprocal of each cell's width."""
 
-    engine_speed_rad_s: np.ndarray         # grid of the torque curves
+    engine_speed_rad_s: np.ndarray          # grid of the two torque curves
     engine_full_load_nm: np.ndarray
     engine_closed_throttle_nm: np.ndarray
-    fuel_speed_rad_s: np.ndarray
-    fuel_torque_nm: np.ndarray
+    fuel_speed_rad_s: np.ndarray            # grid
+    fuel_torque_nm: np.ndarray              # grid
     fuel_rate_g_s: np.ndarray               # [speed, torque]
-    motor_limit_speed_rad_s: np.ndarray
+    motor_limit_speed_rad_s: np.ndarray     # grid
     motor_max_torque_nm: np.ndarray
     motor_speed_rad_s: np.ndarray           # grid of the efficiency map
-    motor_torque_nm: np.ndarray
+    motor_torque_nm: np.ndarray             # grid of the efficiency map
     motor_efficiency: np.ndarray            # [speed, torque]
-    battery_soc: np.ndarray
+    battery_soc: np.ndarray                 # grid of the three battery curves
     battery_open_circuit_v: np.ndarray
     battery_discharge_resistance_ohm: np.ndarray
     battery_charge_resistance_ohm: np.ndarray
     overall_ratios: np.ndarray              # gear × final drive, one per gear
     upshift_speeds_mps: np.ndarray          # len(overall_ratios) − 1
-    gearbox_speed_rad_s: np.ndarray         # wheel-side speed grid
-    gearbox_torque_nm: np.ndarray           # wheel-side torque grid
+    gearbox_speed_rad_s: np.ndarray         # grid, wheel-side speed
+    gearbox_torque_nm: np.ndarray           # grid, wheel-side torque
     gearbox_loss_nm: np.ndarray             # [gear, speed, torque], wheel side
 
 

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
+from ..components.interpolation import grid
 from ..errors import InputError
 from ..powertrains.layout import N_PARAMETERS, DriverKind, Maps, P, StrategyKind
 from ..units import MPS_PER_KMH
@@ -151,11 +152,12 @@ def build_maps(spec: VehicleSpec, table) -> Maps:
     motor_speed, motor_torque, motor_eff = tables.grid_map(efficiency_file, "speed_rad_s", "torque_Nm", "efficiency")
     tables.require(efficiency_file, "efficiency", motor_eff, "values in (0, 1]", (motor_eff > 0.0) & (motor_eff <= 1.0))
     soc, voc, r_dis, r_chg = battery_tables(spec, table)
-    gearbox = gearbox_tables(spec, table)
+    gearbox_speed, gearbox_torque, gearbox_loss = gearbox_tables(spec, table)
     ratios = np.asarray(spec.transmission.gear_ratios) * spec.transmission.final_drive_ratio
-    return Maps(engine_speed, full_load, closed, fuel_speed, fuel_torque, fuel, motor_limit_speed, motor_max,
-                motor_speed, motor_torque, motor_eff, soc, voc, r_dis, r_chg, ratios,
-                np.asarray(spec.transmission.upshift_speeds_kmh) * MPS_PER_KMH, *gearbox)
+    return Maps(grid(engine_speed), full_load, closed, grid(fuel_speed), grid(fuel_torque), fuel,
+                grid(motor_limit_speed), motor_max, grid(motor_speed), grid(motor_torque), motor_eff, grid(soc), voc,
+                r_dis, r_chg, ratios, np.asarray(spec.transmission.upshift_speeds_kmh) * MPS_PER_KMH,
+                grid(gearbox_speed), grid(gearbox_torque), gearbox_loss)
 
 
 def battery_tables(spec: VehicleSpec, table) -> tuple[np.ndarray, ...]:
