@@ -106,6 +106,10 @@ _NESTED = [name for name in (*TOTAL_FIELDS, *PARAMETER_FIELDS) if "." in name]
 # The summary's columns in the order of Summary's fields, nested ones where their group is.
 COLUMNS = [name for field_ in fields(Summary)
            for name in ([n for n in _NESTED if n.startswith(field_.name + ".")] or [field_.name])]
+_GROUPS: dict[str, list[tuple[str, str]]] = {}  # nested field -> [(column, key)]
+for _name in _NESTED:
+    _GROUPS.setdefault(_name.partition(".")[0], []).append((_name, _name.partition(".")[2]))
+_NUMBERS = [name for name in COLUMNS if "." not in name and name not in ("vehicle_name", "cycle", "trace_followed")]
 _TOTAL_SLOTS = np.array(list(TOTAL_FIELDS.values()))
 _PARAMETER_SLOTS = np.array(list(PARAMETER_FIELDS.values()))
 
@@ -144,18 +148,10 @@ def summarise(totals: np.ndarray, *, vehicle, cycle_name: str, dt_s: float, dura
               cycle_distance_m: float, parameters: np.ndarray) -> Summary:
     """The Summary of one run: ``summary_columns`` as Python values, dotted names nested again."""
     columns = summary_columns(totals, parameters, vehicle, cycle_name, dt_s, duration_s, cycle_distance_m)
-    values: dict = {}
-    for name, value in columns.items():
-        if isinstance(value, np.floating):
-            value = float(value)  # 20 times quicker than .item()
-        elif isinstance(value, np.bool_ | np.ndarray):
-            value = value.item()
-        group, _, key = name.partition(".")
-        if key:
-            values.setdefault(group, {})[key] = value
-        else:
-            values[name] = value
-    return Summary(**values)
+    values = {name: float(columns[name]) for name in _NUMBERS}
+    values.update({group: {key: float(columns[name]) for name, key in members} for group, members in _GROUPS.items()})
+    return Summary(vehicle_name=vehicle.name, cycle=cycle_name, trace_followed=bool(columns["trace_followed"]),
+                   **values)
 
 
 def trace_frame(trace: np.ndarray) -> pd.DataFrame:
