@@ -11,7 +11,7 @@ from numpy.lib.stride_tricks import sliding_window_view
 
 from .cycles import DriveCycle, load_cycle
 from .errors import InputError
-from .powertrains.ima_parallel import run
+from .powertrains.ima_parallel import run, run_traced
 from .powertrains.layout import N_COLUMNS, N_TOTALS, P
 from .results import Result, summarise, trace_frame
 from .units import MPS_PER_MPH
@@ -103,9 +103,12 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
     uniform, low, high, distance_m = prepared_cycle(cycle, dt)
     steps = uniform.time_s.size - 1
     totals = np.zeros(N_TOTALS)
-    rows = np.zeros((steps if trace else 1, N_COLUMNS))
-    run(parameters, vehicle.maps, np.ascontiguousarray(uniform.speed_mps), np.ascontiguousarray(uniform.grade),
-        low, high, dt, totals, rows, trace)
+    speed, grade = np.ascontiguousarray(uniform.speed_mps), np.ascontiguousarray(uniform.grade)
+    if trace:
+        rows = np.zeros((steps, N_COLUMNS))
+        run_traced(parameters, vehicle.maps, speed, grade, low, high, dt, totals, rows)
+    else:
+        run(parameters, vehicle.maps, speed, grade, low, high, dt, totals)
     summary = summarise(totals, vehicle=vehicle, cycle_name=cycle.name, dt_s=dt, duration_s=steps * dt,
                         cycle_distance_m=distance_m, parameters=parameters)
     frame = None

@@ -46,7 +46,8 @@ def feedforward_pi(desired_mps: float, desired_next_mps: float, speed_mps: float
     if desired_mps <= 0.0 and desired_next_mps <= 0.0:
         force = min(force, 0.0)  # parked: hold with the brake, never creep
     if force > 0.0:
-        throttle, brake = clip01(force / traction_max_n) if traction_max_n > 0.0 else 1.0, 0.0
+        # (the reciprocal first: it can start before the force is known)
+        throttle, brake = clip01(force * (1.0 / traction_max_n)) if traction_max_n > 0.0 else 1.0, 0.0
         saturated = force >= traction_max_n
     else:
         throttle, brake = 0.0, clip01(-force / (mass_kg * gravity_m_s2))

@@ -19,7 +19,9 @@ from ..components.interpolation import KNOTS, cell_near, lerp
 from ..control import driver as drivers
 from ..control.power_management import honda_ima, thesis_rules
 from ..jit import compiled, compiled_parallel, inlined
-from .layout import Clutch, Col, DriverKind, Limit, Mode, P, StrategyKind, Tot
+from .layout import N_COLUMNS, Clutch, Col, DriverKind, Limit, Mode, P, StrategyKind, Tot
+
+NO_TRACE = np.zeros((1, N_COLUMNS))  # what ``run`` hands ``drive`` for the trace it does not keep
 
 # The fuel map's look-up, inlined here: as a call it would pass each of its three arrays as seven words.
 engine_fuel_rate = inlined(engine.fuel_rate.py_func)
@@ -104,12 +106,13 @@ def wheel_output(input_nm: float, gear: int, ratio: float, wheel_speed_rad_s: fl
     return transmission.wheel_torque(input_nm, ratio, loss, wheel_speed_rad_s), loss, near
 
 
-@compiled
-def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, band_low_mps: np.ndarray,
-        band_high_mps: np.ndarray, dt_s: float, totals: np.ndarray, trace: np.ndarray, record: bool) -> None:
+@inlined
+def drive(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, band_low_mps: np.ndarray,
+          band_high_mps: np.ndarray, dt_s: float, totals: np.ndarray, trace: np.ndarray, record: bool) -> None:
     """Simulate the cycle given at uniform steps of ``dt_s``; fill ``totals`` (and ``trace``
     rows, one per step, if ``record``). No allocation inside the loop; a look-up whose inputs
-    have not changed since it was last made is not made again."""
+    have not changed since it was last made is not made again. Inlined into the entry points
+    below, each with ``record`` a constant: the loop without a trace carries none of its code."""
     # Unpacked once, so that each look-up in the loop is handed only the arrays it reads.
     (engine_speed_rad_s, engine_full_load_nm, engine_closed_throttle_nm, fuel_speed_rad_s, fuel_torque_nm,
      fuel_rate_g_s, motor_limit_speed_rad_s, motor_max_torque_nm, motor_speed_rad_s, motor_torque_nm,
@@ -287,7 +290,7 @@ def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, b
         if v <= 0.0 and net_n <= 0.0:
             accel = 0.0  # at rest: brakes and static friction hold the car, no work is done
         else:
-            accel = net_n / m_eff
+            accel = net_n * (1.0 / m_eff)  # the reciprocal can start before the force is known
         v_next = v + accel * dt_s
         if v_next < 0.0:
             # comes to rest within the step: the brakes (then the tyres) ease off to stop it at zero
@@ -423,14 +426,26 @@ def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, b
     totals[Tot.ENGINE_TEMPERATURE_END_C] = temperature
 
 
+@compiled
+def run(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, band_low_mps: np.ndarray,
+        band_high_mps: np.ndarray, dt_s: float, totals: np.ndarray) -> None:
+    """``drive`` without a trace."""
+    drive(p, maps, speed_desired_mps, grade, band_low_mps, band_high_mps, dt_s, totals, NO_TRACE, False)
+
+
+@compiled
+def run_traced(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray, band_low_mps: np.ndarray,
+               band_high_mps: np.ndarray, dt_s: float, totals: np.ndarray, trace: np.ndarray) -> None:
+    """``drive`` with a trace: one row of ``trace`` per step."""
+    drive(p, maps, speed_desired_mps, grade, band_low_mps, band_high_mps, dt_s, totals, trace, True)
+
+
 @compiled_parallel
 def run_variants(parameters: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray,
-                 band_low_mps: np.ndarray, band_high_mps: np.ndarray, dt_s: float, totals: np.ndarray,
-                 no_trace: np.ndarray) -> None:
+                 band_low_mps: np.ndarray, band_high_mps: np.ndarray, dt_s: float, totals: np.ndarray) -> None:
     """``run`` for each row of ``parameters`` (one vehicle variant each) into the same row of
-    ``totals``, without a trace; the rows are shared out among numba's threads. It lives here,
-    beside ``run``, because numba's disk cache is keyed by the file of the compiled entry point:
-    an edit to this file then recompiles both."""
+    ``totals``; the rows are shared out among numba's threads. It lives here, beside ``run``,
+    because numba's disk cache is keyed by the file of the compiled entry point: an edit to this
+    file then recompiles both."""
     for i in prange(parameters.shape[0]):
-        run(parameters[i], maps, speed_desired_mps, grade, band_low_mps, band_high_mps, dt_s, totals[i],
-            no_trace, False)
+        run(parameters[i], maps, speed_desired_mps, grade, band_low_mps, band_high_mps, dt_s, totals[i])
