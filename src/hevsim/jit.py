@@ -10,6 +10,11 @@ The loop allocates nothing, so it runs without numba's reference-counting runtim
 atomic increment and decrement, about 40 % of a step. Without it, any allocation in these
 functions is a compile error, which keeps the loop allocation-free.
 
+Of the fast-math licences only two are granted: ``arcp``, to multiply by a reciprocal instead of
+dividing (hoisted out of the loop when the divisor is a constant of the run), and ``contract``,
+to fuse a multiply and an add. Both change results only in the last bits; the NaN and infinity
+semantics that the checks rely on are untouched.
+
 ``inlined`` is for the few functions called in the hot loop that LLVM would leave as calls:
 numba then inlines them into their caller, sparing a call that passes each array as seven words.
 ``compiled_parallel`` is for a loop over independent runs, spread over every core.
@@ -17,6 +22,7 @@ numba then inlines them into their caller, sparing a call that passes each array
 
 from numba import njit
 
-compiled = njit(cache=True, error_model="numpy", _nrt=False, fastmath={"arcp", "contract"})
-inlined = njit(cache=True, error_model="numpy", _nrt=False, inline="always", fastmath={"arcp", "contract"})
-compiled_parallel = njit(cache=True, error_model="numpy", _nrt=False, parallel=True, fastmath={"arcp", "contract"})
+SETTINGS = {"cache": True, "error_model": "numpy", "_nrt": False, "fastmath": {"arcp", "contract"}}
+compiled = njit(**SETTINGS)
+inlined = njit(**SETTINGS, inline="always")
+compiled_parallel = njit(**SETTINGS, parallel=True)

@@ -75,7 +75,8 @@ INSIGHT_ONLY = {
     P.CHARGE_TORQUE_PER_SOC_NM: ("control", "charge_torque_per_soc_nm"),
 }
 THESIS_ONLY = {
-    P.THROTTLE_GAIN_S_PER_M: ("driver", "throttle_gain_s_per_m"), P.BRAKE_GAIN_S_PER_M: ("driver", "brake_gain_s_per_m"),
+    P.THROTTLE_GAIN_S_PER_M: ("driver", "throttle_gain_s_per_m"),
+    P.BRAKE_GAIN_S_PER_M: ("driver", "brake_gain_s_per_m"),
     P.ENGINE_RATED_POWER_W: ("control", "engine_rated_power_w"),
     P.MOTOR_RATED_POWER_W: ("control", "motor_rated_power_w"),
     P.ASSIST_MIN_THROTTLE: ("control", "assist_min_throttle"), P.REGEN_MIN_BRAKE: ("control", "regen_min_brake"),

@@ -9,9 +9,9 @@ motor cannot give. Torques in N·m, speeds in rad/s (crank) or m/s (vehicle).
 from __future__ import annotations
 
 import numpy as np
-from ..jit import compiled
 
 from ..components.engine import throttle_torque
+from ..jit import compiled
 from ..powertrains.layout import P
 
 

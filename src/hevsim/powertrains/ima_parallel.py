@@ -37,7 +37,8 @@ def scaled_torque_limit(speed_rad_s: float, limit_speed: np.ndarray, max_torque:
 
 @inlined
 def scaled_efficiency(speed_rad_s: float, torque_nm: float, map_speed: np.ndarray, map_torque: np.ndarray,
-                      efficiency_map: np.ndarray, p: np.ndarray, near: tuple[int, int]) -> tuple[float, tuple[int, int]]:
+                      efficiency_map: np.ndarray, p: np.ndarray,
+                      near: tuple[int, int]) -> tuple[float, tuple[int, int]]:
     """Efficiency of the torque-scaled machine: its map read at the same fraction of its torque
     (ADVISOR's mc_trq_scale convention), so a scaled motor keeps the map's shape; and the cell read."""
     return motor.efficiency(speed_rad_s, torque_nm / p[P.MOTOR_TORQUE_SCALE], map_speed, map_torque,
@@ -97,13 +98,12 @@ def limit_motor(torque_nm: float, speed_rad_s: float, t_max: float, soc: float, 
 @inlined
 def wheel_output(input_nm: float, gear: int, ratio: float, wheel_speed_rad_s: float, loss_speed: np.ndarray,
                  loss_torque: np.ndarray, loss_nm: np.ndarray, near: tuple[int, int]):
-    """(wheel torque, gearbox loss torque) in N·m for a crank torque through this gear, and the
-    loss map's cell last read."""
+    """Wheel torque, N·m, for a crank torque through this gear, and the loss map's cell last read."""
     loss = 0.0
     if wheel_speed_rad_s > 0.0:
         loss, near = transmission.loss_torque(gear, wheel_speed_rad_s, ratio * input_nm, loss_speed, loss_torque,
                                               loss_nm, near)
-    return transmission.wheel_torque(input_nm, ratio, loss, wheel_speed_rad_s), loss, near
+    return transmission.wheel_torque(input_nm, ratio, loss, wheel_speed_rad_s), near
 
 
 @inlined
@@ -265,8 +265,8 @@ def drive(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray,
 
         # --- gearbox, brakes ------------------------------------------------------------------
         input_nm = engine_nm + motor_nm if clutch != Clutch.OPEN else 0.0
-        wheel_nm, loss_nm, gearbox_cell = wheel_output(input_nm, gear, ratio, wheel_w, gearbox_speed_rad_s,
-                                                       gearbox_torque_nm, gearbox_loss_nm, gearbox_cell)
+        wheel_nm, gearbox_cell = wheel_output(input_nm, gear, ratio, wheel_w, gearbox_speed_rad_s, gearbox_torque_nm,
+                                              gearbox_loss_nm, gearbox_cell)
         if brake > 0.0 and motor_nm < 0.0 and -wheel_nm / r > brake_force_demand:
             # the powertrain alone brakes harder than asked: give back regeneration first
             give_back = min((-wheel_nm / r - brake_force_demand) * r / ratio, -motor_nm)
@@ -276,8 +276,8 @@ def drive(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray,
             if clutch == Clutch.OPEN:
                 engine_nm = -motor_nm
             input_nm = engine_nm + motor_nm if clutch != Clutch.OPEN else 0.0
-            wheel_nm, loss_nm, gearbox_cell = wheel_output(input_nm, gear, ratio, wheel_w, gearbox_speed_rad_s,
-                                                           gearbox_torque_nm, gearbox_loss_nm, gearbox_cell)
+            wheel_nm, gearbox_cell = wheel_output(input_nm, gear, ratio, wheel_w, gearbox_speed_rad_s,
+                                                  gearbox_torque_nm, gearbox_loss_nm, gearbox_cell)
         friction_n = max(brake_force_demand - max(-wheel_nm / r, 0.0), 0.0) if brake > 0.0 else 0.0
         if (brake > 0.0 and speed_desired_mps[k] > 0.0 and v < p[P.REGEN_MIN_SPEED_MPS]
                 and limit == Limit.NONE and motor_nm == 0.0):
