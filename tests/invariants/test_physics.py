@@ -96,3 +96,13 @@ def test_feedforward_driver_leaves_the_band_only_when_the_car_cannot_keep_up(cyc
     outside = (speed < low[: speed.size]) | (speed > high[: speed.size])
     saturated = (trace.throttle.to_numpy() >= 0.9) | (trace.brake.to_numpy() >= 0.99)
     assert not np.any(outside & ~saturated)
+
+
+@pytest.mark.parametrize("vehicle", VEHICLES)
+def test_the_traced_and_untraced_loops_agree(vehicle):
+    """The loop is compiled twice, with and without its trace: both give the same summary, to the bit."""
+    for cycle in ("udds", "wvu_5peak"):
+        traced = hevsim.simulate(vehicle, cycle, 0.1, trace=True).summary.to_dict()
+        untraced = summary(vehicle, cycle).to_dict()
+        for name, value in traced.items():
+            assert value == untraced[name] or math.isnan(value) and math.isnan(untraced[name]), name
