@@ -106,9 +106,9 @@ _NESTED = [name for name in (*TOTAL_FIELDS, *PARAMETER_FIELDS) if "." in name]
 # The summary's columns in the order of Summary's fields, nested ones where their group is.
 COLUMNS = [name for field_ in fields(Summary)
            for name in ([n for n in _NESTED if n.startswith(field_.name + ".")] or [field_.name])]
-_GROUPS: dict[str, list[tuple[str, str]]] = {}  # nested field -> [(column, key)]
-for _name in _NESTED:
-    _GROUPS.setdefault(_name.partition(".")[0], []).append((_name, _name.partition(".")[2]))
+# Nested field -> [(its column, its key)], and the plain numeric fields: how summarise rebuilds a Summary.
+_GROUPS = {group: [(name, name.partition(".")[2]) for name in _NESTED if name.partition(".")[0] == group]
+           for group in dict.fromkeys(name.partition(".")[0] for name in _NESTED)}
 _NUMBERS = [name for name in COLUMNS if "." not in name and name not in ("vehicle_name", "cycle", "trace_followed")]
 _TOTAL_SLOTS = np.array(list(TOTAL_FIELDS.values()))
 _PARAMETER_SLOTS = np.array(list(PARAMETER_FIELDS.values()))
