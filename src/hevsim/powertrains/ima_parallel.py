@@ -1,6 +1,7 @@
 """The Honda IMA parallel hybrid: engine and motor on one crankshaft, a launch clutch, a
-5-speed manual gearbox, the wheels. One fixed step of the forward-facing model, and the loop:
-``run`` for one run, ``run_variants`` for many variants of the vehicle at once.
+5-speed manual gearbox, the wheels. One fixed step of the forward-facing model, and the loop
+(``drive``) in three entry points: ``run`` for one run, ``run_traced`` for one run with its
+per-step trace, ``run_variants`` for many variants of the vehicle at once.
 
 Forward-facing: the driver sees only the speed error and presses pedals; the powertrain
 delivers what its limits allow; the speed follows by integrating dv/dt = ΣF/M_eff (replacing
@@ -21,7 +22,9 @@ from ..control.power_management import honda_ima, thesis_rules
 from ..jit import compiled, compiled_parallel, inlined
 from .layout import N_COLUMNS, Clutch, Col, DriverKind, Limit, Mode, P, StrategyKind, Tot
 
-NO_TRACE = np.zeros((1, N_COLUMNS))  # what ``run`` hands ``drive`` for the trace it does not keep
+# What ``run`` hands ``drive`` for the trace it does not keep: a constant of the compiled code, read-only,
+# which compiles only because the trace's code is pruned when ``record`` is the constant False.
+NO_TRACE = np.zeros((1, N_COLUMNS))
 
 # The fuel map's look-up, inlined here: as a call it would pass each of its three arrays as seven words.
 engine_fuel_rate = inlined(engine.fuel_rate.py_func)
