@@ -29,12 +29,21 @@ LOSS_TERMS = {
 }
 
 
-def fuel_economy(fuel_l: np.ndarray, distance_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(L/100 km, US mpg) of fuel volumes over distances, element-wise; NaN where undefined."""
+def where(condition, if_true, if_false):
+    """``np.where`` for arrays; for one value, a plain conditional (NumPy's costs microseconds)."""
+    if isinstance(condition, np.ndarray):
+        return np.where(condition, if_true, if_false)
+    return if_true if condition else if_false
+
+
+def fuel_economy(fuel_l, distance_m):
+    """(L/100 km, US mpg) of fuel volumes over distances, of two numbers or element-wise; NaN
+    where there is no distance, infinite mpg where no fuel was burnt."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        l_per_100km = np.where(distance_m > 0.0, 100.0 * fuel_l / (distance_m / 1000.0), np.nan)
-        mpg = np.where(fuel_l > 0.0, (distance_m / M_PER_MILE) / (fuel_l / L_PER_US_GALLON), np.inf)
-    return l_per_100km, np.where(distance_m > 0.0, mpg, np.nan)
+        l_per_100km = 1e5 * np.divide(fuel_l, distance_m)
+        mpg = np.divide(distance_m / M_PER_MILE, fuel_l / L_PER_US_GALLON)
+    moved = distance_m > 0.0
+    return where(moved, l_per_100km, np.nan), where(moved, where(fuel_l > 0.0, mpg, np.inf), np.nan)
 
 
 
@@ -110,20 +119,18 @@ COLUMNS = [name for field_ in fields(Summary)
 _GROUPS = {group: [(name, name.partition(".")[2]) for name in _NESTED if name.partition(".")[0] == group]
            for group in dict.fromkeys(name.partition(".")[0] for name in _NESTED)}
 _NUMBERS = [name for name in COLUMNS if "." not in name and name not in ("vehicle_name", "cycle", "trace_followed")]
-_TOTAL_SLOTS = np.array(list(TOTAL_FIELDS.values()))
-_PARAMETER_SLOTS = np.array(list(PARAMETER_FIELDS.values()))
 
 
 def summary_columns(totals: np.ndarray, parameters: np.ndarray, vehicle, cycle_name: str, dt_s: float,
                     duration_s: float, cycle_distance_m: float) -> dict[str, np.ndarray]:
-    """The summary fields of the totals and parameters of one run (1-D: each field a NumPy
-    scalar) or of many (one row per run: each field a column), nested fields flattened with
-    dots. Fields the same for every run (the cycle, the time step) stay plain scalars."""
-    t, p = totals.T, parameters.T  # t[Tot.X]: that total, of the run or of every run
+    """The summary fields of the totals and parameters of one run (1-D: each field a number)
+    or of many (one row per run: each field a column), nested fields flattened with dots.
+    Fields the same for every run (the cycle, the time step) stay plain numbers."""
+    # t[Tot.X]: that total, of the run (a float: NumPy's scalars cost ten times as much) or of every run.
+    t, p = (totals.tolist(), parameters.tolist()) if totals.ndim == 1 else (totals.T, parameters.T)
     columns = {"vehicle_name": vehicle.name, "cycle": cycle_name, "dt_s": dt_s, "duration_s": duration_s,
-               "cycle_distance_m": cycle_distance_m,
-               **dict(zip(TOTAL_FIELDS, t[_TOTAL_SLOTS], strict=True)),
-               **dict(zip(PARAMETER_FIELDS, p[_PARAMETER_SLOTS], strict=True))}
+               "cycle_distance_m": cycle_distance_m, **{name: t[slot] for name, slot in TOTAL_FIELDS.items()},
+               **{name: p[slot] for name, slot in PARAMETER_FIELDS.items()}}
     fuel_l = t[Tot.FUEL_G] / vehicle.spec.engine.fuel_density_g_per_l
     columns["fuel_l"] = fuel_l
     columns["fuel_l_per_100km"], columns["mpg_us"] = fuel_economy(fuel_l, t[Tot.DISTANCE_M])
@@ -136,8 +143,8 @@ def summary_columns(totals: np.ndarray, parameters: np.ndarray, vehicle, cycle_n
     columns["share_outside_epa_band"] = outside * per_second
     columns["trace_followed"] = outside <= FOLLOWED_MAX_TIME_OUTSIDE_BAND_S + 1e-9
     thermal = p[P.THERMAL_MODEL] > 0.0
-    columns["engine_temperature_start_c"] = np.where(thermal, p[P.ENGINE_TEMPERATURE_INITIAL_C], np.nan)
-    columns["engine_temperature_end_c"] = np.where(thermal, t[Tot.ENGINE_TEMPERATURE_END_C], np.nan)
+    columns["engine_temperature_start_c"] = where(thermal, p[P.ENGINE_TEMPERATURE_INITIAL_C], np.nan)
+    columns["engine_temperature_end_c"] = where(thermal, t[Tot.ENGINE_TEMPERATURE_END_C], np.nan)
     sources = t[Tot.FUEL_ENERGY_J] + t[Tot.BATTERY_CHEMICAL_J]
     # Summed term by term, so a run's residual does not depend on how many runs share the matrix.
     columns["energy_balance_residual_j"] = sources - sum(t[index] for index in LOSS_TERMS.values())

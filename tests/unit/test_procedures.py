@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from hevsim import procedures
+from hevsim.results import fuel_economy
 from hevsim.units import L_PER_US_GALLON, M_PER_MILE
 
 
@@ -76,3 +78,14 @@ def test_hwfet_epa_starts_warm_from_its_preconditioning_run():
     test = procedures.hwfet_epa("insight2000", trace=False)
     assert test.summary.engine_temperature_start_c > 90.0
     assert test.summary.cycle == "hwfet"
+
+
+def test_fuel_economy_of_numbers_and_of_arrays_agree_also_where_undefined() -> None:
+    """1 L over 100 km is 1 L/100 km and 235.215 US mpg (3.785411784 L/gal, 1609.344 m/mi);
+    no distance: both undefined (NaN); no fuel: infinite mpg."""
+    fuel, distance = [1.0, 0.5, 0.0, 0.0], [1e5, 0.0, 1000.0, 0.0]
+    rows = [fuel_economy(f, d) for f, d in zip(fuel, distance, strict=True)]
+    columns = fuel_economy(np.array(fuel), np.array(distance))
+    np.testing.assert_allclose(rows[0], (1.0, 235.2145833), rtol=1e-9)
+    np.testing.assert_array_equal(np.array(rows).T, np.array(columns))
+    assert np.isnan(rows[1]).all() and np.isnan(rows[3]).all() and rows[2] == (0.0, np.inf)
