@@ -9,7 +9,7 @@ built beforehand, history off), on UDDS and HWFET at a 1 s step, and hevsim at 0
 this process, one warm-up run each, then the runs alternate, tool by tool, for every repeat;
 medians. Batch: 10,000 insight2000 variants on UDDS at 1 s in a fresh process, its wall time, its
 throughput in vehicle-steps per second and the process's peak memory. Start-up: a fresh
-``hevsim run`` with numba's cache warm, and the first call's compile time with a cold cache.
+``hevsim run`` with numba's cache warm, and the first calls' compile times with a cold cache.
 """
 
 from __future__ import annotations
@@ -131,8 +131,8 @@ print(json.dumps({{"variants": len(frame), "wall_s": wall, "steps": round(cycle.
 
 
 def start_up_times(skip_compile: bool) -> dict[str, float]:
-    """Fresh-process wall times: ``hevsim run`` with the cache warm; the first simulate and the
-    first batch with an empty numba cache (compiling) unless skipped."""
+    """Fresh-process wall times: ``hevsim run`` with the cache warm; the first simulate, the
+    first batch and the first traced run with an empty numba cache (compiling) unless skipped."""
     command = ["-m", "hevsim.cli", "run", "--vehicle", "insight2000", "--cycle", "udds"]
     times = {"fresh `hevsim run --vehicle insight2000 --cycle udds`, warm cache": fresh_process(command)[0]}
     if not skip_compile:
@@ -142,12 +142,15 @@ start = time.perf_counter(); hevsim.simulate("insight2000", "udds", 1.0, trace=F
 print(time.perf_counter() - start)
 start = time.perf_counter(); hevsim.simulate_batch("insight2000", "udds", {"chassis.mass_kg": [1000.0]}, dt=1.0)
 print(time.perf_counter() - start)
+start = time.perf_counter(); hevsim.simulate("insight2000", "udds", 1.0, trace=True)
+print(time.perf_counter() - start)
 """
         with tempfile.TemporaryDirectory() as cold:
             _, out = fresh_process(["-c", timed], {"NUMBA_CACHE_DIR": cold})
-        first_run, first_batch = (float(line) for line in out.split())
+        first_run, first_batch, first_traced = (float(line) for line in out.split())
         times["first simulate, cold cache (compiles the loop)"] = first_run
         times["first simulate_batch after it, cold cache (compiles the parallel loop)"] = first_batch
+        times["first simulate with a trace after them, cold cache (compiles the traced loop)"] = first_traced
     return times
 
 
