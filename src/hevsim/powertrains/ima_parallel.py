@@ -122,6 +122,8 @@ def drive(p: np.ndarray, maps, speed_desired_mps: np.ndarray, grade: np.ndarray,
      motor_efficiency, battery_soc, battery_open_circuit_v, battery_discharge_resistance_ohm,
      battery_charge_resistance_ohm, overall_ratios, upshift_speeds_mps, gearbox_speed_rad_s,
      gearbox_torque_nm, gearbox_loss_nm) = maps
+    # Constants of the run, read once: the loop's stores to ``totals`` might alias ``p`` for all the
+    # compiler knows, so it would reload them, and divide by them, at every step.
     r = p[P.WHEEL_RADIUS_M]
     mass = p[P.MASS_KG]
     g = p[P.GRAVITY_M_S2]
