@@ -25,7 +25,7 @@ from tqdm import tqdm
 from .cycles import DriveCycle
 from .errors import InputError
 from .powertrains.ima_parallel import run_variants
-from .powertrains.layout import N_TOTALS
+from .powertrains.layout import N_COLUMNS, N_TOTALS
 from .results import summary_columns
 from .simulate import as_cycle, as_vehicle, check_dt, prepared_cycle
 from .vehicles import Vehicle
@@ -72,6 +72,7 @@ def simulate_batch(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path
     prepared = prepared_cycle(cycle, dt)
     speed, grade = np.ascontiguousarray(prepared.uniform.speed_mps), np.ascontiguousarray(prepared.uniform.grade)
     duration_s = (speed.size - 1) * dt
+    no_trace = np.zeros((1, N_COLUMNS))
     parts = [pd.DataFrame(variants.columns)]
     summaries = []
     with numba_threads(workers), tqdm(total=variants.count, unit="variant",
@@ -81,7 +82,7 @@ def simulate_batch(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path
             parameters = parameter_rows(vehicle, variants, start, stop)
             totals = np.zeros((stop - start, N_TOTALS))
             run_variants(parameters, vehicle.maps, speed, grade, prepared.band_low_mps, prepared.band_high_mps, dt,
-                         totals)
+                         totals, no_trace)
             summaries.append(pd.DataFrame(summary_columns(totals, parameters, vehicle, cycle.name, dt, duration_s,
                                                           prepared.distance_m)))
             bar.update(stop - start)

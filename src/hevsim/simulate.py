@@ -103,12 +103,9 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
     uniform, low, high, distance_m = prepared_cycle(cycle, dt)
     steps = uniform.time_s.size - 1
     totals = np.zeros(N_TOTALS)
-    speed, grade = np.ascontiguousarray(uniform.speed_mps), np.ascontiguousarray(uniform.grade)
-    if trace:
-        rows = np.zeros((steps, N_COLUMNS))
-        run_traced(parameters, vehicle.maps, speed, grade, low, high, dt, totals, rows)
-    else:
-        run(parameters, vehicle.maps, speed, grade, low, high, dt, totals)
+    rows = np.zeros((steps if trace else 1, N_COLUMNS))
+    (run_traced if trace else run)(parameters, vehicle.maps, np.ascontiguousarray(uniform.speed_mps),
+                                   np.ascontiguousarray(uniform.grade), low, high, dt, totals, rows)
     summary = summarise(totals, vehicle=vehicle, cycle_name=cycle.name, dt_s=dt, duration_s=steps * dt,
                         cycle_distance_m=distance_m, parameters=parameters)
     frame = None
