@@ -197,7 +197,7 @@ def economy(results, density_g_per_l: float, weights) -> tuple[float, float, flo
     fuel_l = [r.summary.fuel_g / density_g_per_l for r in results]
     distance_m = [r.summary.distance_m for r in results]
     if weights is None:
-        l_per_100km, mpg = fuel_economy(np.float64(sum(fuel_l)), np.float64(sum(distance_m)))
+        l_per_100km, mpg = fuel_economy(sum(fuel_l), sum(distance_m))
         return sum(fuel_l), float(l_per_100km), float(mpg)
     return (sum(fuel_l), *ftp_weighted(fuel_l, distance_m, weights))
 

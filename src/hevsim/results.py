@@ -46,7 +46,6 @@ def fuel_economy(fuel_l, distance_m):
     return where(moved, l_per_100km, np.nan), where(moved, where(fuel_l > 0.0, mpg, np.inf), np.nan)
 
 
-
 @dataclass(frozen=True)
 class Summary:
     """Run totals, SI (energies in J, battery energies at its terminals)."""
@@ -122,7 +121,7 @@ _NUMBERS = [name for name in COLUMNS if "." not in name and name not in ("vehicl
 
 
 def summary_columns(totals: np.ndarray, parameters: np.ndarray, vehicle, cycle_name: str, dt_s: float,
-                    duration_s: float, cycle_distance_m: float) -> dict[str, np.ndarray]:
+                    duration_s: float, cycle_distance_m: float) -> dict[str, object]:
     """The summary fields of the totals and parameters of one run (1-D: each field a number)
     or of many (one row per run: each field a column), nested fields flattened with dots.
     Fields the same for every run (the cycle, the time step) stay plain numbers."""
