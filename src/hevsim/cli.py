@@ -198,9 +198,12 @@ def command_vehicles(args: argparse.Namespace) -> None:
     if args.show:
         print(resolve_vehicle_path(args.show).read_text(encoding="utf-8"), end="")
         return
-    for name in list_vehicles():
+    names = list_vehicles()
+    width = max(len(name) for name in names) + 2
+    print(f"{'vehicle':<{width}}{'kind':<14}description")
+    for name in names:
         vehicle = load_vehicle(name)
-        print(f"{name:<14}{vehicle.spec.description}")
+        print(f"{name:<{width}}{vehicle.kind:<14}{vehicle.spec.description}")
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 
 from .powertrains.layout import Col, Mode, P, Tot
-from .units import L_PER_US_GALLON, M_PER_MILE
+from .units import J_PER_KWH, L_PER_US_GALLON, M_PER_MILE
 
 # A run "follows the trace" when it leaves the EPA band (±2 mph, ±1 s) for at most this long in all.
 FOLLOWED_MAX_TIME_OUTSIDE_BAND_S = 1.0
@@ -85,6 +85,13 @@ class Summary:
     time_in_mode_s: dict[str, float]
     energy_balance_j: dict[str, float]
     energy_balance_residual_j: float
+    energy_throughput_j: float            # Σ|terms| of the balance: the scale its residual is judged on
+    powertrain_kind: str
+    battery_net_kwh_per_100km: float      # at the battery terminals; NaN without a traction battery
+    battery_net_wh_per_mile: float
+    wall_energy_j: float                  # AC energy to recharge what was drawn (plug-in vehicles); else NaN
+    wall_kwh_per_100km: float
+    wall_wh_per_mile: float
     vehicle: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict:
@@ -117,7 +124,8 @@ COLUMNS = [name for field_ in fields(Summary)
 # Nested field -> [(its column, its key)], and the plain numeric fields: how summarise rebuilds a Summary.
 _GROUPS = {group: [(name, name.partition(".")[2]) for name in _NESTED if name.partition(".")[0] == group]
            for group in dict.fromkeys(name.partition(".")[0] for name in _NESTED)}
-_NUMBERS = [name for name in COLUMNS if "." not in name and name not in ("vehicle_name", "cycle", "trace_followed")]
+_TEXT = ("vehicle_name", "cycle", "trace_followed", "powertrain_kind")
+_NUMBERS = [name for name in COLUMNS if "." not in name and name not in _TEXT]
 
 
 def summary_columns(totals: np.ndarray, parameters: np.ndarray, vehicle, cycle_name: str, dt_s: float,
@@ -147,7 +155,22 @@ def summary_columns(totals: np.ndarray, parameters: np.ndarray, vehicle, cycle_n
     sources = t[Tot.FUEL_ENERGY_J] + t[Tot.BATTERY_CHEMICAL_J]
     # Summed term by term, so a run's residual does not depend on how many runs share the matrix.
     columns["energy_balance_residual_j"] = sources - sum(t[index] for index in LOSS_TERMS.values())
+    columns["energy_throughput_j"] = (abs(t[Tot.FUEL_ENERGY_J]) + abs(t[Tot.BATTERY_CHEMICAL_J])
+                                      + sum(abs(t[index]) for index in LOSS_TERMS.values()))
+    columns["powertrain_kind"] = "ima_parallel"
+    columns.update(per_distance(columns["battery_net_energy_j"], t[Tot.DISTANCE_M], "battery_net"))
+    columns.update(per_distance(np.nan, t[Tot.DISTANCE_M], "wall"))
+    columns["wall_energy_j"] = np.nan
     return {name: columns[name] for name in COLUMNS}
+
+
+def per_distance(energy_j, distance_m, prefix: str) -> dict[str, object]:
+    """``{prefix}_kwh_per_100km`` and ``{prefix}_wh_per_mile`` of an energy over a distance
+    (numbers or arrays); NaN where the car did not move."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        per_m = np.divide(energy_j, distance_m)
+    per_m = where(distance_m > 0.0, per_m, np.nan)
+    return {f"{prefix}_kwh_per_100km": per_m * 1e5 / J_PER_KWH, f"{prefix}_wh_per_mile": per_m * M_PER_MILE / 3600.0}
 
 
 def summarise(totals: np.ndarray, *, vehicle, cycle_name: str, dt_s: float, duration_s: float,
@@ -157,7 +180,7 @@ def summarise(totals: np.ndarray, *, vehicle, cycle_name: str, dt_s: float, dura
     values = {name: float(columns[name]) for name in _NUMBERS}
     values.update({group: {key: float(columns[name]) for name, key in members} for group, members in _GROUPS.items()})
     return Summary(vehicle_name=vehicle.name, cycle=cycle_name, trace_followed=bool(columns["trace_followed"]),
-                   **values)
+                   powertrain_kind="ima_parallel", **values)
 
 
 def trace_frame(trace: np.ndarray) -> pd.DataFrame:
@@ -174,3 +197,62 @@ class Result:
 
     summary: Summary
     trace: pd.DataFrame | None
+
+
+def loop_summary(totals: np.ndarray, declaration, vehicle, *, cycle_name: str, dt_s: float, duration_s: float,
+                 cycle_distance_m: float, soc_start: float, fuel_density_g_per_l: float,
+                 recharge_efficiency: float) -> Summary:
+    """The Summary of one run on the shared loop, from the totals its declaration names.
+
+    ``recharge_efficiency``: wall (AC) energy per unit of cell energy restored, for a vehicle
+    charged from the grid; NaN for one that is not."""
+    t = dict(zip(declaration.totals, totals.tolist(), strict=True))
+    distance = t["distance_m"]
+    fuel_l = t["fuel_g"] / fuel_density_g_per_l if t["fuel_g"] > 0.0 else 0.0
+    l_per_100km, mpg = fuel_economy(fuel_l, distance)
+    has_engine = bool(declaration.engine_on_modes)
+    has_battery = "soc" in declaration.state
+    battery_net = t["battery_terminal_out_j"] - t["battery_terminal_in_j"]
+    battery_accessory = t["accessory_j"] if has_battery else 0.0
+    sources = {"fuel_j": t["fuel_j"], "battery_chemical_j": t["battery_chemical_j"]}
+    balance = {**sources, **{term: t[term] for term in declaration.balance_terms}}
+    wall_j = t["battery_chemical_j"] / recharge_efficiency
+    per_second = 1.0 / duration_s if duration_s > 0 else 0.0
+    nan = float("nan")
+    return Summary(
+        vehicle_name=vehicle.name, cycle=cycle_name, dt_s=dt_s, duration_s=duration_s,
+        cycle_distance_m=cycle_distance_m, distance_m=distance, fuel_g=t["fuel_g"], fuel_l=fuel_l,
+        fuel_l_per_100km=l_per_100km if has_engine else 0.0, mpg_us=mpg if has_engine else nan,
+        fuel_energy_j=t["fuel_j"], energy_regen_braking_j=t["battery_in_braking_j"],
+        energy_charge_engine_j=t["battery_terminal_in_j"] - t["battery_in_braking_j"] if has_engine else 0.0,
+        energy_consumed_j=t["battery_terminal_out_j"],
+        energy_assist_j=t["battery_terminal_out_j"] - battery_accessory, energy_accessory_j=battery_accessory,
+        battery_net_energy_j=battery_net,
+        soc_start=soc_start if has_battery else nan, soc_end=t.get("soc_end", nan), soc_min=t.get("soc_min", nan),
+        soc_max=t.get("soc_max", nan), wheel_energy_positive_j=t["wheel_energy_positive_j"],
+        wheel_energy_braking_j=t["wheel_energy_braking_j"], speed_error_max_mps=t["speed_error_max_mps"],
+        speed_error_rms_mps=float(np.sqrt(t["speed_error_squared_m2_s"] * per_second)),
+        time_outside_epa_band_s=t["time_outside_band_s"], share_outside_epa_band=t["time_outside_band_s"] * per_second,
+        trace_followed=t["time_outside_band_s"] <= FOLLOWED_MAX_TIME_OUTSIDE_BAND_S + 1e-9,
+        engine_on_s=sum(t[f"time_in_mode_s.{m}"] for m in declaration.engine_on_modes),
+        engine_temperature_start_c=nan, engine_temperature_end_c=nan, cold_engine_extra_fuel_g=0.0,
+        time_in_mode_s={m: t[f"time_in_mode_s.{m}"] for m in declaration.modes},
+        energy_balance_j=balance,
+        energy_balance_residual_j=sum(sources.values()) - sum(t[term] for term in declaration.balance_terms),
+        energy_throughput_j=sum(abs(v) for v in balance.values()), powertrain_kind=declaration.kind,
+        **per_distance(battery_net if has_battery else nan, distance, "battery_net"),
+        wall_energy_j=wall_j, **per_distance(wall_j, distance, "wall"),
+        vehicle={"mass_kg": vehicle.spec.chassis.mass_kg,
+                 "rolling_resistance_coefficient": vehicle.spec.chassis.rolling_resistance_coefficient,
+                 "drag_coefficient": vehicle.spec.chassis.drag_coefficient,
+                 "frontal_area_m2": vehicle.spec.chassis.frontal_area_m2})
+
+
+def loop_trace_frame(rows: np.ndarray, declaration) -> pd.DataFrame:
+    """The per-step trace of a run on the shared loop; modes and limits as named categories."""
+    frame = pd.DataFrame(rows, columns=list(declaration.columns))
+    for column, names in (("mode", declaration.modes), ("limit", declaration.limits)):
+        frame[column] = pd.Categorical.from_codes(frame[column].to_numpy().astype(np.int64), categories=list(names))
+    if "gear" in frame:
+        frame["gear"] = frame["gear"].astype(np.int8)
+    return frame

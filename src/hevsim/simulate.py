@@ -11,9 +11,11 @@ from numpy.lib.stride_tricks import sliding_window_view
 
 from .cycles import DriveCycle, load_cycle
 from .errors import InputError
+from .powertrains import TOPOLOGIES
 from .powertrains.ima_parallel import run, run_traced
 from .powertrains.layout import N_COLUMNS, N_TOTALS, P
-from .results import Result, summarise, trace_frame
+from .powertrains.loop import grade_by_distance
+from .results import Result, loop_summary, loop_trace_frame, summarise, trace_frame
 from .units import MPS_PER_MPH
 from .vehicles import Vehicle, load_vehicle
 
@@ -30,12 +32,15 @@ def epa_band(speed_mps: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray
 
 
 class PreparedCycle(NamedTuple):
-    """A cycle on the loop's uniform grid, with its EPA band (m/s) and distance (m)."""
+    """A cycle on the loop's uniform grid, with its EPA band (m/s), its distance (m) and its
+    grade as a function of the distance along it (a grid, m, and the grade there)."""
 
     uniform: DriveCycle
     band_low_mps: np.ndarray
     band_high_mps: np.ndarray
     distance_m: float
+    grade_distance_m: np.ndarray
+    grade: np.ndarray
 
 
 # Per cycle object (cycles are immutable) and step; an entry goes when its cycle does.
@@ -48,7 +53,10 @@ def prepared_cycle(cycle: DriveCycle, dt_s: float) -> PreparedCycle:
     per_step = _PREPARED.setdefault(cycle, {})
     if dt_s not in per_step:
         uniform = cycle.resample(dt_s)
-        per_step[dt_s] = PreparedCycle(uniform, *epa_band(uniform.speed_mps, dt_s), uniform.distance_m)
+        travelled = np.concatenate(([0.0], np.cumsum(0.5 * (uniform.speed_mps[1:] + uniform.speed_mps[:-1])
+                                                     * np.diff(uniform.time_s))))
+        per_step[dt_s] = PreparedCycle(uniform, *epa_band(uniform.speed_mps, dt_s), uniform.distance_m,
+                                       *grade_by_distance(travelled, uniform.grade))
     return per_step[dt_s]
 
 
@@ -99,8 +107,10 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
     ``trace=False``) has one row per step with every module's signals.
     """
     vehicle, cycle, dt = as_vehicle(vehicle), as_cycle(cycle), check_dt(dt)
+    if vehicle.kind in TOPOLOGIES:
+        return simulate_on_loop(vehicle, cycle, dt, soc_initial=soc_initial, trace=trace)
     parameters = run_parameters(vehicle, soc_initial, engine_temperature_c, ambient_c)
-    uniform, low, high, distance_m = prepared_cycle(cycle, dt)
+    uniform, low, high, distance_m = prepared_cycle(cycle, dt)[:4]
     steps = uniform.time_s.size - 1
     totals = np.zeros(N_TOTALS)
     rows = np.zeros((steps if trace else 1, N_COLUMNS))
@@ -112,4 +122,40 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
     if trace:
         frame = trace_frame(rows)
         frame["time_s"] += uniform.time_s[0]
+    return Result(summary, frame)
+
+
+def simulate_on_loop(vehicle: Vehicle, cycle: DriveCycle, dt: float, *, soc_initial: float | None,
+                     trace: bool) -> Result:
+    """``simulate`` for a topology on the shared loop."""
+    topology = TOPOLOGIES[vehicle.kind]
+    declaration, lay = topology.DECLARATION, topology.DECLARATION.layout
+    parameters = vehicle.parameters.copy()
+    if soc_initial is not None:
+        if "soc" not in declaration.state:
+            raise InputError(vehicle.source, "soc_initial", "no initial SOC: this vehicle has no traction battery",
+                             soc_initial)
+        if not 0.0 <= soc_initial <= 1.0:
+            raise InputError("soc_initial", "soc_initial", "a state of charge between 0 and 1", soc_initial)
+        parameters[declaration.P.SOC_INITIAL] = soc_initial
+    prepared = prepared_cycle(cycle, dt)
+    steps = prepared.uniform.time_s.size - 1
+    state = topology.initial_state(parameters)
+    soc_start = state[0] if "soc" in declaration.state else float("nan")
+    totals = np.zeros(lay.n_totals)
+    rows = np.zeros((steps if trace else 1, lay.n_columns))
+    scratch = np.zeros((1, lay.n_columns))
+    cells = np.zeros(topology.CELLS, dtype=np.int64)
+    (topology.run_traced if trace else topology.run)(
+        parameters, vehicle.maps, np.ascontiguousarray(prepared.uniform.speed_mps), prepared.grade_distance_m,
+        prepared.grade, prepared.band_low_mps, prepared.band_high_mps, dt, state, totals, rows, scratch, cells)
+    summary = loop_summary(totals, declaration, vehicle, cycle_name=cycle.name, dt_s=dt, duration_s=steps * dt,
+                           cycle_distance_m=prepared.distance_m, soc_start=soc_start,
+                           fuel_density_g_per_l=getattr(getattr(vehicle.spec, "engine", None), "fuel_density_g_per_l",
+                                                        np.nan),
+                           recharge_efficiency=topology.recharge_efficiency(vehicle.spec))
+    frame = None
+    if trace:
+        frame = loop_trace_frame(rows, declaration)
+        frame["time_s"] += prepared.uniform.time_s[0]
     return Result(summary, frame)

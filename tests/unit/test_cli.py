@@ -175,7 +175,9 @@ def test_cycles_lists_the_shipped_cycles(capsys) -> None:
 def test_vehicles_lists_the_shipped_vehicles(capsys) -> None:
     code, out, _ = in_process(["vehicles"], capsys)
     assert code == 0
-    assert [line.split()[0] for line in out.splitlines()] == ["insight2000", "thesis"]
+    rows = [line.split()[:2] for line in out.splitlines()[1:]]
+    assert rows == [["advisor_small_conventional", "conventional"], ["fusion2012", "conventional"],
+                    ["insight2000", "ima_parallel"], ["leaf2016", "bev"], ["thesis", "ima_parallel"]]
 
 
 def test_vehicles_show_prints_a_file_that_runs(tmp_path: Path, capsys, short_cycle: Path) -> None:

@@ -29,7 +29,7 @@ def spec(name: str) -> dict:
 # --- shipped vehicles ---------------------------------------------------------------------------
 
 def test_list_vehicles() -> None:
-    assert list_vehicles() == ["insight2000", "thesis"]
+    assert list_vehicles() == ["advisor_small_conventional", "fusion2012", "insight2000", "leaf2016", "thesis"]
 
 
 @pytest.mark.parametrize("name", ["thesis", "insight2000"])
@@ -290,7 +290,8 @@ def test_unknown_shipped_name() -> None:
     """A bare name must be one of the shipped vehicles; the message lists them."""
     with pytest.raises(InputError) as caught:
         load_vehicle("prius")
-    assert str(caught.value).startswith("prius: vehicle: expected one of insight2000, thesis")
+    assert str(caught.value).startswith("prius: vehicle: expected one of advisor_small_conventional, fusion2012, "
+                                        "insight2000, leaf2016, thesis")
 
 
 @pytest.mark.parametrize("key", ["engine.fuel_map_file", "engine.torque_curves_file", "motor.efficiency_map_file",

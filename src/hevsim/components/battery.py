@@ -50,3 +50,16 @@ def soc_rate(current_a: float, capacity_ah: float, coulombic_efficiency: float) 
     Insight's NiMH, ADVISOR ESS_NIMH6); discharge current leaves in full."""
     stored_a = current_a if current_a > 0.0 else coulombic_efficiency * current_a
     return -stored_a / (3600.0 * capacity_ah)
+
+
+@compiled
+def constant_efficiency_chemical_power(terminal_power_w: float, efficiency_one_way: float) -> float:
+    """Power drawn from (> 0) or stored in (< 0) the cells, W, for this terminal power, with a
+    constant efficiency each way: P_chem = P/η discharging, P·η charging.
+
+    NREL FASTSim 3's battery (``eff`` one way; the Leaf's 0.9849 = √ of FASTSim 2's round-trip
+    0.97). The loss P_chem − P is never negative.
+    """
+    if terminal_power_w > 0.0:
+        return terminal_power_w / efficiency_one_way
+    return terminal_power_w * efficiency_one_way

@@ -37,15 +37,39 @@ def fuel_rate(speed_rad_s: float, torque_nm: float, speed_grid: np.ndarray, torq
               fuel_g_s: np.ndarray, near: tuple[int, int]) -> tuple[float, tuple[int, int]]:
     """Fuel rate ṁ_f(ω, T) of a fired engine, g/s: bilinear on the measured map; and the cell read.
 
-    Below the map's lowest torque (7.6 N·m for the Insight) the rate is extended linearly
-    along the lowest two torque columns, the Willans-line behaviour of SI engines (fuel rate
-    affine in brake torque at fixed speed), down to idle at zero brake torque; it never goes
-    negative. Above the grid it is clamped. Speed is clamped to the map.
+    Outside the map's torques (below 7.6 N·m for the Insight) the rate is extended linearly
+    along the two outermost torque columns, the Willans-line behaviour of SI engines (fuel
+    rate affine in brake torque at fixed speed); below it never goes negative. A clamped rate
+    above the grid would give more shaft power for the same fuel, an efficiency above the
+    map's. Speed is clamped to the map.
+
+    Bilinear look-up cannot show a brake efficiency T·ω/(ṁ_f·LHV) above the best node of the
+    map: T·ω − η·LHV·ṁ_f is bilinear in (ω, T) on each cell, so its largest value is at a node.
     """
     i, ts = cell_near(speed_grid, speed_rad_s, near[0])
-    if torque_nm >= torque_grid[KNOTS, 0]:
-        j, tt = cell_near(torque_grid, torque_nm, near[1])
-    else:
+    top = torque_grid.shape[1] - 1
+    if torque_nm < torque_grid[KNOTS, 0]:
         j = 0
         tt = fraction(torque_grid, np.uint64(0), torque_nm)  # negative: below the first cell
+    elif torque_nm > torque_grid[KNOTS, top]:
+        j = top - 1
+        tt = fraction(torque_grid, np.uint64(j), torque_nm)  # above 1: beyond the last cell
+    else:
+        j, tt = cell_near(torque_grid, torque_nm, near[1])
     return max(bilerp(fuel_g_s, i, ts, j, tt), 0.0), (i, j)
+
+
+@compiled
+def fuel_rate_of_power(power_w: float, max_power_w: float, fraction_grid: np.ndarray, efficiency: np.ndarray,
+                       lhv_j_per_g: float, near: int) -> tuple[float, int]:
+    """Fuel rate of an engine described by its efficiency against output power alone, g/s:
+    ṁ_f = P / (η(P/P_max)·LHV) for P > 0, zero otherwise (fuel cut), and the cell read.
+
+    NREL FASTSim's engine model (fastsim 2 ``fc_eff_map`` over ``fc_pwr_out_perc``), which
+    knows no engine speed; the efficiency is linear between its points, so never above the
+    best of them.
+    """
+    if power_w <= 0.0:
+        return 0.0, near
+    i, t = cell_near(fraction_grid, power_w / max_power_w, near)
+    return power_w / (lerp(efficiency, i, t) * lhv_j_per_g), i

@@ -46,3 +46,29 @@ def torque_for_electrical_power(power_w: float, speed_rad_s: float, efficiency_:
     if power_w > 0.0:
         return power_w * efficiency_ / speed_rad_s
     return power_w / (efficiency_ * speed_rad_s)
+
+
+@compiled
+def power_curve_efficiency(mechanical_w: float, max_power_w: float, fraction_grid: np.ndarray,
+                           efficiency_curve: np.ndarray, near: int) -> tuple[float, int]:
+    """Efficiency of a machine described by its efficiency against |shaft power| / P_max alone
+    (NREL FASTSim's ``mc_eff_map`` over ``mc_pwr_out_perc``), the same both ways; and the cell
+    read. Linear between the curve's points, clamped at its ends."""
+    return interp1(fraction_grid, efficiency_curve, abs(mechanical_w) / max_power_w, near)
+
+
+@compiled
+def mechanical_power_for_electrical(electrical_w: float, max_power_w: float, fraction_grid: np.ndarray,
+                                    efficiency_curve: np.ndarray) -> float:
+    """Shaft power, W, of a power-curve machine that draws (> 0) or delivers (< 0) this
+    electrical power: the root of P_e(P_m) = P_elec, which is strictly increasing in P_m,
+    by bisection (the curve is piecewise linear, so there is no closed form worth the cases)."""
+    low, high = min(electrical_w, 0.0) * 2.0, max(electrical_w, 0.0)
+    for _ in range(60):
+        middle = 0.5 * (low + high)
+        eta = interp1(fraction_grid, efficiency_curve, abs(middle) / max_power_w, 0)[0]
+        if electrical_power(middle, 1.0, eta) < electrical_w:
+            low = middle
+        else:
+            high = middle
+    return low

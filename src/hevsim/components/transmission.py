@@ -46,3 +46,29 @@ def wheel_torque(input_torque_nm: float, overall_ratio: float, loss_nm: float,
     if wheel_speed_rad_s > 0.0:
         return ideal - loss_nm
     return max(ideal - loss_nm, 0.0) if ideal > 0.0 else 0.0
+
+
+@compiled
+def input_torque(output_torque_nm: float, overall_ratio: float, loss_nm: float) -> float:
+    """Torque at the gearbox input, N·m, that gives ``output_torque_nm`` at the wheels:
+    T_in = (T_w + T_loss)/N, with T_loss (≥ 0) read at the output speed and torque the map is
+    tabulated on (the inverse of ``wheel_torque``). Power in minus power out is T_loss·ω_w."""
+    return (output_torque_nm + loss_nm) / overall_ratio
+
+
+@compiled
+def lumped_input_power(output_power_w: float, efficiency: float) -> float:
+    """Input power, W, of a drivetrain with one constant efficiency η each way: P/η driving,
+    P·η braking back through it (NREL FASTSim's ``trans_eff``). The loss is never negative."""
+    if output_power_w > 0.0:
+        return output_power_w / efficiency
+    return output_power_w * efficiency
+
+
+@compiled
+def clutch_slip_loss_w(torque_nm: float, engine_speed_rad_s: float, input_speed_rad_s: float) -> float:
+    """Heat in a slipping dry clutch, W: transmitted torque × slip speed, T·(ω_e − ω_in).
+
+    A dry clutch carries torque only from its faster side to its slower one, so the loss is
+    never negative; the powertrain slips it only to drive the wheels (T ≥ 0, ω_e ≥ ω_in)."""
+    return torque_nm * (engine_speed_rad_s - input_speed_rad_s)

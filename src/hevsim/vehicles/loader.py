@@ -1,5 +1,6 @@
-"""Loading a vehicle: the JSON file, validated by the schema, then its tables, into the
-parameter vector and maps the time loop takes."""
+"""Loading a vehicle: the JSON file, validated by the schema of its ``powertrain.kind``, then
+its tables, into the parameter vector and maps the time loop takes. A file once loaded is kept
+(by path and modification time), so loading it again by name costs nothing."""
 
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ from ..errors import InputError
 from ..powertrains.layout import N_PARAMETERS, DriverKind, Maps, P, StrategyKind
 from ..units import MPS_PER_KMH
 from . import tables
-from .schema import ConstantVoltageBattery, FeedforwardPIDriver, HondaIMA, VehicleSpec
+from .schema import SPECS, ConstantVoltageBattery, FeedforwardPIDriver, HondaIMA, VehicleBase, VehicleSpec
 from .slots import SLOTS
 
 SHIPPED = resources.files("hevsim.vehicles")
@@ -30,14 +31,18 @@ SHIPPED_DATA = SHIPPED / "data"
 class Vehicle:
     """A validated vehicle, ready to simulate."""
 
-    spec: VehicleSpec
-    parameters: np.ndarray      # indexed by layout.P
-    maps: Maps
+    spec: VehicleBase
+    parameters: np.ndarray      # indexed by the topology's P (layout.P for ima_parallel)
+    maps: tuple                 # the topology's Maps
     source: str
 
     @property
     def name(self) -> str:
         return self.spec.name
+
+    @property
+    def kind(self) -> str:
+        return self.spec.powertrain.kind
 
     def with_parameters(self, parameters: np.ndarray) -> Vehicle:
         return Vehicle(self.spec, parameters, self.maps, self.source)
@@ -47,20 +52,63 @@ def list_vehicles() -> list[str]:
     return sorted(p.name.removesuffix(".json") for p in SHIPPED.iterdir() if p.name.endswith(".json"))
 
 
+# path -> (modification times of the file and of every table it read, Vehicle): a vehicle is
+# immutable, so one object serves every caller until one of its files changes.
+_LOADED: dict[Path, tuple[tuple[tuple[Path, int], ...], Vehicle]] = {}
+
+
 def load_vehicle(name_or_path: str | Path) -> Vehicle:
-    """A shipped vehicle by name (``thesis``, ``insight2000``) or a vehicle JSON file by path."""
+    """A shipped vehicle by name (see ``list_vehicles``) or a vehicle JSON file by path."""
     path = resolve_vehicle_path(name_or_path)
+    key = path.resolve()
+    cached = _LOADED.get(key)
+    if cached is None or cached[0] != stamps(path for path, _ in cached[0]):
+        tables_read: list[Path] = []
+        vehicle = read_vehicle(path, tables_read)
+        cached = stamps([path, *tables_read]), vehicle
+        _LOADED[key] = cached
+    return cached[1]
+
+
+def stamps(paths) -> tuple[tuple[Path, int], ...]:
+    """(path, modification time in ns) of each file; -1 for one that is gone."""
+    def stamp(path: Path) -> int:
+        try:
+            return path.stat().st_mtime_ns
+        except OSError:
+            return -1
+
+    return tuple((path, stamp(path)) for path in paths)
+
+
+def read_vehicle(path: Path, tables_read: list[Path]) -> Vehicle:
+    """The vehicle of this file, built; the table files it read are appended to ``tables_read``."""
     try:
         raw = json.loads(Path(path).read_text(encoding="utf-8"))
     except json.JSONDecodeError as error:
         raise InputError(path, f"line {error.lineno}", f"valid JSON ({error.msg})") from None
     except (OSError, UnicodeDecodeError) as error:
         raise InputError(path, "file", f"a readable JSON file ({error.__class__.__name__})") from None
+    spec_type = spec_for_kind(path, raw)
     try:
-        spec = VehicleSpec.model_validate(raw)
+        spec = spec_type.model_validate(raw)
     except ValidationError as error:
         raise schema_error(path, raw, error) from None
-    return build(spec, Path(path).parent, str(path))
+    return build(spec, Path(path).parent, str(path), tables_read)
+
+
+def spec_for_kind(path: Path, raw: object) -> type[VehicleBase]:
+    """The schema of the file's ``powertrain.kind``: each kind has its own components."""
+    kinds = ", ".join(SPECS)
+    if not isinstance(raw, dict):
+        raise InputError(path, "(top level)", "a JSON object with the vehicle's keys")
+    powertrain = raw.get("powertrain")
+    if not isinstance(powertrain, dict) or "kind" not in powertrain:
+        raise InputError(path, "powertrain.kind", f"this key (it is required): one of {kinds}")
+    kind = powertrain["kind"]
+    if not isinstance(kind, str) or kind not in SPECS:
+        raise InputError(path, "powertrain.kind", f"one of {kinds}", kind)
+    return SPECS[kind]
 
 
 def resolve_vehicle_path(name_or_path: str | Path) -> Path:
@@ -85,6 +133,9 @@ def schema_error(path: Path, raw: object, error: ValidationError) -> InputError:
         return InputError(path, f"{field}.{tag}", f"one of {first['ctx'].get('expected_tags', '')}",
                           first["ctx"].get("tag"))
     if first["type"] == "extra_forbidden":
+        kind = raw["powertrain"]["kind"]
+        if len(first["loc"]) == 1:
+            return InputError(path, field, f"no such component for a {kind} vehicle" + did_you_mean(error, first))
         return InputError(path, field, "no such key" + did_you_mean(error, first))
     if first["type"] == "missing":
         return InputError(path, field, "this key (it is required)")
@@ -128,11 +179,21 @@ def table_path(name: str, vehicle_dir: Path, field: str, source: str) -> Path:
                                     "and among hevsim's tables)")
 
 
-def build(spec: VehicleSpec, vehicle_dir: Path, source: str) -> Vehicle:
-    def table(field: str, name: str) -> Path:
-        return table_path(name, vehicle_dir, field, source)
+def build(spec: VehicleBase, vehicle_dir: Path, source: str, tables_read: list[Path]) -> Vehicle:
+    from .kinds import BUILDERS
 
-    return Vehicle(spec, parameter_vector(spec), build_maps(spec, table), source)
+    def table(field: str, name: str) -> Path:
+        path = table_path(name, vehicle_dir, field, source)
+        tables_read.extend((vehicle_dir / name, path))  # a table appearing beside the file counts as a change
+        return path
+
+    if spec.powertrain.kind in BUILDERS:
+        parameters, maps = BUILDERS[spec.powertrain.kind](spec, table)
+    else:
+        parameters, maps = parameter_vector(spec), build_maps(spec, table)
+    for array in (parameters, *maps):  # shared by every caller of the cache: nobody may change it
+        array.flags.writeable = False
+    return Vehicle(spec, parameters, maps, source)
 
 
 def build_maps(spec: VehicleSpec, table) -> Maps:

@@ -1,8 +1,11 @@
 """The vehicle file: a typed tree of components whose every key names its unit.
 
-Unknown keys are rejected (a misspelt key must never be silently ignored) and every number is
-range-checked. Model choices are tagged unions: ``driver.model``, ``battery.model`` and
-``control.strategy`` pick the variant, and each variant has only its own keys.
+``powertrain.kind`` says which topology the file describes, and so which components it must
+have and may not have (``SPECS``). Unknown keys are rejected (a misspelt key must never be
+silently ignored) and every number is range-checked. Model choices are tagged unions:
+``engine.model``, ``machine.model``, ``battery.model``, ``transmission.model``,
+``driver.model`` and ``control.strategy`` pick the variant, and each variant has only its
+own keys.
 """
 
 from __future__ import annotations
@@ -108,7 +111,7 @@ Battery = Annotated[ConstantVoltageBattery | InternalResistanceBattery, Field(di
 
 
 class Transmission(Strict):
-    gear_ratios: Annotated[list[Annotated[float, Field(gt=0.1, le=10.0)]], Field(min_length=1, max_length=12)]
+    gear_ratios: Annotated[list[Annotated[float, Field(gt=0.1, le=30.0)]], Field(min_length=1, max_length=12)]
     final_drive_ratio: Annotated[float, Field(gt=0.5, le=10.0)]
     upshift_speeds_kmh: list[Annotated[float, Field(gt=0.0, le=300.0)]]
     efficiency: Annotated[float, Field(gt=0.5, le=1.0)] | None = None
@@ -189,11 +192,21 @@ class HondaIMA(SocWindow):
 Control = Annotated[ThesisRules | HondaIMA, Field(discriminator="strategy")]
 
 
-class VehicleSpec(Strict):
+class Powertrain(Strict):
+    kind: Literal["ima_parallel", "conventional", "bev"]
+
+
+class VehicleBase(Strict):
     name: str
     description: str = ""
     sources: list[str] = []
+    powertrain: Powertrain
     chassis: Chassis
+
+
+class VehicleSpec(VehicleBase):
+    """The IMA parallel hybrid (``powertrain.kind`` = ``ima_parallel``)."""
+
     engine: Engine
     motor: Motor
     battery: Battery
@@ -201,3 +214,157 @@ class VehicleSpec(Strict):
     accessory: Accessory
     driver: Driver
     control: Control
+
+
+# --- conventional -----------------------------------------------------------------------------
+
+class FuelMapEngine(Engine):
+    """An engine on its measured fuel map (speed × torque), with its torque curves."""
+
+    model: Literal["fuel_map"]
+    # How fast the launch clutch lets the engine rev from idle to its launch speed (a hevsim
+    # choice: it spreads the flywheel's ½·J·Δω² over a few tenths of a second, as a driver does).
+    rev_rate_rad_s2: Annotated[float, Field(gt=0.0, le=10_000.0)] = 500.0
+    thermal: None = None  # no warm-up model for this kind yet: a thermal section is refused, not ignored
+
+
+class EfficiencyCurveEngine(Strict):
+    """An engine described by its efficiency against output power alone (NREL FASTSim)."""
+
+    model: Literal["efficiency_curve"]
+    efficiency_file: str
+    max_power_w: Annotated[float, Field(gt=1_000.0, le=2_000_000.0)]
+    fuel_lhv_j_per_g: Annotated[float, Field(gt=10_000.0, le=60_000.0)] = 42_600.0
+    fuel_density_g_per_l: Annotated[float, Field(gt=500.0, le=1000.0)] = 749.0
+
+
+ConventionalEngine = Annotated[FuelMapEngine | EfficiencyCurveEngine, Field(discriminator="model")]
+
+
+class ManualTransmission(Transmission):
+    model: Literal["manual"]
+
+
+class LumpedTransmission(Strict):
+    """One constant efficiency for the whole drivetrain, no gears (NREL FASTSim's ``trans_eff``)."""
+
+    model: Literal["lumped"]
+    efficiency: Annotated[float, Field(gt=0.5, le=1.0)]
+
+
+ConventionalTransmission = Annotated[ManualTransmission | LumpedTransmission, Field(discriminator="model")]
+
+
+class MechanicalAccessory(Strict):
+    mechanical_load_w: Annotated[float, Field(ge=0.0, le=20_000.0)]
+
+
+class ShiftSchedule(Strict):
+    strategy: Literal["shift_schedule"]
+
+
+class ConventionalSpec(VehicleBase):
+    """A conventional car (``powertrain.kind`` = ``conventional``): no motor, no traction battery."""
+
+    engine: ConventionalEngine
+    transmission: ConventionalTransmission
+    accessory: MechanicalAccessory
+    control: ShiftSchedule = ShiftSchedule(strategy="shift_schedule")
+
+    @model_validator(mode="after")
+    def _engine_fits_drivetrain(self) -> ConventionalSpec:
+        if isinstance(self.engine, EfficiencyCurveEngine) != isinstance(self.transmission, LumpedTransmission):
+            raise ValueError("an efficiency_curve engine (no engine speed) goes with a lumped transmission, and a "
+                             "fuel_map engine with a manual one")
+        return self
+
+
+# --- battery-electric -------------------------------------------------------------------------
+
+class MapMachine(Strict):
+    """An electric machine on its efficiency map (speed × torque) with its torque curve."""
+
+    model: Literal["map"]
+    torque_limits_file: str
+    efficiency_map_file: str
+    rotor_inertia_kg_m2: NonNegative = 0.0
+    torque_scale: Annotated[float, Field(gt=0.0, le=10.0)] = 1.0
+
+
+class PowerCurveMachine(Strict):
+    """An electric machine described by its efficiency against |shaft power| alone (NREL FASTSim)."""
+
+    model: Literal["power_curve"]
+    efficiency_file: str
+    max_power_w: Annotated[float, Field(gt=100.0, le=2_000_000.0)]
+    rotor_inertia_kg_m2: NonNegative = 0.0
+
+
+Machine = Annotated[MapMachine | PowerCurveMachine, Field(discriminator="model")]
+
+
+class TractionWindow(Strict):
+    max_power_w: Annotated[float, Field(gt=100.0, le=5_000_000.0)]
+    soc_min: Fraction
+    soc_max: Fraction
+
+    @model_validator(mode="after")
+    def _ordered(self) -> TractionWindow:
+        if self.soc_max <= self.soc_min:
+            raise ValueError("soc_max must exceed soc_min")
+        return self
+
+
+class ConstantEfficiencyBattery(TractionWindow):
+    """Energy in, energy out, one constant efficiency each way (NREL FASTSim 3)."""
+
+    model: Literal["constant_efficiency"]
+    capacity_kwh: Annotated[float, Field(gt=0.1, le=1000.0)]
+    efficiency_one_way: Annotated[float, Field(gt=0.5, le=1.0)]
+    soc_initial: Fraction
+
+
+class TractionInternalResistanceBattery(InternalResistanceBattery, TractionWindow):
+    pass
+
+
+TractionBattery = Annotated[ConstantEfficiencyBattery | TractionInternalResistanceBattery,
+                            Field(discriminator="model")]
+
+
+class Reduction(Strict):
+    ratio: Annotated[float, Field(gt=0.5, le=30.0)]
+    efficiency: Annotated[float, Field(gt=0.5, le=1.0)]
+
+
+class BrakeBlending(Strict):
+    """s = s_max/(1 + a·exp(−b·(v_mph + 1))): FASTSim's share of braking regenerated."""
+
+    regen_max_share: Fraction
+    regen_fade_a: Annotated[float, Field(ge=0.0, le=1e6)] = 500.0
+    regen_fade_b_per_mph: Annotated[float, Field(ge=0.0, le=10.0)] = 0.99
+
+
+class ElectricalAccessory(Strict):
+    electrical_load_w: Annotated[float, Field(ge=0.0, le=20_000.0)]
+
+
+class Charger(Strict):
+    """Wall (AC) energy to battery-terminal energy when recharging."""
+
+    efficiency: Annotated[float, Field(gt=0.3, le=1.0)]
+
+
+class BevSpec(VehicleBase):
+    """A battery-electric car (``powertrain.kind`` = ``bev``): one machine, a single reduction."""
+
+    machine: Machine
+    battery: TractionBattery
+    reduction: Reduction
+    brakes: BrakeBlending
+    accessory: ElectricalAccessory
+    charger: Charger
+
+
+SPECS: dict[str, type[VehicleBase]] = {"ima_parallel": VehicleSpec, "conventional": ConventionalSpec,
+                                       "bev": BevSpec}

@@ -1,0 +1,248 @@
+"""A conventional car: engine → launch clutch → gearbox and final drive → wheels. The engine
+drives the accessories; there is no traction battery.
+
+Two descriptions of the drivetrain share this evaluator:
+
+* ``manual``: the engine on its measured fuel map (speed × torque), a manual gearbox with a
+  loss map, and a dry clutch that slips at launch with the engine at its launch speed (the
+  gear is the control u);
+* ``lumped`` (NREL FASTSim's conventional model): the engine's efficiency as a function of its
+  output power only and one constant drivetrain efficiency; engine speed is not modelled, and
+  with no engine drag all braking is by the friction brakes.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ..components import engine, transmission
+from ..jit import compiled
+from .declaration import Declaration
+from .loop import compile_loop
+
+DECLARATION = Declaration(
+    kind="conventional",
+    parameters=("engine_idle_speed_rad_s", "engine_launch_speed_rad_s", "engine_max_speed_rad_s",
+                "engine_inertia_kg_m2", "engine_rev_rate_rad_s2", "fuel_lhv_j_per_g", "engine_max_power_w",
+                "lumped", "drivetrain_efficiency", "final_drive_scale", "accessory_mechanical_w"),
+    point=("gear", "engine_speed_rad_s", "engine_torque_nm", "gearbox_input_torque_nm", "engine_loss_w",
+           "gearbox_loss_w", "clutch_loss_w", "engine_inertia_w"),
+    state=("engine_speed_rad_s",),
+    modes=("idle", "launch", "drive", "fuel_cut"),
+    limits=("none", "engine_torque", "engine_power", "engine_speed"),
+    engine_on_modes=("idle", "launch", "drive", "fuel_cut"),  # no stop-start: the engine runs throughout
+)
+P, Pt, S = DECLARATION.P, DECLARATION.Pt, DECLARATION.S
+IDLE, LAUNCH, DRIVE, FUEL_CUT = range(4)
+NO_LIMIT, ENGINE_TORQUE, ENGINE_POWER, ENGINE_SPEED = range(4)
+# Warm-start cells of the look-ups (``cells``): curves, fuel map (2), power curve, gearbox map (2).
+CELLS = 6
+GEARBOX_ITERATIONS = 4  # T_w = N·T_in − T_loss(T_w): the loss map's slope is far below 1, a few suffice
+
+
+class Maps(NamedTuple):
+    """Tables, SI. Grids are ``components.interpolation.grid`` rows (knots, inverse widths)."""
+
+    engine_speed_rad_s: np.ndarray       # grid of the two torque curves
+    engine_full_load_nm: np.ndarray
+    engine_closed_throttle_nm: np.ndarray
+    fuel_speed_rad_s: np.ndarray         # grid
+    fuel_torque_nm: np.ndarray           # grid
+    fuel_rate_g_s: np.ndarray            # [speed, torque]
+    power_fraction: np.ndarray           # grid of the lumped engine's efficiency curve
+    power_efficiency: np.ndarray
+    overall_ratios: np.ndarray           # gear × final drive
+    upshift_speeds_mps: np.ndarray       # len(overall_ratios) − 1
+    gearbox_speed_rad_s: np.ndarray      # grid, wheel side
+    gearbox_torque_nm: np.ndarray        # grid, wheel side
+    gearbox_loss_nm: np.ndarray          # [gear, speed, torque], wheel side
+
+
+@compiled
+def clear(point: np.ndarray) -> None:
+    for i in range(point.shape[0]):
+        point[i] = 0.0
+
+
+@compiled
+def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: float, state, dt_s: float,
+             point: np.ndarray, cells: np.ndarray) -> bool:
+    """The operating point that delivers ``wheel_torque_nm`` at ``wheel_speed_rad_s`` in gear
+    ``u`` (0-based), written to ``point``; False if the engine cannot deliver that torque
+    (``point`` then holds the most it can). Braking harder than the engine drags is left to
+    the friction brakes: the wheel torque delivered is then above the one asked."""
+    clear(point)
+    if p[P.LUMPED] > 0.0:
+        return lumped(p, maps, wheel_speed_rad_s, wheel_torque_nm, point, cells)
+    return geared(p, maps, wheel_speed_rad_s, wheel_torque_nm, int(u), state, dt_s, point, cells)
+
+
+@compiled
+def lumped(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, point: np.ndarray, cells: np.ndarray) -> bool:
+    """FASTSim's conventional car: P_engine = P_wheels/η_drivetrain + P_accessories ≤ P_max."""
+    wheel_w = max(wheel_torque_nm * wheel_speed_rad_s, 0.0)  # no engine braking in this model
+    input_w = transmission.lumped_input_power(wheel_w, p[P.DRIVETRAIN_EFFICIENCY])
+    accessory = p[P.ACCESSORY_MECHANICAL_W]
+    feasible = input_w + accessory <= p[P.ENGINE_MAX_POWER_W]
+    if not feasible:
+        input_w = max(p[P.ENGINE_MAX_POWER_W] - accessory, 0.0)
+        wheel_w = input_w * p[P.DRIVETRAIN_EFFICIENCY]
+        point[Pt.LIMIT] = ENGINE_POWER
+    shaft_w = input_w + accessory
+    fuel_g_s, cells[3] = engine.fuel_rate_of_power(shaft_w, p[P.ENGINE_MAX_POWER_W], maps.power_fraction,
+                                                   maps.power_efficiency, p[P.FUEL_LHV_J_PER_G], cells[3])
+    fuel_w = fuel_g_s * p[P.FUEL_LHV_J_PER_G]
+    delivered_nm = wheel_w / wheel_speed_rad_s if wheel_speed_rad_s > 0.0 else 0.0
+    point[Pt.WHEEL_TORQUE_NM] = min(delivered_nm, wheel_torque_nm) if wheel_torque_nm >= 0.0 else 0.0
+    point[Pt.MODE] = DRIVE if input_w > 0.0 else IDLE
+    point[Pt.FUEL_RATE_G_S] = fuel_g_s
+    point[Pt.FUEL_W] = fuel_w
+    point[Pt.ACCESSORY_W] = accessory
+    point[Pt.ENGINE_SPEED_RAD_S] = math.nan  # not modelled
+    point[Pt.ENGINE_TORQUE_NM] = math.nan
+    point[Pt.GEARBOX_INPUT_TORQUE_NM] = math.nan
+    point[Pt.ENGINE_LOSS_W] = fuel_w - shaft_w
+    point[Pt.GEARBOX_LOSS_W] = input_w - point[Pt.WHEEL_TORQUE_NM] * wheel_speed_rad_s
+    return feasible
+
+
+@compiled
+def output_torque(input_nm: float, ratio: float, gear: int, wheel_speed_rad_s: float, first_guess_nm: float,
+                  maps, cells: np.ndarray) -> float:
+    """Wheel torque, N·m, for a gearbox input torque: the root of T_w = N·T_in − T_loss(ω_w, T_w),
+    the loss read where the map is tabulated, at the output."""
+    out = first_guess_nm
+    for _ in range(GEARBOX_ITERATIONS):
+        loss, (cells[4], cells[5]) = transmission.loss_torque(gear, wheel_speed_rad_s, out, maps.gearbox_speed_rad_s,
+                                                              maps.gearbox_torque_nm, maps.gearbox_loss_nm,
+                                                              (cells[4], cells[5]))
+        out = transmission.wheel_torque(input_nm, ratio, loss, wheel_speed_rad_s)
+    return out
+
+
+@compiled
+def geared(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, state, dt_s: float,
+           point: np.ndarray, cells: np.ndarray) -> bool:
+    """Engine on its fuel map, a dry launch clutch, a manual gearbox with its loss map."""
+    ratio = maps.overall_ratios[gear] * p[P.FINAL_DRIVE_SCALE]
+    input_speed = wheel_speed_rad_s * ratio
+    loss = 0.0
+    if wheel_speed_rad_s > 0.0:
+        loss, (cells[4], cells[5]) = transmission.loss_torque(gear, wheel_speed_rad_s, wheel_torque_nm,
+                                                              maps.gearbox_speed_rad_s, maps.gearbox_torque_nm,
+                                                              maps.gearbox_loss_nm, (cells[4], cells[5]))
+    input_nm = transmission.input_torque(wheel_torque_nm, ratio, loss)
+    idle, launch = p[P.ENGINE_IDLE_SPEED_RAD_S], p[P.ENGINE_LAUNCH_SPEED_RAD_S]
+
+    # The clutch: slipping to launch, engaged above idle, otherwise open with the engine idling.
+    if input_nm > 0.0 and input_speed < launch:
+        mode = LAUNCH
+        previous = state[S.ENGINE_SPEED_RAD_S]
+        engine_speed = min(launch, max(previous, idle) + p[P.ENGINE_REV_RATE_RAD_S2] * dt_s)
+    elif input_speed >= idle and wheel_speed_rad_s > 0.0:
+        mode = DRIVE
+        engine_speed = input_speed
+    else:
+        mode = IDLE
+        engine_speed = idle
+        input_nm = 0.0
+    # The crank also carries the accessories and the change of the engine's own kinetic energy.
+    previous = state[S.ENGINE_SPEED_RAD_S]
+    inertia_w = 0.5 * p[P.ENGINE_INERTIA_KG_M2] * (engine_speed * engine_speed - previous * previous) / dt_s
+    crank_load_nm = (p[P.ACCESSORY_MECHANICAL_W] + inertia_w) / engine_speed
+    engine_nm = input_nm + crank_load_nm
+
+    full_load, closed, cells[0] = engine.torque_curves(engine_speed, maps.engine_speed_rad_s,
+                                                       maps.engine_full_load_nm, maps.engine_closed_throttle_nm,
+                                                       p[P.ENGINE_MAX_SPEED_RAD_S], cells[0])
+    feasible = True
+    limit = NO_LIMIT
+    fuel_cut = False
+    if engine_nm > full_load and mode != IDLE:  # idling, the engine carries only its own small load
+        feasible = False
+        limit = ENGINE_SPEED if engine_speed >= p[P.ENGINE_MAX_SPEED_RAD_S] else ENGINE_TORQUE
+        engine_nm = full_load
+    elif engine_nm <= closed and mode == DRIVE:
+        engine_nm = closed  # braking harder than the engine drags: fuel cut, friction brakes do the rest
+        fuel_cut = True
+        mode = FUEL_CUT
+    elif engine_nm <= closed:
+        # Declutched and running down to idle faster than its drag alone would slow it: the
+        # flywheel's energy goes into the engine's friction.
+        fuel_cut = True
+    if mode == IDLE:
+        wheel_torque_nm, loss = 0.0, 0.0
+    elif engine_nm != input_nm + crank_load_nm:
+        input_nm = engine_nm - crank_load_nm
+        if mode == LAUNCH:
+            input_nm = max(input_nm, 0.0)  # a slipping clutch carries torque from the engine only
+            engine_nm = input_nm + crank_load_nm
+        wheel_torque_nm = output_torque(input_nm, ratio, gear, wheel_speed_rad_s, wheel_torque_nm, maps, cells)
+        loss = transmission.wheel_torque(input_nm, ratio, 0.0, wheel_speed_rad_s) - wheel_torque_nm
+
+    fuel_g_s = 0.0
+    if not fuel_cut:
+        fuel_g_s, (cells[1], cells[2]) = engine.fuel_rate(engine_speed, engine_nm, maps.fuel_speed_rad_s,
+                                                          maps.fuel_torque_nm, maps.fuel_rate_g_s,
+                                                          (cells[1], cells[2]))
+    fuel_w = fuel_g_s * p[P.FUEL_LHV_J_PER_G]
+    point[Pt.WHEEL_TORQUE_NM] = wheel_torque_nm
+    point[Pt.MODE] = mode
+    point[Pt.LIMIT] = limit
+    point[Pt.FUEL_RATE_G_S] = fuel_g_s
+    point[Pt.FUEL_W] = fuel_w
+    point[Pt.ACCESSORY_W] = p[P.ACCESSORY_MECHANICAL_W]
+    point[Pt.GEAR] = gear + 1
+    point[Pt.ENGINE_SPEED_RAD_S] = engine_speed
+    point[Pt.ENGINE_TORQUE_NM] = engine_nm
+    point[Pt.GEARBOX_INPUT_TORQUE_NM] = input_nm
+    point[Pt.ENGINE_LOSS_W] = fuel_w - engine_nm * engine_speed
+    point[Pt.GEARBOX_LOSS_W] = loss * wheel_speed_rad_s
+    point[Pt.CLUTCH_LOSS_W] = transmission.clutch_slip_loss_w(input_nm, engine_speed, input_speed) if mode == LAUNCH \
+        else 0.0
+    point[Pt.ENGINE_INERTIA_W] = inertia_w
+    return feasible
+
+
+@compiled
+def shift_schedule(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float,
+                   point: np.ndarray, cells: np.ndarray) -> float:
+    """The gear of the speed schedule (gear k+1 from upshift_speeds[k]); if the engine cannot
+    deliver the torque asked there, the driver kicks down to the lowest gear that can, or else
+    to the one that gives the most. Returns the gear (0-based) left in ``point``."""
+    gear = transmission.gear_for_speed(wheel_speed_rad_s * p[P.WHEEL_RADIUS_M], maps.upshift_speeds_mps)
+    if evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, state, dt_s, point, cells) or gear == 0:
+        return gear
+    best, most = gear, point[Pt.WHEEL_TORQUE_NM]
+    for lower in range(gear - 1, -1, -1):
+        if evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, lower, state, dt_s, point, cells):
+            return lower
+        if point[Pt.WHEEL_TORQUE_NM] > most:
+            best, most = lower, point[Pt.WHEEL_TORQUE_NM]
+    evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, best, state, dt_s, point, cells)
+    return best
+
+
+@compiled
+def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
+    """The engine's speed is its only state (its kinetic energy carries over to the next step)."""
+    if p[P.LUMPED] <= 0.0:
+        state[S.ENGINE_SPEED_RAD_S] = point[Pt.ENGINE_SPEED_RAD_S]
+
+
+def initial_state(parameters: np.ndarray) -> np.ndarray:
+    """The engine idling (the run starts with it warm and turning)."""
+    return np.array([0.0 if parameters[P.LUMPED] > 0.0 else parameters[P.ENGINE_IDLE_SPEED_RAD_S]])
+
+
+STRATEGIES = {"shift_schedule": shift_schedule}
+run = compile_loop(DECLARATION, shift_schedule, advance, record=False)
+run_traced = compile_loop(DECLARATION, shift_schedule, advance, record=True)
+
+
+def recharge_efficiency(spec) -> float:
+    """Not charged from the grid: no wall energy (NaN)."""
+    return float("nan")
