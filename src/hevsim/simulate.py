@@ -140,7 +140,7 @@ def simulate_on_loop(vehicle: Vehicle, cycle: DriveCycle, dt: float, *, soc_init
         parameters[declaration.P.SOC_INITIAL] = soc_initial
     prepared = prepared_cycle(cycle, dt)
     steps = prepared.uniform.time_s.size - 1
-    state = topology.initial_state(parameters)
+    state = topology.initial_state(parameters, prepared.uniform.speed_mps[0])
     soc_start = state[0] if "soc" in declaration.state else float("nan")
     totals = np.zeros(lay.n_totals)
     rows = np.zeros((steps if trace else 1, lay.n_columns))

@@ -18,7 +18,7 @@ from ..components import battery, brakes, motor, transmission
 from ..components.interpolation import cell_near, lerp
 from ..jit import compiled
 from .declaration import Declaration
-from .loop import compile_loop
+from .loop import compile_loop, no_boundary
 
 DECLARATION = Declaration(
     kind="bev",
@@ -30,7 +30,7 @@ DECLARATION = Declaration(
                 "regen_fade_a", "regen_fade_b_per_mph", "soc_initial"),
     point=("machine_speed_rad_s", "machine_torque_nm", "machine_electrical_w", "battery_current_a",
            "regen_share", "reduction_loss_w", "machine_loss_w", "battery_loss_w", "machine_inertia_w"),
-    state=("soc", "machine_speed_rad_s"),
+    state=("soc", "machine_speed_before_rad_s"),
     modes=("stopped", "drive", "regen", "coast"),
     limits=("none", "machine_torque", "machine_power", "battery_power", "soc_low", "soc_high"),
     internal_flows=("machine_electrical_w",),
@@ -114,7 +114,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: float
         share = brakes.regenerative_share(wheel_speed_rad_s * p[P.WHEEL_RADIUS_M], p[P.REGEN_MAX_SHARE],
                                           p[P.REGEN_FADE_A], p[P.REGEN_FADE_B_PER_MPH])
     wheel_nm = wheel_torque_nm * share
-    previous = state[S.MACHINE_SPEED_RAD_S]
+    previous = state[S.MACHINE_SPEED_BEFORE_RAD_S]
     inertia_w = 0.5 * p[P.MACHINE_INERTIA_KG_M2] * (machine_speed * machine_speed - previous * previous) / dt_s
     shaft_w = transmission.lumped_input_power(wheel_nm * wheel_speed_rad_s, p[P.REDUCTION_EFFICIENCY]) + inertia_w
 
@@ -198,17 +198,17 @@ def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
                                          p[P.BATTERY_COULOMBIC_EFFICIENCY]) * dt_s
     else:
         state[S.SOC] -= point[Pt.BATTERY_CHEMICAL_W] * dt_s / p[P.BATTERY_CAPACITY_J]
-    state[S.MACHINE_SPEED_RAD_S] = point[Pt.MACHINE_SPEED_RAD_S]
+    state[S.MACHINE_SPEED_BEFORE_RAD_S] = point[Pt.MACHINE_SPEED_RAD_S]
 
 
-def initial_state(parameters: np.ndarray) -> np.ndarray:
-    """The battery at its initial SOC, the machine at rest."""
-    return np.array([parameters[P.SOC_INITIAL], 0.0])
+def initial_state(parameters: np.ndarray, speed_mps: float) -> np.ndarray:
+    """The battery at its initial SOC, the machine turning with the car at the cycle's first speed."""
+    return np.array([parameters[P.SOC_INITIAL], speed_mps / parameters[P.WHEEL_RADIUS_M] * parameters[P.REDUCTION_RATIO]])
 
 
 STRATEGIES = {"none": no_choice}
-run = compile_loop(DECLARATION, no_choice, advance, record=False)
-run_traced = compile_loop(DECLARATION, no_choice, advance, record=True)
+run = compile_loop(DECLARATION, no_choice, no_boundary, advance, record=False)
+run_traced = compile_loop(DECLARATION, no_choice, no_boundary, advance, record=True)
 
 
 def recharge_efficiency(spec) -> float:

@@ -66,6 +66,11 @@ class Declaration:
     engine_on_modes: tuple[str, ...] = ()
     internal_flows: tuple[str, ...] = ()  # powers between two components, each side already in the balance
 
+    def __post_init__(self) -> None:
+        repeated = {c for c in self.columns if self.columns.count(c) > 1}
+        if repeated:
+            raise ValueError(f"{self.kind}: trace columns declared twice: {sorted(repeated)}")
+
     @cached_property
     def P(self) -> type[IntEnum]:
         return slots("P", CHASSIS + self.parameters)

@@ -24,20 +24,29 @@ from ..components.interpolation import interp1
 from ..jit import compiled
 from .declaration import COMMON_POINT, EXTRA_TOTALS, LOOP_COLUMNS, Declaration
 
-# Bisections for a step the powertrain cannot fully drive: from a bracket of at most g·dt, 40
-# halvings reach 1e-11 m/s.
+# Bisections for a step the powertrain cannot fully drive: from a bracket of at most the trace's
+# speed, 45 halvings reach 1e-11 m/s.
 MAX_BISECTIONS = 60
 SPEED_TOLERANCE_MPS = 1e-11
+STANDSTILL_MPS = 1e-9
+MAX_PIECES = 4  # a step crosses at most this many of its choices' boundaries in pieces of its own
+# How long the driver takes to close a gap to the trace after falling behind. Closing it within
+# one step, whatever the step, would make a 0.01 s step ask for a hundred times the acceleration
+# a 1 s step asks for, and a driver does neither: a second, the trace's own resolution.
+CATCH_UP_S = 1.0
 
 
-def compile_loop(declaration: Declaration, strategy, advance, record: bool):
+def compile_loop(declaration: Declaration, strategy, boundary, advance, record: bool):
     """The loop for one (topology, strategy), with or without its per-step trace.
 
     ``strategy(p, maps, wheel_speed_rad_s, wheel_torque_nm, state, dt_s, point, cells) -> u``
     chooses the control, calling the topology's ``evaluate`` as often as it likes, and leaves
-    the chosen operating point in ``point``; ``advance(p, maps, state, point, dt_s)`` moves the
-    topology's state one step on. The declaration's column numbers are constants of the
-    compiled code.
+    the chosen operating point in ``point``. ``boundary(p, maps, state, v, v_next)`` is the
+    first speed strictly between ``v`` and ``v_next`` at which the strategy's or the
+    topology's discrete choices change (a gear, a clutch state), NaN if none: the loop ends a
+    piece of the step there, so that a choice changes where the trace makes it change, not at
+    the next step. ``advance(p, maps, state, point, dt_s)`` moves the topology's state on. The
+    declaration's column numbers are constants of the compiled code.
     """
     lay = declaration.layout
     col = {c: i for i, c in enumerate(declaration.columns)}
@@ -48,6 +57,8 @@ def compile_loop(declaration: Declaration, strategy, advance, record: bool):
     c_control = lay.n_columns - 1
     point_at, point_end, state_at, n_state = lay.point_at, lay.point_at + lay.n_point, lay.state_at, lay.n_state
     flow_columns = lay.flow_columns
+    state_columns = tuple(range(lay.state_at, lay.state_at + lay.n_state))
+    other_columns = tuple(c for c in range(lay.n_columns) if c not in flow_columns and c not in state_columns)
     extra = {name: lay.extra_at + i for i, name in enumerate(EXTRA_TOTALS)}
     t_distance, t_error_max, t_error_sq, t_outside, t_out, t_in, t_in_braking, t_wheel_pos, t_wheel_brake = (
         extra[name] for name in EXTRA_TOTALS)
@@ -72,14 +83,95 @@ def compile_loop(declaration: Declaration, strategy, advance, record: bool):
         return delivered, u, force_asked, f_roll, f_aero, f_grade, theta, grade_cell
 
     @compiled
+    def piece(p, maps, v, aim, distance, dt_s, state, row, cells, grade_distance_m, grade, grade_cell):
+        """Drive from ``v`` towards ``aim`` for ``dt_s``; the piece's signals go into ``row``.
+        Returns (the speed reached, the grade cell)."""
+        mass, g, r, j_wheels = p[0], p[1], p[6], p[7]
+        m_eff = vehicle.effective_mass(mass, 0.0, 0.0, 0.0, j_wheels, 0.0, r)
+        point = row[point_at:point_end]
+        if v <= 0.0 and aim <= 0.0:  # parked: the brakes hold the car, no force does work
+            u = strategy(p, maps, 0.0, 0.0, state, dt_s, point, cells)
+            v_next = accel = force_asked = f_roll = f_aero = f_grade = 0.0
+            theta, grade_cell = interp1(grade_distance_m, grade, distance, grade_cell)
+            friction = max(vehicle.grade_force(mass, g, theta) - point[c_wheel - point_at] / r, 0.0)
+        else:
+            delivered, u, force_asked, f_roll, f_aero, f_grade, theta, grade_cell = attempt(
+                p, maps, v, aim, distance, dt_s, state, point, cells, grade_distance_m, grade, grade_cell)
+            binding = point[c_limit - point_at]
+            if not delivered:
+                # Falls behind: the fastest next speed the powertrain can deliver, by bisection
+                # between a stop (deliverable unless a hill holds the car back: the brakes take
+                # any excess) and the aim; the piece is then the one evaluated there, exactly.
+                low, high = 0.0, aim
+                for _ in range(MAX_BISECTIONS):
+                    middle = 0.5 * (low + high)
+                    if attempt(p, maps, v, middle, distance, dt_s, state, point, cells, grade_distance_m, grade,
+                               grade_cell)[0]:
+                        low = middle
+                    else:
+                        high = middle
+                        binding = point[c_limit - point_at]
+                    if high - low <= SPEED_TOLERANCE_MPS * (1.0 + v):
+                        break
+                delivered, u, force_asked, f_roll, f_aero, f_grade, theta, grade_cell = attempt(
+                    p, maps, v, low, distance, dt_s, state, point, cells, grade_distance_m, grade, grade_cell)
+                point[c_limit - point_at] = binding
+            force_pt = point[c_wheel - point_at] / r
+            friction = max(force_pt - force_asked, 0.0)  # the brakes take whatever the car is not asked for
+            if delivered:
+                accel = (force_pt - friction - f_roll - f_aero - f_grade) / m_eff
+                v_next = v + accel * dt_s
+                if v_next <= STANDSTILL_MPS:  # at rest, not creeping at 1e-20 m/s (which is not parked)
+                    v_next, accel = 0.0, -v / dt_s
+            else:
+                # Cannot even stop within the piece's forces (a hill too steep): it comes to rest,
+                # and the road load, which acts only while the car moves, acts for part of it.
+                v_next, accel = 0.0, -v / dt_s
+                excess = m_eff * accel - (force_pt - f_roll - f_aero - f_grade)
+                road = f_roll + f_aero + f_grade
+                share = max(1.0 - excess / road, 0.0) if road > 0.0 else 1.0
+                f_roll, f_aero, f_grade = f_roll * share, f_aero * share, f_grade * share
+        v_mid = 0.5 * (v + v_next)
+        row[c_speed] = v
+        row[c_accel] = accel
+        row[c_grade] = theta
+        row[c_asked] = force_asked * r
+        row[c_fric_n] = friction
+        row[c_fric] = friction * v_mid
+        row[c_roll] = f_roll * v_mid
+        row[c_aero] = f_aero * v_mid
+        row[c_grade_w] = f_grade * v_mid
+        row[c_kinetic] = m_eff * accel * v_mid
+        row[c_control] = u
+        return v_next, grade_cell
+
+    @compiled
+    def account(totals, row, dt_s):
+        """Add one piece's energies, times and extremes to the run totals."""
+        for i, c in enumerate(flow_columns):
+            totals[i] += row[c] * dt_s
+        terminal_w = row[c_terminal]
+        if terminal_w > 0.0:
+            totals[t_out] += terminal_w * dt_s
+        else:
+            totals[t_in] -= terminal_w * dt_s
+            if row[c_asked] < 0.0:
+                totals[t_in_braking] -= terminal_w * dt_s
+        wheel_w = row[c_kinetic] + row[c_roll] + row[c_aero] + row[c_grade_w]  # = (F_pt − F_friction)·v_mid
+        if wheel_w > 0.0:
+            totals[t_wheel_pos] += wheel_w * dt_s
+        else:
+            totals[t_wheel_brake] -= wheel_w * dt_s
+        totals[mode_at + int(row[c_mode])] += dt_s
+        totals[limit_at + int(row[c_limit])] += dt_s
+
+    @compiled
     def drive(p, maps, speed_desired_mps, grade_distance_m, grade, band_low_mps, band_high_mps, dt_s, state,
               totals, trace, scratch, cells):
         """Drive the cycle sampled every ``dt_s``; ``state`` holds the initial state and is left
         at the final one; ``totals`` is filled; ``trace`` gets a row per step if ``record``
-        (else ``scratch``, one row, is written and reused). Nothing is allocated."""
-        mass, g, r, j_wheels = p[0], p[1], p[6], p[7]
-        m_eff = vehicle.effective_mass(mass, 0.0, 0.0, 0.0, j_wheels, 0.0, r)
-        inv_dt = 1.0 / dt_s
+        (flows as the step's means, the rest from its longest piece). ``scratch`` (one row) is
+        each piece's working row. Nothing is allocated."""
         totals[:] = 0.0
         for s in range(n_state):
             totals[state_totals_at + 3 * s] = state[s]
@@ -87,99 +179,53 @@ def compile_loop(declaration: Declaration, strategy, advance, record: bool):
         v = speed_desired_mps[0]
         distance = 0.0
         grade_cell = 0
+        sub = scratch[0]
 
         for k in range(speed_desired_mps.shape[0] - 1):
-            row = trace[k] if record else scratch[0]
-            point = row[point_at:point_end]
-            for s in range(n_state):
-                row[state_at + s] = state[s]
-            target = speed_desired_mps[k + 1]
-            if v <= 0.0 and target <= 0.0:  # parked: the brakes hold the car, no force does work
-                u = strategy(p, maps, 0.0, 0.0, state, dt_s, point, cells)
-                v_next = accel = force_asked = f_roll = f_aero = f_grade = 0.0
-                theta, grade_cell = interp1(grade_distance_m, grade, distance, grade_cell)
-                force_pt = point[c_wheel - point_at] / r
-                friction = max(vehicle.grade_force(mass, g, theta) - force_pt, 0.0)
-                binding = 0.0
-            else:
-                delivered, u, force_asked, f_roll, f_aero, f_grade, theta, grade_cell = attempt(
-                    p, maps, v, target, distance, dt_s, state, point, cells, grade_distance_m, grade, grade_cell)
-                v_next = target
-                binding = point[c_limit - point_at]
-                if not delivered:
-                    # Falls behind: the fastest next speed the powertrain can deliver, by bisection
-                    # between a hard stop (always deliverable: the brakes take any excess) and the
-                    # trace; the step is then the one evaluated at that speed, exactly.
-                    low, high = max(v - dt_s * g, 0.0), target
-                    for _ in range(MAX_BISECTIONS):
-                        v_next = 0.5 * (low + high)
-                        delivered = attempt(p, maps, v, v_next, distance, dt_s, state, point, cells,
-                                            grade_distance_m, grade, grade_cell)[0]
-                        if delivered:
-                            low = v_next
-                        else:
-                            high = v_next
-                            binding = point[c_limit - point_at]
-                        if high - low <= SPEED_TOLERANCE_MPS * (1.0 + v):
-                            break
-                    v_next = low
-                    delivered, u, force_asked, f_roll, f_aero, f_grade, theta, grade_cell = attempt(
-                        p, maps, v, v_next, distance, dt_s, state, point, cells, grade_distance_m, grade, grade_cell)
-                force_pt = point[c_wheel - point_at] / r
-                friction = max(force_pt - force_asked, 0.0)  # the brakes take whatever the car is not asked for
-                if delivered:
-                    accel = (force_pt - friction - f_roll - f_aero - f_grade) / m_eff
-                    v_next = max(v + accel * dt_s, 0.0)
-                else:
-                    # Cannot even stop within the step's forces (a hill too steep): it comes to rest,
-                    # and the road load, which acts only while the car moves, acts for part of the step.
-                    v_next, accel = 0.0, -v * inv_dt
-                    excess = m_eff * accel - (force_pt - f_roll - f_aero - f_grade)
-                    road = f_roll + f_aero + f_grade
-                    share = max(1.0 - excess / road, 0.0) if road > 0.0 else 1.0
-                    f_roll, f_aero, f_grade = f_roll * share, f_aero * share, f_grade * share
-                point[c_limit - point_at] = binding
-            v_mid = 0.5 * (v + v_next)
-
-            row[c_time] = k * dt_s
-            row[c_des] = speed_desired_mps[k]
-            row[c_speed] = v
-            row[c_accel] = accel
-            row[c_dist] = distance
-            row[c_grade] = theta
-            row[c_asked] = force_asked * r
-            row[c_fric_n] = friction
-            row[c_fric] = friction * v_mid
-            row[c_roll] = f_roll * v_mid
-            row[c_aero] = f_aero * v_mid
-            row[c_grade_w] = f_grade * v_mid
-            row[c_kinetic] = m_eff * accel * v_mid
-            row[c_control] = u
-
-            for i, c in enumerate(flow_columns):
-                totals[i] += row[c] * dt_s
-            terminal_w = row[c_terminal]
-            if terminal_w > 0.0:
-                totals[t_out] += terminal_w * dt_s
-            else:
-                totals[t_in] -= terminal_w * dt_s
-                if force_asked < 0.0:
-                    totals[t_in_braking] -= terminal_w * dt_s
-            wheel_w = (force_pt - friction) * v_mid
-            if wheel_w > 0.0:
-                totals[t_wheel_pos] += wheel_w * dt_s
-            else:
-                totals[t_wheel_brake] -= wheel_w * dt_s
-            totals[mode_at + int(row[c_mode])] += dt_s
-            totals[limit_at + int(row[c_limit])] += dt_s
-
-            advance(p, maps, state, point, dt_s)
+            # The trace's next speed; a car behind (or ahead of) the trace closes the gap over
+            # CATCH_UP_S, at once on a step that long or longer.
+            gap = speed_desired_mps[k] - v
+            target = max(speed_desired_mps[k + 1] - gap * max(1.0 - dt_s / CATCH_UP_S, 0.0), 0.0)
+            v_start, distance_start = v, distance
+            if record:
+                row = trace[k]
+                row[:] = 0.0
+                longest = 0.0
+                for s in range(n_state):
+                    row[state_at + s] = state[s]
+            remaining = dt_s
+            for pieces_left in range(MAX_PIECES - 1, -1, -1):
+                # The trace is linear within the step: end this piece where a choice changes.
+                h, aim = remaining, target
+                edge = boundary(p, maps, state, v, target) if pieces_left > 0 and target != v else np.nan
+                if edge == edge:  # not NaN
+                    h, aim = remaining * (edge - v) / (target - v), edge
+                v_next, grade_cell = piece(p, maps, v, aim, distance, h, state, sub, cells, grade_distance_m,
+                                           grade, grade_cell)
+                account(totals, sub, h)
+                if record:
+                    for c in flow_columns:
+                        row[c] += sub[c] * (h / dt_s)
+                    if h > longest:
+                        longest = h
+                        for c in other_columns:
+                            row[c] = sub[c]
+                advance(p, maps, state, sub[point_at:point_end], h)
+                distance += 0.5 * (v + v_next) * h
+                v = v_next
+                remaining -= h
+                if remaining <= 1e-12 * dt_s:
+                    break
             for s in range(n_state):
                 at = state_totals_at + 3 * s
                 totals[at] = min(totals[at], state[s])
                 totals[at + 1] = max(totals[at + 1], state[s])
-            distance += v_mid * dt_s
-            v = v_next
+            if record:
+                row[c_time] = k * dt_s
+                row[c_des] = speed_desired_mps[k]
+                row[c_speed] = v_start
+                row[c_accel] = (v - v_start) / dt_s
+                row[c_dist] = distance_start
             error = speed_desired_mps[k + 1] - v
             totals[t_error_max] = max(totals[t_error_max], abs(error))
             totals[t_error_sq] += error * error * dt_s
@@ -191,6 +237,22 @@ def compile_loop(declaration: Declaration, strategy, advance, record: bool):
             totals[state_totals_at + 3 * s + 2] = state[s]
 
     return drive
+
+
+@compiled
+def crossing(v: float, v_next: float, candidate: float, best: float) -> float:
+    """``candidate`` if it lies strictly between ``v`` and ``v_next`` and nearer ``v`` than
+    ``best`` (NaN: none yet), else ``best``: how a ``boundary`` picks the first one crossed."""
+    low, high = min(v, v_next), max(v, v_next)
+    if low < candidate < high and not (abs(candidate - v) >= abs(best - v)):
+        return candidate
+    return best
+
+
+@compiled
+def no_boundary(p, maps, state, v: float, v_next: float) -> float:
+    """For a topology whose choices do not jump with speed."""
+    return np.nan
 
 
 def grade_by_distance(cycle_distance_m: np.ndarray, grade: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -82,7 +82,8 @@ def build_conventional(spec: ConventionalSpec, table: Table) -> tuple[np.ndarray
         engine_maps = engine_tables(e, table)
         engine_values = {"engine_idle_speed_rad_s": e.idle_speed_rad_s, "engine_launch_speed_rad_s": e.launch_speed_rad_s,
                          "engine_max_speed_rad_s": e.max_speed_rad_s, "engine_inertia_kg_m2": e.inertia_kg_m2,
-                         "engine_rev_rate_rad_s2": e.rev_rate_rad_s2, "drivetrain_efficiency": 1.0}
+                         "engine_rev_rate_rad_s2": e.rev_rate_rad_s2, "drivetrain_efficiency": 1.0,
+                         "min_time_in_gear_s": spec.transmission.min_time_in_gear_s}
     p = record(conventional.P, {**engine_values, "fuel_lhv_j_per_g": e.fuel_lhv_j_per_g, "final_drive_scale": 1.0,
                                 "accessory_mechanical_w": spec.accessory.mechanical_load_w}, spec)
     maps = conventional.Maps(*engine_maps, fraction, efficiency, ratios, upshift, gear_speed, gear_torque, gear_loss)

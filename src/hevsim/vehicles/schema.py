@@ -243,6 +243,8 @@ ConventionalEngine = Annotated[FuelMapEngine | EfficiencyCurveEngine, Field(disc
 
 class ManualTransmission(Transmission):
     model: Literal["manual"]
+    # The shortest time a driver stays in a gear before shifting again (a hevsim choice).
+    min_time_in_gear_s: Annotated[float, Field(ge=0.0, le=10.0)] = 1.0
 
 
 class LumpedTransmission(Strict):
