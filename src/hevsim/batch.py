@@ -52,10 +52,11 @@ class Variants:
 
 
 def simulate_batch(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path,
-                   overrides: dict[str, object], dt: float = 0.1, workers: int | None = None, *,
+                   overrides: dict[str, object], dt: float | None = None, workers: int | None = None, *,
                    progress: bool | None = None) -> pd.DataFrame:
     """Run every variant of ``vehicle`` given by ``overrides`` over ``cycle`` with a fixed step
-    of ``dt`` s; one summary row per variant.
+    of ``dt`` s (default: the vehicle's converged step, as for ``simulate``); one summary row
+    per variant.
 
     ``overrides`` maps schema paths (the keys of ``SLOTS``) to arrays of equal length, one
     value per variant; a scalar applies to every variant, and ``factorial`` builds a full
@@ -67,7 +68,8 @@ def simulate_batch(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path
     the fields of ``Summary``, nested ones flattened (``time_in_mode_s.assist``,
     ``energy_balance_j.fuel_j``, ``vehicle.mass_kg``).
     """
-    vehicle, cycle, dt = as_vehicle(vehicle), as_cycle(cycle), check_dt(dt)
+    vehicle, cycle = as_vehicle(vehicle), as_cycle(cycle)
+    dt = check_dt(dt, vehicle)
     variants = checked_variants(vehicle, overrides)
     prepared = prepared_cycle(cycle, dt)
     speed, grade = np.ascontiguousarray(prepared.uniform.speed_mps), np.ascontiguousarray(prepared.uniform.grade)

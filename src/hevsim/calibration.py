@@ -36,7 +36,7 @@ def with_rolling_resistance(vehicle: Vehicle, coefficient: float) -> Vehicle:
 
 
 def calibrate_rolling_resistance(vehicle: Vehicle, target_mpg: float = EPA_HWFET_RAW_MPG,
-                                 dt: float = 0.1) -> Calibration:
+                                 dt: float | None = None) -> Calibration:
     """The rolling-resistance coefficient at which the SOC-corrected EPA highway test gives
     ``target_mpg`` (Brent's method, to 1e-6)."""
 

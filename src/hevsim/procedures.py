@@ -17,6 +17,8 @@ import numpy as np
 
 from .components.engine_thermal import soak_temperature
 from .cycles import DriveCycle, load_cycle
+from .errors import InputError
+from .powertrains import TOPOLOGIES
 from .powertrains.layout import P
 from .results import Result, Summary, fuel_economy
 from .simulate import as_cycle, as_vehicle, simulate
@@ -79,7 +81,9 @@ class Test:
 
 
 def net_battery_j(results: tuple[Result, ...]) -> float:
-    return sum(r.summary.energy_balance_j["battery_j"] for r in results)
+    """Energy drawn from the cells over the runs, J (negative: stored)."""
+    balance = [r.summary.energy_balance_j for r in results]
+    return sum(b["battery_j"] if "battery_j" in b else b["battery_chemical_j"] for b in balance)
 
 
 def fuel_energy_j(results: tuple[Result, ...]) -> float:
@@ -114,30 +118,43 @@ def at_zero_net_energy(repetitions: list[tuple[Result, ...]], figures) -> np.nda
     return at_b + (at_a - at_b) * (0.0 - net_b) / (net_a - net_b)
 
 
-def single_cycle(vehicle: Vehicle | str, cycle: DriveCycle | str, dt: float = 0.1, *, soc_initial: float | None = None,
-                 engine_temperature_c: float | None = None, trace: bool = True) -> Test:
-    """One cycle, raw and SOC-corrected."""
+def single_cycle(vehicle: Vehicle | str, cycle: DriveCycle | str, dt: float | None = None, *,
+                 soc_initial: float | None = None, engine_temperature_c: float | None = None,
+                 trace: bool = True) -> Test:
+    """One cycle, raw and, for a hybrid, SOC-corrected (a car without a traction battery, or
+    with nothing but one, has nothing to correct: its one run is both)."""
     vehicle, cycle = as_vehicle(vehicle), as_cycle(cycle)
 
-    def run(soc: float) -> tuple[Result, ...]:
+    def run(soc: float | None) -> tuple[Result, ...]:
         return (simulate(vehicle, cycle, dt, soc_initial=soc, engine_temperature_c=engine_temperature_c, trace=trace),)
 
+    if vehicle.kind in TOPOLOGIES:  # not hybrids (yet): nothing to balance
+        results = run(soc_initial)
+        corr = SocCorrection("not_applicable", 1, results[0].summary.soc_start, net_battery_j(results), 0.0)
+        return assemble(cycle.name, vehicle, [results], corr, weights=None)
     soc0 = vehicle.parameters[P.SOC_INITIAL] if soc_initial is None else soc_initial
     repetitions, corr = charge_balance(run, soc0)
     return assemble(cycle.name, vehicle, repetitions, corr, weights=None)
 
 
-def ftp75(vehicle: Vehicle | str, dt: float = 0.1, *, warm_up_model: bool = True, trace: bool = True) -> Test:
+def ftp75(vehicle: Vehicle | str, dt: float | None = None, *, warm_up_model: bool = True,
+          trace: bool = True) -> Test:
     """EPA city test (40 CFR 86 subpart B): UDDS bag 1 from a cold engine at the test-cell
     temperature, bag 2, a 10-minute soak with the engine off, bag 1 again hot; weighted 0.43
-    cold / 0.57 hot. ``warm_up_model=False`` runs it with the engine always warm."""
-    vehicle = as_vehicle(vehicle)
-    if not warm_up_model:
-        vehicle = vehicle.with_parameters(with_value(vehicle.parameters, P.THERMAL_MODEL, 0.0))
+    cold / 0.57 hot. ``warm_up_model=False`` runs it with the engine always warm (as every
+    vehicle without an engine warm-up model runs it)."""
+    vehicle = engine_tested(as_vehicle(vehicle), "ftp75")
     udds = load_cycle("udds")
     cold, stabilised = udds.segment(*FTP_COLD_PHASE_S, name="ftp75_cold"), udds.segment(*FTP_STABILISED_PHASE_S,
                                                                                          name="ftp75_stabilised")
     hot = udds.segment(*FTP_COLD_PHASE_S, name="ftp75_hot")
+    name = "ftp75" if warm_up_model else "ftp75_always_warm"
+    if vehicle.kind in TOPOLOGIES:  # no warm-up model, no battery to balance
+        results = tuple(simulate(vehicle, phase, dt, trace=trace) for phase in (cold, stabilised, hot))
+        corr = SocCorrection("not_applicable", 1, results[0].summary.soc_start, net_battery_j(results), 0.0)
+        return assemble(name, vehicle, [results], corr, weights=FTP_WEIGHTS)
+    if not warm_up_model:
+        vehicle = vehicle.with_parameters(with_value(vehicle.parameters, P.THERMAL_MODEL, 0.0))
     p = vehicle.parameters
 
     def run(soc: float) -> tuple[Result, ...]:
@@ -150,20 +167,30 @@ def ftp75(vehicle: Vehicle | str, dt: float = 0.1, *, warm_up_model: bool = True
         return first, second, third
 
     repetitions, corr = charge_balance(run, p[P.SOC_INITIAL])
-    name = "ftp75" if warm_up_model else "ftp75_always_warm"
     return assemble(name, vehicle, repetitions, corr, weights=FTP_WEIGHTS)
 
 
-def hwfet_epa(vehicle: Vehicle | str, dt: float = 0.1, *, trace: bool = True) -> Test:
+def hwfet_epa(vehicle: Vehicle | str, dt: float | None = None, *, trace: bool = True) -> Test:
     """EPA highway test (40 CFR 600 subpart B): one HWFET to precondition (from a cold engine),
     then the measured HWFET from the state it left."""
-    vehicle = as_vehicle(vehicle)
+    vehicle = engine_tested(as_vehicle(vehicle), "hwfet_epa")
     hwfet = load_cycle("hwfet")
+    if vehicle.kind in TOPOLOGIES:  # no warm-up model: the preconditioning run changes nothing
+        return replace(single_cycle(vehicle, hwfet, dt, trace=trace), name="hwfet_epa")
     p = vehicle.parameters
     warm_up = simulate(vehicle, hwfet, dt, engine_temperature_c=p[P.AMBIENT_C], trace=False)
     test = single_cycle(vehicle, hwfet, dt, soc_initial=warm_up.summary.soc_end,
                         engine_temperature_c=warm_or(warm_up), trace=trace)
     return replace(test, name="hwfet_epa")
+
+
+def engine_tested(vehicle: Vehicle, test: str) -> Vehicle:
+    """The vehicle, if the fuel-economy test applies to it: EPA tests a BEV by another procedure."""
+    if not hasattr(vehicle.spec, "engine"):
+        raise InputError(vehicle.source, "--cycle", f"a drive cycle: {test} is a fuel-economy test and this vehicle "
+                                                    "has no engine (EPA's BEV test, SAE J1634, is not modelled: "
+                                                    "run udds or hwfet)", test)
+    return vehicle
 
 
 def warm_or(result: Result) -> float | None:
@@ -180,13 +207,16 @@ def with_value(parameters: np.ndarray, index: int, value: float) -> np.ndarray:
 
 def assemble(name: str, vehicle: Vehicle, repetitions, corr: SocCorrection, weights) -> Test:
     """Raw figures from the first repetition (the vehicle's own initial SOC), corrected ones at
-    zero net battery energy."""
-    density = vehicle.spec.engine.fuel_density_g_per_l
+    zero net battery energy (the raw ones if there was nothing to correct)."""
+    engine = getattr(vehicle.spec, "engine", None)
+    density = engine.fuel_density_g_per_l if engine is not None else np.inf  # no engine: no fuel
 
     def figures(results) -> np.ndarray:
         return np.array(economy(results, density, weights))
 
     raw = figures(repetitions[0])
+    if len(repetitions) == 1:
+        return Test(name, tuple(repetitions[0]), tuple(repetitions[0]), corr, *raw, *raw)
     fuel_l, l_per_100km, _ = at_zero_net_energy(repetitions, figures)
     mpg = L_PER_US_GALLON / (l_per_100km / 1e5 * M_PER_MILE)  # from the corrected L/100 km, not interpolated
     return Test(name, tuple(repetitions[0]), tuple(repetitions[-1]), corr, *raw, fuel_l, l_per_100km, mpg)

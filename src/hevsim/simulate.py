@@ -21,6 +21,8 @@ from .vehicles import Vehicle, load_vehicle
 
 EPA_SPEED_TOLERANCE_MPS = 2.0 * MPS_PER_MPH  # 40 CFR 86.115: ±2 mph ...
 EPA_TIME_TOLERANCE_S = 1.0                   # ... of the highest and lowest point within ±1 s
+CONVERGED_STEP_S = 1.0       # the kinds on the shared loop (benchmarks/convergence.py)
+IMA_CONVERGED_STEP_S = 0.1   # the IMA hybrid's own loop: 1 s is 2 % off on UDDS
 
 
 def epa_band(speed_mps: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -68,10 +70,19 @@ def as_cycle(cycle: DriveCycle | str | Path) -> DriveCycle:
     return cycle if isinstance(cycle, DriveCycle) else load_cycle(cycle)
 
 
-def check_dt(dt_s: float) -> float:
-    if not (np.isfinite(dt_s) and 0.001 <= dt_s <= 1.0):
+def check_dt(dt_s: float | None, vehicle: Vehicle | None = None) -> float | None:
+    """The time step, s: as given, checked; None gives the vehicle's converged step."""
+    if dt_s is None:
+        return None if vehicle is None else converged_step_s(vehicle)
+    if not (isinstance(dt_s, int | float) and np.isfinite(dt_s) and 0.001 <= dt_s <= 1.0):
         raise InputError("simulate", "dt", "a time step between 0.001 and 1 s", dt_s)
     return float(dt_s)
+
+
+def converged_step_s(vehicle: Vehicle) -> float:
+    """The largest step at which this kind's results agree with a 0.01 s step to 0.5 % on every
+    shipped vehicle of the kind (benchmarks/convergence.py measures it)."""
+    return CONVERGED_STEP_S if vehicle.kind in TOPOLOGIES else IMA_CONVERGED_STEP_S
 
 
 def run_parameters(vehicle: Vehicle, soc_initial: float | None, engine_temperature_c: float | None,
@@ -94,10 +105,11 @@ def run_parameters(vehicle: Vehicle, soc_initial: float | None, engine_temperatu
     return parameters
 
 
-def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: float = 0.1, *,
+def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: float | None = None, *,
              soc_initial: float | None = None, engine_temperature_c: float | None = None,
              ambient_c: float | None = None, trace: bool = True) -> Result:
-    """Drive ``vehicle`` over ``cycle`` with a fixed step of ``dt`` seconds.
+    """Drive ``vehicle`` over ``cycle`` with a fixed step of ``dt`` seconds (default: the
+    largest step at which the vehicle's kind has converged, ``converged_step_s``).
 
     ``vehicle`` and ``cycle`` may be objects, shipped names or file paths. ``soc_initial``
     overrides the vehicle file's initial state of charge; ``engine_temperature_c`` starts the
@@ -106,7 +118,8 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
     ``Result`` whose ``summary`` has the run totals and whose ``trace`` (unless
     ``trace=False``) has one row per step with every module's signals.
     """
-    vehicle, cycle, dt = as_vehicle(vehicle), as_cycle(cycle), check_dt(dt)
+    vehicle, cycle = as_vehicle(vehicle), as_cycle(cycle)
+    dt = check_dt(dt, vehicle)
     if vehicle.kind in TOPOLOGIES:
         return simulate_on_loop(vehicle, cycle, dt, soc_initial=soc_initial, trace=trace)
     parameters = run_parameters(vehicle, soc_initial, engine_temperature_c, ambient_c)

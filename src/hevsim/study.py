@@ -33,7 +33,7 @@ class Study:
     tests: dict          # name -> procedures.Test, for the plots
 
 
-def run_study(dt: float = 0.1) -> Study:
+def run_study(dt: float | None = None) -> Study:
     tests, rows = {}, []
     for vehicle_name in STUDY_VEHICLES:
         vehicle = load_vehicle(vehicle_name)
@@ -68,7 +68,7 @@ def thesis_row(vehicle: str, cycle: str, test: procedures.Test) -> dict:
     }
 
 
-def validate(dt: float) -> tuple[list[dict], list[dict], dict]:
+def validate(dt: float | None) -> tuple[list[dict], list[dict], dict]:
     """insight2000 on the EPA tests: calibrated on the highway test, predicting the city test."""
     shipped = load_vehicle("insight2000")
     recalibrated = calibration.calibrate_rolling_resistance(shipped, dt=dt)
