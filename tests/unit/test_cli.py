@@ -125,7 +125,7 @@ def test_run_default_table_output(capsys, short_cycle: Path) -> None:
     code, out, _ = in_process(["run", "--vehicle", "thesis", "--cycle", str(short_cycle)], capsys)
     assert code == 0
     rows = dict(line.split(None, 1) for line in out.splitlines() if line.startswith(("vehicle ", "cycle ")))
-    assert rows == {"vehicle": "thesis", "cycle": "short"}
+    assert rows == {"vehicle": "thesis (ima_parallel)", "cycle": "short"}
 
 
 def test_trace_csv_columns_and_rows(tmp_path: Path, capsys, short_cycle: Path) -> None:
