@@ -24,11 +24,13 @@ from tqdm import tqdm
 
 from .cycles import DriveCycle
 from .errors import InputError
+from .powertrains import TOPOLOGIES
 from .powertrains.ima_parallel import run_variants
 from .powertrains.layout import N_COLUMNS, N_TOTALS
-from .results import summary_columns
-from .simulate import as_cycle, as_vehicle, check_dt, prepared_cycle
+from .results import loop_summary, summary_columns
+from .simulate import as_cycle, as_vehicle, check_dt, fuel_density, prepared_cycle
 from .vehicles import Vehicle
+from .vehicles.kinds import SLOTS as LOOP_SLOTS
 from .vehicles.slots import SLOTS
 
 SOURCE = "simulate_batch"
@@ -71,6 +73,8 @@ def simulate_batch(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path
     vehicle, cycle = as_vehicle(vehicle), as_cycle(cycle)
     dt = check_dt(dt, vehicle)
     variants = checked_variants(vehicle, overrides)
+    if vehicle.kind in TOPOLOGIES:
+        return loop_batch(vehicle, cycle, variants, dt, workers, progress)
     prepared = prepared_cycle(cycle, dt)
     speed, grade = np.ascontiguousarray(prepared.uniform.speed_mps), np.ascontiguousarray(prepared.uniform.grade)
     duration_s = (speed.size - 1) * dt
@@ -90,6 +94,48 @@ def simulate_batch(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path
             bar.update(stop - start)
     parts.append(pd.concat(summaries, ignore_index=True))
     return pd.concat(parts, axis=1)
+
+
+def loop_batch(vehicle: Vehicle, cycle: DriveCycle, variants: Variants, dt: float, workers: int | None,
+               progress: bool | None) -> pd.DataFrame:
+    """``simulate_batch`` for a topology on the shared loop."""
+    topology = TOPOLOGIES[vehicle.kind]
+    declaration, lay = topology.DECLARATION, topology.DECLARATION.layout
+    prepared = prepared_cycle(cycle, dt)
+    speed = np.ascontiguousarray(prepared.uniform.speed_mps)
+    duration_s = (speed.size - 1) * dt
+    rows = []
+    with numba_threads(workers), tqdm(total=variants.count, unit="variant",
+                                      disable=progress_off(progress, variants.count)) as bar:
+        for start in range(0, variants.count, CHUNK_VARIANTS):
+            stop = min(start + CHUNK_VARIANTS, variants.count)
+            parameters = parameter_rows(vehicle, variants, start, stop)
+            states = np.array([topology.initial_state(row, speed[0]) for row in parameters])
+            soc_start = states[:, 0].copy() if "soc" in declaration.state else np.full(stop - start, np.nan)
+            totals = np.zeros((stop - start, lay.n_totals))
+            topology.run_variants(parameters, vehicle.maps, speed, prepared.grade_distance_m, prepared.grade,
+                                  prepared.band_low_mps, prepared.band_high_mps, dt, states, totals,
+                                  np.zeros((stop - start, 1, lay.n_columns)),
+                                  np.zeros((stop - start, topology.CELLS), dtype=np.int64))
+            rows += [flattened(loop_summary(
+                totals[i], declaration, vehicle_name=vehicle.name, parameters=parameters[i], cycle_name=cycle.name,
+                dt_s=dt, duration_s=duration_s, cycle_distance_m=prepared.distance_m, soc_start=soc_start[i],
+                fuel_density_g_per_l=fuel_density(vehicle),
+                recharge_efficiency=topology.recharge_efficiency(parameters[i])).to_dict())
+                for i in range(stop - start)]
+            bar.update(stop - start)
+    return pd.concat([pd.DataFrame(variants.columns), pd.DataFrame(rows)], axis=1)
+
+
+def flattened(summary: dict) -> dict:
+    """A summary's fields, nested ones with dotted names (``time_in_mode_s.drive``)."""
+    flat = {}
+    for name, value in summary.items():
+        if isinstance(value, dict):
+            flat.update({f"{name}.{key}": inner for key, inner in value.items()})
+        else:
+            flat[name] = value
+    return flat
 
 
 def variant(vehicle: Vehicle | str | Path, overrides: dict[str, object], index: int) -> Vehicle:
@@ -137,9 +183,10 @@ def variant_count(columns: dict[str, np.ndarray]) -> int:
 def owner_of(vehicle: Vehicle, path: str) -> BaseModel:
     """The part of the vehicle's schema that holds ``path`` (its ``control`` for
     ``control.soc_low``); ``InputError`` if a batch cannot vary ``path`` on this vehicle."""
-    owner = schema_owner(vehicle.spec, path) if path in SLOTS else None
+    slots = slots_of(vehicle)
+    owner = schema_owner(vehicle.spec, path) if path in slots else None
     if owner is None:
-        known = ", ".join(p for p in SLOTS if schema_owner(vehicle.spec, p) is not None)
+        known = ", ".join(p for p in slots if schema_owner(vehicle.spec, p) is not None)
         raise InputError(SOURCE, path, f"a value a batch can vary on {vehicle.name}: one of {known}")
     return owner
 
@@ -202,12 +249,17 @@ def parameter_rows(vehicle: Vehicle, variants: Variants, start: int, stop: int) 
     overridden value converted to SI as the loader converts it."""
     rows = np.tile(vehicle.parameters, (stop - start, 1))
     for path, column in variants.columns.items():
-        slot = SLOTS[path]
+        slot = slots_of(vehicle)[path]
         chosen = column[start:stop]
         converted = chosen / own_value(vehicle, path) if slot.relative else chosen * slot.to_si
         for entry in slot.entries:
             rows[:, entry] = converted
     return rows
+
+
+def slots_of(vehicle: Vehicle) -> dict:
+    """Schema path -> parameter slot, for this vehicle's kind."""
+    return LOOP_SLOTS[vehicle.kind] if vehicle.kind in LOOP_SLOTS else SLOTS
 
 
 def own_value(vehicle: Vehicle, path: str) -> float:

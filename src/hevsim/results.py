@@ -199,12 +199,13 @@ class Result:
     trace: pd.DataFrame | None
 
 
-def loop_summary(totals: np.ndarray, declaration, vehicle, *, cycle_name: str, dt_s: float, duration_s: float,
-                 cycle_distance_m: float, soc_start: float, fuel_density_g_per_l: float,
-                 recharge_efficiency: float) -> Summary:
-    """The Summary of one run on the shared loop, from the totals its declaration names.
+def loop_summary(totals: np.ndarray, declaration, *, vehicle_name: str, parameters: np.ndarray, cycle_name: str,
+                 dt_s: float, duration_s: float, cycle_distance_m: float, soc_start: float,
+                 fuel_density_g_per_l: float, recharge_efficiency: float) -> Summary:
+    """The Summary of one run on the shared loop, from the totals its declaration names and
+    the parameters it ran with.
 
-    ``recharge_efficiency``: wall (AC) energy per unit of cell energy restored, for a vehicle
+    ``recharge_efficiency``: cell energy restored per unit of wall (AC) energy, for a vehicle
     charged from the grid; NaN for one that is not."""
     t = dict(zip(declaration.totals, totals.tolist(), strict=True))
     distance = t["distance_m"]
@@ -220,7 +221,7 @@ def loop_summary(totals: np.ndarray, declaration, vehicle, *, cycle_name: str, d
     per_second = 1.0 / duration_s if duration_s > 0 else 0.0
     nan = float("nan")
     return Summary(
-        vehicle_name=vehicle.name, cycle=cycle_name, dt_s=dt_s, duration_s=duration_s,
+        vehicle_name=vehicle_name, cycle=cycle_name, dt_s=dt_s, duration_s=duration_s,
         cycle_distance_m=cycle_distance_m, distance_m=distance, fuel_g=t["fuel_g"], fuel_l=fuel_l,
         fuel_l_per_100km=l_per_100km if has_engine else 0.0, mpg_us=mpg if has_engine else nan,
         fuel_energy_j=t["fuel_j"], energy_regen_braking_j=t["battery_in_braking_j"],
@@ -242,10 +243,8 @@ def loop_summary(totals: np.ndarray, declaration, vehicle, *, cycle_name: str, d
         energy_throughput_j=sum(abs(v) for v in balance.values()), powertrain_kind=declaration.kind,
         **per_distance(battery_net if has_battery else nan, distance, "battery_net"),
         wall_energy_j=wall_j, **per_distance(wall_j, distance, "wall"),
-        vehicle={"mass_kg": vehicle.spec.chassis.mass_kg,
-                 "rolling_resistance_coefficient": vehicle.spec.chassis.rolling_resistance_coefficient,
-                 "drag_coefficient": vehicle.spec.chassis.drag_coefficient,
-                 "frontal_area_m2": vehicle.spec.chassis.frontal_area_m2})
+        vehicle={name: float(parameters[declaration.P[name.upper()]])
+                 for name in ("mass_kg", "rolling_resistance_coefficient", "drag_coefficient", "frontal_area_m2")})
 
 
 def loop_trace_frame(rows: np.ndarray, declaration) -> pd.DataFrame:

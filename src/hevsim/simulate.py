@@ -162,13 +162,18 @@ def simulate_on_loop(vehicle: Vehicle, cycle: DriveCycle, dt: float, *, soc_init
     (topology.run_traced if trace else topology.run)(
         parameters, vehicle.maps, np.ascontiguousarray(prepared.uniform.speed_mps), prepared.grade_distance_m,
         prepared.grade, prepared.band_low_mps, prepared.band_high_mps, dt, state, totals, rows, scratch, cells)
-    summary = loop_summary(totals, declaration, vehicle, cycle_name=cycle.name, dt_s=dt, duration_s=steps * dt,
-                           cycle_distance_m=prepared.distance_m, soc_start=soc_start,
-                           fuel_density_g_per_l=getattr(getattr(vehicle.spec, "engine", None), "fuel_density_g_per_l",
-                                                        np.nan),
-                           recharge_efficiency=topology.recharge_efficiency(vehicle.spec))
+    summary = loop_summary(totals, declaration, vehicle_name=vehicle.name, parameters=parameters,
+                           cycle_name=cycle.name, dt_s=dt, duration_s=steps * dt, cycle_distance_m=prepared.distance_m,
+                           soc_start=soc_start, fuel_density_g_per_l=fuel_density(vehicle),
+                           recharge_efficiency=topology.recharge_efficiency(parameters))
     frame = None
     if trace:
         frame = loop_trace_frame(rows, declaration)
         frame["time_s"] += prepared.uniform.time_s[0]
     return Result(summary, frame)
+
+
+def fuel_density(vehicle: Vehicle) -> float:
+    """g/L of the vehicle's fuel; NaN for one without an engine."""
+    engine = getattr(vehicle.spec, "engine", None)
+    return np.nan if engine is None else engine.fuel_density_g_per_l

@@ -18,7 +18,7 @@ from ..components import battery, brakes, motor, transmission
 from ..components.interpolation import cell_near, lerp
 from ..jit import compiled
 from .declaration import Declaration
-from .loop import compile_loop, no_boundary
+from .loop import compile_loop, compile_variants, no_boundary
 
 DECLARATION = Declaration(
     kind="bev",
@@ -27,7 +27,7 @@ DECLARATION = Declaration(
                 "battery_efficiency_one_way", "battery_capacity_j", "battery_capacity_ah",
                 "battery_coulombic_efficiency", "battery_min_voltage_v", "battery_max_voltage_v",
                 "battery_max_power_w", "soc_min", "soc_max", "accessory_electrical_w", "regen_max_share",
-                "regen_fade_a", "regen_fade_b_per_mph", "soc_initial"),
+                "regen_fade_a", "regen_fade_b_per_mph", "soc_initial", "charger_efficiency"),
     point=("machine_speed_rad_s", "machine_torque_nm", "machine_electrical_w", "battery_current_a",
            "regen_share", "reduction_loss_w", "machine_loss_w", "battery_loss_w", "machine_inertia_w"),
     state=("soc", "machine_speed_before_rad_s"),
@@ -209,11 +209,13 @@ def initial_state(parameters: np.ndarray, speed_mps: float) -> np.ndarray:
 STRATEGIES = {"none": no_choice}
 run = compile_loop(DECLARATION, no_choice, no_boundary, advance, record=False)
 run_traced = compile_loop(DECLARATION, no_choice, no_boundary, advance, record=True)
+run_variants = compile_variants(run)
 
 
-def recharge_efficiency(spec) -> float:
+def recharge_efficiency(parameters: np.ndarray) -> float:
     """Cell energy restored per unit of wall (AC) energy: the charger's efficiency times the
     battery's on the way in (its coulombic efficiency for an Rint battery, whose I²R at the
     charging current is not modelled)."""
-    battery_in = getattr(spec.battery, "efficiency_one_way", None) or spec.battery.coulombic_efficiency
-    return spec.charger.efficiency * battery_in
+    battery_in = (parameters[P.BATTERY_COULOMBIC_EFFICIENCY] if parameters[P.INTERNAL_RESISTANCE_BATTERY] > 0.0
+                  else parameters[P.BATTERY_EFFICIENCY_ONE_WAY])
+    return parameters[P.CHARGER_EFFICIENCY] * battery_in

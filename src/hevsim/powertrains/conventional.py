@@ -21,7 +21,7 @@ import numpy as np
 from ..components import engine, transmission
 from ..jit import compiled
 from .declaration import Declaration
-from .loop import compile_loop, crossing
+from .loop import compile_loop, compile_variants, crossing
 
 DECLARATION = Declaration(
     kind="conventional",
@@ -355,8 +355,9 @@ def initial_state(parameters: np.ndarray, speed_mps: float) -> np.ndarray:
 STRATEGIES = {"shift_schedule": shift_schedule}
 run = compile_loop(DECLARATION, shift_schedule, shift_boundary, advance, record=False)
 run_traced = compile_loop(DECLARATION, shift_schedule, shift_boundary, advance, record=True)
+run_variants = compile_variants(run)
 
 
-def recharge_efficiency(spec) -> float:
+def recharge_efficiency(parameters: np.ndarray) -> float:
     """Not charged from the grid: no wall energy (NaN)."""
     return float("nan")

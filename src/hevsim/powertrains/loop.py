@@ -18,10 +18,11 @@ generated from the topology's declaration (``declaration.py``).
 from __future__ import annotations
 
 import numpy as np
+from numba import prange
 
 from ..components import vehicle
 from ..components.interpolation import interp1
-from ..jit import compiled
+from ..jit import compiled, compiled_parallel
 from .declaration import COMMON_POINT, EXTRA_TOTALS, LOOP_COLUMNS, Declaration
 
 # Bisections for a step the powertrain cannot fully drive: from a bracket of at most the trace's
@@ -237,6 +238,21 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
             totals[state_totals_at + 3 * s + 2] = state[s]
 
     return drive
+
+
+def compile_variants(run):
+    """``run`` (without a trace) for each row of a parameter matrix, one vehicle variant a
+    row, into the same rows of ``states``, ``totals``, ``scratch`` and ``cells``; the rows are
+    shared out among numba's threads."""
+
+    @compiled_parallel
+    def run_variants(parameters, maps, speed_desired_mps, grade_distance_m, grade, band_low_mps, band_high_mps,
+                     dt_s, states, totals, scratch, cells):
+        for i in prange(parameters.shape[0]):
+            run(parameters[i], maps, speed_desired_mps, grade_distance_m, grade, band_low_mps, band_high_mps, dt_s,
+                states[i], totals[i], scratch[i], scratch[i], cells[i])
+
+    return run_variants
 
 
 @compiled

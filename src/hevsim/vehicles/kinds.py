@@ -13,8 +13,10 @@ from ..powertrains import bev, conventional
 from ..powertrains.declaration import CHASSIS
 from ..units import J_PER_KWH, MPS_PER_KMH
 from . import tables
+from .loader import battery_tables, value_at
 from .schema import (BevSpec, ConventionalSpec, EfficiencyCurveEngine, FuelMapEngine, LumpedTransmission,
                      MapMachine, TractionInternalResistanceBattery, VehicleBase)
+from .slots import Slot
 
 Table = Callable[[str, str], Path]  # (the key naming the file, its name) -> its path
 UNUSED_GRID = grid([0.0, 1.0])
@@ -22,12 +24,48 @@ UNUSED_CURVE = np.ones(2)
 UNUSED_MAP = np.ones((2, 2))
 
 
-def record(enum, values: dict[str, float], spec: VehicleBase) -> np.ndarray:
-    """The topology's parameter vector: the chassis from the file, then ``values`` by slot name."""
+def slots(enum, paths: dict[str, str], relative: tuple[str, ...] = (), to_si: dict[str, float] | None = None
+          ) -> dict[str, Slot]:
+    """Schema path -> the slot of ``enum`` (a topology's P) its value goes to: the chassis's
+    keys, then ``paths``; ``relative`` ones are stored as a ratio to the vehicle's own value."""
+    named = {**{f"chassis.{name}": name for name in CHASSIS}, **paths}
+    return {path: Slot((enum[name.upper()],), (to_si or {}).get(path, 1.0), path in relative)
+            for path, name in named.items()}
+
+
+# Every schema value of each kind that a batch can vary, and where the loader puts it.
+SLOTS = {
+    "conventional": slots(conventional.P, {
+        "engine.idle_speed_rad_s": "engine_idle_speed_rad_s", "engine.launch_speed_rad_s": "engine_launch_speed_rad_s",
+        "engine.max_speed_rad_s": "engine_max_speed_rad_s", "engine.inertia_kg_m2": "engine_inertia_kg_m2",
+        "engine.rev_rate_rad_s2": "engine_rev_rate_rad_s2", "engine.fuel_lhv_j_per_g": "fuel_lhv_j_per_g",
+        "engine.max_power_w": "engine_max_power_w", "transmission.efficiency": "drivetrain_efficiency",
+        "transmission.final_drive_ratio": "final_drive_scale", "transmission.min_time_in_gear_s": "min_time_in_gear_s",
+        "accessory.mechanical_load_w": "accessory_mechanical_w"}, relative=("transmission.final_drive_ratio",)),
+    "bev": slots(bev.P, {
+        "machine.max_power_w": "machine_max_power_w", "machine.torque_scale": "machine_torque_scale",
+        "machine.rotor_inertia_kg_m2": "machine_inertia_kg_m2", "battery.capacity_kwh": "battery_capacity_j",
+        "battery.capacity_ah": "battery_capacity_ah", "battery.efficiency_one_way": "battery_efficiency_one_way",
+        "battery.coulombic_efficiency": "battery_coulombic_efficiency", "battery.min_voltage_v": "battery_min_voltage_v",
+        "battery.max_voltage_v": "battery_max_voltage_v", "battery.max_power_w": "battery_max_power_w",
+        "battery.soc_min": "soc_min", "battery.soc_max": "soc_max", "battery.soc_initial": "soc_initial",
+        "reduction.ratio": "reduction_ratio", "reduction.efficiency": "reduction_efficiency",
+        "brakes.regen_max_share": "regen_max_share", "brakes.regen_fade_a": "regen_fade_a",
+        "brakes.regen_fade_b_per_mph": "regen_fade_b_per_mph", "accessory.electrical_load_w": "accessory_electrical_w",
+        "charger.efficiency": "charger_efficiency",
+    }, to_si={"battery.capacity_kwh": J_PER_KWH}),
+}
+
+
+def record(kind: str, enum, spec: VehicleBase, flags: dict[str, float]) -> np.ndarray:
+    """The topology's parameter vector: every value of ``SLOTS[kind]`` the file has, in SI,
+    then the model choices (``flags``, by slot name) that no key holds as a number."""
     p = np.zeros(len(enum))
-    for name in CHASSIS:
-        p[enum[name.upper()]] = getattr(spec.chassis, name)
-    for name, value in values.items():
+    for path, slot in SLOTS[kind].items():
+        value = value_at(spec, path)
+        if value is not None:
+            p[list(slot.entries)] = 1.0 if slot.relative else value * slot.to_si
+    for name, value in flags.items():
         p[enum[name.upper()]] = value
     return p
 
@@ -75,17 +113,12 @@ def build_conventional(spec: ConventionalSpec, table: Table) -> tuple[np.ndarray
     if isinstance(e, EfficiencyCurveEngine):
         fraction, efficiency = efficiency_curve(table("engine.efficiency_file", e.efficiency_file))
         engine_maps = (UNUSED_GRID, UNUSED_CURVE, -UNUSED_CURVE, UNUSED_GRID, UNUSED_GRID, UNUSED_MAP)
-        engine_values = {"engine_max_power_w": e.max_power_w, "lumped": 1.0,
-                         "drivetrain_efficiency": spec.transmission.efficiency}
+        flags = {"lumped": 1.0}
     else:
         fraction, efficiency = UNUSED_GRID, UNUSED_CURVE
         engine_maps = engine_tables(e, table)
-        engine_values = {"engine_idle_speed_rad_s": e.idle_speed_rad_s, "engine_launch_speed_rad_s": e.launch_speed_rad_s,
-                         "engine_max_speed_rad_s": e.max_speed_rad_s, "engine_inertia_kg_m2": e.inertia_kg_m2,
-                         "engine_rev_rate_rad_s2": e.rev_rate_rad_s2, "drivetrain_efficiency": 1.0,
-                         "min_time_in_gear_s": spec.transmission.min_time_in_gear_s}
-    p = record(conventional.P, {**engine_values, "fuel_lhv_j_per_g": e.fuel_lhv_j_per_g, "final_drive_scale": 1.0,
-                                "accessory_mechanical_w": spec.accessory.mechanical_load_w}, spec)
+        flags = {"drivetrain_efficiency": 1.0}
+    p = record("conventional", conventional.P, spec, flags)
     maps = conventional.Maps(*engine_maps, fraction, efficiency, ratios, upshift, gear_speed, gear_torque, gear_loss)
     return p, maps
 
@@ -105,29 +138,15 @@ def build_bev(spec: BevSpec, table: Table) -> tuple[np.ndarray, bev.Maps]:
     if isinstance(m, MapMachine):
         machine_maps = machine_tables(m, table)
         fraction, efficiency = UNUSED_GRID, UNUSED_CURVE
-        machine_values = {"machine_torque_scale": m.torque_scale}
     else:
         machine_maps = (UNUSED_GRID, UNUSED_CURVE, UNUSED_GRID, UNUSED_GRID, UNUSED_MAP)
         fraction, efficiency = efficiency_curve(table("machine.efficiency_file", m.efficiency_file))
-        machine_values = {"power_curve_machine": 1.0, "machine_max_power_w": m.max_power_w}
     if isinstance(b, TractionInternalResistanceBattery):
-        from .loader import battery_tables
-
         battery_maps = tuple(battery_tables(spec, table))
-        battery_values = {"internal_resistance_battery": 1.0, "battery_capacity_ah": b.capacity_ah,
-                          "battery_coulombic_efficiency": b.coulombic_efficiency,
-                          "battery_min_voltage_v": b.min_voltage_v, "battery_max_voltage_v": b.max_voltage_v}
     else:
         battery_maps = (UNUSED_GRID, UNUSED_CURVE, UNUSED_CURVE, UNUSED_CURVE)
-        battery_values = {"battery_efficiency_one_way": b.efficiency_one_way,
-                          "battery_capacity_j": b.capacity_kwh * J_PER_KWH}
-    p = record(bev.P, {**machine_values, **battery_values, "reduction_ratio": spec.reduction.ratio,
-                       "reduction_efficiency": spec.reduction.efficiency,
-                       "machine_inertia_kg_m2": m.rotor_inertia_kg_m2, "battery_max_power_w": b.max_power_w,
-                       "soc_min": b.soc_min, "soc_max": b.soc_max, "soc_initial": b.soc_initial,
-                       "accessory_electrical_w": spec.accessory.electrical_load_w,
-                       "regen_max_share": spec.brakes.regen_max_share, "regen_fade_a": spec.brakes.regen_fade_a,
-                       "regen_fade_b_per_mph": spec.brakes.regen_fade_b_per_mph}, spec)
+    p = record("bev", bev.P, spec, {"power_curve_machine": float(not isinstance(m, MapMachine)),
+                                    "internal_resistance_battery": float(isinstance(b, TractionInternalResistanceBattery))})
     return p, bev.Maps(*machine_maps, fraction, efficiency, *battery_maps)
 
 
