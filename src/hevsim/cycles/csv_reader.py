@@ -47,12 +47,27 @@ def load_cycle(name_or_path: str | Path) -> DriveCycle:
     text = str(name_or_path)
     if isinstance(name_or_path, Path) or "/" in text or "\\" in text or text.lower().endswith(".csv"):
         path = Path(name_or_path)
-        return _parse(str(path), path.stem, _read(path))
+        return _cached(path, lambda: _parse(str(path), path.stem, _read(path)))
     name = text.strip().lower()
     if name not in _SHIPPED:
         raise InputError(text, "cycle", "one of " + ", ".join(list_cycles()))
     resource = files("hevsim.cycles") / "data" / _SHIPPED[name]
-    return _parse(name, name, resource.read_text(encoding="utf-8"))
+    return _cached(Path(str(resource)), lambda: _parse(name, name, resource.read_text(encoding="utf-8")))
+
+
+# path -> (modification time, cycle): a cycle is immutable, so one object serves every caller
+# (and keeps its resampled forms, simulate.prepared_cycle) until its file changes.
+_LOADED: dict[Path, tuple[int, DriveCycle]] = {}
+
+
+def _cached(path: Path, parse: Callable[[], DriveCycle]) -> DriveCycle:
+    try:
+        key, stamp = path.resolve(), path.stat().st_mtime_ns
+    except OSError:
+        return parse()  # let the reader report the missing or unreadable file
+    if key not in _LOADED or _LOADED[key][0] != stamp:
+        _LOADED[key] = stamp, parse()
+    return _LOADED[key][1]
 
 
 def _read(path: Path) -> str:
