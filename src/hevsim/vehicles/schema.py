@@ -276,8 +276,9 @@ class ConventionalSpec(VehicleBase):
     @model_validator(mode="after")
     def _engine_fits_drivetrain(self) -> ConventionalSpec:
         if isinstance(self.engine, EfficiencyCurveEngine) != isinstance(self.transmission, LumpedTransmission):
-            raise ValueError("an efficiency_curve engine (no engine speed) goes with a lumped transmission, and a "
-                             "fuel_map engine with a manual one")
+            raise ValueError(f"transmission.model: {'lumped' if isinstance(self.engine, EfficiencyCurveEngine) else 'manual'}"
+                             f" with an {self.engine.model} engine (an efficiency_curve engine has no speed for "
+                             "gears, a fuel_map engine needs them)")
         return self
 
 

@@ -1,0 +1,28 @@
+"""Results do not depend on the step: at the default 1 s step, every vehicle on the shared loop
+burns (or, a BEV, draws from its battery) within 0.5 % of what a 0.01 s step gives, on the city,
+highway, New York and aggressive cycles. benchmarks/convergence.py prints the whole table."""
+
+from __future__ import annotations
+
+import pytest
+
+import hevsim
+from hevsim.powertrains import TOPOLOGIES
+from hevsim.simulate import CONVERGED_STEP_S
+
+LOOP_VEHICLES = [name for name in hevsim.list_vehicles() if hevsim.load_vehicle(name).kind in TOPOLOGIES]
+TOLERANCE = 0.005  # the floor this repository holds itself to
+
+
+def figure(summary: hevsim.Summary) -> float:
+    return summary.fuel_g if summary.powertrain_kind != "bev" else summary.battery_net_energy_j
+
+
+@pytest.mark.parametrize("cycle", ["udds", "hwfet", "nycc", "us06"])
+@pytest.mark.parametrize("vehicle", LOOP_VEHICLES)
+def test_default_step_gives_the_fine_step_answer(vehicle: str, cycle: str) -> None:
+    coarse = hevsim.simulate(vehicle, cycle, trace=False).summary
+    fine = hevsim.simulate(vehicle, cycle, 0.01, trace=False).summary
+    assert coarse.dt_s == CONVERGED_STEP_S
+    assert figure(coarse) == pytest.approx(figure(fine), rel=TOLERANCE)
+    assert coarse.trace_followed == fine.trace_followed
