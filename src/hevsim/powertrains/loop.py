@@ -195,6 +195,7 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
                 for s in range(n_state):
                     row[state_at + s] = state[s]
             remaining = dt_s
+            binding = 0.0  # the limit of any piece that fell behind, for the step's trace row
             for pieces_left in range(MAX_PIECES - 1, -1, -1):
                 # The trace is linear within the step: end this piece where a choice changes.
                 h, aim = remaining, target
@@ -204,6 +205,8 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
                 v_next, grade_cell = piece(p, maps, v, aim, distance, h, state, sub, cells, grade_distance_m,
                                            grade, grade_cell)
                 account(totals, sub, h)
+                if sub[c_limit] > 0.0:
+                    binding = sub[c_limit]
                 if record:
                     for c in flow_columns:
                         row[c] += sub[c] * (h / dt_s)
@@ -222,6 +225,8 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
                 totals[at] = min(totals[at], state[s])
                 totals[at + 1] = max(totals[at + 1], state[s])
             if record:
+                if binding > 0.0:
+                    row[c_limit] = binding
                 row[c_time] = k * dt_s
                 row[c_des] = speed_desired_mps[k]
                 row[c_speed] = v_start
