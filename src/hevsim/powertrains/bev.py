@@ -1,5 +1,5 @@
 """A battery-electric car: battery → one electric machine → single reduction → wheels; the
-accessories draw from the battery. No control choice is left (u = 0): the brakes' blending
+accessories draw from the battery. No control choice is left (u is empty): the brakes' blending
 curve says how much of a braking request the machine may regenerate.
 
 The machine is either an efficiency map on (speed, torque) with a torque curve (ADVISOR's
@@ -100,7 +100,7 @@ def battery_limits(p, maps, soc: float, cells: np.ndarray) -> tuple[float, float
 
 
 @compiled
-def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: float, state, dt_s: float,
+def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.ndarray, state, dt_s: float,
              point: np.ndarray, cells: np.ndarray) -> bool:
     """The operating point that delivers ``wheel_torque_nm`` at ``wheel_speed_rad_s`` (braking:
     the blended share of it), written to ``point``; False if a limit of the machine or the
@@ -183,11 +183,10 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: float
 
 
 @compiled
-def no_choice(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, point: np.ndarray,
-              cells: np.ndarray) -> float:
-    """A BEV leaves nothing to choose: evaluate at u = 0."""
-    evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, 0.0, state, dt_s, point, cells)
-    return 0.0
+def no_choice(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
+              point: np.ndarray, cells: np.ndarray) -> None:
+    """A BEV leaves nothing to choose (``u`` is empty)."""
+    evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
 
 
 @compiled

@@ -5,7 +5,7 @@ Two descriptions of the drivetrain share this evaluator:
 
 * ``manual``: the engine on its measured fuel map (speed × torque), a manual gearbox with a
   loss map, and a dry clutch that slips at launch with the engine at its launch speed (the
-  gear is the control u);
+  gear is the control);
 * ``lumped`` (NREL FASTSim's conventional model): the engine's efficiency as a function of its
   output power only and one constant drivetrain efficiency; engine speed is not modelled, and
   with no engine drag all braking is by the friction brakes.
@@ -35,9 +35,10 @@ DECLARATION = Declaration(
     state=("engine_speed_before_rad_s", "wheel_speed_before_rad_s", "engaged_gear", "time_in_gear_s"),
     modes=("idle", "launch", "drive", "fuel_cut"),
     limits=("none", "engine_torque", "engine_power", "engine_speed"),
+    controls=("gear",),  # 1-based, as in the trace
     engine_on_modes=("idle", "launch", "drive", "fuel_cut"),  # no stop-start: the engine runs throughout
 )
-P, Pt, S = DECLARATION.P, DECLARATION.Pt, DECLARATION.S
+P, Pt, S, U = DECLARATION.P, DECLARATION.Pt, DECLARATION.S, DECLARATION.U
 IDLE, LAUNCH, DRIVE, FUEL_CUT = range(4)
 NO_LIMIT, ENGINE_TORQUE, ENGINE_POWER, ENGINE_SPEED = range(4)
 # Warm-start cells of the look-ups (``cells``): curves, fuel map (2), power curve, gearbox map (2).
@@ -70,16 +71,16 @@ def clear(point: np.ndarray) -> None:
 
 
 @compiled
-def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: float, state, dt_s: float,
+def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.ndarray, state, dt_s: float,
              point: np.ndarray, cells: np.ndarray) -> bool:
     """The operating point that delivers ``wheel_torque_nm`` at ``wheel_speed_rad_s`` in gear
-    ``u`` (0-based), written to ``point``; False if the engine cannot deliver that torque
+    ``u[U.GEAR]`` (from 1), written to ``point``; False if the engine cannot deliver that torque
     (``point`` then holds the most it can). Braking harder than the engine drags is left to
     the friction brakes: the wheel torque delivered is then above the one asked."""
     clear(point)
     if p[P.LUMPED] > 0.0:
         return lumped(p, maps, wheel_speed_rad_s, wheel_torque_nm, point, cells)
-    return geared(p, maps, wheel_speed_rad_s, wheel_torque_nm, int(u), state, dt_s, point, cells)
+    return geared(p, maps, wheel_speed_rad_s, wheel_torque_nm, int(u[U.GEAR]) - 1, state, dt_s, point, cells)
 
 
 @compiled
@@ -282,15 +283,15 @@ def held_or_scheduled(p, maps, speed_mps: float, braking: bool, state) -> int:
 
 
 @compiled
-def shift_schedule(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float,
-                   point: np.ndarray, cells: np.ndarray) -> float:
+def shift_schedule(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
+                   point: np.ndarray, cells: np.ndarray) -> None:
     """The gear of the speed schedule (gear k+1 from upshift_speeds[k]), except that a driver
     braking does not shift down: the gear is held until the clutch opens at idle. If the engine
     cannot deliver the torque asked, the driver kicks down to the highest lower gear that can,
     or else to the one that gives the most. A gear, once engaged, is kept for at least
     ``min_time_in_gear_s`` (a driver does not shift twice in a second: without it, a car at
-    the edge of a gear's reach would hunt between two gears at every step). Returns the gear
-    (0-based) left in ``point``."""
+    the edge of a gear's reach would hunt between two gears at every step). Leaves the gear in
+    ``u`` and its operating point in ``point``."""
     gear = held_or_scheduled(p, maps, wheel_speed_rad_s * p[P.WHEEL_RADIUS_M], wheel_torque_nm < 0.0, state)
     engaged = int(state[S.ENGAGED_GEAR]) - 1
     settled = engaged < 0 or state[S.TIME_IN_GEAR_S] >= p[P.MIN_TIME_IN_GEAR_S] - 1e-9
@@ -299,17 +300,19 @@ def shift_schedule(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, st
             >= p[P.ENGINE_MAX_SPEED_RAD_S]
         if not over_revving:
             gear = engaged
-    if evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, state, dt_s, point, cells) or gear == 0 \
+    u[U.GEAR] = gear + 1
+    if evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells) or gear == 0 \
             or not settled:
-        return gear
+        return
     best, most = gear, point[Pt.WHEEL_TORQUE_NM]
     for lower in range(gear - 1, -1, -1):
-        if evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, lower, state, dt_s, point, cells):
-            return lower
+        u[U.GEAR] = lower + 1
+        if evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells):
+            return
         if point[Pt.WHEEL_TORQUE_NM] > most:
             best, most = lower, point[Pt.WHEEL_TORQUE_NM]
-    evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, best, state, dt_s, point, cells)
-    return best
+    u[U.GEAR] = best + 1
+    evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
 
 
 @compiled

@@ -63,6 +63,7 @@ class Declaration:
     state: tuple[str, ...]
     modes: tuple[str, ...]
     limits: tuple[str, ...]          # "none" first
+    controls: tuple[str, ...] = ()       # what a strategy chooses each step (the control vector u)
     engine_on_modes: tuple[str, ...] = ()
     internal_flows: tuple[str, ...] = ()  # powers between two components, each side already in the balance
 
@@ -85,8 +86,13 @@ class Declaration:
 
     @cached_property
     def columns(self) -> tuple[str, ...]:
-        """Trace columns: the loop's, the operating point's, the state at the start of the step, u."""
-        return LOOP_COLUMNS + COMMON_POINT + self.point + self.state + ("control",)
+        """Trace columns: the loop's, the operating point's, the state at the start of the step,
+        the control chosen (``u_…``)."""
+        return LOOP_COLUMNS + COMMON_POINT + self.point + self.state + tuple(f"u_{c}" for c in self.controls)
+
+    @cached_property
+    def U(self) -> type[IntEnum]:
+        return slots("U", self.controls or ("unused",))
 
     @cached_property
     def flows(self) -> tuple[str, ...]:
@@ -121,7 +127,8 @@ class Declaration:
         return Layout(
             n_columns=len(self.columns), n_totals=len(self.totals), n_flows=len(self.flows),
             point_at=point_at, n_point=len(COMMON_POINT) + len(self.point), state_at=point_at + len(self.Pt),
-            n_state=len(self.state), flow_columns=tuple(col[c] for c in self.flows),
+            n_state=len(self.state), control_at=point_at + len(self.Pt) + len(self.state),
+            n_controls=len(self.controls), flow_columns=tuple(col[c] for c in self.flows),
             extra_at=len(self.flows), mode_at=len(self.flows) + len(EXTRA_TOTALS),
             limit_at=len(self.flows) + len(EXTRA_TOTALS) + len(self.modes),
             state_totals_at=len(self.flows) + len(EXTRA_TOTALS) + len(self.modes) + len(self.limits))
@@ -136,6 +143,8 @@ class Layout:
     n_point: int
     state_at: int          # first state column of the trace
     n_state: int
+    control_at: int        # first control column of the trace
+    n_controls: int
     flow_columns: tuple[int, ...]
     extra_at: int          # first of EXTRA_TOTALS in the totals
     mode_at: int

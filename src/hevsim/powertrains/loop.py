@@ -40,9 +40,9 @@ CATCH_UP_S = 1.0
 def compile_loop(declaration: Declaration, strategy, boundary, advance, record: bool):
     """The loop for one (topology, strategy), with or without its per-step trace.
 
-    ``strategy(p, maps, wheel_speed_rad_s, wheel_torque_nm, state, dt_s, point, cells) -> u``
-    chooses the control, calling the topology's ``evaluate`` as often as it likes, and leaves
-    the chosen operating point in ``point``. ``boundary(p, maps, state, v, v_next)`` is the
+    ``strategy(p, maps, wheel_speed_rad_s, wheel_torque_nm, state, dt_s, u, point, cells)``
+    chooses the control ``u`` (the topology's declared controls), calling the topology's
+    ``evaluate`` as often as it likes, and leaves the chosen operating point in ``point``. ``boundary(p, maps, state, v, v_next)`` is the
     first speed strictly between ``v`` and ``v_next`` at which the strategy's or the
     topology's discrete choices change (a gear, a clutch state), NaN if none: the loop ends a
     piece of the step there, so that a choice changes where the trace makes it change, not at
@@ -55,8 +55,8 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
         c_kinetic = (col[c] for c in LOOP_COLUMNS)
     c_wheel, c_mode, c_limit = (col[c] for c in COMMON_POINT[:3])
     c_terminal = col["battery_terminal_w"]
-    c_control = lay.n_columns - 1
     point_at, point_end, state_at, n_state = lay.point_at, lay.point_at + lay.n_point, lay.state_at, lay.n_state
+    control_at, control_end = lay.control_at, lay.control_at + lay.n_controls
     flow_columns = lay.flow_columns
     state_columns = tuple(range(lay.state_at, lay.state_at + lay.n_state))
     other_columns = tuple(c for c in range(lay.n_columns) if c not in flow_columns and c not in state_columns)
@@ -66,10 +66,10 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
     mode_at, limit_at, state_totals_at = lay.mode_at, lay.limit_at, lay.state_totals_at
 
     @compiled
-    def attempt(p, maps, v, v_next, distance, dt_s, state, point, cells, grade_distance_m, grade, grade_cell):
+    def attempt(p, maps, v, v_next, distance, dt_s, state, u, point, cells, grade_distance_m, grade, grade_cell):
         """Ask the powertrain for the step from ``v`` to ``v_next``: the road load at the mean
         speed, where the car is at mid-step, and the force that makes that change. Returns
-        (delivered?, u, force asked N, rolling, aerodynamic and grade forces N, grade, cell)."""
+        (delivered?, force asked N, rolling, aerodynamic and grade forces N, grade, cell)."""
         mass, g, rho, cd, area, crr, r, j_wheels = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7]
         v_mid = 0.5 * (v + v_next)
         theta, grade_cell = interp1(grade_distance_m, grade, distance + 0.25 * dt_s * (1.5 * v + 0.5 * v_next),
@@ -79,9 +79,9 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
         f_grade = vehicle.grade_force(mass, g, theta)
         m_eff = vehicle.effective_mass(mass, 0.0, 0.0, 0.0, j_wheels, 0.0, r)
         force_asked = m_eff * (v_next - v) / dt_s + f_roll + f_aero + f_grade
-        u = strategy(p, maps, v_mid / r, force_asked * r, state, dt_s, point, cells)
+        strategy(p, maps, v_mid / r, force_asked * r, state, dt_s, u, point, cells)
         delivered = point[c_wheel - point_at] / r >= force_asked - 1e-9 * (1.0 + abs(force_asked))
-        return delivered, u, force_asked, f_roll, f_aero, f_grade, theta, grade_cell
+        return delivered, force_asked, f_roll, f_aero, f_grade, theta, grade_cell
 
     @compiled
     def piece(p, maps, v, aim, distance, dt_s, state, row, cells, grade_distance_m, grade, grade_cell):
@@ -89,15 +89,15 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
         Returns (the speed reached, the grade cell)."""
         mass, g, r, j_wheels = p[0], p[1], p[6], p[7]
         m_eff = vehicle.effective_mass(mass, 0.0, 0.0, 0.0, j_wheels, 0.0, r)
-        point = row[point_at:point_end]
+        point, u = row[point_at:point_end], row[control_at:control_end]
         if v <= 0.0 and aim <= 0.0:  # parked: the brakes hold the car, no force does work
-            u = strategy(p, maps, 0.0, 0.0, state, dt_s, point, cells)
+            strategy(p, maps, 0.0, 0.0, state, dt_s, u, point, cells)
             v_next = accel = force_asked = f_roll = f_aero = f_grade = 0.0
             theta, grade_cell = interp1(grade_distance_m, grade, distance, grade_cell)
             friction = max(vehicle.grade_force(mass, g, theta) - point[c_wheel - point_at] / r, 0.0)
         else:
-            delivered, u, force_asked, f_roll, f_aero, f_grade, theta, grade_cell = attempt(
-                p, maps, v, aim, distance, dt_s, state, point, cells, grade_distance_m, grade, grade_cell)
+            delivered, force_asked, f_roll, f_aero, f_grade, theta, grade_cell = attempt(
+                p, maps, v, aim, distance, dt_s, state, u, point, cells, grade_distance_m, grade, grade_cell)
             binding = point[c_limit - point_at]
             if not delivered:
                 # Falls behind: the fastest next speed the powertrain can deliver, by bisection
@@ -106,7 +106,7 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
                 low, high = 0.0, aim
                 for _ in range(MAX_BISECTIONS):
                     middle = 0.5 * (low + high)
-                    if attempt(p, maps, v, middle, distance, dt_s, state, point, cells, grade_distance_m, grade,
+                    if attempt(p, maps, v, middle, distance, dt_s, state, u, point, cells, grade_distance_m, grade,
                                grade_cell)[0]:
                         low = middle
                     else:
@@ -114,8 +114,8 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
                         binding = point[c_limit - point_at]
                     if high - low <= SPEED_TOLERANCE_MPS * (1.0 + v):
                         break
-                delivered, u, force_asked, f_roll, f_aero, f_grade, theta, grade_cell = attempt(
-                    p, maps, v, low, distance, dt_s, state, point, cells, grade_distance_m, grade, grade_cell)
+                delivered, force_asked, f_roll, f_aero, f_grade, theta, grade_cell = attempt(
+                    p, maps, v, low, distance, dt_s, state, u, point, cells, grade_distance_m, grade, grade_cell)
                 point[c_limit - point_at] = binding
             force_pt = point[c_wheel - point_at] / r
             friction = max(force_pt - force_asked, 0.0)  # the brakes take whatever the car is not asked for
@@ -143,7 +143,6 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
         row[c_aero] = f_aero * v_mid
         row[c_grade_w] = f_grade * v_mid
         row[c_kinetic] = m_eff * accel * v_mid
-        row[c_control] = u
         return v_next, grade_cell
 
     @compiled
