@@ -260,16 +260,6 @@ def compile_variants(run):
 
 
 @compiled
-def crossing(v: float, v_next: float, candidate: float, best: float) -> float:
-    """``candidate`` if it lies strictly between ``v`` and ``v_next`` and nearer ``v`` than
-    ``best`` (NaN: none yet), else ``best``: how a ``boundary`` picks the first one crossed."""
-    low, high = min(v, v_next), max(v, v_next)
-    if low < candidate < high and not (abs(candidate - v) >= abs(best - v)):
-        return candidate
-    return best
-
-
-@compiled
 def no_boundary(p, maps, state, v: float, v_next: float) -> float:
     """For a topology whose choices do not jump with speed."""
     return np.nan

@@ -37,7 +37,7 @@ def slots(enum, paths: dict[str, str], relative: tuple[str, ...] = (), to_si: di
 SLOTS = {
     "conventional": slots(conventional.P, {
         "engine.idle_speed_rad_s": "engine_idle_speed_rad_s", "engine.launch_speed_rad_s": "engine_launch_speed_rad_s",
-        "engine.max_speed_rad_s": "engine_max_speed_rad_s", "engine.inertia_kg_m2": "engine_inertia_kg_m2",
+        "engine.max_speed_rad_s": "engine_max_speed_rad_s", "engine.inertia_kg_m2": "crank_inertia_kg_m2",
         "engine.rev_rate_rad_s2": "engine_rev_rate_rad_s2", "engine.fuel_lhv_j_per_g": "fuel_lhv_j_per_g",
         "engine.max_power_w": "engine_max_power_w", "transmission.efficiency": "drivetrain_efficiency",
         "transmission.final_drive_ratio": "final_drive_scale", "transmission.min_time_in_gear_s": "min_time_in_gear_s",
@@ -119,7 +119,7 @@ def build_conventional(spec: ConventionalSpec, table: Table) -> tuple[np.ndarray
         engine_maps = engine_tables(e, table)
         flags = {"drivetrain_efficiency": 1.0}
     p = record("conventional", conventional.P, spec, flags)
-    maps = conventional.Maps(*engine_maps, fraction, efficiency, ratios, upshift, gear_speed, gear_torque, gear_loss)
+    maps = conventional.Maps(*engine_maps, ratios, upshift, gear_speed, gear_torque, gear_loss, fraction, efficiency)
     return p, maps
 
 

@@ -1,0 +1,351 @@
+"""The crank drivetrain shared by the topologies with an engine on a manual gearbox: engine (and,
+on a parallel hybrid, an electric machine on the same crankshaft) → dry launch clutch → gearbox
+and final drive → wheels.
+
+A topology that uses it opens its declaration with ``CRANK_PARAMETERS``, ``CRANK_POINT``,
+``CRANK_STATE``, ``CRANK_MODES`` and ``CRANK_LIMITS`` (``extends_crank`` checks), and its Maps
+with the fields of ``CrankMaps``: the functions here read those slots and fields by name, so
+each compiles for every such topology.
+
+One step of the crank is two calls: ``motion`` settles the clutch and the crank's speeds (at
+the step's start, middle and end), ``operating_point`` the torques at the middle speed given
+the machine's torque, the engine filling the rest up to its limits, and writes the point.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..components import engine, transmission
+from ..jit import compiled
+from .declaration import CHASSIS, COMMON_POINT, Declaration, slots
+
+CRANK_PARAMETERS = ("engine_idle_speed_rad_s", "engine_launch_speed_rad_s", "engine_max_speed_rad_s",
+                    "crank_inertia_kg_m2", "engine_rev_rate_rad_s2", "fuel_lhv_j_per_g", "final_drive_scale",
+                    "min_time_in_gear_s", "accessory_mechanical_w")
+CRANK_POINT = ("gear", "engine_speed_rad_s", "engine_torque_nm", "gearbox_input_torque_nm", "engine_loss_w",
+               "gearbox_loss_w", "clutch_loss_w", "crank_inertia_w", "engine_speed_end_rad_s",
+               "wheel_speed_end_rad_s")
+# the crank and wheel speeds at the end of the last step; the gear engaged, from 1 (0: clutch not
+# engaged), and for how long
+CRANK_STATE = ("engine_speed_before_rad_s", "wheel_speed_before_rad_s", "engaged_gear", "time_in_gear_s")
+CRANK_MODES = ("idle", "launch", "drive", "fuel_cut", "engine_off")
+CRANK_LIMITS = ("none", "engine_torque", "engine_speed")
+P = slots("CrankP", CHASSIS + CRANK_PARAMETERS)
+Pt = slots("CrankPt", COMMON_POINT + CRANK_POINT)
+S = slots("CrankS", CRANK_STATE)
+IDLE, LAUNCH, DRIVE, FUEL_CUT, ENGINE_OFF = range(5)
+NO_LIMIT, ENGINE_TORQUE, ENGINE_SPEED = range(3)
+# Warm-start cells of the crank's look-ups: torque curves, fuel map (2), gearbox map (2).
+CURVE_CELL, FUEL_CELLS, GEARBOX_CELLS = 0, (1, 2), (3, 4)
+GEARBOX_ITERATIONS = 4  # T_w = N·T_in − T_loss(T_w): the loss map's slope is far below 1, a few suffice
+
+
+class CrankMaps(NamedTuple):
+    """The tables the crank reads, SI; a topology's Maps has these fields (and more)."""
+
+    engine_speed_rad_s: np.ndarray       # grid of the two torque curves
+    engine_full_load_nm: np.ndarray
+    engine_closed_throttle_nm: np.ndarray
+    fuel_speed_rad_s: np.ndarray         # grid
+    fuel_torque_nm: np.ndarray           # grid
+    fuel_rate_g_s: np.ndarray            # [speed, torque]
+    overall_ratios: np.ndarray           # gear × final drive
+    upshift_speeds_mps: np.ndarray       # len(overall_ratios) − 1
+    gearbox_speed_rad_s: np.ndarray      # grid, wheel side
+    gearbox_torque_nm: np.ndarray        # grid, wheel side
+    gearbox_loss_nm: np.ndarray          # [gear, speed, torque], wheel side
+
+
+def extends_crank(declaration: Declaration, maps_type: type) -> Declaration:
+    """``declaration``, checked to open with the crank's slots, and its Maps with the crank's."""
+    ok = (declaration.parameters[:len(CRANK_PARAMETERS)] == CRANK_PARAMETERS
+          and declaration.point[:len(CRANK_POINT)] == CRANK_POINT and declaration.state[:len(CRANK_STATE)] == CRANK_STATE
+          and declaration.modes[:len(CRANK_MODES)] == CRANK_MODES
+          and declaration.limits[:len(CRANK_LIMITS)] == CRANK_LIMITS
+          and maps_type._fields[:len(CrankMaps._fields)] == CrankMaps._fields)
+    if not ok:
+        raise ValueError(f"{declaration.kind}: a crank topology must open with the crank's slots and maps")
+    return declaration
+
+
+class Motion(NamedTuple):
+    """The clutch's state and the crank's speeds over a step (``motion``)."""
+
+    mode: int
+    ratio: float
+    input_speed_rad_s: float       # the gearbox input at mid-step
+    input_nm: float                # asked of it
+    gearbox_loss_nm: float
+    start_rad_s: float             # the crank at the step's start (after a clutch closing or a restart)
+    end_rad_s: float
+    clutch_heat_w: float           # a closing clutch's heat
+    blip_w: float                  # a rev-match's power
+    cranking_w: float              # a restart's: the crank's kinetic energy to idle and its friction on the way
+    friction_heat_w: float         # the engine's friction heat of a restart or a stop
+    fuel_cut: bool                 # running down: no fuel
+    wheel_end_rad_s: float
+
+
+@compiled
+def motion(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, engine_on: bool, state,
+           dt_s: float, cells: np.ndarray) -> Motion:
+    """The clutch and the crank's speeds for this wheel speed and torque in ``gear``.
+
+    The clutch slips to launch, with the engine at its launch speed; is engaged above idle; is
+    otherwise open, the engine idling. Speeds at the step's start and end as well as its
+    middle: the crank's kinetic energy changes between the two ends. Two events, whose energy
+    does not depend on the step: an engine switched off stops, its flywheel's energy going into
+    its friction; one switched on is first cranked to idle by the machine on its crankshaft (the
+    starter): ½·J·ω_idle² plus its drag over the angle it turns spinning up at its rev rate,
+    |T_ct(ω_idle)|·ω_idle²/(2·rev rate), drawn from the battery (``cranking_w``).
+    """
+    ratio = maps.overall_ratios[gear] * p[P.FINAL_DRIVE_SCALE]
+    input_speed = wheel_speed_rad_s * ratio
+    idle, launch, inertia = p[P.ENGINE_IDLE_SPEED_RAD_S], p[P.ENGINE_LAUNCH_SPEED_RAD_S], p[P.CRANK_INERTIA_KG_M2]
+    wheel_start = state[S.WHEEL_SPEED_BEFORE_RAD_S]
+    wheel_end = 2.0 * wheel_speed_rad_s - wheel_start
+    previous = state[S.ENGINE_SPEED_BEFORE_RAD_S]
+    if not engine_on:
+        return Motion(ENGINE_OFF, ratio, input_speed, 0.0, 0.0, previous, 0.0, 0.0, 0.0, 0.0,
+                      0.5 * inertia * previous * previous / dt_s, True, wheel_end)
+    cranking_w = friction_w = 0.0
+    if previous <= 0.0:  # stopped: a restart
+        closed = engine.torque_curves(idle, maps.engine_speed_rad_s, maps.engine_full_load_nm,
+                                      maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S], cells[0])[1]
+        friction_w = -closed * idle * idle / (2.0 * p[P.ENGINE_REV_RATE_RAD_S2]) / dt_s
+        cranking_w = 0.5 * inertia * (idle * idle - previous * previous) / dt_s + friction_w
+        previous = idle
+    loss = 0.0
+    if wheel_speed_rad_s > 0.0:
+        loss, (cells[3], cells[4]) = transmission.loss_torque(gear, wheel_speed_rad_s, wheel_torque_nm,
+                                                              maps.gearbox_speed_rad_s, maps.gearbox_torque_nm,
+                                                              maps.gearbox_loss_nm, (cells[3], cells[4]))
+    input_nm = transmission.input_torque(wheel_torque_nm, ratio, loss)
+    start, heat_w, blip_w, fuel_cut = previous, 0.0, 0.0, False
+    if wheel_torque_nm > 0.0 and input_speed < launch:
+        mode = LAUNCH
+        end = approach(previous, launch, p[P.ENGINE_REV_RATE_RAD_S2] * dt_s)
+        if 0.5 * (previous + end) < input_speed:
+            mode, input_nm = IDLE, 0.0  # still revving up below the gearbox's speed: the clutch cannot drive yet
+    elif input_speed >= idle and wheel_speed_rad_s > 0.0:
+        mode = DRIVE
+        start, heat_w, blip_w = synchronise(p, previous, wheel_start * ratio, dt_s)
+        end = wheel_end * ratio
+    else:
+        mode = IDLE
+        end = run_down(p, maps, previous, dt_s, cells)
+        input_nm = 0.0
+        fuel_cut = end > idle
+    if mode == IDLE:
+        loss = 0.0
+    return Motion(mode, ratio, input_speed, input_nm, loss, start, end, heat_w, blip_w, cranking_w, friction_w,
+                  fuel_cut, wheel_end)
+
+
+@compiled
+def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, m: Motion,
+                    machine_nm: float, fuel_multiplier: float, state, dt_s: float, point: np.ndarray,
+                    cells: np.ndarray) -> tuple[bool, float]:
+    """The crank's torques at mid-step, written to ``point`` (the crank's slots and the common
+    ones but the battery's): the machine gives ``machine_nm`` (N·m, motoring > 0), the engine
+    the rest of what the gearbox input and the crank's own loads ask, within its curves
+    (a restart's cranking is the caller's to draw: ``Motion.cranking_w``). ``fuel_multiplier``
+    scales the warm map's fuel (a cold engine). Returns (the torque asked was delivered, the
+    machine's torque)."""
+    engine_speed = 0.5 * (m.start_rad_s + m.end_rad_s)
+    input_nm = m.input_nm
+    inertia = p[P.CRANK_INERTIA_KG_M2]
+    inertia_w = 0.5 * inertia * (m.end_rad_s * m.end_rad_s - m.start_rad_s * m.start_rad_s) / dt_s
+    crank_load_nm = (p[P.ACCESSORY_MECHANICAL_W] + inertia_w) / engine_speed if engine_speed > 0.0 else 0.0
+    full_load, closed, cells[0] = engine.torque_curves(engine_speed, maps.engine_speed_rad_s,
+                                                       maps.engine_full_load_nm, maps.engine_closed_throttle_nm,
+                                                       p[P.ENGINE_MAX_SPEED_RAD_S], cells[0])
+    mode, limit, fuel_cut = m.mode, NO_LIMIT, m.fuel_cut
+    if mode == ENGINE_OFF:
+        engine_nm, machine_nm = 0.0, 0.0
+    else:
+        engine_nm = input_nm + crank_load_nm - machine_nm
+    feasible = True
+    if engine_nm > full_load and mode != IDLE:  # idling, the engine carries only its own small load
+        feasible = False
+        limit = ENGINE_SPEED if engine_speed >= p[P.ENGINE_MAX_SPEED_RAD_S] else ENGINE_TORQUE
+        engine_nm = full_load
+    elif engine_nm <= closed and mode == DRIVE:
+        engine_nm = closed  # braking harder than the engine drags: fuel cut, friction brakes do the rest
+        fuel_cut, mode = True, FUEL_CUT
+    elif engine_nm <= closed:
+        fuel_cut = True  # declutched above idle: the flywheel's energy goes into the engine's friction
+    loss = m.gearbox_loss_nm
+    if mode == IDLE or mode == ENGINE_OFF:
+        wheel_torque_nm, loss, input_nm = 0.0, 0.0, 0.0
+    elif engine_nm != input_nm + crank_load_nm - machine_nm:
+        input_nm = engine_nm + machine_nm - crank_load_nm
+        if mode == LAUNCH:
+            input_nm = max(input_nm, 0.0)  # a slipping clutch carries torque from the engine only
+            engine_nm = input_nm + crank_load_nm - machine_nm
+        wheel_torque_nm = output_torque(input_nm, m.ratio, gear, wheel_speed_rad_s, wheel_torque_nm, maps, cells)
+        loss = transmission.wheel_torque(input_nm, m.ratio, 0.0, wheel_speed_rad_s) - wheel_torque_nm
+
+    fuel_g_s = 0.0
+    if not fuel_cut:
+        fuel_g_s, (cells[1], cells[2]) = engine.fuel_rate(engine_speed, engine_nm, maps.fuel_speed_rad_s,
+                                                          maps.fuel_torque_nm, maps.fuel_rate_g_s,
+                                                          (cells[1], cells[2]))
+    if m.blip_w > 0.0:
+        fuel_g_s += blip_fuel_rate(p, maps, engine_speed, m.blip_w, cells)
+    fuel_g_s *= fuel_multiplier
+    fuel_w = fuel_g_s * p[P.FUEL_LHV_J_PER_G]
+    previous = state[S.ENGINE_SPEED_BEFORE_RAD_S]
+    point[Pt.WHEEL_TORQUE_NM] = wheel_torque_nm
+    point[Pt.MODE] = mode
+    point[Pt.LIMIT] = limit
+    point[Pt.FUEL_RATE_G_S] = fuel_g_s
+    point[Pt.FUEL_W] = fuel_w
+    point[Pt.ACCESSORY_W] = p[P.ACCESSORY_MECHANICAL_W] if mode != ENGINE_OFF else 0.0
+    point[Pt.GEAR] = gear + 1
+    point[Pt.ENGINE_SPEED_RAD_S] = engine_speed
+    point[Pt.ENGINE_TORQUE_NM] = engine_nm
+    point[Pt.GEARBOX_INPUT_TORQUE_NM] = input_nm
+    point[Pt.ENGINE_LOSS_W] = fuel_w - engine_nm * engine_speed - m.blip_w + m.friction_heat_w
+    point[Pt.GEARBOX_LOSS_W] = loss * wheel_speed_rad_s
+    slip_w = transmission.clutch_slip_loss_w(input_nm, engine_speed, m.input_speed_rad_s) if mode == LAUNCH else 0.0
+    point[Pt.CLUTCH_LOSS_W] = slip_w + m.clutch_heat_w
+    point[Pt.CRANK_INERTIA_W] = 0.5 * inertia * (m.end_rad_s * m.end_rad_s - previous * previous) / dt_s
+    point[Pt.ENGINE_SPEED_END_RAD_S] = m.end_rad_s
+    point[Pt.WHEEL_SPEED_END_RAD_S] = m.wheel_end_rad_s
+    return feasible, machine_nm
+
+
+@compiled
+def output_torque(input_nm: float, ratio: float, gear: int, wheel_speed_rad_s: float, first_guess_nm: float,
+                  maps, cells: np.ndarray) -> float:
+    """Wheel torque, N·m, for a gearbox input torque: the root of T_w = N·T_in − T_loss(ω_w, T_w),
+    the loss read where the map is tabulated, at the output."""
+    out = first_guess_nm
+    for _ in range(GEARBOX_ITERATIONS):
+        loss, (cells[3], cells[4]) = transmission.loss_torque(gear, wheel_speed_rad_s, out, maps.gearbox_speed_rad_s,
+                                                              maps.gearbox_torque_nm, maps.gearbox_loss_nm,
+                                                              (cells[3], cells[4]))
+        out = transmission.wheel_torque(input_nm, ratio, loss, wheel_speed_rad_s)
+    return out
+
+
+@compiled
+def approach(speed: float, target: float, most: float) -> float:
+    """``speed`` moved towards ``target`` by at most ``most``."""
+    return min(speed + most, target) if speed < target else max(speed - most, target)
+
+
+@compiled
+def run_down(p, maps, previous: float, dt_s: float, cells: np.ndarray) -> float:
+    """Engine speed, rad/s, at the end of a step declutched: above idle it coasts down with the
+    fuel cut at the rate its drag and the accessories slow it, J·dω/dt = T_ct(ω) − P_acc/ω, to
+    idle. (Dropping to idle at once would burn no fuel for one step, however short the step.)"""
+    idle, inertia = p[P.ENGINE_IDLE_SPEED_RAD_S], p[P.CRANK_INERTIA_KG_M2]
+    if previous <= idle or inertia <= 0.0:
+        return idle
+    closed = engine.torque_curves(previous, maps.engine_speed_rad_s, maps.engine_full_load_nm,
+                                  maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S], cells[0])[1]
+    deceleration = (p[P.ACCESSORY_MECHANICAL_W] / previous - closed) / inertia
+    return max(idle, previous - deceleration * dt_s)
+
+
+@compiled
+def synchronise(p, previous: float, input_start: float, dt_s: float) -> tuple[float, float, float]:
+    """The clutch closing on a gearbox input turning at another speed than the engine (a gear
+    change, or engaging after coasting declutched): the engine's speed jumps from ω₀ to the
+    input's ω₁. Returns (ω₁, rad/s; the clutch's heat, W; the engine's rev-match power, W),
+    each the step's share of the event.
+
+    Engine faster, the flywheel's ½·J·(ω₀² − ω₁²) goes into the clutch as it closes. Engine
+    slower, the driver blips the throttle with the clutch open to bring it up to ω₁
+    (``blip_fuel_rate`` prices that). Neither pushes on the car, so neither depends on how long
+    the step is.
+    """
+    stored_w = 0.5 * p[P.CRANK_INERTIA_KG_M2] * (input_start * input_start - previous * previous) / dt_s
+    if stored_w <= 0.0:
+        return input_start, -stored_w, 0.0
+    return input_start, 0.0, stored_w
+
+
+@compiled
+def blip_fuel_rate(p, maps, speed_rad_s: float, blip_w: float, cells: np.ndarray) -> float:
+    """Fuel rate, g/s, of a rev-match blip of ``blip_w``: its energy at the brake efficiency of
+    the engine at full load at the speed it revs to (at most its governed speed), a point of
+    its map, so no blip makes the engine better than its map; the fuel of the blip does not
+    depend on the step either."""
+    speed = min(speed_rad_s, p[P.ENGINE_MAX_SPEED_RAD_S])
+    full_load = engine.torque_curves(speed, maps.engine_speed_rad_s, maps.engine_full_load_nm,
+                                     maps.engine_closed_throttle_nm, np.inf, cells[0])[0]
+    full_fuel = engine.fuel_rate(speed, full_load, maps.fuel_speed_rad_s, maps.fuel_torque_nm, maps.fuel_rate_g_s,
+                                 (cells[1], cells[2]))[0]
+    return blip_w * full_fuel / (full_load * speed)
+
+
+@compiled
+def scheduled_gear(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state) -> tuple[int, bool]:
+    """(the gear, 0-based; whether the driver may shift now). The speed schedule's gear (gear
+    k+1 from upshift_speeds[k]), except that a driver braking does not shift down: the gear is
+    held until the clutch opens at idle. A gear, once engaged, is kept for at least
+    ``min_time_in_gear_s`` unless it would over-rev the engine (a driver does not shift twice in
+    a second: without it, a car at the edge of a gear's reach would hunt between two gears)."""
+    gear = transmission.gear_for_speed(wheel_speed_rad_s * p[P.WHEEL_RADIUS_M], maps.upshift_speeds_mps)
+    engaged = int(state[S.ENGAGED_GEAR]) - 1
+    if wheel_torque_nm < 0.0:
+        gear = max(gear, engaged)
+    settled = engaged < 0 or state[S.TIME_IN_GEAR_S] >= p[P.MIN_TIME_IN_GEAR_S] - 1e-9
+    if not settled:
+        over_revving = wheel_speed_rad_s * maps.overall_ratios[engaged] * p[P.FINAL_DRIVE_SCALE] \
+            >= p[P.ENGINE_MAX_SPEED_RAD_S]
+        if not over_revving:
+            gear = engaged
+    return gear, settled
+
+
+@compiled
+def crossing(v: float, v_next: float, candidate: float, best: float) -> float:
+    """``candidate`` if it lies strictly between ``v`` and ``v_next`` and nearer ``v`` than
+    ``best`` (NaN: none yet), else ``best``: how a ``boundary`` picks the first one crossed."""
+    low, high = min(v, v_next), max(v, v_next)
+    if low < candidate < high and not (abs(candidate - v) >= abs(best - v)):
+        return candidate
+    return best
+
+
+@compiled
+def gear_boundary(p, maps, state, v: float, v_next: float) -> float:
+    """The first speed between ``v`` and ``v_next`` where the schedule changes gear or the
+    clutch changes state (the input shaft at the engine's idle or launch speed), NaN if none."""
+    edge = np.nan
+    for k in range(maps.upshift_speeds_mps.shape[0]):
+        edge = crossing(v, v_next, maps.upshift_speeds_mps[k], edge)
+    r = p[P.WHEEL_RADIUS_M]
+    engaged = int(state[S.ENGAGED_GEAR]) - 1
+    for speed in (v, v_next):
+        for gear in (transmission.gear_for_speed(speed, maps.upshift_speeds_mps), engaged):
+            if gear >= 0:
+                ratio = maps.overall_ratios[gear] * p[P.FINAL_DRIVE_SCALE]
+                edge = crossing(v, v_next, p[P.ENGINE_IDLE_SPEED_RAD_S] * r / ratio, edge)
+                edge = crossing(v, v_next, p[P.ENGINE_LAUNCH_SPEED_RAD_S] * r / ratio, edge)
+    return edge
+
+
+@compiled
+def advance(state, point: np.ndarray, dt_s: float) -> None:
+    """The crank's speed (its kinetic energy carries over to the next step), the wheels', and
+    the gear engaged (a change of gear is a clutch event, ``synchronise``) and for how long."""
+    state[S.ENGINE_SPEED_BEFORE_RAD_S] = point[Pt.ENGINE_SPEED_END_RAD_S]
+    state[S.WHEEL_SPEED_BEFORE_RAD_S] = point[Pt.WHEEL_SPEED_END_RAD_S]
+    engaged = point[Pt.MODE] == DRIVE or point[Pt.MODE] == FUEL_CUT
+    gear = point[Pt.GEAR] if engaged else 0.0
+    state[S.TIME_IN_GEAR_S] = state[S.TIME_IN_GEAR_S] + dt_s if gear == state[S.ENGAGED_GEAR] else 0.0
+    state[S.ENGAGED_GEAR] = gear
+
+
+def initial_state(idle_speed_rad_s: float, speed_mps: float, wheel_radius_m: float) -> list[float]:
+    """The crank's state at the start of a run: the engine idling (warm and turning),
+    declutched, the car at the cycle's first speed."""
+    return [idle_speed_rad_s, speed_mps / wheel_radius_m, 0.0, 0.0]
