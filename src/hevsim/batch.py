@@ -3,10 +3,10 @@
 A variant is the vehicle with some of its schema values changed: ``overrides`` maps dotted
 schema paths (``chassis.mass_kg``, ``battery.capacity_ah``, ``control.soc_low``,
 ``transmission.final_drive_ratio``, ``motor.torque_scale``, ...) to one value per variant.
-Each variant becomes one row of a parameter matrix (columns ``layout.P``); a parallel loop
-over the rows calls the very ``run`` that ``simulate`` calls, without a trace; the run totals
-(one row per variant) are summarised column-wise into a DataFrame with the fields of
-``Summary``. Variants go through in chunks, so memory stays bounded however many there are.
+Each variant becomes one row of a parameter matrix (columns: the topology's ``P``); a parallel
+loop over the rows calls the very ``run`` that ``simulate`` calls, without a trace; the run
+totals (one row per variant) are summarised into a DataFrame with the fields of ``Summary``.
+Variants go through in chunks, so memory stays bounded however many there are.
 """
 
 from __future__ import annotations
@@ -25,13 +25,9 @@ from tqdm import tqdm
 from .cycles import DriveCycle
 from .errors import InputError
 from .powertrains import TOPOLOGIES
-from .powertrains.ima_parallel import run_variants
-from .powertrains.layout import N_COLUMNS, N_TOTALS
-from .results import loop_summary, summary_columns
-from .simulate import as_cycle, as_vehicle, check_dt, fuel_density, prepared_cycle
+from .simulate import as_cycle, as_vehicle, check_dt, initial_soc, prepared_cycle, summary_of
 from .vehicles import Vehicle
-from .vehicles.kinds import SLOTS as LOOP_SLOTS
-from .vehicles.slots import SLOTS
+from .vehicles.kinds import SLOTS
 
 SOURCE = "simulate_batch"
 CHUNK_VARIANTS = 1024   # variants per parallel pass: memory bound, one progress-bar tick each
@@ -73,37 +69,11 @@ def simulate_batch(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path
     vehicle, cycle = as_vehicle(vehicle), as_cycle(cycle)
     dt = check_dt(dt, vehicle)
     variants = checked_variants(vehicle, overrides)
-    if vehicle.kind in TOPOLOGIES:
-        return loop_batch(vehicle, cycle, variants, dt, workers, progress)
-    prepared = prepared_cycle(cycle, dt)
-    speed, grade = np.ascontiguousarray(prepared.uniform.speed_mps), np.ascontiguousarray(prepared.uniform.grade)
-    duration_s = (speed.size - 1) * dt
-    no_trace = np.zeros((1, N_COLUMNS))
-    parts = [pd.DataFrame(variants.columns)]
-    summaries = []
-    with numba_threads(workers), tqdm(total=variants.count, unit="variant",
-                                      disable=progress_off(progress, variants.count)) as bar:
-        for start in range(0, variants.count, CHUNK_VARIANTS):
-            stop = min(start + CHUNK_VARIANTS, variants.count)
-            parameters = parameter_rows(vehicle, variants, start, stop)
-            totals = np.zeros((stop - start, N_TOTALS))
-            run_variants(parameters, vehicle.maps, speed, grade, prepared.band_low_mps, prepared.band_high_mps, dt,
-                         totals, no_trace)
-            summaries.append(pd.DataFrame(summary_columns(totals, parameters, vehicle, cycle.name, dt, duration_s,
-                                                          prepared.distance_m)))
-            bar.update(stop - start)
-    parts.append(pd.concat(summaries, ignore_index=True))
-    return pd.concat(parts, axis=1)
-
-
-def loop_batch(vehicle: Vehicle, cycle: DriveCycle, variants: Variants, dt: float, workers: int | None,
-               progress: bool | None) -> pd.DataFrame:
-    """``simulate_batch`` for a topology on the shared loop."""
     topology = TOPOLOGIES[vehicle.kind]
     declaration, lay = topology.DECLARATION, topology.DECLARATION.layout
+    run_variants = topology.STRATEGIES[vehicle.strategy].run_variants
     prepared = prepared_cycle(cycle, dt)
     speed = np.ascontiguousarray(prepared.uniform.speed_mps)
-    duration_s = (speed.size - 1) * dt
     rows = []
     with numba_threads(workers), tqdm(total=variants.count, unit="variant",
                                       disable=progress_off(progress, variants.count)) as bar:
@@ -111,18 +81,14 @@ def loop_batch(vehicle: Vehicle, cycle: DriveCycle, variants: Variants, dt: floa
             stop = min(start + CHUNK_VARIANTS, variants.count)
             parameters = parameter_rows(vehicle, variants, start, stop)
             states = np.array([topology.initial_state(row, speed[0]) for row in parameters])
-            soc_start = states[:, 0].copy() if "soc" in declaration.state else np.full(stop - start, np.nan)
             totals = np.zeros((stop - start, lay.n_totals))
-            topology.run_variants(parameters, vehicle.maps, speed, prepared.grade_distance_m, prepared.grade,
-                                  prepared.band_low_mps, prepared.band_high_mps, dt, states, totals,
-                                  np.zeros((stop - start, 1, lay.n_columns)),
-                                  np.zeros((stop - start, topology.CELLS), dtype=np.int64))
-            rows += [flattened(loop_summary(
-                totals[i], declaration, vehicle_name=vehicle.name, parameters=parameters[i], cycle_name=cycle.name,
-                dt_s=dt, duration_s=duration_s, cycle_distance_m=prepared.distance_m, soc_start=soc_start[i],
-                fuel_density_g_per_l=fuel_density(vehicle),
-                recharge_efficiency=topology.recharge_efficiency(parameters[i])).to_dict())
-                for i in range(stop - start)]
+            run_variants(parameters, vehicle.maps, speed, prepared.grade_distance_m, prepared.grade,
+                         prepared.band_low_mps, prepared.band_high_mps, dt, states, totals,
+                         np.zeros((stop - start, 1, lay.n_columns)),
+                         np.zeros((stop - start, topology.CELLS), dtype=np.int64))
+            rows += [flattened(summary_of(totals[i], vehicle, parameters[i], cycle, prepared, dt,
+                                          initial_soc(declaration, parameters[i])).to_dict())
+                     for i in range(stop - start)]
             bar.update(stop - start)
     return pd.concat([pd.DataFrame(variants.columns), pd.DataFrame(rows)], axis=1)
 
@@ -259,7 +225,7 @@ def parameter_rows(vehicle: Vehicle, variants: Variants, start: int, stop: int) 
 
 def slots_of(vehicle: Vehicle) -> dict:
     """Schema path -> parameter slot, for this vehicle's kind."""
-    return LOOP_SLOTS[vehicle.kind] if vehicle.kind in LOOP_SLOTS else SLOTS
+    return SLOTS[vehicle.kind]
 
 
 def own_value(vehicle: Vehicle, path: str) -> float:

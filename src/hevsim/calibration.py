@@ -12,8 +12,7 @@ from dataclasses import dataclass
 
 from scipy.optimize import brentq
 
-from .powertrains.layout import P
-from .procedures import hwfet_epa
+from .procedures import hwfet_epa, with_parameter
 from .vehicles import Vehicle
 
 EPA_HWFET_RAW_MPG = 89.7   # SPEC.md §4: 70 mpg label / 0.78 (2000 Insight, 5-speed)
@@ -30,9 +29,7 @@ class Calibration:
 
 
 def with_rolling_resistance(vehicle: Vehicle, coefficient: float) -> Vehicle:
-    parameters = vehicle.parameters.copy()
-    parameters[P.ROLLING_RESISTANCE] = coefficient
-    return vehicle.with_parameters(parameters)
+    return with_parameter(vehicle, "rolling_resistance_coefficient", coefficient)
 
 
 def calibrate_rolling_resistance(vehicle: Vehicle, target_mpg: float = EPA_HWFET_RAW_MPG,

@@ -14,21 +14,19 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from .components.interpolation import KNOTS
-from .powertrains.layout import Mode
 from .results import Result
 from .simulate import epa_band
 from .units import J_PER_KWH, MPS_PER_KMH, RAD_S_PER_RPM
 
-# Okabe & Ito (2008), a palette that stays distinguishable with the common colour-vision deficiencies.
+# Okabe & Ito (2008), a palette that stays distinguishable with the common colour-vision deficiencies;
+# by mode name, for every topology's modes.
 MODE_STYLE = {
-    Mode.IDLE_STOP: ("idle stop", "#BBBBBB"),
-    Mode.ENGINE_OFF: ("engine off", "#56B4E9"),
-    Mode.IDLE: ("idle", "#F0E442"),
-    Mode.ENGINE_ONLY: ("engine only", "#0072B2"),
-    Mode.ASSIST: ("assist", "#D55E00"),
-    Mode.CHARGE: ("charge", "#CC79A7"),
-    Mode.REGEN: ("regen", "#009E73"),
-    Mode.FUEL_CUT: ("fuel cut", "#E69F00"),
+    "idle_stop": ("idle stop", "#BBBBBB"), "stopped": ("stopped", "#BBBBBB"),
+    "engine_off": ("engine off", "#56B4E9"), "coast": ("coast", "#56B4E9"),
+    "idle": ("idle", "#F0E442"), "launch": ("launch (clutch slipping)", "#999933"),
+    "drive": ("drive", "#0072B2"), "assist": ("assist", "#D55E00"),
+    "charge": ("charge", "#CC79A7"), "regen": ("regen", "#009E73"),
+    "fuel_cut": ("fuel cut", "#E69F00"),
 }
 BLUE, ORANGE, GREEN, VERMILLION, PURPLE = "#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7"
 SIDE_LEGEND = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "fontsize": 9, "frameon": False}
@@ -98,10 +96,18 @@ def speed_panel(ax, t: np.ndarray, trace, dt_s: float) -> None:
     ax.legend(**SIDE_LEGEND)
 
 
-def soc_panel(ax, t: np.ndarray, trace, control) -> None:
-    """State of charge with the strategy's window; the engine temperature on a twin axis if traced."""
+def soc_window(spec) -> tuple[float, float]:
+    """The SOC window the vehicle keeps to: its strategy's, or its traction battery's."""
+    control = getattr(spec, "control", None)
+    if hasattr(control, "soc_low"):
+        return control.soc_low, control.soc_high
+    return spec.battery.soc_min, spec.battery.soc_max
+
+
+def soc_panel(ax, t: np.ndarray, trace, spec) -> None:
+    """State of charge with its window; the engine temperature on a twin axis if traced."""
     soc = 100.0 * trace["soc"].to_numpy()
-    low, high = 100.0 * control.soc_low, 100.0 * control.soc_high
+    low, high = (100.0 * level for level in soc_window(spec))
     # Show the whole window unless the SOC barely moves in it; then zoom on the SOC.
     zoom = np.ptp(soc) < 0.1 * (high - low)
     lo, hi = (soc.min(), soc.max()) if zoom else (min(soc.min(), low), max(soc.max(), high))
@@ -148,7 +154,7 @@ def fuel_panel(ax, t: np.ndarray, trace, dt_s: float) -> None:
 
 def battery_panel(ax, t: np.ndarray, trace, dt_s: float) -> None:
     """Cumulative battery energy out of and into the terminals, kWh."""
-    out, into = cumulative_battery_kwh(trace["battery_power_w"].to_numpy(), dt_s)
+    out, into = cumulative_battery_kwh(trace["battery_terminal_w"].to_numpy(), dt_s)
     ax.plot(t, out, color=VERMILLION, lw=1.4, label="out (discharge)")
     ax.plot(t, into, color=GREEN, lw=1.4, label="in (charge)")
     ax.plot(t, out - into, color="dimgray", lw=1.0, ls="--", label="net out")
@@ -158,16 +164,18 @@ def battery_panel(ax, t: np.ndarray, trace, dt_s: float) -> None:
 
 
 def mode_panel(ax, t: np.ndarray, trace, dt_s: float) -> None:
-    """One coloured band per step, by power-management mode."""
-    modes = list(MODE_STYLE)
-    cmap = ListedColormap([MODE_STYLE[m][1] for m in modes])
+    """One coloured band per step, by mode."""
+    modes = list(trace["mode"].cat.categories)
+    styles = [MODE_STYLE.get(m, (m.replace("_", " "), "#777777")) for m in modes]
+    cmap = ListedColormap([colour for _, colour in styles])
     norm = BoundaryNorm(np.arange(len(modes) + 1) - 0.5, len(modes))
     edges = np.append(t, t[-1] + dt_s)
-    ax.pcolormesh(edges, [0.0, 1.0], trace["mode"].to_numpy()[None, :], cmap=cmap, norm=norm, shading="flat")
+    ax.pcolormesh(edges, [0.0, 1.0], trace["mode"].cat.codes.to_numpy()[None, :], cmap=cmap, norm=norm,
+                  shading="flat")
     ax.set_yticks([])
     ax.set_ylabel("mode")
     ax.set_xlabel("time (s)")
-    handles = [Patch(color=colour, label=name) for name, colour in MODE_STYLE.values()]
+    handles = [Patch(color=colour, label=name) for name, colour in styles]
     ax.legend(handles=handles, **{**SIDE_LEGEND, "bbox_to_anchor": (1.01, 1.6), "ncol": 2})
 
 
@@ -212,7 +220,8 @@ def plot_run(result: Result, vehicle, path, title: str | None = None) -> Path:
     axes = [fig.add_subplot(grid[0])]
     axes += [fig.add_subplot(grid[i], sharex=axes[0]) for i in range(1, 5)]
     speed_panel(axes[0], t, trace, dt_s)
-    soc_panel(axes[1], t, trace, vehicle.spec.control)
+    if "soc" in trace.columns:
+        soc_panel(axes[1], t, trace, vehicle.spec)
     fuel_panel(axes[2], t, trace, dt_s)
     battery_panel(axes[3], t, trace, dt_s)
     mode_panel(axes[4], t, trace, dt_s)
@@ -220,7 +229,8 @@ def plot_run(result: Result, vehicle, path, title: str | None = None) -> Path:
         ax.tick_params(labelbottom=False)
         ax.grid(alpha=0.3)
     axes[0].set_xlim(t[0], t[-1] + dt_s)
-    engine_panel(fig, fig.add_subplot(grid[6]), trace, vehicle)
+    if hasattr(vehicle.maps, "fuel_rate_g_s") and np.isfinite(trace["engine_speed_rad_s"]).any():
+        engine_panel(fig, fig.add_subplot(grid[6]), trace, vehicle)  # an engine on its fuel map
     headline = default_title(result.summary)
     fig.suptitle(headline if title is None else f"{title}\n{headline}", fontsize=13)
     fig.savefig(path, dpi=110)

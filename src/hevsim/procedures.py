@@ -19,7 +19,6 @@ from .components.engine_thermal import soak_temperature
 from .cycles import DriveCycle, load_cycle
 from .errors import InputError
 from .powertrains import TOPOLOGIES
-from .powertrains.layout import P
 from .results import Result, Summary, fuel_economy
 from .simulate import as_cycle, as_vehicle, simulate
 from .units import L_PER_US_GALLON, M_PER_MILE
@@ -128,11 +127,11 @@ def single_cycle(vehicle: Vehicle | str, cycle: DriveCycle | str, dt: float | No
     def run(soc: float | None) -> tuple[Result, ...]:
         return (simulate(vehicle, cycle, dt, soc_initial=soc, engine_temperature_c=engine_temperature_c, trace=trace),)
 
-    if vehicle.kind in TOPOLOGIES:  # not hybrids (yet): nothing to balance
+    if not charge_sustaining(vehicle):
         results = run(soc_initial)
         corr = SocCorrection("not_applicable", 1, results[0].summary.soc_start, net_battery_j(results), 0.0)
         return assemble(cycle.name, vehicle, [results], corr, weights=None)
-    soc0 = vehicle.parameters[P.SOC_INITIAL] if soc_initial is None else soc_initial
+    soc0 = parameter(vehicle, "soc_initial") if soc_initial is None else soc_initial
     repetitions, corr = charge_balance(run, soc0)
     return assemble(cycle.name, vehicle, repetitions, corr, weights=None)
 
@@ -149,24 +148,24 @@ def ftp75(vehicle: Vehicle | str, dt: float | None = None, *, warm_up_model: boo
                                                                                          name="ftp75_stabilised")
     hot = udds.segment(*FTP_COLD_PHASE_S, name="ftp75_hot")
     name = "ftp75" if warm_up_model else "ftp75_always_warm"
-    if vehicle.kind in TOPOLOGIES:  # no warm-up model, no battery to balance
+    if not charge_sustaining(vehicle):  # no warm-up model, no battery to balance
         results = tuple(simulate(vehicle, phase, dt, trace=trace) for phase in (cold, stabilised, hot))
         corr = SocCorrection("not_applicable", 1, results[0].summary.soc_start, net_battery_j(results), 0.0)
         return assemble(name, vehicle, [results], corr, weights=FTP_WEIGHTS)
     if not warm_up_model:
-        vehicle = vehicle.with_parameters(with_value(vehicle.parameters, P.THERMAL_MODEL, 0.0))
-    p = vehicle.parameters
+        vehicle = with_parameter(vehicle, "thermal_model", 0.0)
+    ambient, thermal = parameter(vehicle, "ambient_c"), parameter(vehicle, "thermal_model") > 0.0
 
     def run(soc: float) -> tuple[Result, ...]:
-        first = simulate(vehicle, cold, dt, soc_initial=soc, engine_temperature_c=p[P.AMBIENT_C], trace=trace)
+        first = simulate(vehicle, cold, dt, soc_initial=soc, engine_temperature_c=ambient, trace=trace)
         second = simulate(vehicle, stabilised, dt, soc_initial=first.summary.soc_end,
                           engine_temperature_c=warm_or(first), trace=trace)
-        soaked = soak_temperature(warm_or(second), p[P.AMBIENT_C], p[P.ENGINE_CONDUCTANCE_W_PER_K],
-                                  p[P.ENGINE_HEAT_CAPACITY_J_PER_K], FTP_SOAK_S) if p[P.THERMAL_MODEL] else None
+        soaked = soak_temperature(warm_or(second), ambient, parameter(vehicle, "engine_conductance_w_per_k"),
+                                  parameter(vehicle, "engine_heat_capacity_j_per_k"), FTP_SOAK_S) if thermal else None
         third = simulate(vehicle, hot, dt, soc_initial=second.summary.soc_end, engine_temperature_c=soaked, trace=trace)
         return first, second, third
 
-    repetitions, corr = charge_balance(run, p[P.SOC_INITIAL])
+    repetitions, corr = charge_balance(run, parameter(vehicle, "soc_initial"))
     return assemble(name, vehicle, repetitions, corr, weights=FTP_WEIGHTS)
 
 
@@ -175,10 +174,9 @@ def hwfet_epa(vehicle: Vehicle | str, dt: float | None = None, *, trace: bool = 
     then the measured HWFET from the state it left."""
     vehicle = engine_tested(as_vehicle(vehicle), "hwfet_epa")
     hwfet = load_cycle("hwfet")
-    if vehicle.kind in TOPOLOGIES:  # no warm-up model: the preconditioning run changes nothing
+    if not charge_sustaining(vehicle):  # no warm-up model: the preconditioning run changes nothing
         return replace(single_cycle(vehicle, hwfet, dt, trace=trace), name="hwfet_epa")
-    p = vehicle.parameters
-    warm_up = simulate(vehicle, hwfet, dt, engine_temperature_c=p[P.AMBIENT_C], trace=False)
+    warm_up = simulate(vehicle, hwfet, dt, engine_temperature_c=parameter(vehicle, "ambient_c"), trace=False)
     test = single_cycle(vehicle, hwfet, dt, soc_initial=warm_up.summary.soc_end,
                         engine_temperature_c=warm_or(warm_up), trace=trace)
     return replace(test, name="hwfet_epa")
@@ -199,10 +197,20 @@ def warm_or(result: Result) -> float | None:
     return None if np.isnan(t) else float(t)
 
 
-def with_value(parameters: np.ndarray, index: int, value: float) -> np.ndarray:
-    changed = parameters.copy()
-    changed[index] = value
-    return changed
+def charge_sustaining(vehicle: Vehicle) -> bool:
+    """A hybrid, whose fuel figure holds only with its battery back where it began."""
+    return TOPOLOGIES[vehicle.kind].CHARGE_SUSTAINING
+
+
+def parameter(vehicle: Vehicle, name: str) -> float:
+    """A value of the vehicle's parameter record, by its slot name (SI)."""
+    return float(vehicle.parameters[TOPOLOGIES[vehicle.kind].DECLARATION.P[name.upper()]])
+
+
+def with_parameter(vehicle: Vehicle, name: str, value: float) -> Vehicle:
+    changed = vehicle.parameters.copy()
+    changed[TOPOLOGIES[vehicle.kind].DECLARATION.P[name.upper()]] = value
+    return vehicle.with_parameters(changed)
 
 
 def assemble(name: str, vehicle: Vehicle, repetitions, corr: SocCorrection, weights) -> Test:

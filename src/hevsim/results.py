@@ -2,31 +2,15 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 import pandas as pd
 
-from .powertrains.layout import Col, Mode, P, Tot
 from .units import J_PER_KWH, L_PER_US_GALLON, M_PER_MILE
 
 # A run "follows the trace" when it leaves the EPA band (±2 mph, ±1 s) for at most this long in all.
 FOLLOWED_MAX_TIME_OUTSIDE_BAND_S = 1.0
-
-LOSS_TERMS = {
-    "engine_loss_j": Tot.ENGINE_LOSS_J,
-    "motor_loss_j": Tot.MOTOR_LOSS_J,
-    "battery_loss_j": Tot.BATTERY_LOSS_J,
-    "accessory_j": Tot.ACCESSORY_J,
-    "clutch_loss_j": Tot.CLUTCH_LOSS_J,
-    "gearbox_loss_j": Tot.GEARBOX_LOSS_J,
-    "friction_brake_j": Tot.FRICTION_BRAKE_J,
-    "rolling_resistance_j": Tot.ROLLING_J,
-    "aerodynamic_drag_j": Tot.AERO_J,
-    "grade_j": Tot.GRADE_J,
-    "rotating_inertia_j": Tot.ROTATING_INERTIA_J,
-    "kinetic_energy_change_j": Tot.KINETIC_CHANGE_J,
-}
 
 
 def where(condition, if_true, if_false):
@@ -98,72 +82,6 @@ class Summary:
         return asdict(self)
 
 
-# Summary fields that are a run total as it stands (nested ones with dotted names).
-TOTAL_FIELDS = {
-    "distance_m": Tot.DISTANCE_M, "fuel_g": Tot.FUEL_G, "fuel_energy_j": Tot.FUEL_ENERGY_J,
-    "energy_regen_braking_j": Tot.REGEN_BRAKING_J, "energy_charge_engine_j": Tot.CHARGE_ENGINE_J,
-    "energy_assist_j": Tot.ASSIST_J, "energy_accessory_j": Tot.ACCESSORY_J,
-    "soc_end": Tot.SOC_END, "soc_min": Tot.SOC_MIN, "soc_max": Tot.SOC_MAX,
-    "wheel_energy_positive_j": Tot.WHEEL_POSITIVE_J, "wheel_energy_braking_j": Tot.WHEEL_BRAKING_J,
-    "speed_error_max_mps": Tot.SPEED_ERROR_MAX_MPS, "time_outside_epa_band_s": Tot.TIME_OUTSIDE_BAND_S,
-    "engine_on_s": Tot.ENGINE_ON_S, "cold_engine_extra_fuel_g": Tot.COLD_ENGINE_EXTRA_FUEL_G,
-    **{f"time_in_mode_s.{m.name.lower()}": Tot.MODE_TIME_S + m for m in Mode},
-    "energy_balance_j.fuel_j": Tot.FUEL_ENERGY_J, "energy_balance_j.battery_j": Tot.BATTERY_CHEMICAL_J,
-    **{f"energy_balance_j.{name}": index for name, index in LOSS_TERMS.items()},
-}
-# ... and those that are a parameter of the run.
-PARAMETER_FIELDS = {
-    "soc_start": P.SOC_INITIAL, "vehicle.mass_kg": P.MASS_KG,
-    "vehicle.rolling_resistance_coefficient": P.ROLLING_RESISTANCE, "vehicle.drag_coefficient": P.DRAG_COEFFICIENT,
-    "vehicle.frontal_area_m2": P.FRONTAL_AREA_M2,
-}
-_NESTED = [name for name in (*TOTAL_FIELDS, *PARAMETER_FIELDS) if "." in name]
-# The summary's columns in the order of Summary's fields, nested ones where their group is.
-COLUMNS = [name for field_ in fields(Summary)
-           for name in ([n for n in _NESTED if n.startswith(field_.name + ".")] or [field_.name])]
-# Nested field -> [(its column, its key)], and the plain numeric fields: how summarise rebuilds a Summary.
-_GROUPS = {group: [(name, name.partition(".")[2]) for name in _NESTED if name.partition(".")[0] == group]
-           for group in dict.fromkeys(name.partition(".")[0] for name in _NESTED)}
-_TEXT = ("vehicle_name", "cycle", "trace_followed", "powertrain_kind")
-_NUMBERS = [name for name in COLUMNS if "." not in name and name not in _TEXT]
-
-
-def summary_columns(totals: np.ndarray, parameters: np.ndarray, vehicle, cycle_name: str, dt_s: float,
-                    duration_s: float, cycle_distance_m: float) -> dict[str, object]:
-    """The summary fields of the totals and parameters of one run (1-D: each field a number)
-    or of many (one row per run: each field a column), nested fields flattened with dots.
-    Fields the same for every run (the cycle, the time step) stay plain numbers."""
-    # t[Tot.X]: that total, of the run (a float: NumPy's scalars cost ten times as much) or of every run.
-    t, p = (totals.tolist(), parameters.tolist()) if totals.ndim == 1 else (totals.T, parameters.T)
-    columns = {"vehicle_name": vehicle.name, "cycle": cycle_name, "dt_s": dt_s, "duration_s": duration_s,
-               "cycle_distance_m": cycle_distance_m, **{name: t[slot] for name, slot in TOTAL_FIELDS.items()},
-               **{name: p[slot] for name, slot in PARAMETER_FIELDS.items()}}
-    fuel_l = t[Tot.FUEL_G] / vehicle.spec.engine.fuel_density_g_per_l
-    columns["fuel_l"] = fuel_l
-    columns["fuel_l_per_100km"], columns["mpg_us"] = fuel_economy(fuel_l, t[Tot.DISTANCE_M])
-    consumed = t[Tot.ASSIST_J] + t[Tot.ACCESSORY_J]
-    columns["energy_consumed_j"] = consumed
-    columns["battery_net_energy_j"] = consumed - t[Tot.REGEN_BRAKING_J] - t[Tot.CHARGE_ENGINE_J]
-    outside = t[Tot.TIME_OUTSIDE_BAND_S]
-    per_second = 1.0 / duration_s if duration_s > 0 else 0.0
-    columns["speed_error_rms_mps"] = np.sqrt(t[Tot.SPEED_ERROR_SQUARED_S] * per_second)
-    columns["share_outside_epa_band"] = outside * per_second
-    columns["trace_followed"] = outside <= FOLLOWED_MAX_TIME_OUTSIDE_BAND_S + 1e-9
-    thermal = p[P.THERMAL_MODEL] > 0.0
-    columns["engine_temperature_start_c"] = where(thermal, p[P.ENGINE_TEMPERATURE_INITIAL_C], np.nan)
-    columns["engine_temperature_end_c"] = where(thermal, t[Tot.ENGINE_TEMPERATURE_END_C], np.nan)
-    sources = t[Tot.FUEL_ENERGY_J] + t[Tot.BATTERY_CHEMICAL_J]
-    # Summed term by term, so a run's residual does not depend on how many runs share the matrix.
-    columns["energy_balance_residual_j"] = sources - sum(t[index] for index in LOSS_TERMS.values())
-    columns["energy_throughput_j"] = (abs(t[Tot.FUEL_ENERGY_J]) + abs(t[Tot.BATTERY_CHEMICAL_J])
-                                      + sum(abs(t[index]) for index in LOSS_TERMS.values()))
-    columns["powertrain_kind"] = "ima_parallel"
-    columns.update(per_distance(columns["battery_net_energy_j"], t[Tot.DISTANCE_M], "battery_net"))
-    columns.update(per_distance(np.nan, t[Tot.DISTANCE_M], "wall"))
-    columns["wall_energy_j"] = np.nan
-    return {name: columns[name] for name in COLUMNS}
-
-
 def per_distance(energy_j, distance_m, prefix: str) -> dict[str, object]:
     """``{prefix}_kwh_per_100km`` and ``{prefix}_wh_per_mile`` of an energy over a distance
     (numbers or arrays); NaN where the car did not move."""
@@ -171,24 +89,6 @@ def per_distance(energy_j, distance_m, prefix: str) -> dict[str, object]:
         per_m = np.divide(energy_j, distance_m)
     per_m = where(distance_m > 0.0, per_m, np.nan)
     return {f"{prefix}_kwh_per_100km": per_m * 1e5 / J_PER_KWH, f"{prefix}_wh_per_mile": per_m * M_PER_MILE / 3600.0}
-
-
-def summarise(totals: np.ndarray, *, vehicle, cycle_name: str, dt_s: float, duration_s: float,
-              cycle_distance_m: float, parameters: np.ndarray) -> Summary:
-    """The Summary of one run: ``summary_columns`` as Python values, dotted names nested again."""
-    columns = summary_columns(totals, parameters, vehicle, cycle_name, dt_s, duration_s, cycle_distance_m)
-    values = {name: float(columns[name]) for name in _NUMBERS}
-    values.update({group: {key: float(columns[name]) for name, key in members} for group, members in _GROUPS.items()})
-    return Summary(vehicle_name=vehicle.name, cycle=cycle_name, trace_followed=bool(columns["trace_followed"]),
-                   powertrain_kind="ima_parallel", **values)
-
-
-def trace_frame(trace: np.ndarray) -> pd.DataFrame:
-    """The per-step trace as a DataFrame; integer signals as integers, the mode by name too."""
-    frame = pd.DataFrame(trace, columns=[c.name.lower() for c in Col])
-    for column in ("gear", "clutch", "mode", "limit"):
-        frame[column] = frame[column].astype(np.int8)
-    return frame
 
 
 @dataclass(frozen=True, eq=False)
@@ -199,7 +99,7 @@ class Result:
     trace: pd.DataFrame | None
 
 
-def loop_summary(totals: np.ndarray, declaration, *, vehicle_name: str, parameters: np.ndarray, cycle_name: str,
+def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters: np.ndarray, cycle_name: str,
                  dt_s: float, duration_s: float, cycle_distance_m: float, soc_start: float,
                  fuel_density_g_per_l: float, recharge_efficiency: float) -> Summary:
     """The Summary of one run on the shared loop, from the totals its declaration names and
@@ -220,6 +120,9 @@ def loop_summary(totals: np.ndarray, declaration, *, vehicle_name: str, paramete
     wall_j = t["battery_chemical_j"] / recharge_efficiency
     per_second = 1.0 / duration_s if duration_s > 0 else 0.0
     nan = float("nan")
+    thermal = "thermal_model" in declaration.parameters and parameters[declaration.P.THERMAL_MODEL] > 0.0
+    temperature_start = float(parameters[declaration.P.ENGINE_TEMPERATURE_INITIAL_C]) if thermal else nan
+    temperature_end = t["engine_temperature_c_end"] if thermal else nan
     return Summary(
         vehicle_name=vehicle_name, cycle=cycle_name, dt_s=dt_s, duration_s=duration_s,
         cycle_distance_m=cycle_distance_m, distance_m=distance, fuel_g=t["fuel_g"], fuel_l=fuel_l,
@@ -236,7 +139,8 @@ def loop_summary(totals: np.ndarray, declaration, *, vehicle_name: str, paramete
         time_outside_epa_band_s=t["time_outside_band_s"], share_outside_epa_band=t["time_outside_band_s"] * per_second,
         trace_followed=t["time_outside_band_s"] <= FOLLOWED_MAX_TIME_OUTSIDE_BAND_S + 1e-9,
         engine_on_s=sum(t[f"time_in_mode_s.{m}"] for m in declaration.engine_on_modes),
-        engine_temperature_start_c=nan, engine_temperature_end_c=nan, cold_engine_extra_fuel_g=0.0,
+        engine_temperature_start_c=temperature_start, engine_temperature_end_c=temperature_end,
+        cold_engine_extra_fuel_g=t.get("cold_extra_fuel_g", 0.0),
         time_in_mode_s={m: t[f"time_in_mode_s.{m}"] for m in declaration.modes},
         energy_balance_j=balance,
         energy_balance_residual_j=sum(sources.values()) - sum(t[term] for term in declaration.balance_terms),
@@ -247,7 +151,7 @@ def loop_summary(totals: np.ndarray, declaration, *, vehicle_name: str, paramete
                  for name in ("mass_kg", "rolling_resistance_coefficient", "drag_coefficient", "frontal_area_m2")})
 
 
-def loop_trace_frame(rows: np.ndarray, declaration) -> pd.DataFrame:
+def trace_frame(rows: np.ndarray, declaration) -> pd.DataFrame:
     """The per-step trace of a run on the shared loop; modes and limits as named categories."""
     frame = pd.DataFrame(rows, columns=list(declaration.columns))
     for column, names in (("mode", declaration.modes), ("limit", declaration.limits)):

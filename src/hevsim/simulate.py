@@ -12,17 +12,17 @@ from numpy.lib.stride_tricks import sliding_window_view
 from .cycles import DriveCycle, load_cycle
 from .errors import InputError
 from .powertrains import TOPOLOGIES
-from .powertrains.ima_parallel import run, run_traced
-from .powertrains.layout import N_COLUMNS, N_TOTALS, P
 from .powertrains.loop import grade_by_distance
-from .results import Result, loop_summary, loop_trace_frame, summarise, trace_frame
+from .results import Result, Summary, summarise, trace_frame
 from .units import MPS_PER_MPH
 from .vehicles import Vehicle, load_vehicle
 
 EPA_SPEED_TOLERANCE_MPS = 2.0 * MPS_PER_MPH  # 40 CFR 86.115: ±2 mph ...
 EPA_TIME_TOLERANCE_S = 1.0                   # ... of the highest and lowest point within ±1 s
-CONVERGED_STEP_S = 1.0       # the kinds on the shared loop (benchmarks/convergence.py)
-IMA_CONVERGED_STEP_S = 0.1   # the IMA hybrid's own loop: 1 s is 2 % off on UDDS
+# The largest step at which every shipped vehicle's fuel (a BEV's battery energy) is within 0.5 %
+# of a 0.01 s step's on UDDS, HWFET, NYCC and US06 (benchmarks/convergence.py prints the table; at
+# 1 s the FASTSim-style cars are within 0.1 %, the geared ones within 1.7 %).
+CONVERGED_STEP_S = 0.1
 
 
 def epa_band(speed_mps: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -80,69 +80,14 @@ def check_dt(dt_s: float | None, vehicle: Vehicle | None = None) -> float | None
 
 
 def converged_step_s(vehicle: Vehicle) -> float:
-    """The largest step at which this kind's results agree with a 0.01 s step to 0.5 % on every
-    shipped vehicle of the kind (benchmarks/convergence.py measures it)."""
-    return CONVERGED_STEP_S if vehicle.kind in TOPOLOGIES else IMA_CONVERGED_STEP_S
+    """The default step, s: ``CONVERGED_STEP_S``, for every vehicle."""
+    return CONVERGED_STEP_S
 
 
 def run_parameters(vehicle: Vehicle, soc_initial: float | None, engine_temperature_c: float | None,
                    ambient_c: float | None) -> np.ndarray:
     """The vehicle's parameter vector with this run's initial state and conditions."""
-    parameters = vehicle.parameters.copy()
-    if soc_initial is not None:
-        if not 0.0 <= soc_initial <= 1.0:
-            raise InputError("soc_initial", "soc_initial", "a state of charge between 0 and 1", soc_initial)
-        parameters[P.SOC_INITIAL] = soc_initial
-    if ambient_c is not None:
-        if not -40.0 <= ambient_c <= 50.0:
-            raise InputError("ambient_c", "ambient_c", "an ambient temperature between -40 and 50 °C", ambient_c)
-        parameters[P.AMBIENT_C] = ambient_c
-    if engine_temperature_c is not None:
-        if not -40.0 <= engine_temperature_c <= 130.0:
-            raise InputError("engine_temperature_c", "engine_temperature_c",
-                             "an engine temperature between -40 and 130 °C", engine_temperature_c)
-        parameters[P.ENGINE_TEMPERATURE_INITIAL_C] = engine_temperature_c
-    return parameters
-
-
-def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: float | None = None, *,
-             soc_initial: float | None = None, engine_temperature_c: float | None = None,
-             ambient_c: float | None = None, trace: bool = True) -> Result:
-    """Drive ``vehicle`` over ``cycle`` with a fixed step of ``dt`` seconds (default: the
-    largest step at which the vehicle's kind has converged, ``converged_step_s``).
-
-    ``vehicle`` and ``cycle`` may be objects, shipped names or file paths. ``soc_initial``
-    overrides the vehicle file's initial state of charge; ``engine_temperature_c`` starts the
-    engine at that temperature (default: warm) and ``ambient_c`` sets the air temperature
-    (default 25 °C), both used only by vehicles with an engine thermal model. Returns a
-    ``Result`` whose ``summary`` has the run totals and whose ``trace`` (unless
-    ``trace=False``) has one row per step with every module's signals.
-    """
-    vehicle, cycle = as_vehicle(vehicle), as_cycle(cycle)
-    dt = check_dt(dt, vehicle)
-    if vehicle.kind in TOPOLOGIES:
-        return simulate_on_loop(vehicle, cycle, dt, soc_initial=soc_initial, trace=trace)
-    parameters = run_parameters(vehicle, soc_initial, engine_temperature_c, ambient_c)
-    uniform, low, high, distance_m = prepared_cycle(cycle, dt)[:4]
-    steps = uniform.time_s.size - 1
-    totals = np.zeros(N_TOTALS)
-    rows = np.zeros((steps if trace else 1, N_COLUMNS))
-    (run_traced if trace else run)(parameters, vehicle.maps, np.ascontiguousarray(uniform.speed_mps),
-                                   np.ascontiguousarray(uniform.grade), low, high, dt, totals, rows)
-    summary = summarise(totals, vehicle=vehicle, cycle_name=cycle.name, dt_s=dt, duration_s=steps * dt,
-                        cycle_distance_m=distance_m, parameters=parameters)
-    frame = None
-    if trace:
-        frame = trace_frame(rows)
-        frame["time_s"] += uniform.time_s[0]
-    return Result(summary, frame)
-
-
-def simulate_on_loop(vehicle: Vehicle, cycle: DriveCycle, dt: float, *, soc_initial: float | None,
-                     trace: bool) -> Result:
-    """``simulate`` for a topology on the shared loop."""
-    topology = TOPOLOGIES[vehicle.kind]
-    declaration, lay = topology.DECLARATION, topology.DECLARATION.layout
+    declaration = TOPOLOGIES[vehicle.kind].DECLARATION
     parameters = vehicle.parameters.copy()
     if soc_initial is not None:
         if "soc" not in declaration.state:
@@ -151,26 +96,68 @@ def simulate_on_loop(vehicle: Vehicle, cycle: DriveCycle, dt: float, *, soc_init
         if not 0.0 <= soc_initial <= 1.0:
             raise InputError("soc_initial", "soc_initial", "a state of charge between 0 and 1", soc_initial)
         parameters[declaration.P.SOC_INITIAL] = soc_initial
+    thermal = "thermal_model" in declaration.parameters  # the others have no warm-up model: nothing to set
+    if ambient_c is not None and thermal:
+        if not -40.0 <= ambient_c <= 50.0:
+            raise InputError("ambient_c", "ambient_c", "an ambient temperature between -40 and 50 °C", ambient_c)
+        parameters[declaration.P.AMBIENT_C] = ambient_c
+    if engine_temperature_c is not None and thermal:
+        if not -40.0 <= engine_temperature_c <= 130.0:
+            raise InputError("engine_temperature_c", "engine_temperature_c",
+                             "an engine temperature between -40 and 130 °C", engine_temperature_c)
+        parameters[declaration.P.ENGINE_TEMPERATURE_INITIAL_C] = engine_temperature_c
+    return parameters
+
+
+def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: float | None = None, *,
+             soc_initial: float | None = None, engine_temperature_c: float | None = None,
+             ambient_c: float | None = None, trace: bool = True) -> Result:
+    """Drive ``vehicle`` over ``cycle`` with a fixed step of ``dt`` seconds (default: the
+    largest step at which results have converged, ``converged_step_s``).
+
+    ``vehicle`` and ``cycle`` may be objects, shipped names or file paths. ``soc_initial``
+    overrides the vehicle file's initial state of charge; ``engine_temperature_c`` starts the
+    engine at that temperature (default: warm) and ``ambient_c`` sets the air temperature
+    (default 25 °C), both used only by vehicles with an engine warm-up model. Returns a
+    ``Result`` whose ``summary`` has the run totals and whose ``trace`` (unless
+    ``trace=False``) has one row per step with every component's signals.
+    """
+    vehicle, cycle = as_vehicle(vehicle), as_cycle(cycle)
+    dt = check_dt(dt, vehicle)
+    parameters = run_parameters(vehicle, soc_initial, engine_temperature_c, ambient_c)
+    topology = TOPOLOGIES[vehicle.kind]
+    declaration, lay = topology.DECLARATION, topology.DECLARATION.layout
     prepared = prepared_cycle(cycle, dt)
     steps = prepared.uniform.time_s.size - 1
     state = topology.initial_state(parameters, prepared.uniform.speed_mps[0])
-    soc_start = state[0] if "soc" in declaration.state else float("nan")
     totals = np.zeros(lay.n_totals)
     rows = np.zeros((steps if trace else 1, lay.n_columns))
-    scratch = np.zeros((1, lay.n_columns))
-    cells = np.zeros(topology.CELLS, dtype=np.int64)
-    (topology.run_traced if trace else topology.run)(
+    loops = topology.STRATEGIES[vehicle.strategy]
+    (loops.run_traced if trace else loops.run)(
         parameters, vehicle.maps, np.ascontiguousarray(prepared.uniform.speed_mps), prepared.grade_distance_m,
-        prepared.grade, prepared.band_low_mps, prepared.band_high_mps, dt, state, totals, rows, scratch, cells)
-    summary = loop_summary(totals, declaration, vehicle_name=vehicle.name, parameters=parameters,
-                           cycle_name=cycle.name, dt_s=dt, duration_s=steps * dt, cycle_distance_m=prepared.distance_m,
-                           soc_start=soc_start, fuel_density_g_per_l=fuel_density(vehicle),
-                           recharge_efficiency=topology.recharge_efficiency(parameters))
+        prepared.grade, prepared.band_low_mps, prepared.band_high_mps, dt, state, totals, rows,
+        np.zeros((1, lay.n_columns)), np.zeros(topology.CELLS, dtype=np.int64))
+    summary = summary_of(totals, vehicle, parameters, cycle, prepared, dt, initial_soc(declaration, parameters))
     frame = None
     if trace:
-        frame = loop_trace_frame(rows, declaration)
+        frame = trace_frame(rows, declaration)
         frame["time_s"] += prepared.uniform.time_s[0]
     return Result(summary, frame)
+
+
+def initial_soc(declaration, parameters: np.ndarray) -> float:
+    return float(parameters[declaration.P.SOC_INITIAL]) if "soc" in declaration.state else float("nan")
+
+
+def summary_of(totals: np.ndarray, vehicle: Vehicle, parameters: np.ndarray, cycle: DriveCycle,
+               prepared: PreparedCycle, dt: float, soc_start: float) -> Summary:
+    """The Summary of one run's totals (shared by ``simulate`` and the batch)."""
+    topology = TOPOLOGIES[vehicle.kind]
+    return summarise(totals, topology.DECLARATION, vehicle_name=vehicle.name, parameters=parameters,
+                        cycle_name=cycle.name, dt_s=dt, duration_s=(prepared.uniform.time_s.size - 1) * dt,
+                        cycle_distance_m=prepared.distance_m, soc_start=soc_start,
+                        fuel_density_g_per_l=fuel_density(vehicle),
+                        recharge_efficiency=topology.recharge_efficiency(parameters))
 
 
 def fuel_density(vehicle: Vehicle) -> float:

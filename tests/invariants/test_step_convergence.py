@@ -1,16 +1,14 @@
-"""Results do not depend on the step: at the default 1 s step, every vehicle on the shared loop
-burns (or, a BEV, draws from its battery) within 0.5 % of what a 0.01 s step gives, on the city,
-highway, New York and aggressive cycles. benchmarks/convergence.py prints the whole table."""
+"""Results do not depend on the step: at the default step every shipped vehicle burns (or, a
+BEV, draws from its battery) within 0.5 % of what a 0.01 s step gives, on the city, highway,
+New York and aggressive cycles. benchmarks/convergence.py prints the whole table."""
 
 from __future__ import annotations
 
 import pytest
 
 import hevsim
-from hevsim.powertrains import TOPOLOGIES
 from hevsim.simulate import CONVERGED_STEP_S
 
-LOOP_VEHICLES = [name for name in hevsim.list_vehicles() if hevsim.load_vehicle(name).kind in TOPOLOGIES]
 TOLERANCE = 0.005  # the floor this repository holds itself to
 
 
@@ -19,7 +17,7 @@ def figure(summary: hevsim.Summary) -> float:
 
 
 @pytest.mark.parametrize("cycle", ["udds", "hwfet", "nycc", "us06"])
-@pytest.mark.parametrize("vehicle", LOOP_VEHICLES)
+@pytest.mark.parametrize("vehicle", hevsim.list_vehicles())
 def test_default_step_gives_the_fine_step_answer(vehicle: str, cycle: str) -> None:
     coarse = hevsim.simulate(vehicle, cycle, trace=False).summary
     fine = hevsim.simulate(vehicle, cycle, 0.01, trace=False).summary

@@ -1,9 +1,6 @@
-"""Topologies: one module each, with its ``evaluate``, its state and its declaration.
+"""Topologies: one module each, with its ``evaluate``, its state, its declaration and its
+strategies, all on the shared loop (``loop.py``). ``TOPOLOGIES`` holds them by ``powertrain.kind``."""
 
-``TOPOLOGIES`` holds those that run on the shared loop (``loop.py``), by ``powertrain.kind``;
-the IMA parallel hybrid (``ima_parallel``) still has a loop of its own.
-"""
+from . import bev, conventional, ima_hybrid
 
-from . import bev, conventional
-
-TOPOLOGIES = {"conventional": conventional, "bev": bev}
+TOPOLOGIES = {"ima_parallel": ima_hybrid, "conventional": conventional, "bev": bev}

@@ -18,7 +18,7 @@ from ..components import battery, brakes, motor, transmission
 from ..components.interpolation import cell_near, lerp
 from ..jit import compiled
 from .declaration import Declaration
-from .loop import compile_loop, compile_variants, no_boundary
+from .loop import compile_strategy, no_boundary
 
 DECLARATION = Declaration(
     kind="bev",
@@ -115,7 +115,9 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
                                           p[P.REGEN_FADE_A], p[P.REGEN_FADE_B_PER_MPH])
     wheel_nm = wheel_torque_nm * share
     previous = state[S.MACHINE_SPEED_BEFORE_RAD_S]
-    inertia_w = 0.5 * p[P.MACHINE_INERTIA_KG_M2] * (machine_speed * machine_speed - previous * previous) / dt_s
+    # the rotor, and a mass factor's gear-dependent part as the inertia it stands for (crank.inertia_kg_m2)
+    inertia = p[P.MACHINE_INERTIA_KG_M2] + p[P.MASS_FACTOR_PER_RATIO_SQUARED] * p[P.MASS_KG] * p[P.WHEEL_RADIUS_M] ** 2
+    inertia_w = 0.5 * inertia * (machine_speed * machine_speed - previous * previous) / dt_s
     shaft_w = transmission.lumped_input_power(wheel_nm * wheel_speed_rad_s, p[P.REDUCTION_EFFICIENCY]) + inertia_w
 
     limit = NO_LIMIT
@@ -205,10 +207,9 @@ def initial_state(parameters: np.ndarray, speed_mps: float) -> np.ndarray:
     return np.array([parameters[P.SOC_INITIAL], speed_mps / parameters[P.WHEEL_RADIUS_M] * parameters[P.REDUCTION_RATIO]])
 
 
-STRATEGIES = {"none": no_choice}
-run = compile_loop(DECLARATION, no_choice, no_boundary, advance, record=False)
-run_traced = compile_loop(DECLARATION, no_choice, no_boundary, advance, record=True)
-run_variants = compile_variants(run)
+# Does a fuel figure need its battery brought back to where it began (SOC correction)?
+CHARGE_SUSTAINING = False
+STRATEGIES = {"none": compile_strategy(DECLARATION, no_choice, no_boundary, advance)}
 
 
 def recharge_efficiency(parameters: np.ndarray) -> float:

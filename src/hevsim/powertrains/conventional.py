@@ -23,7 +23,7 @@ from ..jit import compiled
 from . import crank
 from .crank import CRANK_LIMITS, CRANK_MODES, CRANK_PARAMETERS, CRANK_POINT, CRANK_STATE
 from .declaration import Declaration
-from .loop import compile_loop, compile_variants
+from .loop import compile_strategy
 
 
 class Maps(NamedTuple):
@@ -135,9 +135,9 @@ def shift_schedule(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, st
 
 
 @compiled
-def shift_boundary(p, maps, state, v: float, v_next: float) -> float:
-    """Where a gear or the clutch changes (``crank.gear_boundary``); nowhere in the lumped model."""
-    return np.nan if p[P.LUMPED] > 0.0 else crank.gear_boundary(p, maps, state, v, v_next)
+def shift_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
+    """Where a gear or the clutch changes (``crank.crank_boundary``); nowhere in the lumped model."""
+    return np.nan if p[P.LUMPED] > 0.0 else crank.crank_boundary(p, maps, state, v, v_next, dt_s)
 
 
 @compiled
@@ -154,9 +154,9 @@ def initial_state(parameters: np.ndarray, speed_mps: float) -> np.ndarray:
     return np.array(crank.initial_state(idle, speed_mps, parameters[P.WHEEL_RADIUS_M]))
 
 
-run = compile_loop(DECLARATION, shift_schedule, shift_boundary, advance, record=False)
-run_traced = compile_loop(DECLARATION, shift_schedule, shift_boundary, advance, record=True)
-run_variants = compile_variants(run)
+# Does a fuel figure need its battery brought back to where it began (SOC correction)?
+CHARGE_SUSTAINING = False
+STRATEGIES = {"shift_schedule": compile_strategy(DECLARATION, shift_schedule, shift_boundary, advance)}
 
 
 def recharge_efficiency(parameters: np.ndarray) -> float:

@@ -94,8 +94,8 @@ def motion(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int,
            dt_s: float, cells: np.ndarray) -> Motion:
     """The clutch and the crank's speeds for this wheel speed and torque in ``gear``.
 
-    The clutch slips to launch, with the engine at its launch speed; is engaged above idle; is
-    otherwise open, the engine idling. Speeds at the step's start and end as well as its
+    The clutch slips to launch, with the engine blipped to its launch speed; is engaged above
+    idle; is otherwise open, the engine idling. Speeds at the step's start and end as well as its
     middle: the crank's kinetic energy changes between the two ends. Two events, whose energy
     does not depend on the step: an engine switched off stops, its flywheel's energy going into
     its friction; one switched on is first cranked to idle by the machine on its crankshaft (the
@@ -104,7 +104,7 @@ def motion(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int,
     """
     ratio = maps.overall_ratios[gear] * p[P.FINAL_DRIVE_SCALE]
     input_speed = wheel_speed_rad_s * ratio
-    idle, launch, inertia = p[P.ENGINE_IDLE_SPEED_RAD_S], p[P.ENGINE_LAUNCH_SPEED_RAD_S], p[P.CRANK_INERTIA_KG_M2]
+    idle, launch, inertia = p[P.ENGINE_IDLE_SPEED_RAD_S], p[P.ENGINE_LAUNCH_SPEED_RAD_S], inertia_kg_m2(p)
     wheel_start = state[S.WHEEL_SPEED_BEFORE_RAD_S]
     wheel_end = 2.0 * wheel_speed_rad_s - wheel_start
     previous = state[S.ENGINE_SPEED_BEFORE_RAD_S]
@@ -126,10 +126,9 @@ def motion(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int,
     input_nm = transmission.input_torque(wheel_torque_nm, ratio, loss)
     start, heat_w, blip_w, fuel_cut = previous, 0.0, 0.0, False
     if wheel_torque_nm > 0.0 and input_speed < launch:
-        mode = LAUNCH
-        end = approach(previous, launch, p[P.ENGINE_REV_RATE_RAD_S2] * dt_s)
-        if 0.5 * (previous + end) < input_speed:
-            mode, input_nm = IDLE, 0.0  # still revving up below the gearbox's speed: the clutch cannot drive yet
+        mode = LAUNCH  # the driver blips the engine to its launch speed (a rev-match, as below) and slips the clutch
+        start, heat_w, blip_w = synchronise(p, previous, launch, dt_s)
+        end = launch
     elif input_speed >= idle and wheel_speed_rad_s > 0.0:
         mode = DRIVE
         start, heat_w, blip_w = synchronise(p, previous, wheel_start * ratio, dt_s)
@@ -157,7 +156,7 @@ def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, g
     machine's torque)."""
     engine_speed = 0.5 * (m.start_rad_s + m.end_rad_s)
     input_nm = m.input_nm
-    inertia = p[P.CRANK_INERTIA_KG_M2]
+    inertia = inertia_kg_m2(p)
     inertia_w = 0.5 * inertia * (m.end_rad_s * m.end_rad_s - m.start_rad_s * m.start_rad_s) / dt_s
     crank_load_nm = (p[P.ACCESSORY_MECHANICAL_W] + inertia_w) / engine_speed if engine_speed > 0.0 else 0.0
     full_load, closed, cells[0] = engine.torque_curves(engine_speed, maps.engine_speed_rad_s,
@@ -234,9 +233,11 @@ def output_torque(input_nm: float, ratio: float, gear: int, wheel_speed_rad_s: f
 
 
 @compiled
-def approach(speed: float, target: float, most: float) -> float:
-    """``speed`` moved towards ``target`` by at most ``most``."""
-    return min(speed + most, target) if speed < target else max(speed - most, target)
+def inertia_kg_m2(p) -> float:
+    """The crank's moment of inertia: engine and machine rotor, plus the gear-dependent part of
+    a mass factor M·(1 + c₀ + c₂·N²) (the thesis's eq. 22) as the crank inertia it stands for,
+    J = c₂·M·r², since J·N²/r² = c₂·M·N²."""
+    return p[P.CRANK_INERTIA_KG_M2] + p[P.MASS_FACTOR_PER_RATIO_SQUARED] * p[P.MASS_KG] * p[P.WHEEL_RADIUS_M] ** 2
 
 
 @compiled
@@ -244,7 +245,7 @@ def run_down(p, maps, previous: float, dt_s: float, cells: np.ndarray) -> float:
     """Engine speed, rad/s, at the end of a step declutched: above idle it coasts down with the
     fuel cut at the rate its drag and the accessories slow it, J·dω/dt = T_ct(ω) − P_acc/ω, to
     idle. (Dropping to idle at once would burn no fuel for one step, however short the step.)"""
-    idle, inertia = p[P.ENGINE_IDLE_SPEED_RAD_S], p[P.CRANK_INERTIA_KG_M2]
+    idle, inertia = p[P.ENGINE_IDLE_SPEED_RAD_S], inertia_kg_m2(p)
     if previous <= idle or inertia <= 0.0:
         return idle
     closed = engine.torque_curves(previous, maps.engine_speed_rad_s, maps.engine_full_load_nm,
@@ -255,9 +256,9 @@ def run_down(p, maps, previous: float, dt_s: float, cells: np.ndarray) -> float:
 
 @compiled
 def synchronise(p, previous: float, input_start: float, dt_s: float) -> tuple[float, float, float]:
-    """The clutch closing on a gearbox input turning at another speed than the engine (a gear
-    change, or engaging after coasting declutched): the engine's speed jumps from ω₀ to the
-    input's ω₁. Returns (ω₁, rad/s; the clutch's heat, W; the engine's rev-match power, W),
+    """The crank's speed jumping from ω₀ to ω₁: the clutch closing on a gearbox input turning at
+    another speed (a gear change, engaging after coasting declutched), or the engine blipped to
+    its launch speed. Returns (ω₁, rad/s; the clutch's heat, W; the engine's rev-match power, W),
     each the step's share of the event.
 
     Engine faster, the flywheel's ½·J·(ω₀² − ω₁²) goes into the clutch as it closes. Engine
@@ -265,7 +266,7 @@ def synchronise(p, previous: float, input_start: float, dt_s: float) -> tuple[fl
     (``blip_fuel_rate`` prices that). Neither pushes on the car, so neither depends on how long
     the step is.
     """
-    stored_w = 0.5 * p[P.CRANK_INERTIA_KG_M2] * (input_start * input_start - previous * previous) / dt_s
+    stored_w = 0.5 * inertia_kg_m2(p) * (input_start * input_start - previous * previous) / dt_s
     if stored_w <= 0.0:
         return input_start, -stored_w, 0.0
     return input_start, 0.0, stored_w
@@ -331,6 +332,25 @@ def gear_boundary(p, maps, state, v: float, v_next: float) -> float:
                 edge = crossing(v, v_next, p[P.ENGINE_IDLE_SPEED_RAD_S] * r / ratio, edge)
                 edge = crossing(v, v_next, p[P.ENGINE_LAUNCH_SPEED_RAD_S] * r / ratio, edge)
     return edge
+
+
+@compiled
+def speed_share(v: float, v_next: float, edge: float) -> float:
+    """The share of a step, the trace linear over it, at which its speed reaches ``edge`` (NaN: never)."""
+    return (edge - v) / (v_next - v) if edge == edge and v_next != v else np.nan
+
+
+@compiled
+def earliest(a: float, b: float) -> float:
+    """The smaller share, NaN standing for none."""
+    return b if a != a or b < a else a
+
+
+@compiled
+def crank_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
+    """The first share of the step at which a gear or the clutch changes (``gear_boundary``),
+    NaN if none."""
+    return speed_share(v, v_next, gear_boundary(p, maps, state, v, v_next))
 
 
 @compiled

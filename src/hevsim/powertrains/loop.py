@@ -17,6 +17,8 @@ generated from the topology's declaration (``declaration.py``).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import prange
 
@@ -70,14 +72,14 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
         """Ask the powertrain for the step from ``v`` to ``v_next``: the road load at the mean
         speed, where the car is at mid-step, and the force that makes that change. Returns
         (delivered?, force asked N, rolling, aerodynamic and grade forces N, grade, cell)."""
-        mass, g, rho, cd, area, crr, r, j_wheels = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7]
+        mass, g, rho, cd, area, crr, r, j_wheels, c0 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8]
         v_mid = 0.5 * (v + v_next)
         theta, grade_cell = interp1(grade_distance_m, grade, distance + 0.25 * dt_s * (1.5 * v + 0.5 * v_next),
                                     grade_cell)
         f_roll = vehicle.rolling_resistance(mass, g, crr, theta)
         f_aero = vehicle.aerodynamic_drag(v_mid, rho, cd, area)
         f_grade = vehicle.grade_force(mass, g, theta)
-        m_eff = vehicle.effective_mass(mass, 0.0, 0.0, 0.0, j_wheels, 0.0, r)
+        m_eff = vehicle.effective_mass(mass, 0.0, c0, 0.0, j_wheels, 0.0, r)
         force_asked = m_eff * (v_next - v) / dt_s + f_roll + f_aero + f_grade
         strategy(p, maps, v_mid / r, force_asked * r, state, dt_s, u, point, cells)
         delivered = point[c_wheel - point_at] / r >= force_asked - 1e-9 * (1.0 + abs(force_asked))
@@ -87,8 +89,10 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
     def piece(p, maps, v, aim, distance, dt_s, state, row, cells, grade_distance_m, grade, grade_cell):
         """Drive from ``v`` towards ``aim`` for ``dt_s``; the piece's signals go into ``row``.
         Returns (the speed reached, the grade cell)."""
-        mass, g, r, j_wheels = p[0], p[1], p[6], p[7]
-        m_eff = vehicle.effective_mass(mass, 0.0, 0.0, 0.0, j_wheels, 0.0, r)
+        mass, g, r, j_wheels, c0 = p[0], p[1], p[6], p[7], p[8]
+        # The car and its wheels; a mass factor's constant part too (the gear-dependent part is
+        # the topology's: an inertia on its shaft, crank.inertia_kg_m2).
+        m_eff = vehicle.effective_mass(mass, 0.0, c0, 0.0, j_wheels, 0.0, r)
         point, u = row[point_at:point_end], row[control_at:control_end]
         if v <= 0.0 and aim <= 0.0:  # parked: the brakes hold the car, no force does work
             strategy(p, maps, 0.0, 0.0, state, dt_s, u, point, cells)
@@ -198,9 +202,9 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
             for pieces_left in range(MAX_PIECES - 1, -1, -1):
                 # The trace is linear within the step: end this piece where a choice changes.
                 h, aim = remaining, target
-                edge = boundary(p, maps, state, v, target) if pieces_left > 0 and target != v else np.nan
-                if edge == edge:  # not NaN
-                    h, aim = remaining * (edge - v) / (target - v), edge
+                share = boundary(p, maps, state, v, target, remaining) if pieces_left > 0 else np.nan
+                if 0.0 < share < 1.0:  # (not NaN)
+                    h, aim = remaining * share, v + (target - v) * share
                 v_next, grade_cell = piece(p, maps, v, aim, distance, h, state, sub, cells, grade_distance_m,
                                            grade, grade_cell)
                 account(totals, sub, h)
@@ -244,6 +248,21 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
     return drive
 
 
+class Compiled(NamedTuple):
+    """The loop of one (topology, strategy): one run, one run with its trace, many variants."""
+
+    run: object
+    run_traced: object
+    run_variants: object
+
+
+def compile_strategy(declaration: Declaration, strategy, boundary, advance) -> Compiled:
+    """The loop, its traced twin and its batch over variants, for one strategy of a topology;
+    numba compiles each on its first call."""
+    run = compile_loop(declaration, strategy, boundary, advance, record=False)
+    return Compiled(run, compile_loop(declaration, strategy, boundary, advance, record=True), compile_variants(run))
+
+
 def compile_variants(run):
     """``run`` (without a trace) for each row of a parameter matrix, one vehicle variant a
     row, into the same rows of ``states``, ``totals``, ``scratch`` and ``cells``; the rows are
@@ -260,7 +279,7 @@ def compile_variants(run):
 
 
 @compiled
-def no_boundary(p, maps, state, v: float, v_next: float) -> float:
+def no_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
     """For a topology whose choices do not jump with speed."""
     return np.nan
 

@@ -1,47 +1,93 @@
-"""Building the parameter record and maps of each topology on the shared loop from its
-validated vehicle file (the IMA parallel hybrid's are built in ``loader``)."""
+"""Building each topology's parameter record and maps from its validated vehicle file. One
+table per kind (``SLOTS``) says where each schema value goes: the loader and the batch both
+read it."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..components.interpolation import grid
-from ..powertrains import bev, conventional
+from ..powertrains import bev, conventional, ima_hybrid
 from ..powertrains.declaration import CHASSIS
-from ..units import J_PER_KWH, MPS_PER_KMH
+from ..units import J_PER_KWH, MPS_PER_KMH, MPS_PER_MPH
 from . import tables
-from .loader import battery_tables, value_at
-from .schema import (BevSpec, ConventionalSpec, EfficiencyCurveEngine, FuelMapEngine, LumpedTransmission,
-                     MapMachine, TractionInternalResistanceBattery, VehicleBase)
-from .slots import Slot
+from .loader import DEFAULT_AMBIENT_C, battery_tables, value_at
+from .schema import (BevSpec, ConstantVoltageBattery, ConventionalSpec, EfficiencyCurveEngine, FuelMapEngine,
+                     LumpedTransmission, MapMachine, Motor, TractionInternalResistanceBattery, VehicleBase, VehicleSpec)
 
 Table = Callable[[str, str], Path]  # (the key naming the file, its name) -> its path
+
+
+@dataclass(frozen=True)
+class Slot:
+    """Where a schema value goes in a topology's parameter vector: the entries it sets, and the
+    factor from the schema's unit to SI. ``relative``: stored as the ratio to the vehicle's own
+    value (the final drive, whose value is already inside the vehicle's overall gear ratios)."""
+
+    entries: tuple
+    to_si: float = 1.0
+    relative: bool = False
+
 UNUSED_GRID = grid([0.0, 1.0])
 UNUSED_CURVE = np.ones(2)
 UNUSED_MAP = np.ones((2, 2))
 
 
-def slots(enum, paths: dict[str, str], relative: tuple[str, ...] = (), to_si: dict[str, float] | None = None
-          ) -> dict[str, Slot]:
-    """Schema path -> the slot of ``enum`` (a topology's P) its value goes to: the chassis's
+def slots(enum, paths: dict[str, str | tuple[str, ...]], relative: tuple[str, ...] = (),
+          to_si: dict[str, float] | None = None) -> dict[str, Slot]:
+    """Schema path -> the slots of ``enum`` (a topology's P) its value goes to: the chassis's
     keys, then ``paths``; ``relative`` ones are stored as a ratio to the vehicle's own value."""
     named = {**{f"chassis.{name}": name for name in CHASSIS}, **paths}
-    return {path: Slot((enum[name.upper()],), (to_si or {}).get(path, 1.0), path in relative)
-            for path, name in named.items()}
+    return {path: Slot(tuple(enum[name.upper()] for name in ((names,) if isinstance(names, str) else names)),
+                       (to_si or {}).get(path, 1.0), path in relative)
+            for path, names in named.items()}
+
+
+CRANK_PATHS = {  # the crank drivetrain's keys (a conventional car's and a parallel hybrid's)
+    "engine.idle_speed_rad_s": "engine_idle_speed_rad_s", "engine.launch_speed_rad_s": "engine_launch_speed_rad_s",
+    "engine.max_speed_rad_s": "engine_max_speed_rad_s", "engine.rev_rate_rad_s2": "engine_rev_rate_rad_s2",
+    "engine.fuel_lhv_j_per_g": "fuel_lhv_j_per_g", "transmission.final_drive_ratio": "final_drive_scale",
+    "transmission.min_time_in_gear_s": "min_time_in_gear_s"}
 
 
 # Every schema value of each kind that a batch can vary, and where the loader puts it.
 SLOTS = {
     "conventional": slots(conventional.P, {
-        "engine.idle_speed_rad_s": "engine_idle_speed_rad_s", "engine.launch_speed_rad_s": "engine_launch_speed_rad_s",
-        "engine.max_speed_rad_s": "engine_max_speed_rad_s", "engine.inertia_kg_m2": "crank_inertia_kg_m2",
-        "engine.rev_rate_rad_s2": "engine_rev_rate_rad_s2", "engine.fuel_lhv_j_per_g": "fuel_lhv_j_per_g",
-        "engine.max_power_w": "engine_max_power_w", "transmission.efficiency": "drivetrain_efficiency",
-        "transmission.final_drive_ratio": "final_drive_scale", "transmission.min_time_in_gear_s": "min_time_in_gear_s",
-        "accessory.mechanical_load_w": "accessory_mechanical_w"}, relative=("transmission.final_drive_ratio",)),
+        **CRANK_PATHS, "engine.inertia_kg_m2": "crank_inertia_kg_m2", "engine.max_power_w": "engine_max_power_w",
+        "transmission.efficiency": "drivetrain_efficiency", "accessory.mechanical_load_w": "accessory_mechanical_w"},
+        relative=("transmission.final_drive_ratio",)),
+    "ima_parallel": slots(ima_hybrid.P, {
+        **CRANK_PATHS, "motor.torque_scale": "motor_torque_scale", "battery.capacity_ah": "battery_capacity_ah",
+        "battery.soc_initial": "soc_initial", "battery.coulombic_efficiency": "battery_coulombic_efficiency",
+        "battery.min_voltage_v": "battery_min_voltage_v", "battery.max_voltage_v": "battery_max_voltage_v",
+        "accessory.electrical_load_w": "accessory_electrical_w", "control.soc_low": "soc_low",
+        "control.soc_high": "soc_high", "control.engine_min_on_s": "engine_min_on_s",
+        "control.engine_min_off_s": "engine_min_off_s", "control.engine_rated_power_w": "engine_rated_power_w",
+        "control.motor_rated_power_w": "motor_rated_power_w", "control.assist_min_throttle": "assist_min_throttle",
+        "control.regen_min_speed_kmh": "regen_min_speed_mps", "control.regen_min_speed_mph": "regen_min_speed_mps",
+        "control.regen_min_brake": "regen_min_brake",
+        "control.assist_driveline_torque_threshold_nm": "assist_torque_threshold_nm",
+        "control.assist_min_fraction_of_motor_torque": "assist_min_fraction", "control.assist_slope": "assist_slope",
+        "control.assist_max_fraction_of_motor_torque": "assist_max_fraction",
+        "control.regen_driveline_torque_threshold_nm": "regen_torque_threshold_nm",
+        "control.regen_slope": "regen_slope", "control.regen_max_fraction_of_motor_torque": "regen_max_fraction",
+        "control.engine_off_below_speed_mps": "engine_off_below_speed_mps",
+        "control.charge_below_soc": "charge_below_soc", "control.charge_torque_per_soc_nm": "charge_torque_per_soc_nm",
+        "control.engine_warm_fraction_of_thermostat": "warm_fraction_of_thermostat",
+        "engine.thermal.heat_capacity_j_per_k": "engine_heat_capacity_j_per_k",
+        "engine.thermal.conductance_to_ambient_w_per_k": "engine_conductance_w_per_k",
+        "engine.thermal.exhaust_fraction_of_waste_heat_at_low_speed": "exhaust_fraction_at_low_speed",
+        "engine.thermal.exhaust_fraction_of_waste_heat_at_high_speed": "exhaust_fraction_at_high_speed",
+        "engine.thermal.thermostat_c": ("thermostat_c", "engine_temperature_initial_c"),  # starts warm
+        "engine.thermal.cold_efficiency_offset_c": "cold_efficiency_offset_c",
+        "engine.thermal.cold_efficiency_lag_k": "cold_efficiency_lag_k",
+        "engine.thermal.cold_efficiency_minimum": "cold_efficiency_minimum",
+    }, relative=("transmission.final_drive_ratio",),
+        to_si={"control.regen_min_speed_kmh": MPS_PER_KMH, "control.regen_min_speed_mph": MPS_PER_MPH}),
     "bev": slots(bev.P, {
         "machine.max_power_w": "machine_max_power_w", "machine.torque_scale": "machine_torque_scale",
         "machine.rotor_inertia_kg_m2": "machine_inertia_kg_m2", "battery.capacity_kwh": "battery_capacity_j",
@@ -81,8 +127,8 @@ def efficiency_curve(path: Path) -> tuple[np.ndarray, np.ndarray]:
 def engine_tables(engine: FuelMapEngine, table: Table) -> tuple[np.ndarray, ...]:
     """Torque curves and fuel map of an engine on its map (the IMA hybrid's file layout)."""
     curves = table("engine.torque_curves_file", engine.torque_curves_file)
-    speed, full_load, closed = tables.curve(curves, "speed_rad_s", ("max_torque_Nm", "closed_throttle_torque_Nm"))
-    tables.require(curves, "closed_throttle_torque_Nm", closed, "values ≤ 0 (a drag torque)", closed <= 0.0)
+    speed, full_load, closed = tables.curve(curves, "speed_rad_s", ("max_torque_Nm", "closed_throttle_torque_Nm_derived"))
+    tables.require(curves, "closed_throttle_torque_Nm_derived", closed, "values ≤ 0 (a drag torque)", closed <= 0.0)
     tables.require(curves, "max_torque_Nm", full_load, "values ≥ 0", full_load >= 0.0)
     fuel_file = table("engine.fuel_map_file", engine.fuel_map_file)
     fuel_speed, fuel_torque, fuel = tables.grid_map(fuel_file, "speed_rad_s", "torque_Nm", "fuel_rate_g_s")
@@ -123,11 +169,12 @@ def build_conventional(spec: ConventionalSpec, table: Table) -> tuple[np.ndarray
     return p, maps
 
 
-def machine_tables(machine: MapMachine, table: Table) -> tuple[np.ndarray, ...]:
-    limits = table("machine.torque_limits_file", machine.torque_limits_file)
+def machine_tables(machine: MapMachine | Motor, table: Table, key: str = "machine") -> tuple[np.ndarray, ...]:
+    """The torque curve and efficiency map of a machine under ``key`` (``machine``, ``motor``)."""
+    limits = table(f"{key}.torque_limits_file", machine.torque_limits_file)
     limit_speed, max_torque = tables.curve(limits, "speed_rad_s", ("max_motoring_torque_Nm",))
     tables.require(limits, "max_motoring_torque_Nm", max_torque, "values ≥ 0", max_torque >= 0.0)
-    path = table("machine.efficiency_map_file", machine.efficiency_map_file)
+    path = table(f"{key}.efficiency_map_file", machine.efficiency_map_file)
     speed, torque, efficiency = tables.grid_map(path, "speed_rad_s", "torque_Nm", "efficiency")
     tables.require(path, "efficiency", efficiency, "values in (0, 1]", (efficiency > 0.0) & (efficiency <= 1.0))
     return grid(limit_speed), max_torque, grid(speed), grid(torque), efficiency
@@ -142,7 +189,7 @@ def build_bev(spec: BevSpec, table: Table) -> tuple[np.ndarray, bev.Maps]:
         machine_maps = (UNUSED_GRID, UNUSED_CURVE, UNUSED_GRID, UNUSED_GRID, UNUSED_MAP)
         fraction, efficiency = efficiency_curve(table("machine.efficiency_file", m.efficiency_file))
     if isinstance(b, TractionInternalResistanceBattery):
-        battery_maps = tuple(battery_tables(spec, table))
+        battery_maps = battery_curves(spec, table)
     else:
         battery_maps = (UNUSED_GRID, UNUSED_CURVE, UNUSED_CURVE, UNUSED_CURVE)
     p = record("bev", bev.P, spec, {"power_curve_machine": float(not isinstance(m, MapMachine)),
@@ -150,4 +197,24 @@ def build_bev(spec: BevSpec, table: Table) -> tuple[np.ndarray, bev.Maps]:
     return p, bev.Maps(*machine_maps, fraction, efficiency, *battery_maps)
 
 
-BUILDERS = {"conventional": build_conventional, "bev": build_bev}
+def build_ima_parallel(spec: VehicleSpec, table: Table) -> tuple[np.ndarray, ima_hybrid.Maps]:
+    """The IMA hybrid: the crank's tables, the motor's, the battery's (the thesis's constant
+    144 V battery is one with a flat Voc, no resistance, no losses and no voltage window)."""
+    ratios, upshift, gear_speed, gear_torque, gear_loss = gearbox(spec, table)
+    flags = {"crank_inertia_kg_m2": spec.engine.inertia_kg_m2 + spec.motor.rotor_inertia_kg_m2,
+             "thermal_model": float(spec.engine.thermal is not None), "ambient_c": DEFAULT_AMBIENT_C}
+    if isinstance(spec.battery, ConstantVoltageBattery):
+        flags.update(battery_coulombic_efficiency=1.0, battery_min_voltage_v=0.0, battery_max_voltage_v=np.inf)
+    p = record("ima_parallel", ima_hybrid.P, spec, flags)
+    maps = ima_hybrid.Maps(*engine_tables(spec.engine, table), ratios, upshift, gear_speed, gear_torque, gear_loss,
+                           *machine_tables(spec.motor, table, "motor"), *battery_curves(spec, table))
+    return p, maps
+
+
+def battery_curves(spec: VehicleBase, table: Table) -> tuple[np.ndarray, ...]:
+    """Voc(SOC) and the two resistances, on the SOC grid."""
+    soc, voc, r_discharge, r_charge = battery_tables(spec, table)
+    return grid(soc), voc, r_discharge, r_charge
+
+
+BUILDERS = {"conventional": build_conventional, "bev": build_bev, "ima_parallel": build_ima_parallel}

@@ -13,13 +13,9 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from ..components.interpolation import grid
 from ..errors import InputError
-from ..powertrains.layout import N_PARAMETERS, DriverKind, Maps, P, StrategyKind
-from ..units import MPS_PER_KMH
 from . import tables
-from .schema import SPECS, ConstantVoltageBattery, FeedforwardPIDriver, HondaIMA, VehicleBase, VehicleSpec
-from .slots import SLOTS
+from .schema import SPECS, ConstantVoltageBattery, VehicleBase
 
 SHIPPED = resources.files("hevsim.vehicles")
 # EPA test-cell temperature: 68-86 °F (40 CFR 86.130); hevsim's default is its middle, 77 °F.
@@ -32,8 +28,8 @@ class Vehicle:
     """A validated vehicle, ready to simulate."""
 
     spec: VehicleBase
-    parameters: np.ndarray      # indexed by the topology's P (layout.P for ima_parallel)
-    maps: tuple                 # the topology's Maps
+    parameters: np.ndarray      # indexed by its topology's P
+    maps: tuple                 # its topology's Maps
     source: str
 
     @property
@@ -43,6 +39,12 @@ class Vehicle:
     @property
     def kind(self) -> str:
         return self.spec.powertrain.kind
+
+    @property
+    def strategy(self) -> str:
+        """The name of its strategy (``none`` for a vehicle that leaves nothing to choose)."""
+        control = getattr(self.spec, "control", None)
+        return "none" if control is None else control.strategy
 
     def with_parameters(self, parameters: np.ndarray) -> Vehicle:
         return Vehicle(self.spec, parameters, self.maps, self.source)
@@ -190,41 +192,14 @@ def build(spec: VehicleBase, vehicle_dir: Path, source: str, tables_read: list[P
         tables_read.extend((vehicle_dir / name, path))  # a table appearing beside the file counts as a change
         return path
 
-    if spec.powertrain.kind in BUILDERS:
-        parameters, maps = BUILDERS[spec.powertrain.kind](spec, table)
-    else:
-        parameters, maps = parameter_vector(spec), build_maps(spec, table)
+    parameters, maps = BUILDERS[spec.powertrain.kind](spec, table)
     for array in (parameters, *maps):  # shared by every caller of the cache: nobody may change it
         array.flags.writeable = False
     return Vehicle(spec, parameters, maps, source)
 
 
-def build_maps(spec: VehicleSpec, table) -> Maps:
-    engine_file = table("engine.torque_curves_file", spec.engine.torque_curves_file)
-    engine_speed, full_load, closed = tables.curve(
-        engine_file, "speed_rad_s", ("max_torque_Nm", "closed_throttle_torque_Nm_derived"))
-    tables.require(engine_file, "closed_throttle_torque_Nm_derived", closed, "values ≤ 0 (a drag torque)",
-                   closed <= 0.0)
-    tables.require(engine_file, "max_torque_Nm", full_load, "values ≥ 0", full_load >= 0.0)
-    fuel_file = table("engine.fuel_map_file", spec.engine.fuel_map_file)
-    fuel_speed, fuel_torque, fuel = tables.grid_map(fuel_file, "speed_rad_s", "torque_Nm", "fuel_rate_g_s")
-    tables.require(fuel_file, "fuel_rate_g_s", fuel, "values ≥ 0", fuel >= 0.0)
-    limits_file = table("motor.torque_limits_file", spec.motor.torque_limits_file)
-    motor_limit_speed, motor_max = tables.curve(limits_file, "speed_rad_s", ("max_motoring_torque_Nm",))
-    tables.require(limits_file, "max_motoring_torque_Nm", motor_max, "values ≥ 0", motor_max >= 0.0)
-    efficiency_file = table("motor.efficiency_map_file", spec.motor.efficiency_map_file)
-    motor_speed, motor_torque, motor_eff = tables.grid_map(efficiency_file, "speed_rad_s", "torque_Nm", "efficiency")
-    tables.require(efficiency_file, "efficiency", motor_eff, "values in (0, 1]", (motor_eff > 0.0) & (motor_eff <= 1.0))
-    soc, voc, r_dis, r_chg = battery_tables(spec, table)
-    gearbox_speed, gearbox_torque, gearbox_loss = gearbox_tables(spec, table)
-    ratios = np.asarray(spec.transmission.gear_ratios) * spec.transmission.final_drive_ratio
-    return Maps(grid(engine_speed), full_load, closed, grid(fuel_speed), grid(fuel_torque), fuel,
-                grid(motor_limit_speed), motor_max, grid(motor_speed), grid(motor_torque), motor_eff, grid(soc), voc,
-                r_dis, r_chg, ratios, np.asarray(spec.transmission.upshift_speeds_kmh) * MPS_PER_KMH,
-                grid(gearbox_speed), grid(gearbox_torque), gearbox_loss)
-
-
-def battery_tables(spec: VehicleSpec, table) -> tuple[np.ndarray, ...]:
+def battery_tables(spec: VehicleBase, table) -> tuple[np.ndarray, ...]:
+    """The battery's SOC knots, Voc(SOC) and the two resistances R(SOC), of the pack."""
     b = spec.battery
     if isinstance(b, ConstantVoltageBattery):
         flat = np.array([b.voltage_v, b.voltage_v])
@@ -239,38 +214,7 @@ def battery_tables(spec: VehicleSpec, table) -> tuple[np.ndarray, ...]:
     return soc, voc * n, r_dis * n, r_chg * n
 
 
-def gearbox_tables(spec: VehicleSpec, table) -> tuple[np.ndarray, ...]:
-    t = spec.transmission
-    if t.efficiency is not None:
-        return tables.constant_gearbox_loss(t.efficiency, len(t.gear_ratios))
-    path = table("transmission.efficiency_map_file", t.efficiency_map_file)
-    speed, torque, efficiency = tables.grid_map(path, "output_speed_rad_s", "output_torque_Nm", "efficiency", by="gear")
-    tables.require(path, "efficiency", efficiency, "values in [0, 1]", (efficiency >= 0.0) & (efficiency <= 1.0))
-    if efficiency.shape[0] != len(t.gear_ratios):
-        raise InputError(path, "gear", f"one page per gear ({len(t.gear_ratios)})", efficiency.shape[0])
-    return speed, torque, tables.gearbox_loss_from_efficiency(torque, efficiency)
-
-
-def parameter_vector(spec: VehicleSpec) -> np.ndarray:
-    """The scalar parameters in SI, in the order of ``layout.P``: every key of ``slots.SLOTS``
-    this vehicle has, then what no single key holds."""
-    p = np.zeros(N_PARAMETERS)
-    for path, slot in SLOTS.items():
-        value = value_at(spec, path)
-        if value is not None:
-            p[list(slot.entries)] = 1.0 if slot.relative else value * slot.to_si
-    p[P.CRANK_INERTIA_KG_M2] = spec.engine.inertia_kg_m2 + spec.motor.rotor_inertia_kg_m2
-    p[P.THERMAL_MODEL] = 0.0 if spec.engine.thermal is None else 1.0
-    p[P.AMBIENT_C] = DEFAULT_AMBIENT_C
-    if isinstance(spec.battery, ConstantVoltageBattery):  # no losses, no voltage window
-        p[P.BATTERY_COULOMBIC_EFFICIENCY], p[P.BATTERY_MIN_VOLTAGE_V], p[P.BATTERY_MAX_VOLTAGE_V] = 1.0, 0.0, np.inf
-    p[P.DRIVER_KIND] = (DriverKind.FEEDFORWARD_PI if isinstance(spec.driver, FeedforwardPIDriver)
-                        else DriverKind.PROPORTIONAL)
-    p[P.STRATEGY_KIND] = StrategyKind.HONDA_IMA if isinstance(spec.control, HondaIMA) else StrategyKind.THESIS_RULES
-    return p
-
-
-def value_at(spec: VehicleSpec, path: str) -> float | None:
+def value_at(spec: VehicleBase, path: str) -> float | None:
     """The value at a dotted key, or None where this vehicle's chosen models have no such key."""
     node = spec
     for key in path.split("."):

@@ -3,9 +3,9 @@
 ``powertrain.kind`` says which topology the file describes, and so which components it must
 have and may not have (``SPECS``). Unknown keys are rejected (a misspelt key must never be
 silently ignored) and every number is range-checked. Model choices are tagged unions:
-``engine.model``, ``machine.model``, ``battery.model``, ``transmission.model``,
-``driver.model`` and ``control.strategy`` pick the variant, and each variant has only its
-own keys.
+``engine.model``, ``machine.model``, ``battery.model``, ``transmission.model`` and
+``control.strategy`` pick the variant, and each variant has only its own keys. There is no
+driver section: every car follows the trace the same way (``powertrains/loop.py``).
 """
 
 from __future__ import annotations
@@ -61,6 +61,9 @@ class Engine(Strict):
     inertia_kg_m2: NonNegative = 0.0
     fuel_lhv_j_per_g: Annotated[float, Field(gt=10_000.0, le=60_000.0)] = 42_600.0
     fuel_density_g_per_l: Annotated[float, Field(gt=500.0, le=1000.0)] = 749.0
+    # How fast the engine revs up (declutched, launching, being cranked): a hevsim choice that
+    # spreads the flywheel's ½·J·Δω² over a few tenths of a second, as a driver or a starter does.
+    rev_rate_rad_s2: Annotated[float, Field(gt=0.0, le=10_000.0)] = 500.0
     thermal: EngineThermal | None = None
 
     @model_validator(mode="after")
@@ -116,6 +119,8 @@ class Transmission(Strict):
     upshift_speeds_kmh: list[Annotated[float, Field(gt=0.0, le=300.0)]]
     efficiency: Annotated[float, Field(gt=0.5, le=1.0)] | None = None
     efficiency_map_file: str | None = None
+    # The shortest time a driver stays in a gear before shifting again (a hevsim choice).
+    min_time_in_gear_s: Annotated[float, Field(ge=0.0, le=10.0)] = 1.0
 
     @model_validator(mode="after")
     def _consistent(self) -> Transmission:
@@ -132,26 +137,12 @@ class Accessory(Strict):
     electrical_load_w: Annotated[float, Field(ge=0.0, le=20_000.0)]
 
 
-class ProportionalDriver(Strict):
-    """The thesis's driver: pedal positions proportional to the speed error."""
-
-    model: Literal["proportional"]
-    throttle_gain_s_per_m: Annotated[float, Field(gt=0.0, le=100.0)]
-    brake_gain_s_per_m: Annotated[float, Field(gt=0.0, le=100.0)]
-
-
-class FeedforwardPIDriver(Strict):
-    model: Literal["feedforward_pi"]
-    proportional_gain_per_s: Annotated[float, Field(ge=0.0, le=100.0)]
-    integral_gain_per_s2: Annotated[float, Field(ge=0.0, le=100.0)]
-
-
-Driver = Annotated[ProportionalDriver | FeedforwardPIDriver, Field(discriminator="model")]
-
-
 class SocWindow(Strict):
     soc_low: Fraction
     soc_high: Fraction
+    # Once switched, the engine stays on (off) at least this long, unless it must run.
+    engine_min_on_s: Annotated[float, Field(ge=0.0, le=600.0)]
+    engine_min_off_s: Annotated[float, Field(ge=0.0, le=600.0)]
 
     @model_validator(mode="after")
     def _ordered(self) -> SocWindow:
@@ -212,7 +203,6 @@ class VehicleSpec(VehicleBase):
     battery: Battery
     transmission: Transmission
     accessory: Accessory
-    driver: Driver
     control: Control
 
 
@@ -222,9 +212,6 @@ class FuelMapEngine(Engine):
     """An engine on its measured fuel map (speed × torque), with its torque curves."""
 
     model: Literal["fuel_map"]
-    # How fast the launch clutch lets the engine rev from idle to its launch speed (a hevsim
-    # choice: it spreads the flywheel's ½·J·Δω² over a few tenths of a second, as a driver does).
-    rev_rate_rad_s2: Annotated[float, Field(gt=0.0, le=10_000.0)] = 500.0
     thermal: None = None  # no warm-up model for this kind yet: a thermal section is refused, not ignored
 
 
@@ -243,8 +230,6 @@ ConventionalEngine = Annotated[FuelMapEngine | EfficiencyCurveEngine, Field(disc
 
 class ManualTransmission(Transmission):
     model: Literal["manual"]
-    # The shortest time a driver stays in a gear before shifting again (a hevsim choice).
-    min_time_in_gear_s: Annotated[float, Field(ge=0.0, le=10.0)] = 1.0
 
 
 class LumpedTransmission(Strict):

@@ -1,1 +1,0 @@
-"""Controllers: the driver (speed follower) and the power-management strategies."""

@@ -1,0 +1,382 @@
+"""The Honda IMA parallel hybrid: engine and electric machine on one crankshaft (the crank
+drivetrain, ``crank.py``), a launch clutch, a 5-speed manual gearbox, the wheels; the machine
+draws from and charges a battery (Voc(SOC) behind R(SOC)); the accessories are electrical.
+
+The control is (gear, engine on, machine torque): the strategy chooses the machine's torque
+and whether the engine runs, the engine fills the rest of the torque the wheels ask, within
+its curves. With the engine stopped the crank stands and the machine with it: the car coasts
+declutched. A restart is cranked by the machine from the battery (``crank.motion``). Two
+strategies, each compiled with the loop: the thesis's rules and Honda's IMA split as ADVISOR
+fitted it (``STRATEGIES``).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..components import battery, engine, engine_thermal, motor
+from ..components.interpolation import KNOTS, cell_near, lerp
+from ..jit import compiled
+from . import crank
+from .crank import CRANK_LIMITS, CRANK_MODES, CRANK_PARAMETERS, CRANK_POINT, CRANK_STATE
+from .declaration import Declaration
+from .loop import compile_strategy
+
+
+class Maps(NamedTuple):
+    """Tables, SI. Grids are ``components.interpolation.grid`` rows (knots, inverse widths)."""
+
+    engine_speed_rad_s: np.ndarray          # the crank's (crank.CrankMaps) ...
+    engine_full_load_nm: np.ndarray
+    engine_closed_throttle_nm: np.ndarray
+    fuel_speed_rad_s: np.ndarray
+    fuel_torque_nm: np.ndarray
+    fuel_rate_g_s: np.ndarray
+    overall_ratios: np.ndarray
+    upshift_speeds_mps: np.ndarray
+    gearbox_speed_rad_s: np.ndarray
+    gearbox_torque_nm: np.ndarray
+    gearbox_loss_nm: np.ndarray
+    motor_limit_speed_rad_s: np.ndarray     # ... then the machine's: grid of its torque curve
+    motor_max_torque_nm: np.ndarray
+    motor_speed_rad_s: np.ndarray           # grid of its efficiency map
+    motor_torque_nm: np.ndarray             # grid of its efficiency map
+    motor_efficiency: np.ndarray            # [speed, torque]
+    battery_soc: np.ndarray                 # grid of the battery's three curves
+    battery_open_circuit_v: np.ndarray
+    battery_discharge_resistance_ohm: np.ndarray
+    battery_charge_resistance_ohm: np.ndarray
+
+
+THESIS_RULES = ("engine_rated_power_w", "motor_rated_power_w", "assist_min_throttle", "regen_min_speed_mps",
+                "regen_min_brake")
+HONDA_IMA = ("assist_torque_threshold_nm", "assist_min_fraction", "assist_slope", "assist_max_fraction",
+             "regen_torque_threshold_nm", "regen_slope", "regen_max_fraction", "engine_off_below_speed_mps",
+             "charge_below_soc", "charge_torque_per_soc_nm", "warm_fraction_of_thermostat")
+THERMAL = ("thermal_model", "engine_heat_capacity_j_per_k", "engine_conductance_w_per_k",
+           "exhaust_fraction_at_low_speed", "exhaust_fraction_at_high_speed", "thermostat_c",
+           "cold_efficiency_offset_c", "cold_efficiency_lag_k", "cold_efficiency_minimum", "ambient_c",
+           "engine_temperature_initial_c")
+DECLARATION = crank.extends_crank(Declaration(
+    kind="ima_parallel",
+    parameters=CRANK_PARAMETERS + (
+        "motor_torque_scale", "battery_capacity_ah", "battery_coulombic_efficiency", "battery_min_voltage_v",
+        "battery_max_voltage_v", "soc_initial", "accessory_electrical_w", "soc_low", "soc_high", "engine_min_on_s",
+        "engine_min_off_s") + THESIS_RULES + HONDA_IMA + THERMAL,
+    point=CRANK_POINT + ("motor_torque_nm", "motor_electrical_w", "battery_current_a", "battery_voltage_v",
+                         "motor_loss_w", "battery_loss_w", "cranking_w", "cold_extra_fuel_rate_g_s"),
+    state=CRANK_STATE + ("soc", "engine_temperature_c", "engine_running", "time_since_switch_s"),
+    modes=CRANK_MODES + ("idle_stop", "assist", "charge", "regen"),
+    limits=CRANK_LIMITS + ("motor_torque", "battery_power", "soc_low", "soc_high"),
+    controls=("gear", "engine_on", "motor_torque_nm"),
+    engine_on_modes=("idle", "launch", "drive", "fuel_cut", "assist", "charge", "regen"),
+    internal_flows=("motor_electrical_w", "cranking_w"),
+), Maps)
+P, Pt, S, U = DECLARATION.P, DECLARATION.Pt, DECLARATION.S, DECLARATION.U
+IDLE_STOP, ASSIST, CHARGE, REGEN = (DECLARATION.modes.index(m) for m in ("idle_stop", "assist", "charge", "regen"))
+MOTOR_TORQUE, BATTERY_POWER, SOC_LOW, SOC_HIGH = (DECLARATION.limits.index(m) for m in
+                                                  ("motor_torque", "battery_power", "soc_low", "soc_high"))
+CELLS = 9  # the crank's five look-ups, then the machine's torque curve and map (2), the battery's SOC
+MOTOR_LIMIT_CELL, MOTOR_MAP_CELLS, SOC_CELL = 5, (6, 7), 8
+
+
+@compiled
+def clear(point: np.ndarray) -> None:
+    for i in range(point.shape[0]):
+        point[i] = 0.0
+
+
+@compiled
+def motor_torque_limit(p, maps, speed_rad_s: float, cells: np.ndarray) -> float:
+    """The machine's largest torque at this crank speed, N·m, times its torque scale."""
+    limit, cells[MOTOR_LIMIT_CELL] = motor.torque_limit(speed_rad_s, maps.motor_limit_speed_rad_s,
+                                                        maps.motor_max_torque_nm, cells[MOTOR_LIMIT_CELL])
+    return p[P.MOTOR_TORQUE_SCALE] * limit
+
+
+@compiled
+def motor_efficiency(p, maps, speed_rad_s: float, torque_nm: float, cells: np.ndarray) -> float:
+    """Efficiency of the torque-scaled machine: its map read at the same fraction of its torque
+    (ADVISOR's mc_trq_scale convention), so a scaled machine keeps the map's shape."""
+    eta, (cells[6], cells[7]) = motor.efficiency(speed_rad_s, torque_nm / p[P.MOTOR_TORQUE_SCALE],
+                                                 maps.motor_speed_rad_s, maps.motor_torque_nm, maps.motor_efficiency,
+                                                 (cells[6], cells[7]))
+    return eta
+
+
+@compiled
+def battery_state(p, maps, soc: float, cells: np.ndarray) -> tuple[float, float, float]:
+    """(open-circuit voltage V, discharge and charge resistance Ω) at this SOC."""
+    cells[SOC_CELL], t = cell_near(maps.battery_soc, soc, cells[SOC_CELL])
+    return (lerp(maps.battery_open_circuit_v, cells[SOC_CELL], t),
+            lerp(maps.battery_discharge_resistance_ohm, cells[SOC_CELL], t),
+            lerp(maps.battery_charge_resistance_ohm, cells[SOC_CELL], t))
+
+
+@compiled
+def limited_motor_torque(p, maps, torque_nm: float, speed_rad_s: float, soc: float, other_w: float,
+                         open_circuit_v: float, r_discharge: float, r_charge: float,
+                         cells: np.ndarray) -> tuple[float, int]:
+    """A torque request capped by the machine's curve, the SOC window and the battery's power
+    limits, the battery also carrying ``other_w`` (accessories, cranking). Returns (N·m, limit)."""
+    limit = crank.NO_LIMIT
+    if speed_rad_s <= 0.0:
+        return 0.0, limit
+    most = motor_torque_limit(p, maps, speed_rad_s, cells)
+    if abs(torque_nm) > most:
+        torque_nm, limit = min(max(torque_nm, -most), most), MOTOR_TORQUE
+    if torque_nm > 0.0 and soc <= p[P.SOC_LOW]:
+        return 0.0, SOC_LOW
+    if torque_nm < 0.0 and soc >= p[P.SOC_HIGH]:
+        return 0.0, SOC_HIGH
+    if torque_nm == 0.0:
+        return 0.0, limit
+    eta = motor_efficiency(p, maps, speed_rad_s, torque_nm, cells)
+    terminal_w = motor.electrical_power(torque_nm, speed_rad_s, eta) + other_w
+    discharge_max = battery.discharge_power_limit(open_circuit_v, r_discharge, p[P.BATTERY_MIN_VOLTAGE_V])
+    charge_max = battery.charge_power_limit(open_circuit_v, r_charge, p[P.BATTERY_MAX_VOLTAGE_V])
+    if terminal_w > discharge_max:
+        return max(motor.torque_for_electrical_power(discharge_max - other_w, speed_rad_s, eta), 0.0), BATTERY_POWER
+    if terminal_w < -charge_max:
+        return min(motor.torque_for_electrical_power(-charge_max - other_w, speed_rad_s, eta), 0.0), BATTERY_POWER
+    return torque_nm, limit
+
+
+@compiled
+def cold_multiplier(p, state) -> float:
+    """Fuel of the engine at its temperature over the warm map's (1 without a warm-up model)."""
+    if p[P.THERMAL_MODEL] <= 0.0:
+        return 1.0
+    return engine_thermal.cold_fuel_multiplier(state[S.ENGINE_TEMPERATURE_C], p[P.THERMOSTAT_C],
+                                               p[P.COLD_EFFICIENCY_OFFSET_C], p[P.COLD_EFFICIENCY_LAG_K],
+                                               p[P.COLD_EFFICIENCY_MINIMUM])
+
+
+@compiled
+def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.ndarray, state, dt_s: float,
+             point: np.ndarray, cells: np.ndarray) -> bool:
+    """The operating point for the control ``u`` (gear, engine on, machine torque) that delivers
+    ``wheel_torque_nm`` at ``wheel_speed_rad_s``, written to ``point``: the machine gives its
+    torque within its curve and the battery's limits, the engine the rest within its own; False
+    if they cannot deliver a traction request (``point`` then holds the most they can)."""
+    clear(point)
+    gear = int(u[U.GEAR]) - 1
+    m = crank.motion(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, u[U.ENGINE_ON] > 0.5, state, dt_s, cells)
+    crank_speed = 0.5 * (m.start_rad_s + m.end_rad_s)
+    soc = state[S.SOC]
+    voc, r_dis, r_chg = battery_state(p, maps, soc, cells)
+    cranking_eta = motor_efficiency(p, maps, 0.5 * p[P.ENGINE_IDLE_SPEED_RAD_S],
+                                    motor_torque_limit(p, maps, 0.5 * p[P.ENGINE_IDLE_SPEED_RAD_S], cells), cells) \
+        if m.cranking_w > 0.0 else 1.0
+    other_w = p[P.ACCESSORY_ELECTRICAL_W] + m.cranking_w / cranking_eta
+    request = u[U.MOTOR_TORQUE_NM]
+    if m.mode == crank.IDLE:
+        request = min(request, 0.0)  # declutched: the machine can only load the engine
+    motor_nm, motor_limit = limited_motor_torque(p, maps, request, crank_speed, soc, other_w, voc, r_dis, r_chg, cells)
+    feasible, motor_nm = crank.operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, m, motor_nm,
+                                               cold_multiplier(p, state), state, dt_s, point, cells)
+    eta = motor_efficiency(p, maps, crank_speed, motor_nm, cells) if motor_nm != 0.0 else 1.0
+    motor_w = motor.electrical_power(motor_nm, crank_speed, eta) + m.cranking_w / cranking_eta
+    terminal_w = motor_w + p[P.ACCESSORY_ELECTRICAL_W]
+    current = battery.current(terminal_w, voc, r_dis if terminal_w > 0.0 else r_chg)
+    stored = current if current > 0.0 else p[P.BATTERY_COULOMBIC_EFFICIENCY] * current
+    chemical_w = voc * stored
+
+    mode = int(point[Pt.MODE])
+    if mode == crank.ENGINE_OFF and wheel_speed_rad_s <= 0.0:
+        mode = IDLE_STOP
+    elif mode != crank.ENGINE_OFF and motor_nm > 0.0:
+        mode = ASSIST
+    elif mode != crank.ENGINE_OFF and motor_nm < 0.0:
+        mode = REGEN if wheel_torque_nm < 0.0 else CHARGE
+    if point[Pt.LIMIT] == crank.NO_LIMIT:
+        point[Pt.LIMIT] = motor_limit
+    multiplier = cold_multiplier(p, state)
+    point[Pt.MODE] = mode
+    point[Pt.ACCESSORY_W] = p[P.ACCESSORY_ELECTRICAL_W]
+    point[Pt.BATTERY_TERMINAL_W] = terminal_w
+    point[Pt.BATTERY_CHEMICAL_W] = chemical_w
+    point[Pt.MOTOR_TORQUE_NM] = motor_nm
+    point[Pt.MOTOR_ELECTRICAL_W] = motor_w
+    point[Pt.BATTERY_CURRENT_A] = current
+    point[Pt.BATTERY_VOLTAGE_V] = voc - (r_dis if terminal_w > 0.0 else r_chg) * current
+    point[Pt.MOTOR_LOSS_W] = motor_w - motor_nm * crank_speed - m.cranking_w
+    point[Pt.BATTERY_LOSS_W] = chemical_w - terminal_w
+    point[Pt.CRANKING_W] = m.cranking_w
+    point[Pt.COLD_EXTRA_FUEL_RATE_G_S] = point[Pt.FUEL_RATE_G_S] * (1.0 - 1.0 / multiplier)
+    return feasible
+
+
+# --- strategies ------------------------------------------------------------------------------
+
+@compiled
+def engine_may_switch(p, state, wanted: bool) -> bool:
+    """``wanted``, unless the engine switched less than its minimum on or off time ago."""
+    running = state[S.ENGINE_RUNNING] > 0.5
+    if wanted == running:
+        return wanted
+    least = p[P.ENGINE_MIN_ON_S] if running else p[P.ENGINE_MIN_OFF_S]
+    return wanted if state[S.TIME_SINCE_SWITCH_S] >= least - 1e-9 else running
+
+
+@compiled
+def carry_accessories(p, maps, motor_nm: float, speed_rad_s: float, cells: np.ndarray) -> float:
+    """At the SOC floor the engine runs and the machine generates at least the accessories'
+    power: the torque request made at least that negative."""
+    if speed_rad_s <= 0.0:
+        return motor_nm
+    carry_nm = p[P.ACCESSORY_ELECTRICAL_W] / speed_rad_s
+    return min(motor_nm, -carry_nm / motor_efficiency(p, maps, speed_rad_s, -carry_nm, cells))
+
+
+def strategy_of(rule):
+    """The strategy that uses ``rule`` (engine on?, machine torque) with the gear of the
+    schedule (``crank.scheduled_gear``; down a gear or more if the powertrain cannot deliver
+    there), the minimum on and off times, and at the SOC floor the engine on, carrying the
+    accessories. ``rule`` is a constant of the compiled strategy (numba freezes a closure's
+    variables), so each rule compiles and caches a strategy of its own."""
+
+    @compiled
+    def decide(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, floor, state, u, cells):
+        ratio = maps.overall_ratios[gear] * p[P.FINAL_DRIVE_SCALE]
+        wanted, must, motor_nm = rule(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, ratio, state, cells)
+        engine_on = must or floor or engine_may_switch(p, state, wanted)
+        if floor:
+            motor_nm = carry_accessories(p, maps, motor_nm, max(wheel_speed_rad_s * ratio,
+                                                                p[P.ENGINE_IDLE_SPEED_RAD_S]), cells)
+        u[U.GEAR], u[U.ENGINE_ON], u[U.MOTOR_TORQUE_NM] = gear + 1, 1.0 if engine_on else 0.0, motor_nm
+
+    @compiled
+    def strategy(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
+                 point: np.ndarray, cells: np.ndarray) -> None:
+        gear, settled = crank.scheduled_gear(p, maps, wheel_speed_rad_s, wheel_torque_nm, state)
+        floor = state[S.SOC] <= p[P.SOC_LOW] and p[P.ACCESSORY_ELECTRICAL_W] > 0.0
+        best, most = gear, -np.inf
+        for candidate in range(gear, -1, -1):
+            decide(p, maps, wheel_speed_rad_s, wheel_torque_nm, candidate, floor, state, u, cells)
+            if evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells) or not settled:
+                return
+            if point[Pt.WHEEL_TORQUE_NM] > most:
+                best, most = candidate, point[Pt.WHEEL_TORQUE_NM]
+        decide(p, maps, wheel_speed_rad_s, wheel_torque_nm, best, floor, state, u, cells)
+        evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
+
+    return strategy
+
+
+@compiled
+def thesis_rules(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, ratio: float, state,
+                 cells: np.ndarray) -> tuple[bool, bool, float]:
+    """The thesis's power-management controller (its eqs. 1–3 and §4.3), on the pedal positions
+    that ask for this wheel torque: PT = T_w/(N·(T_max(ω) + T_m,max(ω))), PB = −F_w/(M·g).
+
+    P_max = P_e,max + P_m,max; P_des = PT·P_max; P_mg = P_des − T_max(ω)·ω. Assist when
+    P_mg > 0, PT > 0.5 and gear > 1: T_m = min(P_mg/ω, T_m,max). Regen when P_mg < 0, PT = 0,
+    v > 16 km/h and PB > 0.05: T_m = −PB·T_m,max. The engine runs while the car is asked to
+    move or turns above idle (below 900 rpm with no throttle it stops). Returns (engine wanted,
+    engine required, machine torque N·m)."""
+    speed = max(wheel_speed_rad_s * ratio, p[P.ENGINE_LAUNCH_SPEED_RAD_S])
+    full_load = engine.torque_curves(speed, maps.engine_speed_rad_s, maps.engine_full_load_nm,
+                                     maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S], cells[0])[0]
+    motor_max = motor_torque_limit(p, maps, speed, cells)
+    throttle = min(max(wheel_torque_nm / (ratio * (full_load + motor_max)), 0.0), 1.0)
+    brake = min(max(-wheel_torque_nm / p[P.WHEEL_RADIUS_M] / (p[P.MASS_KG] * p[P.GRAVITY_M_S2]), 0.0), 1.0)
+    wanted = wheel_torque_nm > 0.0 or wheel_speed_rad_s * ratio >= p[P.ENGINE_IDLE_SPEED_RAD_S]
+    motor_power_w = throttle * (p[P.ENGINE_RATED_POWER_W] + p[P.MOTOR_RATED_POWER_W]) - full_load * speed
+    motor_nm = 0.0
+    if motor_power_w > 0.0 and throttle > p[P.ASSIST_MIN_THROTTLE] and gear > 0:
+        motor_nm = min(motor_power_w / speed, motor_max)
+    elif (motor_power_w < 0.0 and throttle == 0.0 and wheel_speed_rad_s * p[P.WHEEL_RADIUS_M] > p[P.REGEN_MIN_SPEED_MPS]
+          and brake > p[P.REGEN_MIN_BRAKE]):
+        motor_nm = -brake * motor_max
+    return wanted, False, motor_nm
+
+
+@compiled
+def honda_ima(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, ratio: float, state,
+              cells: np.ndarray) -> tuple[bool, bool, float]:
+    """Honda's IMA torque split as ADVISOR fitted it to NREL/ANL tests (PTC_INSIGHT), on the
+    torque asked at the crankshaft, T_dl = T_w/N (negative to brake).
+
+    Assist above 25 N·m of T_dl, except in first gear: T_m = T_dl/11, kept between 0.129 and
+    0.32 of the machine's maximum. Regen below −15 N·m: T_m = 0.7·T_dl, up to the machine's
+    maximum, not below 10 mph. Below ``charge_below_soc`` the engine also drives the machine as
+    a generator with a torque proportional to the SOC deficit (ADVISOR's parallel charge rule,
+    PTC_PAR ``cs_charge_trq``), out of the torque the engine has to spare. The engine stops with the car, and declutches and stops when
+    decelerating below 4.5 m/s, once warm; it runs while cold or at the SOC floor. Returns
+    (engine wanted, engine required, machine torque N·m)."""
+    v = wheel_speed_rad_s * p[P.WHEEL_RADIUS_M]
+    crank_speed = max(wheel_speed_rad_s * ratio, p[P.ENGINE_IDLE_SPEED_RAD_S])
+    motor_max = motor_torque_limit(p, maps, crank_speed, cells)
+    driveline_nm = wheel_torque_nm / ratio
+    soc = state[S.SOC]
+    warm = state[S.ENGINE_TEMPERATURE_C] >= p[P.WARM_FRACTION_OF_THERMOSTAT] * p[P.THERMOSTAT_C]
+    must = not warm
+    decelerating = wheel_torque_nm <= 0.0
+    wanted = wheel_torque_nm > 0.0 or (v > 0.0 and not (decelerating and v < p[P.ENGINE_OFF_BELOW_SPEED_MPS]))
+    if wanted and decelerating and wheel_speed_rad_s * ratio < p[P.ENGINE_IDLE_SPEED_RAD_S] and soc > p[P.SOC_LOW]:
+        wanted = False  # would only idle: stop instead
+    motor_nm = 0.0
+    if driveline_nm > p[P.ASSIST_TORQUE_THRESHOLD_NM] and gear > 0:
+        motor_nm = min(max(p[P.ASSIST_SLOPE] * driveline_nm, p[P.ASSIST_MIN_FRACTION] * motor_max),
+                       p[P.ASSIST_MAX_FRACTION] * motor_max, driveline_nm)
+    elif driveline_nm < p[P.REGEN_TORQUE_THRESHOLD_NM] and v >= p[P.REGEN_MIN_SPEED_MPS]:
+        motor_nm = -min(p[P.REGEN_SLOPE] * -driveline_nm, p[P.REGEN_MAX_FRACTION] * motor_max)
+    elif driveline_nm >= 0.0 and soc < p[P.CHARGE_BELOW_SOC]:
+        spare_nm = engine.torque_curves(crank_speed, maps.engine_speed_rad_s, maps.engine_full_load_nm,
+                                        maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S], cells[0])[0] \
+            - driveline_nm  # the engine charges with what it has to spare, not with the wheels' torque
+        motor_nm = -min(p[P.CHARGE_TORQUE_PER_SOC_NM] * (p[P.CHARGE_BELOW_SOC] - soc),
+                        p[P.ASSIST_MAX_FRACTION] * motor_max, max(spare_nm, 0.0))
+    return wanted, must, motor_nm
+
+
+@compiled
+def boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
+    """The first share of the step at which a gear or the clutch changes (``crank.crank_boundary``)
+    or a strategy's speed threshold is crossed (regeneration's lowest speed, Honda's engine-off
+    speed), NaN if none."""
+    edge = crank.crossing(v, v_next, p[P.REGEN_MIN_SPEED_MPS], np.nan)
+    edge = crank.crossing(v, v_next, p[P.ENGINE_OFF_BELOW_SPEED_MPS], edge)
+    return crank.earliest(crank.speed_share(v, v_next, edge), crank.crank_boundary(p, maps, state, v, v_next, dt_s))
+
+
+@compiled
+def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
+    """The crank's state (``crank.advance``); the SOC from the cells' current; the engine's
+    temperature (its lumped warm-up model) and how long it has been running or stopped."""
+    crank.advance(state, point, dt_s)
+    state[S.SOC] += battery.soc_rate(point[Pt.BATTERY_CURRENT_A], p[P.BATTERY_CAPACITY_AH],
+                                     p[P.BATTERY_COULOMBIC_EFFICIENCY]) * dt_s
+    if p[P.THERMAL_MODEL] > 0.0:
+        share = engine_thermal.exhaust_fraction(point[Pt.ENGINE_SPEED_RAD_S], maps.fuel_speed_rad_s[KNOTS, 0],
+                                                maps.fuel_speed_rad_s[KNOTS, -1],
+                                                p[P.EXHAUST_FRACTION_AT_LOW_SPEED], p[P.EXHAUST_FRACTION_AT_HIGH_SPEED])
+        state[S.ENGINE_TEMPERATURE_C] = engine_thermal.temperature_step(
+            state[S.ENGINE_TEMPERATURE_C], point[Pt.ENGINE_LOSS_W], share, p[P.ENGINE_CONDUCTANCE_W_PER_K],
+            p[P.ENGINE_HEAT_CAPACITY_J_PER_K], p[P.AMBIENT_C], p[P.THERMOSTAT_C], dt_s)
+    running = 1.0 if point[Pt.MODE] != crank.ENGINE_OFF and point[Pt.MODE] != IDLE_STOP else 0.0
+    state[S.TIME_SINCE_SWITCH_S] = state[S.TIME_SINCE_SWITCH_S] + dt_s if running == state[S.ENGINE_RUNNING] else 0.0
+    state[S.ENGINE_RUNNING] = running
+
+
+def initial_state(parameters: np.ndarray, speed_mps: float) -> np.ndarray:
+    """The engine idling (warm, unless the run says otherwise), declutched, the battery at its
+    initial SOC, the car at the cycle's first speed."""
+    temperature = parameters[P.ENGINE_TEMPERATURE_INITIAL_C] if parameters[P.THERMAL_MODEL] > 0.0 \
+        else parameters[P.THERMOSTAT_C]
+    crank_state = crank.initial_state(parameters[P.ENGINE_IDLE_SPEED_RAD_S], speed_mps, parameters[P.WHEEL_RADIUS_M])
+    return np.array([*crank_state, parameters[P.SOC_INITIAL], temperature, 1.0, 0.0])
+
+
+def recharge_efficiency(parameters: np.ndarray) -> float:
+    """Not charged from the grid: no wall energy (NaN)."""
+    return float("nan")
+
+
+# Does a fuel figure need its battery brought back to where it began (SOC correction)?
+CHARGE_SUSTAINING = True
+STRATEGIES = {name: compile_strategy(DECLARATION, strategy_of(rule), boundary, advance)
+              for name, rule in (("thesis_rules", thesis_rules), ("honda_ima", honda_ima))}
