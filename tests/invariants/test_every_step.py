@@ -52,7 +52,7 @@ def cases_of(select) -> list:
 # already in the balance (the cells' terminals; a machine's electrical side). A topology that
 # adds such a flow must name it here, after checking that both its ends are accounted for.
 SOURCES = ("fuel_w", "battery_chemical_w")
-INTERNAL_FLOWS = ("battery_terminal_w", "machine_electrical_w")
+INTERNAL_FLOWS = ("battery_terminal_w", "machine_electrical_w", "motor_electrical_w", "cranking_w")
 ROUND_OFF = 1e-9          # relative: what double-precision sums over a cycle leave
 SHORTFALL = 1e-6         # relative, of a torque or a speed: the loop's bisection stops at 1e-11 m/s
 
@@ -151,14 +151,14 @@ def distance_mismatch(trace: pd.DataFrame, dt: float, distance_m: float) -> list
     """Each step's distance (the trace's ``distance_m`` holds each step's start; the summary its
     end) is the trapezoid of its boundary speeds, dt·(v_k + v_{k+1})/2, to round-off: the speed is
     linear within a step the car drives as asked. Where a named limit binds, a piece of the step
-    fell behind and the speed has a kink inside it: its distance then lies between dt·min(v) and
-    dt·max(v) over the step's two speeds and the trace's next one."""
+    fell behind and the speed has kinks inside it (a piece coasting, the next accelerating): its
+    distance then lies between 0 and dt·max(v) over the step's two speeds and the trace's next one."""
     v = np.append(trace.speed_mps.to_numpy(), end_speed(trace, dt))
     covered = np.diff(np.append(trace.distance_m.to_numpy(), distance_m))
     trapezoid = dt * 0.5 * (v[1:] + v[:-1])
     limited = trace.limit.astype(str).to_numpy() != "none"
     desired_next = np.append(trace.speed_desired_mps.to_numpy()[1:], v[-1])
-    low = dt * np.minimum(v[1:], v[:-1]) - ROUND_OFF * (1.0 + trapezoid)
+    low = -ROUND_OFF * (1.0 + trapezoid)
     high = dt * np.maximum(np.maximum(v[1:], v[:-1]), desired_next) + ROUND_OFF * (1.0 + trapezoid)
     off = np.where(limited, np.where(covered < low, covered - low, np.maximum(covered - high, 0.0)),
                    covered - trapezoid)

@@ -32,12 +32,12 @@ CRANK_POINT = ("gear", "engine_speed_rad_s", "engine_torque_nm", "gearbox_input_
 # engaged), and for how long
 CRANK_STATE = ("engine_speed_before_rad_s", "wheel_speed_before_rad_s", "engaged_gear", "time_in_gear_s")
 CRANK_MODES = ("idle", "launch", "drive", "fuel_cut", "engine_off")
-CRANK_LIMITS = ("none", "engine_torque", "engine_speed")
+CRANK_LIMITS = ("none", "engine_torque", "engine_speed", "engine_stopped")
 P = slots("CrankP", CHASSIS + CRANK_PARAMETERS)
 Pt = slots("CrankPt", COMMON_POINT + CRANK_POINT)
 S = slots("CrankS", CRANK_STATE)
 IDLE, LAUNCH, DRIVE, FUEL_CUT, ENGINE_OFF = range(5)
-NO_LIMIT, ENGINE_TORQUE, ENGINE_SPEED = range(3)
+NO_LIMIT, ENGINE_TORQUE, ENGINE_SPEED, ENGINE_STOPPED = range(4)
 # Warm-start cells of the crank's look-ups: torque curves, fuel map (2), gearbox map (2).
 CURVE_CELL, FUEL_CELLS, GEARBOX_CELLS = 0, (1, 2), (3, 4)
 GEARBOX_ITERATIONS = 4  # T_w = N·T_in − T_loss(T_w): the loss map's slope is far below 1, a few suffice
@@ -162,11 +162,14 @@ def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, g
     full_load, closed, cells[0] = engine.torque_curves(engine_speed, maps.engine_speed_rad_s,
                                                        maps.engine_full_load_nm, maps.engine_closed_throttle_nm,
                                                        p[P.ENGINE_MAX_SPEED_RAD_S], cells[0])
-    mode, limit, fuel_cut = m.mode, NO_LIMIT, m.fuel_cut
+    mode, limit = m.mode, NO_LIMIT
     if mode == ENGINE_OFF:
         engine_nm, machine_nm = 0.0, 0.0
+        if wheel_torque_nm > 0.0:
+            limit = ENGINE_STOPPED  # the strategy keeps it stopped (its minimum off time): nothing drives
     else:
         engine_nm = input_nm + crank_load_nm - machine_nm
+    fuel_cut = m.fuel_cut and engine_nm <= 0.0  # running down, unless a generator's load needs it fired
     feasible = True
     if engine_nm > full_load and mode != IDLE:  # idling, the engine carries only its own small load
         feasible = False
