@@ -3,13 +3,15 @@
     pip install '.[bench]'        # hevsim with fastsim==3.1.0
     python benchmarks/run.py      # --repeats N (default 25), --skip-compile (no fresh-cache compile)
 
-Single runs: hevsim's insight2000 (``simulate(..., trace=False)``, end to end) and FASTSim 3.1.0's
-Toyota Prius (hybrid) and Ford Fusion (conventional) (``SimDrive.run_once()``, the simulation
-built beforehand, history off), on UDDS and HWFET at a 1 s step, and hevsim at 0.1 s too. All in
-this process, one warm-up run each, then the runs alternate, tool by tool, for every repeat;
-medians. Batch: 10,000 insight2000 variants on UDDS at 1 s in a fresh process, its wall time, its
-throughput in vehicle-steps per second and the process's peak memory. Start-up: a fresh
-``hevsim run`` with numba's cache warm, and the first calls' compile times with a cold cache.
+Single runs: hevsim (``simulate(..., trace=False)``, end to end, the vehicle and cycle handed over
+as objects; and once by name) for the hybrid insight2000, the conventional
+advisor_small_conventional and fusion2012 and the BEV leaf2016; FASTSim 3.1.0's Toyota Prius
+(hybrid), Ford Fusion (conventional) and Nissan Leaf 30 kWh (BEV) (``SimDrive.run_once()``, the
+simulation built beforehand, history off); on UDDS and HWFET at a 1 s step, hevsim at its default
+0.1 s too. All in this process, one warm-up run each, then the runs alternate, tool by tool, for
+every repeat; medians. Batch: 10,000 insight2000 variants on UDDS at 1 s in a fresh process, its
+wall time, its throughput in vehicle-steps per second and the process's peak memory. Start-up: a
+fresh ``hevsim run`` with numba's cache warm, and the first calls' compile times with a cold cache.
 """
 
 from __future__ import annotations
@@ -32,27 +34,36 @@ sys.path.insert(0, str(REPO / "src"))  # time this checkout, installed or not
 
 import hevsim
 
-FASTSIM_VEHICLES = {"Prius": "2016_TOYOTA_Prius_Two.yaml", "Fusion": "2012_Ford_Fusion.yaml"}
+HEVSIM_VEHICLES = ("insight2000", "advisor_small_conventional", "fusion2012", "leaf2016")
+FASTSIM_VEHICLES = {"Prius": "2016_TOYOTA_Prius_Two.yaml", "Fusion": "2012_Ford_Fusion.yaml",
+                    "Leaf": "2016 Nissan Leaf 30 kWh thrml.yaml"}
+PEERS = {"Fusion": "fusion2012", "Leaf": "leaf2016"}  # the same record in both tools
 BATCH_OVERRIDES = {  # a 10 x 10 x 10 x 10 full factorial
     "chassis.mass_kg": np.linspace(900.0, 1400.0, 10).tolist(),
     "battery.capacity_ah": np.linspace(4.0, 10.0, 10).tolist(),
     "transmission.final_drive_ratio": np.linspace(2.8, 3.8, 10).tolist(),
     "motor.torque_scale": np.linspace(0.6, 1.6, 10).tolist(),
 }
-FLOORS = {"speedup over FASTSim Prius, UDDS 1 s": 50.0, "UDDS 0.1 s run, ms": 2.0,
-          "batch, million vehicle-steps/s": 10.0, "fresh hevsim run, s": 2.0}
+FLOORS = {"speedup over FASTSim Prius, UDDS 1 s": (100.0, "at least"),
+          "batch, million vehicle-steps/s": (15.0, "at least"),
+          "slowest other kind / insight2000, UDDS and HWFET 1 s": (1.0, "at most"),
+          "simulate by name after the first call, ms": (1.0, "under"),
+          "fresh hevsim run, s": (2.0, "under")}
 
 
 def hevsim_cases() -> dict[str, tuple]:
-    """name -> (one run, steps): insight2000 end to end through ``simulate``."""
-    vehicle = hevsim.load_vehicle("insight2000")
+    """name -> (one run, steps): each vehicle end to end through ``simulate``; insight2000 by name too."""
     cases = {}
-    for cycle_name in ("udds", "hwfet"):
-        cycle = hevsim.load_cycle(cycle_name)
-        for dt in (1.0, 0.1):
-            steps = round(cycle.duration_s / dt)
-            cases[f"hevsim insight2000 {cycle_name.upper()} {dt:g} s"] = (
-                lambda c=cycle, d=dt: hevsim.simulate(vehicle, c, d, trace=False), steps)
+    for name in HEVSIM_VEHICLES:
+        vehicle = hevsim.load_vehicle(name)
+        for cycle_name in ("udds", "hwfet"):
+            cycle = hevsim.load_cycle(cycle_name)
+            for dt in (1.0, 0.1):
+                steps = round(cycle.duration_s / dt)
+                cases[f"hevsim {name} {cycle_name.upper()} {dt:g} s"] = (
+                    lambda v=vehicle, c=cycle, d=dt: hevsim.simulate(v, c, d, trace=False), steps)
+    cases["hevsim insight2000 UDDS 1 s, by name"] = (
+        lambda: hevsim.simulate("insight2000", "udds", 1.0, trace=False), round(hevsim.load_cycle("udds").duration_s))
     return cases
 
 
@@ -155,38 +166,50 @@ print(time.perf_counter() - start)
 
 
 def report_runs(medians: dict[str, float], cases: dict[str, tuple]) -> None:
-    print(f"{'single run':46s} {'median ms':>10s} {'steps':>7s} {'steps/s':>12s}")
+    print(f"{'single run':58s} {'median ms':>10s} {'steps':>7s} {'steps/s':>12s}")
     for name, seconds in medians.items():
         steps = cases[name][1]
-        print(f"{name:46s} {seconds * 1e3:10.3f} {steps:7d} {steps / seconds:12,.0f}")
+        print(f"{name:58s} {seconds * 1e3:10.3f} {steps:7d} {steps / seconds:12,.0f}")
     print()
     for label in FASTSIM_VEHICLES:
         for cycle_name in ("UDDS", "HWFET"):
             theirs = [s for n, s in medians.items() if n.startswith("FASTSim") and f"{label} {cycle_name}" in n]
-            if theirs:
-                ours = medians[f"hevsim insight2000 {cycle_name} 1 s"]
-                print(f"time ratio FASTSim {label} / hevsim insight2000, {cycle_name} at 1 s: {theirs[0] / ours:6.1f}")
+            if not theirs:
+                continue
+            ours = medians[f"hevsim insight2000 {cycle_name} 1 s"]
+            print(f"time ratio FASTSim {label} / hevsim insight2000, {cycle_name} at 1 s: {theirs[0] / ours:6.1f}")
+            if label in PEERS:
+                same = medians[f"hevsim {PEERS[label]} {cycle_name} 1 s"]
+                print(f"time ratio FASTSim {label} / hevsim {PEERS[label]} (the same record), {cycle_name} at 1 s: "
+                      f"{theirs[0] / same:6.1f}")
     print()
+
+
+def kinds_over_hybrid(medians: dict[str, float]) -> float:
+    """The slowest of the other kinds' 1 s runs over insight2000's on the same cycle."""
+    return max(medians[f"hevsim {name} {cycle} 1 s"] / medians[f"hevsim insight2000 {cycle} 1 s"]
+               for name in HEVSIM_VEHICLES[1:] for cycle in ("UDDS", "HWFET"))
 
 
 def report_floors(medians: dict[str, float], batch: dict, start_up: dict[str, float]) -> None:
     prius = [s for n, s in medians.items() if "Prius UDDS" in n]
     measured = {
         "speedup over FASTSim Prius, UDDS 1 s": prius[0] / medians["hevsim insight2000 UDDS 1 s"] if prius else None,
-        "UDDS 0.1 s run, ms": medians["hevsim insight2000 UDDS 0.1 s"] * 1e3,
         "batch, million vehicle-steps/s": batch["variants"] * batch["steps"] / batch["wall_s"] / 1e6,
+        "slowest other kind / insight2000, UDDS and HWFET 1 s": kinds_over_hybrid(medians),
+        "simulate by name after the first call, ms": medians["hevsim insight2000 UDDS 1 s, by name"] * 1e3,
         "fresh hevsim run, s": next(iter(start_up.values())),
     }
     print("floors")
-    for name, floor in FLOORS.items():
+    for name, (floor, sense) in FLOORS.items():
         value = measured[name]
-        at_least = not name.endswith(", ms") and not name.endswith(", s")
         if value is None:
             verdict = "not measured (no FASTSim)"
         else:
-            verdict = "met" if (value >= floor if at_least else value < floor) else "MISSED"
+            met = value >= floor if sense == "at least" else value <= floor if sense == "at most" else value < floor
+            verdict = "met" if met else "MISSED"
         shown = "-" if value is None else f"{value:.2f}"
-        print(f"  {name:40s} {shown:>8s}  ({'at least' if at_least else 'under'} {floor:g}): {verdict}")
+        print(f"  {name:55s} {shown:>8s}  ({sense} {floor:g}): {verdict}")
 
 
 def main() -> int:

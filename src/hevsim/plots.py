@@ -75,8 +75,11 @@ def brake_efficiency_map(maps, lhv_j_per_g: float, subdivisions: int = 8):
 
 
 def default_title(summary) -> str:
-    return (f"{summary.vehicle_name} on {summary.cycle.upper()}: {summary.mpg_us:.1f} mpg (US), "
-            f"{summary.fuel_l_per_100km:.2f} L/100 km, time step {summary.dt_s:g} s")
+    if summary.fuel_g > 0.0:
+        economy = f"{summary.mpg_us:.1f} mpg (US), {summary.fuel_l_per_100km:.2f} L/100 km"
+    else:
+        economy = f"{summary.battery_net_kwh_per_100km:.2f} kWh/100 km at the battery"
+    return f"{summary.vehicle_name} on {summary.cycle.upper()}: {economy}, time step {summary.dt_s:g} s"
 
 
 def speed_panel(ax, t: np.ndarray, trace, dt_s: float) -> None:

@@ -170,6 +170,10 @@ def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, g
     else:
         engine_nm = input_nm + crank_load_nm - machine_nm
     fuel_cut = m.fuel_cut and engine_nm <= 0.0  # running down, unless a generator's load needs it fired
+    if mode == DRIVE and wheel_torque_nm < 0.0 and machine_nm < 0.0 and engine_nm > closed:
+        # braking: regeneration is given back before the engine would be fired to brake less
+        give_back = min(engine_nm - closed, -machine_nm)
+        machine_nm, engine_nm = machine_nm + give_back, engine_nm - give_back
     feasible = True
     if engine_nm > full_load and mode != IDLE:  # idling, the engine carries only its own small load
         feasible = False
