@@ -26,6 +26,6 @@ def regenerative_share(speed_mps: float, max_share: float, fade_a: float, fade_b
 
 @compiled
 def friction_force(force_asked_n: float, powertrain_force_n: float) -> float:
-    """Friction brake force, N (≥ 0): what a braking request asks beyond what the powertrain
-    delivers at the wheels. Zero when the powertrain meets or exceeds the request."""
-    return max(powertrain_force_n - force_asked_n, 0.0) if force_asked_n < 0.0 else 0.0
+    """Friction brake force, N (≥ 0): what the powertrain delivers at the wheels beyond the force
+    asked (braking less than asked, or a flywheel's push); zero when it delivers no more."""
+    return max(powertrain_force_n - force_asked_n, 0.0)

@@ -23,16 +23,6 @@ def torque_curves(speed_rad_s: float, speed_grid: np.ndarray, max_torque_nm: np.
 
 
 @compiled
-def throttle_torque(throttle: float, closed_throttle_nm: float, full_load_nm: float) -> float:
-    """T_e = T_ct + PT·(T_max − T_ct), N·m, with T_ct ≤ 0 the closed-throttle (motoring) torque.
-
-    Replaces the thesis's eq. 4, T_e = PT·(T_max + T_ct), which adds a drag torque to a drive
-    torque and gives zero, not engine braking, at closed throttle (SPEC.md §2.3).
-    """
-    return closed_throttle_nm + throttle * (full_load_nm - closed_throttle_nm)
-
-
-@compiled
 def fuel_rate(speed_rad_s: float, torque_nm: float, speed_grid: np.ndarray, torque_grid: np.ndarray,
               fuel_g_s: np.ndarray, near: tuple[int, int]) -> tuple[float, tuple[int, int]]:
     """Fuel rate ṁ_f(ω, T) of a fired engine, g/s: bilinear on the measured map; and the cell read.

@@ -22,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import prange
 
-from ..components import vehicle
+from ..components import brakes, vehicle
 from ..components.interpolation import interp1
 from ..jit import compiled, compiled_parallel
 from .declaration import COMMON_POINT, EXTRA_TOTALS, LOOP_COLUMNS, Declaration
@@ -122,7 +122,7 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
                     p, maps, v, low, distance, dt_s, state, u, point, cells, grade_distance_m, grade, grade_cell)
                 point[c_limit - point_at] = binding
             force_pt = point[c_wheel - point_at] / r
-            friction = max(force_pt - force_asked, 0.0)  # the brakes take whatever the car is not asked for
+            friction = brakes.friction_force(force_asked, force_pt)
             if delivered:
                 accel = (force_pt - friction - f_roll - f_aero - f_grade) / m_eff
                 v_next = v + accel * dt_s
