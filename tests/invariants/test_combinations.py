@@ -1,7 +1,8 @@
-"""Every combination of driver, power management and battery runs, and stays physical.
+"""Every combination of power management and battery runs, and stays physical.
 
 The choices are fields of the vehicle file (SPEC: "any combination runs"): here each of the
-2 × 2 × 2 combinations is built from the shipped insight2000 file and driven over NYCC and HWFET.
+2 × 2 combinations is built from the shipped insight2000 file and driven over NYCC and HWFET.
+(Every car follows the trace with the same driver, powertrains/loop.py: there is no driver to choose.)
 """
 
 from __future__ import annotations
@@ -14,10 +15,6 @@ import pytest
 import hevsim
 from hevsim.vehicles.loader import SHIPPED
 
-DRIVERS = {
-    "proportional": {"model": "proportional", "throttle_gain_s_per_m": 5.0, "brake_gain_s_per_m": 0.5},
-    "feedforward_pi": {"model": "feedforward_pi", "proportional_gain_per_s": 2.0, "integral_gain_per_s2": 0.5},
-}
 BATTERIES = {
     "constant_voltage": {"model": "constant_voltage", "voltage_v": 144.0, "capacity_ah": 6.5, "soc_initial": 0.6},
     "internal_resistance": None,  # the shipped insight2000 battery
@@ -28,22 +25,20 @@ def shipped(name: str) -> dict:
     return json.loads((SHIPPED / f"{name}.json").read_text())
 
 
-def combination(tmp_path, driver: str, strategy: str, battery: str):
+def combination(tmp_path, strategy: str, battery: str):
     data = shipped("insight2000")
-    data["driver"] = DRIVERS[driver]
     data["control"] = shipped("thesis")["control"] if strategy == "thesis_rules" else data["control"]
     if BATTERIES[battery] is not None:
         data["battery"] = BATTERIES[battery]
-    path = tmp_path / f"{driver}-{strategy}-{battery}.json"
+    path = tmp_path / f"{strategy}-{battery}.json"
     path.write_text(json.dumps(data))
     return hevsim.load_vehicle(path)
 
 
-@pytest.mark.parametrize("driver, strategy, battery", list(itertools.product(
-    DRIVERS, ("thesis_rules", "honda_ima"), BATTERIES)))
+@pytest.mark.parametrize("strategy, battery", list(itertools.product(("thesis_rules", "honda_ima"), BATTERIES)))
 @pytest.mark.parametrize("cycle", ["nycc", "hwfet"])
-def test_any_combination_runs_and_conserves_energy(tmp_path, driver, strategy, battery, cycle):
-    vehicle = combination(tmp_path, driver, strategy, battery)
+def test_any_combination_runs_and_conserves_energy(tmp_path, strategy, battery, cycle):
+    vehicle = combination(tmp_path, strategy, battery)
     s = hevsim.simulate(vehicle, cycle, 0.1, trace=False).summary
     assert abs(s.energy_balance_residual_j) <= 1e-3 * s.fuel_energy_j
     assert vehicle.spec.control.soc_low - 1e-3 <= s.soc_min <= s.soc_max <= vehicle.spec.control.soc_high + 1e-3

@@ -8,9 +8,11 @@ import numpy as np
 import pytest
 
 import hevsim
+from hevsim.powertrains.loop import CATCH_UP_S
 from hevsim.units import J_PER_KWH
 
 from ..conftest import CYCLES, VEHICLES, summary
+from .test_every_step import run as traced
 
 # SPEC.md §4: backward-facing road-load energies of a 1000 kg Insight on the cycle's trace, and
 # the fuel-economy ceiling at the engine's best efficiency (39.6 %) with no regeneration.
@@ -27,9 +29,10 @@ def test_energy_balance_closes(run):
 
 def test_every_loss_is_a_loss(run):
     """Dissipation is never negative: no component creates energy."""
-    losses = ("engine_loss_j", "motor_loss_j", "battery_loss_j", "clutch_loss_j", "gearbox_loss_j",
-              "friction_brake_j", "rolling_resistance_j", "aerodynamic_drag_j")
-    for name in losses:
+    losses = {name for name in run.energy_balance_j if name.endswith("_loss_j")}
+    assert {"engine_loss_j", "motor_loss_j", "battery_loss_j", "clutch_loss_j", "gearbox_loss_j",
+            "friction_brake_loss_j", "rolling_resistance_loss_j", "aerodynamic_drag_loss_j"} <= losses
+    for name in sorted(losses):
         assert run.energy_balance_j[name] >= -1e-6, name
 
 
@@ -83,19 +86,33 @@ def test_fuel_converges_with_time_step(vehicle, cycle):
     assert coarse.fuel_g == pytest.approx(fine.fuel_g, rel=0.01)
 
 
+@pytest.mark.parametrize("vehicle", VEHICLES)
 @pytest.mark.parametrize("cycle", CYCLES)
-def test_feedforward_driver_leaves_the_band_only_when_the_car_cannot_keep_up(cycle):
-    """insight2000's driver: every moment outside the EPA ±2 mph / ±1 s band is at full throttle
-    or full brake, so any miss is the vehicle's limit, never the driver's."""
-    from hevsim.simulate import epa_band
+def test_car_leaves_the_band_only_where_a_named_limit_binds(vehicle, cycle):
+    """Any miss is the vehicle's limit, never the driver's: every stretch of steps that end outside
+    the EPA ±2 mph / ±1 s band begins at a step where a named limit binds, and at each step of it
+    where none binds the driver closes the gap to the trace (by the share dt/CATCH_UP_S of it the
+    loop's driver closes each step) instead of letting it grow."""
+    from hevsim.simulate import prepared_cycle
 
-    result = hevsim.simulate("insight2000", cycle, 0.1)
+    dt = 0.1
+    result = traced(vehicle, cycle, dt)
     trace = result.trace
-    low, high = epa_band(hevsim.load_cycle(cycle).resample(0.1).speed_mps, 0.1)
+    prepared = prepared_cycle(hevsim.load_cycle(cycle), dt)
     speed = trace.speed_mps.to_numpy()
-    outside = (speed < low[: speed.size]) | (speed > high[: speed.size])
-    saturated = (trace.throttle.to_numpy() >= 0.9) | (trace.brake.to_numpy() >= 0.99)
-    assert not np.any(outside & ~saturated)
+    end = np.append(speed[1:], speed[-1] + trace.acceleration_mps2.iloc[-1] * dt)  # each step's last speed
+    outside = (end < prepared.band_low_mps[1:]) | (end > prepared.band_high_mps[1:])
+    assert outside.sum() * dt == pytest.approx(result.summary.time_outside_epa_band_s, abs=1e-9)
+    limited = trace.limit.astype(str).to_numpy() != "none"
+    desired = trace.speed_desired_mps.to_numpy()
+    gap_before = desired - speed
+    gap_after = np.append(desired[1:], prepared.uniform.speed_mps[-1]) - end
+    starts = np.flatnonzero(outside & ~np.append(False, outside[:-1]))
+    assert [f"step {k} (t = {trace.time_s.iloc[k]:.6g} s)" for k in starts if not limited[k]] == []
+    closing = outside & ~limited
+    shrunk = np.abs(gap_after) <= np.abs(gap_before) * max(1.0 - dt / CATCH_UP_S, 0.0) + 1e-6 * (1.0 + end)
+    assert [f"step {k} (t = {trace.time_s.iloc[k]:.6g} s): gap {gap_before[k]:.6g} -> {gap_after[k]:.6g} m/s"
+            for k in np.flatnonzero(closing & ~shrunk)] == []
 
 
 @pytest.mark.parametrize("vehicle", VEHICLES)

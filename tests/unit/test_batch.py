@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -12,10 +13,11 @@ import pytest
 from pydantic import ValidationError
 
 import hevsim
-from hevsim.batch import SLOTS, checked_variants, parameter_rows, schema_owner
+from hevsim.batch import checked_variants, parameter_rows, schema_owner
 from hevsim.errors import InputError
-from hevsim.powertrains.layout import P
-from hevsim.vehicles.loader import parameter_vector
+from hevsim.powertrains.ima_hybrid import P
+from hevsim.vehicles.kinds import SLOTS
+from hevsim.vehicles.loader import build
 
 DT = 1.0
 CYCLE = "nycc"
@@ -84,7 +86,7 @@ def test_batch_equals_simulate_of_an_edited_vehicle_file(tmp_path) -> None:
 
 def test_thesis_batch_equals_simulate() -> None:
     overrides = {"chassis.mass_kg": [1500.0, 1200.0], "control.regen_min_speed_kmh": [16.0, 8.0],
-                 "driver.throttle_gain_s_per_m": [5.0, 8.0]}
+                 "control.assist_min_throttle": [0.5, 0.3]}
     batch = hevsim.simulate_batch("thesis", "udds", overrides, dt=0.5)
     for i in range(2):
         assert_same(batch.iloc[i], hevsim.simulate(hevsim.variant("thesis", overrides, i), "udds", 0.5,
@@ -147,7 +149,7 @@ def test_every_slot_sets_what_the_loader_sets(name: str) -> None:
     """For each value a batch can vary: the batch's parameter row equals the loader's vector of
     the vehicle file with that value changed (the final drive: the same overall ratios)."""
     vehicle = hevsim.load_vehicle(name)
-    paths = [path for path in SLOTS if schema_owner(vehicle.spec, path) is not None]
+    paths = [path for path in SLOTS["ima_parallel"] if schema_owner(vehicle.spec, path) is not None]
     assert {"chassis.mass_kg", "battery.capacity_ah", "control.soc_low", "transmission.final_drive_ratio",
             "motor.torque_scale"} <= set(paths)
     for path in paths:
@@ -165,13 +167,15 @@ def test_every_slot_sets_what_the_loader_sets(name: str) -> None:
             np.testing.assert_allclose(vehicle.maps.overall_ratios * row[P.FINAL_DRIVE_SCALE],
                                        np.asarray(spec.transmission.gear_ratios) * value, rtol=1e-15)
             row[P.FINAL_DRIVE_SCALE] = 1.0
-        np.testing.assert_array_equal(row, parameter_vector(spec), err_msg=path)
+        loaded = build(spec, Path(vehicle.source).parent, vehicle.source, [])
+        np.testing.assert_array_equal(row, loaded.parameters, err_msg=path)
 
 
 @pytest.mark.parametrize(("overrides", "field", "expected"), [
     ({"chassis.mass_kilograms": [1000.0]}, "chassis.mass_kilograms", "one of chassis.mass_kg"),
     ({"engine.fuel_map_file": [1.0]}, "engine.fuel_map_file", "a value a batch can vary"),
-    ({"driver.throttle_gain_s_per_m": [5.0]}, "driver.throttle_gain_s_per_m", "a value a batch can vary"),
+    # a key of the other strategy (insight2000 runs Honda's, this is the thesis's rules')
+    ({"control.assist_min_throttle": [0.5]}, "control.assist_min_throttle", "a value a batch can vary"),
     ({"chassis.mass_kg": [1000.0, 60_000.0]}, "chassis.mass_kg", "a value in (100, 50000]"),
     ({"control.soc_low": [0.2, -0.1]}, "control.soc_low", "a value in [0, 1]"),
     ({"battery.capacity_ah": [6.0, np.nan]}, "battery.capacity_ah", "finite numbers"),

@@ -27,7 +27,9 @@ SUMMARY_KEYS = {"distance_m", "fuel_g", "fuel_l", "fuel_l_per_100km", "mpg_us", 
 VEHICLE_KEYS = {"mass_kg": "mass_kg", "rolling_resistance_coefficient": "rolling_resistance_coefficient",
                 "drag_coefficient": "drag_coefficient", "frontal_area_m2": "frontal_area_m2"}
 SI_SUFFIXES = ("_s", "_m", "_mps", "_mps2", "_rad_s", "_nm", "_g_s", "_w", "_a", "_v", "_n", "_j", "_k", "_c")
-DIMENSIONLESS = {"grade", "throttle", "brake", "gear", "clutch", "mode", "limit", "soc"}
+# Dimensionless columns: a count (gears, from 1), a 0/1 flag (the engine running, the strategy's
+# engine-on choice), a label, a ratio.
+DIMENSIONLESS = {"grade", "gear", "clutch", "engaged_gear", "u_gear", "engine_running", "u_engine_on", "mode", "limit", "soc"}
 
 
 def in_process(args: list[str], capsys) -> tuple[int, str, str]:
@@ -139,7 +141,7 @@ def test_trace_csv_columns_and_rows(tmp_path: Path, capsys, short_cycle: Path) -
     assert len(frame) == round(summary["duration_s"] / summary["dt_s"]) == 200
     for column in frame.select_dtypes("number").columns:  # text columns are labels, not quantities
         assert column.endswith(SI_SUFFIXES) or column in DIMENSIONLESS, column
-    assert {"time_s", "speed_mps", "engine_speed_rad_s", "fuel_rate_g_s", "battery_power_w"} <= set(frame.columns)
+    assert {"time_s", "speed_mps", "engine_speed_rad_s", "fuel_rate_g_s", "battery_terminal_w"} <= set(frame.columns)
     assert frame["time_s"].iloc[0] == 0.0 and frame["time_s"].diff().iloc[1:].round(12).eq(0.1).all()
 
 

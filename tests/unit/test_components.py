@@ -16,9 +16,8 @@ import pytest
 import hevsim
 from hevsim.components import battery, engine, motor, transmission, vehicle
 from hevsim.components.interpolation import KNOTS, cell, cell_near, grid, interp1, interp2, interp2_page
-from hevsim.control import driver
-from hevsim.control.power_management import honda_ima, thesis_rules
-from hevsim.powertrains.layout import P
+from hevsim.powertrains import ima_hybrid
+from hevsim.powertrains.ima_hybrid import P, S, U, honda_ima, thesis_rules
 from hevsim.units import MPS_PER_KMH, MPS_PER_MPH, RAD_S_PER_RPM
 
 INSIGHT = hevsim.load_vehicle("insight2000")
@@ -139,14 +138,6 @@ def test_fuel_rate_between_speeds_below_the_map_is_never_negative() -> None:
     for w in np.linspace(50.0, 700.0, 27):
         for t in np.linspace(-200.0, 10.0, 22):
             assert fuel(w, t) >= 0.0
-
-
-def test_throttle_torque_between_closed_throttle_and_full_load() -> None:
-    """T_e = T_ct + PT·(T_max − T_ct): T_ct at PT = 0, T_max at PT = 1, linear in PT."""
-    t_ct, t_max = -22.0777, 82.298153  # FC_INSIGHT at 2218 rpm
-    assert engine.throttle_torque(0.0, t_ct, t_max) == t_ct
-    assert engine.throttle_torque(1.0, t_ct, t_max) == pytest.approx(t_max, rel=1e-15)
-    assert engine.throttle_torque(0.5, t_ct, t_max) == pytest.approx(0.5 * (t_ct + t_max))
 
 
 def test_torque_curves_on_the_curves_and_no_full_load_from_max_speed() -> None:
@@ -359,151 +350,169 @@ def test_effective_mass_with_inertias() -> None:
     assert vehicle.effective_mass(1000.0, n, 0.0, 0.0, j_w, 0.0, r) == pytest.approx(1000.0 + j_w / r**2)
 
 
-# --- drivers -----------------------------------------------------------------------------------
+# --- power management: the rules, called as the strategy calls them ----------------------------
+#
+# A rule takes the wheels' speed and the torque asked of them in a gear of overall ratio N and
+# returns (engine wanted, engine required, machine torque N·m); the strategy (ima_hybrid.strategy_of)
+# adds the minimum on and off times and the SOC floor, and the crank fills the rest with the engine.
 
-@pytest.mark.parametrize("error, throttle", [(0.1, 0.3), (0.2, 0.6), (1.0 / 3.0, 1.0), (5.0, 1.0)])
-def test_proportional_throttle_saturates(error: float, throttle: float) -> None:
-    """Thesis driver: PT = K_t·Δv (K_t = 3 s/m, thesis.json), clipped to 1, no brake."""
-    pt, pb = driver.proportional(10.0, 10.0 - error, 3.0, 0.5)
-    assert pt == pytest.approx(throttle) and pb == 0.0
-
-
-def test_proportional_no_throttle_when_cycle_stands_still() -> None:
-    """Desired speed 0: never throttle, even with a positive error (rolling back)."""
-    assert driver.proportional(0.0, -0.5, 3.0, 0.5) == (0.0, 0.0)
-    assert driver.proportional(0.0, 0.0, 3.0, 0.5) == (0.0, 0.0)
-
-
-@pytest.mark.parametrize("error, brake", [(-1.0, 0.5), (-0.2, 0.1), (-10.0, 1.0)])
-def test_proportional_brakes_when_too_fast(error: float, brake: float) -> None:
-    """Δv < 0: PB = K_b·(−Δv) (K_b = 0.5 s/m), clipped to 1, no throttle."""
-    pt, pb = driver.proportional(10.0, 10.0 - error, 3.0, 0.5)
-    assert pt == 0.0 and pb == pytest.approx(brake)
+def crank_curves(maps, speed_rad_s: float) -> tuple[float, float]:
+    """(engine full load, machine's largest torque), N·m, at this crank speed (up to the engine's
+    governed speed), read off the tables by linear interpolation."""
+    full_load = np.interp(speed_rad_s, maps.engine_speed_rad_s[KNOTS], maps.engine_full_load_nm)
+    motor_max = np.interp(speed_rad_s, maps.motor_limit_speed_rad_s[KNOTS], maps.motor_max_torque_nm)
+    return float(full_load), float(motor_max)
 
 
-FF = dict(dt_s=0.1, effective_mass_kg=1100.0, mass_kg=1000.0, traction_max_n=3000.0, gravity_m_s2=9.81,
-          proportional_gain_per_s=2.0, integral_gain_per_s2=0.5)
+def wheel_speed_at_least(speed_mps: float, radius_m: float) -> float:
+    """The smallest wheel speed, rad/s, at which ω·r ≥ ``speed_mps`` in floating point."""
+    w = speed_mps / radius_m
+    while w * radius_m >= speed_mps:
+        w = np.nextafter(w, 0.0)
+    while w * radius_m < speed_mps:
+        w = np.nextafter(w, np.inf)
+    return float(w)
 
 
-def ff(desired: float, desired_next: float, speed: float, integral: float, road: float):
-    return driver.feedforward_pi(desired, desired_next, speed, integral, FF["dt_s"], FF["effective_mass_kg"],
-                                 FF["mass_kg"], road, FF["traction_max_n"], FF["gravity_m_s2"],
-                                 FF["proportional_gain_per_s"], FF["integral_gain_per_s2"])
+def wheel_torque_for(driveline_nm: float, ratio: float) -> float:
+    """A wheel torque T_w whose T_w/N is exactly ``driveline_nm``, however the division is done."""
+    t = driveline_nm * ratio
+    for _ in range(64):
+        if t / ratio == driveline_nm and t * (1.0 / ratio) == driveline_nm:
+            return t
+        t = np.nextafter(t, np.inf if t / ratio < driveline_nm else -np.inf)
+    raise AssertionError(f"no wheel torque gives exactly {driveline_nm} N·m through {ratio}")
 
 
-def test_feedforward_pi_steady_state_asks_the_road_load() -> None:
-    """Cruise, zero error, zero integral: F = F_road, so PT = F_road/F_max and ∫Δv stays 0."""
-    pt, pb, integral = ff(20.0, 20.0, 20.0, 0.0, 450.0)
-    assert pt == pytest.approx(450.0 / 3000.0, rel=1e-12)
-    assert pb == 0.0 and integral == 0.0
+def cells() -> np.ndarray:
+    return np.zeros(ima_hybrid.CELLS, dtype=np.int64)
 
 
-def test_feedforward_pi_integrates_when_not_saturated() -> None:
-    """Small error, pedal inside its range: ∫Δv dt grows by Δv·dt."""
-    pt, pb, integral = ff(20.0, 20.0, 19.99, 0.2, 450.0)
-    assert 0.0 < pt < 1.0 and pb == 0.0
-    assert integral == pytest.approx(0.2 + 0.01 * 0.1, rel=1e-9)
-
-
-def test_feedforward_pi_saturates_without_winding_up() -> None:
-    """A huge step (WVU 5-peak style): PT = 1 and the integral is frozen; same for full braking."""
-    pt, pb, integral = ff(10.0, 10.0, 0.0, 0.3, 50.0)
-    assert (pt, pb) == (1.0, 0.0) and integral == 0.3
-    pt, pb, integral = ff(0.0, 20.0, 0.0, 0.0, 50.0)  # cycle jumps 0 → 20 m/s in one step
-    assert (pt, pb) == (1.0, 0.0) and integral == 0.0
-    pt, pb, integral = ff(0.0, 0.0, 15.0, -0.3, 100.0)
-    assert (pt, pb) == (0.0, 1.0) and integral == -0.3
-
-
-def test_feedforward_pi_parked_never_creeps() -> None:
-    """Cycle at 0 now and next: force capped at 0, no throttle despite rolling resistance."""
-    pt, pb, _ = ff(0.0, 0.0, 0.0, 0.0, 53.0)
-    assert pt == 0.0 and pb == 0.0
-
-
-# --- power management: the thesis's rules (its §4.3) -------------------------------------------
+# --- the thesis's rules (its §4.3, eqs. 1–3) ----------------------------------------------------
 
 PT_ = THESIS.parameters
-# Base operating points. Assist: P_des = 0.6·(50 + 10) kW = 36 kW, T_max·ω = 85·300 = 25.5 kW,
-# so P_mg = 10.5 kW and T_m = 10 500/300 = 35 N·m < T_m,max = 46.5 N·m.
-ASSIST = dict(throttle=0.6, brake=0.0, speed_error_mps=1.0, speed_mps=15.0, desired_mps=16.0, gear=2,
-              engine_speed_rad_s=300.0, full_load_nm=85.0, closed_throttle_nm=-30.0, motor_max_nm=46.5)
-# Regen: PT = 0 so P_mg = −T_max·ω < 0; 10 m/s = 36 km/h > 16 km/h; PB = 0.4 > 0.05.
-REGEN = dict(ASSIST, throttle=0.0, brake=0.4, speed_error_mps=-1.0, speed_mps=10.0, desired_mps=9.0)
+R_T = PT_[P.WHEEL_RADIUS_M]
+# Assist at 300 rad/s in third: T_max = 84.66 N·m, T_m,max = 33.53 N·m. PT = 0.55 asks
+# P_des = 0.55·(50 + 10) kW = 33 kW; T_max·ω = 25.40 kW, so P_mg = 7.60 kW and T_m = 25.3 N·m.
+W_ASSIST = 300.0
+# Regen at 10 m/s in third (crank 128 rad/s, T_m,max = 46.5 N·m), PB = 0.4.
+V_REGEN = 10.0
 
 
-def rules(**kw):
-    return thesis_rules(kw["throttle"], kw["brake"], kw["speed_error_mps"], kw["speed_mps"], kw["desired_mps"],
-                        kw["gear"], kw["engine_speed_rad_s"], kw["full_load_nm"], kw["closed_throttle_nm"],
-                        kw["motor_max_nm"], PT_)
+def thesis(p: np.ndarray = PT_, *, crank_rad_s: float | None = None, speed_mps: float | None = None,
+           wheel_rad_s: float | None = None, throttle: float = 0.0, brake: float = 0.0, gear: int = 2,
+           wheel_torque_nm: float | None = None):
+    """The thesis's rule at a crank speed (or a car speed, or a wheel speed) in ``gear``, asked for
+    the wheel torque that the pedal positions PT, PB stand for: T_w = PT·N·(T_max + T_m,max), or
+    −PB·r·M·g."""
+    ratio = THESIS.maps.overall_ratios[gear]
+    if wheel_rad_s is not None:
+        wheel = wheel_rad_s
+    else:
+        wheel = crank_rad_s / ratio if crank_rad_s is not None else speed_mps / R_T
+    if wheel_torque_nm is None:
+        full_load, motor_max = crank_curves(THESIS.maps, max(wheel * ratio, p[P.ENGINE_LAUNCH_SPEED_RAD_S]))
+        wheel_torque_nm = (throttle * ratio * (full_load + motor_max) if throttle > 0.0
+                           else -brake * R_T * p[P.MASS_KG] * p[P.GRAVITY_M_S2])
+    state = ima_hybrid.initial_state(p, wheel * R_T)
+    return thesis_rules(p, THESIS.maps, wheel, wheel_torque_nm, gear, ratio, state, cells())
 
 
 def test_thesis_assist_torque_is_p_mg_over_omega_capped_at_t_max() -> None:
-    """T_m = min(P_mg/ω, T_m,max); engine torque from the throttle; engine on while v_des > 0."""
-    on, t_e, t_m, fills = rules(**ASSIST)
-    assert on and not fills
-    assert t_m == pytest.approx(10_500.0 / 300.0)
-    assert t_e == pytest.approx(-30.0 + 0.6 * (85.0 + 30.0))
-    _, _, t_m, _ = rules(**dict(ASSIST, throttle=0.9))  # P_mg = 28.5 kW → 95 N·m → capped
-    assert t_m == 46.5
+    """T_m = min(P_mg/ω, T_m,max), P_mg = PT·(P_e + P_m) − T_max·ω; the engine wanted."""
+    full_load, motor_max = crank_curves(THESIS.maps, W_ASSIST)
+    wanted, must, t_m = thesis(crank_rad_s=W_ASSIST, throttle=0.55)
+    assert wanted and not must
+    assert t_m == pytest.approx((0.55 * 60_000.0 - full_load * W_ASSIST) / W_ASSIST, rel=1e-9)
+    assert 0.0 < t_m < motor_max
+    _, _, t_m = thesis(crank_rad_s=W_ASSIST, throttle=0.9)  # P_mg = 28.6 kW → 95 N·m → capped
+    assert t_m == pytest.approx(motor_max, rel=1e-12)
+
+
+def with_(p: np.ndarray, **slots: float) -> np.ndarray:
+    changed = p.copy()
+    for name, value in slots.items():
+        changed[P[name.upper()]] = value
+    return changed
 
 
 @pytest.mark.parametrize("change", [
-    dict(full_load_nm=150.0),             # P_mg = 36 kW − 45 kW < 0
-    dict(speed_error_mps=0.0),            # Δv not > 0
-    dict(speed_error_mps=-0.5),
-    dict(throttle=0.5),                   # PT not > 0.5 (P_mg = 4.5 kW still > 0)
-    dict(gear=0),                         # first gear (gear index 0 = thesis gear 1)
-], ids=["p_mg<0", "dv=0", "dv<0", "pt=0.5", "gear1"])
+    dict(p=with_(PT_, engine_rated_power_w=30_000.0)),   # P_des = 22 kW < T_max·ω = 25.4 kW: P_mg < 0
+    dict(throttle=0.5 * (1.0 - 1e-12)),                  # PT not above 0.5 (P_mg = 4.6 kW still > 0)
+    dict(gear=0),                                        # first gear (gear index 0 = thesis gear 1)
+], ids=["p_mg<0", "pt=0.5", "gear1"])
 def test_thesis_assist_needs_every_condition(change: dict) -> None:
     """Each assist condition failing alone leaves the motor at 0."""
-    assert rules(**ASSIST)[2] > 0.0
-    assert rules(**dict(ASSIST, **change))[2] == 0.0
+    base = dict(crank_rad_s=W_ASSIST, throttle=0.55)
+    assert thesis(**base)[2] > 0.0
+    assert thesis(**dict(base, **change))[2] == 0.0
+
+
+def test_thesis_assist_just_above_half_throttle() -> None:
+    assert thesis(crank_rad_s=W_ASSIST, throttle=0.5 * (1.0 + 1e-12))[2] > 0.0
 
 
 def test_thesis_regen_torque_is_minus_pb_times_t_max() -> None:
     """T_m = −PB·T_m,max = −0.4·46.5 N·m."""
-    assert rules(**REGEN)[2] == pytest.approx(-0.4 * 46.5)
+    assert thesis(speed_mps=V_REGEN, brake=0.4)[2] == pytest.approx(-0.4 * 46.5, rel=1e-12)
 
 
 @pytest.mark.parametrize("change", [
-    dict(full_load_nm=0.0),                       # P_mg = 0, not < 0
-    dict(speed_error_mps=0.0),                    # Δv not < 0
-    dict(throttle=0.1),                           # PT ≠ 0 (P_mg still < 0)
-    dict(speed_mps=16.0 * MPS_PER_KMH),           # v not > 16 km/h
+    dict(speed_mps=20.0, gear=0),                       # crank at 808 rad/s, above the governed speed:
+                                                        # no full load, P_mg = 0, not < 0
+    dict(throttle=0.1),                                 # PT ≠ 0 (a traction request)
+    dict(wheel_rad_s=np.nextafter(wheel_speed_at_least(16.0 * MPS_PER_KMH, R_T), 0.0)),  # v not > 16 km/h
     dict(speed_mps=3.0),
-    dict(brake=0.05),                             # PB not > 0.05
-], ids=["p_mg=0", "dv=0", "pt>0", "v=16kmh", "v<16kmh", "pb=0.05"])
+    dict(brake=0.05 * (1.0 - 1e-12)),                   # PB not > 0.05
+], ids=["p_mg=0", "pt>0", "v=16kmh", "v<16kmh", "pb=0.05"])
 def test_thesis_regen_needs_every_condition(change: dict) -> None:
     """Each regen condition failing alone leaves the motor at 0."""
-    assert rules(**REGEN)[2] < 0.0
-    assert rules(**dict(REGEN, **change))[2] == 0.0
+    base = dict(speed_mps=V_REGEN, brake=0.4)
+    assert thesis(**base)[2] < 0.0
+    if "wheel_rad_s" in change:
+        del base["speed_mps"]
+    assert thesis(**dict(base, **change))[2] == 0.0
 
 
 def test_thesis_regen_just_above_16_kmh() -> None:
-    """v > 16 km/h is strict: the next float above it regenerates."""
-    assert rules(**dict(REGEN, speed_mps=np.nextafter(16.0 * MPS_PER_KMH, 99.0)))[2] < 0.0
+    """v > 16 km/h is strict: the first speed above it regenerates, the one at it does not."""
+    w = wheel_speed_at_least(16.0 * MPS_PER_KMH, R_T)
+    if w * R_T == 16.0 * MPS_PER_KMH:
+        assert thesis(wheel_rad_s=w, brake=0.4)[2] == 0.0
+        w = np.nextafter(w, np.inf)
+    assert thesis(wheel_rad_s=w, brake=0.4)[2] < 0.0
 
 
-def test_thesis_engine_runs_only_while_the_cycle_moves() -> None:
-    """Engine on iff v_des > 0; off means no engine torque."""
-    on, t_e, _, _ = rules(**dict(ASSIST, desired_mps=0.0))
-    assert not on and t_e == 0.0
+@pytest.mark.parametrize("speed, torque, wanted", [
+    (0.0, 0.0, False),         # at rest, nothing asked: the engine stops
+    (0.0, 100.0, True),        # a launch asked
+    (V_REGEN, -200.0, True),   # braking, the crank above idle: it turns with the wheels (fuel cut)
+    (2.0, -200.0, False),      # braking below idle speed: it would only idle
+], ids=["parked", "launch", "braking-above-idle", "braking-below-idle"])
+def test_thesis_engine_runs_while_asked_to_drive_or_turning_above_idle(speed, torque, wanted) -> None:
+    assert thesis(speed_mps=speed, wheel_torque_nm=torque)[0] is wanted
 
 
-# --- power management: Honda IMA as ADVISOR fitted it (PTC_INSIGHT) ----------------------------
+# --- Honda IMA as ADVISOR fitted it (PTC_INSIGHT) ---------------------------------------------
 
 PH = INSIGHT.parameters
+R_I = PH[P.WHEEL_RADIUS_M]
 T_MMAX = 46.5  # mc_max_trq below 2000 rpm
-BASE = dict(throttle=0.5, driveline_nm=100.0, speed_mps=15.0, desired_mps=15.0, gear=2, full_load_nm=85.0,
-            closed_throttle_nm=-20.0, motor_max_nm=T_MMAX, soc=0.7, engine_warm=True)
+N_I = INSIGHT.maps.overall_ratios
 
 
-def ima(p: np.ndarray = PH, **change):
-    kw = dict(BASE, **change)
-    return honda_ima(kw["throttle"], kw["driveline_nm"], kw["speed_mps"], kw["desired_mps"], kw["gear"],
-                     kw["full_load_nm"], kw["closed_throttle_nm"], kw["motor_max_nm"], kw["soc"],
-                     kw["engine_warm"], p)
+def ima(p: np.ndarray = PH, *, driveline_nm: float, speed_mps: float = 10.0, gear: int = 2, soc: float = 0.7,
+        warm: bool = True, exact: bool = False, wheel_rad_s: float | None = None):
+    """Honda's rule asked for the crankshaft torque T_dl = T_w/N at ``speed_mps`` (or
+    ``wheel_rad_s``) in ``gear`` (third: at 10 m/s the crank turns at 128 rad/s, where
+    T_m,max = 46.5 N·m); ``exact``: T_dl to the last bit (a threshold)."""
+    wheel = speed_mps / R_I if wheel_rad_s is None else wheel_rad_s
+    speed_mps = wheel * R_I
+    state = ima_hybrid.initial_state(p, speed_mps)
+    state[S.SOC] = soc
+    state[S.ENGINE_TEMPERATURE_C] = p[P.THERMOSTAT_C] if warm else p[P.AMBIENT_C]
+    torque = wheel_torque_for(driveline_nm, N_I[gear]) if exact else driveline_nm * N_I[gear]
+    return honda_ima(p, INSIGHT.maps, wheel, torque, gear, N_I[gear], state, cells())
 
 
 @pytest.mark.parametrize("driveline, assist", [
@@ -513,56 +522,82 @@ def ima(p: np.ndarray = PH, **change):
     (300.0, 0.32 * T_MMAX),            # 27.3 → capped at 32 %
 ])
 def test_honda_assist_is_one_eleventh_clipped(driveline: float, assist: float) -> None:
-    """PTC_INSIGHT: T_m = T_dl/11 within [0.129, 0.32]·T_m,max above 25 N·m; engine gives the rest."""
-    on, t_e, t_m, fills = ima(driveline_nm=driveline)
-    assert on and fills
+    """PTC_INSIGHT: T_m = T_dl/11 within [0.129, 0.32]·T_m,max above 25 N·m (the engine gives the rest)."""
+    wanted, must, t_m = ima(driveline_nm=driveline, exact=driveline == 25.0)
+    assert wanted and not must
     assert t_m == pytest.approx(assist, rel=1e-5)  # slope in the file: 0.090909 ≈ 1/11
-    assert t_e == pytest.approx(min(driveline - t_m, 85.0), rel=1e-9)
 
 
 def test_honda_no_assist_in_first_gear() -> None:
     """Gear index 0: the engine carries the whole driveline torque."""
-    on, t_e, t_m, _ = ima(gear=0, driveline_nm=60.0)
-    assert on and t_m == 0.0 and t_e == 60.0
+    wanted, _, t_m = ima(gear=0, driveline_nm=60.0)
+    assert wanted and t_m == 0.0
 
 
 @pytest.mark.parametrize("driveline, regen", [(-14.9, 0.0), (-15.0, 0.0), (-20.0, -14.0), (-100.0, -T_MMAX)])
 def test_honda_regen_below_minus_15_nm(driveline: float, regen: float) -> None:
-    """T_m = −0.7·|T_dl| below −15 N·m, up to the generator's maximum; the engine drags at T_ct."""
-    on, t_e, t_m, _ = ima(throttle=0.0, driveline_nm=driveline, speed_mps=10.0)
-    assert on and t_m == pytest.approx(regen)
-    assert t_e == -20.0
+    """T_m = −0.7·|T_dl| below −15 N·m, up to the generator's maximum."""
+    wanted, _, t_m = ima(driveline_nm=driveline, exact=driveline == -15.0)
+    assert wanted and t_m == pytest.approx(regen, rel=1e-12)
 
 
 def test_honda_regen_only_from_10_mph() -> None:
     """No regen below 10 mph = 4.4704 m/s. (The shipped engine-off rule, decelerating below 4.5 m/s,
-    already stops the engine there, so it is disabled here to isolate the regen rule.)"""
-    p = PH.copy()
-    p[P.ENGINE_OFF_BELOW_SPEED_MPS] = 0.0
-    assert ima(p, throttle=0.0, driveline_nm=-40.0, speed_mps=10.0 * MPS_PER_MPH)[2] == pytest.approx(-28.0)
-    assert ima(p, throttle=0.0, driveline_nm=-40.0, speed_mps=np.nextafter(10.0 * MPS_PER_MPH, 0.0))[2] == 0.0
+    stops the engine there, so it is disabled here to isolate the regen rule.)"""
+    p = with_(PH, engine_off_below_speed_mps=0.0)
+    w = wheel_speed_at_least(10.0 * MPS_PER_MPH, R_I)
+    assert ima(p, driveline_nm=-40.0, wheel_rad_s=w)[2] == pytest.approx(-28.0, rel=1e-12)
+    assert ima(p, driveline_nm=-40.0, wheel_rad_s=np.nextafter(w, 0.0))[2] == 0.0
 
 
-@pytest.mark.parametrize("change, on", [
-    (dict(throttle=0.0, driveline_nm=-20.0, speed_mps=4.4), False),   # decelerating below 4.5 m/s
-    (dict(throttle=0.0, driveline_nm=-20.0, speed_mps=4.6), True),    # decelerating above it
-    (dict(throttle=0.2, driveline_nm=10.0, speed_mps=4.4), True),     # accelerating below it
-    (dict(throttle=0.0, driveline_nm=-20.0, speed_mps=4.4, engine_warm=False), True),  # cold engine runs
-    (dict(throttle=0.0, driveline_nm=-20.0, speed_mps=4.4, soc=0.2), True),   # at SOC low it must run
-    (dict(throttle=0.0, driveline_nm=0.0, speed_mps=0.0, desired_mps=0.0), False),  # stopped: idle stop
-])
-def test_honda_engine_off_when_decelerating_below_4_5_mps(change: dict, on: bool) -> None:
-    """PTC_INSIGHT: the engine stops with the car and when decelerating below 4.5 m/s, once warm."""
-    result = ima(**change)
-    assert result[0] is on
-    if not on:
-        assert result[1:] == (0.0, 0.0, False)
+@pytest.mark.parametrize("change, on, must", [
+    (dict(driveline_nm=-20.0, speed_mps=4.4, gear=0), False, False),   # decelerating below 4.5 m/s
+    (dict(driveline_nm=-20.0, speed_mps=4.6, gear=0), True, False),    # decelerating above it
+    (dict(driveline_nm=10.0, speed_mps=4.4, gear=0), True, False),     # accelerating below it
+    (dict(driveline_nm=-20.0, speed_mps=4.4, gear=0, warm=False), False, True),  # cold: it must run
+    (dict(driveline_nm=-20.0, speed_mps=4.6, gear=2), False, False),   # above 4.5 m/s, but it would only idle
+    (dict(driveline_nm=-20.0, speed_mps=4.6, gear=2, soc=0.2), True, False),  # ... unless at the SOC floor
+    (dict(driveline_nm=0.0, speed_mps=0.0, gear=0), False, False),     # stopped: idle stop
+], ids=["decel-below", "decel-above", "accel-below", "cold", "would-idle", "would-idle-soc-low", "stopped"])
+def test_honda_engine_off_when_decelerating_below_4_5_mps(change: dict, on: bool, must: bool) -> None:
+    """PTC_INSIGHT: the engine stops with the car and when decelerating below 4.5 m/s, once warm
+    (85 % of its thermostat's temperature); a cold engine must run."""
+    assert ima(**change)[:2] == (on, must)
+
+
+def test_honda_strategy_runs_the_engine_at_the_soc_floor() -> None:
+    """The strategy over Honda's rule: decelerating below 4.5 m/s the engine stops (and the machine
+    on its crank with it), but at the SOC floor it runs and the machine generates at least the
+    accessories' 200 W."""
+    strategy = ima_hybrid.strategy_of(honda_ima)
+    speed = 4.4
+    engine_on, machine_nm, mode = {}, {}, {}
+    for soc in (0.7, PH[P.SOC_LOW]):
+        state = ima_hybrid.initial_state(PH, speed)
+        state[S.SOC] = soc
+        state[S.TIME_SINCE_SWITCH_S] = 10.0  # on long enough to be let stop
+        u, point = np.zeros(len(U)), np.zeros(len(ima_hybrid.Pt))
+        strategy(PH, INSIGHT.maps, speed / R_I, -20.0 * N_I[0], state, 0.1, u, point, cells())
+        engine_on[soc], machine_nm[soc] = u[U.ENGINE_ON], u[U.MOTOR_TORQUE_NM]
+        mode[soc] = ima_hybrid.DECLARATION.modes[int(point[ima_hybrid.Pt.MODE])]
+        if soc == 0.7:
+            assert point[ima_hybrid.Pt.MOTOR_TORQUE_NM] == 0.0 and point[ima_hybrid.Pt.ENGINE_SPEED_END_RAD_S] == 0.0
+    assert engine_on == {0.7: 0.0, PH[P.SOC_LOW]: 1.0}
+    assert mode[0.7] == "engine_off"
+    crank_speed = speed / R_I * N_I[0]
+    assert -machine_nm[PH[P.SOC_LOW]] * crank_speed > PH[P.ACCESSORY_ELECTRICAL_W]
 
 
 @pytest.mark.parametrize("soc, charge", [(0.5, -0.32 * T_MMAX), (0.55, -10.0), (0.6, 0.0), (0.7, 0.0)])
 def test_honda_charges_below_charge_below_soc(soc: float, charge: float) -> None:
     """Below charge_below_soc (0.6) the generator loads the engine with 200 N·m per unit SOC deficit,
-    capped at 32 % of T_m,max; the engine supplies driveline plus charge torque."""
-    on, t_e, t_m, _ = ima(driveline_nm=10.0, soc=soc)
-    assert on and t_m == pytest.approx(charge, abs=1e-9)
-    assert t_e == pytest.approx(10.0 - charge)
+    capped at 32 % of T_m,max (and at what the engine has to spare)."""
+    wanted, _, t_m = ima(driveline_nm=10.0, soc=soc)
+    assert wanted and t_m == pytest.approx(charge, abs=1e-9)
+
+
+def test_honda_charges_only_with_torque_to_spare() -> None:
+    """At the governed speed the engine has no full load left: nothing to charge with."""
+    speed = 1.01 * PH[P.ENGINE_MAX_SPEED_RAD_S] / N_I[4] * R_I  # fifth gear, just above 6000 rpm
+    assert ima(driveline_nm=10.0, soc=0.5, gear=4, speed_mps=speed)[2] == 0.0
+    assert ima(driveline_nm=10.0, soc=0.5, gear=4, speed_mps=0.9 * speed)[2] < 0.0

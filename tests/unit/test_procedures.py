@@ -17,7 +17,7 @@ def test_soc_correction_ends_within_its_tolerance(vehicle, cycle):
     test = procedures.single_cycle(vehicle, cycle, trace=False)
     balanced = test.balanced[0].summary
     assert test.correction.method == "charge_balanced"
-    assert abs(balanced.energy_balance_j["battery_j"]) <= 0.01 * balanced.fuel_energy_j
+    assert abs(balanced.energy_balance_j["battery_chemical_j"]) <= 0.01 * balanced.fuel_energy_j
 
 
 @pytest.mark.parametrize("vehicle", ["thesis", "insight2000"])
@@ -36,8 +36,10 @@ def test_raw_fuel_does_depend_on_the_initial_soc():
 
 
 def test_correction_lands_between_the_last_repetitions():
-    """The figure at zero net energy lies within the span of the two repetitions around it."""
-    test = procedures.single_cycle("thesis", "nycc", trace=False)
+    """The figure at zero net energy lies within the span of the two repetitions around it, for
+    a charge-sustaining hybrid (the `thesis` set's rules never charge from the engine: its SOC
+    settles at the window's floor, where fuel is no longer linear in the net battery energy)."""
+    test = procedures.single_cycle("insight2000", "nycc", trace=False)
     assert test.correction.repetitions >= 2
     last = test.balanced[0].summary.fuel_l
     assert test.fuel_l_soc_corrected == pytest.approx(last, rel=0.02)

@@ -15,8 +15,9 @@ import pytest
 import hevsim
 from hevsim.components.interpolation import KNOTS
 from hevsim.errors import InputError
-from hevsim.powertrains.layout import N_PARAMETERS, DriverKind, P, StrategyKind
-from hevsim.vehicles import list_vehicles, load_vehicle, tables
+from hevsim.powertrains.ima_hybrid import P
+from hevsim.units import MPS_PER_KMH, MPS_PER_MPH
+from hevsim.vehicles import kinds, list_vehicles, load_vehicle, tables
 
 SHIPPED = Path(hevsim.__file__).parent / "vehicles"
 DATA = SHIPPED / "data"
@@ -34,80 +35,141 @@ def test_list_vehicles() -> None:
 
 @pytest.mark.parametrize("name", ["thesis", "insight2000"])
 def test_shipped_vehicle_loads_with_finite_parameters(name: str) -> None:
-    """Every parameter slot is filled; only the thesis's ideal battery has an infinite max voltage."""
+    """One value per slot of the hybrid's parameter record, all finite but the thesis's ideal
+    battery's infinite max voltage; every table finite."""
     v = load_vehicle(name)
-    assert v.name == name and v.parameters.shape == (N_PARAMETERS,)
+    assert v.name == name and v.kind == "ima_parallel" and v.parameters.shape == (len(P),)
     finite = np.isfinite(v.parameters)
+    assert finite[P.BATTERY_MAX_VOLTAGE_V] == (name != "thesis")
     finite[P.BATTERY_MAX_VOLTAGE_V] = True
     assert finite.all()
     for array in v.maps:
         assert np.isfinite(array).all()
 
 
-COMMON = {  # P slot -> (JSON section, key); values copied unchanged (already SI)
-    P.MASS_KG: ("chassis", "mass_kg"), P.GRAVITY_M_S2: ("chassis", "gravity_m_s2"),
-    P.AIR_DENSITY_KG_M3: ("chassis", "air_density_kg_m3"), P.DRAG_COEFFICIENT: ("chassis", "drag_coefficient"),
-    P.FRONTAL_AREA_M2: ("chassis", "frontal_area_m2"),
-    P.ROLLING_RESISTANCE: ("chassis", "rolling_resistance_coefficient"),
-    P.WHEEL_RADIUS_M: ("chassis", "wheel_radius_m"), P.WHEEL_INERTIA_KG_M2: ("chassis", "wheel_inertia_kg_m2"),
-    P.MASS_FACTOR_CONSTANT: ("chassis", "mass_factor_constant"),
-    P.MASS_FACTOR_PER_RATIO_SQ: ("chassis", "mass_factor_per_ratio_squared"),
-    P.ENGINE_IDLE_SPEED_RAD_S: ("engine", "idle_speed_rad_s"),
-    P.ENGINE_LAUNCH_SPEED_RAD_S: ("engine", "launch_speed_rad_s"),
-    P.ENGINE_MAX_SPEED_RAD_S: ("engine", "max_speed_rad_s"), P.FUEL_LHV_J_PER_G: ("engine", "fuel_lhv_j_per_g"),
-    P.BATTERY_CAPACITY_AH: ("battery", "capacity_ah"), P.SOC_INITIAL: ("battery", "soc_initial"),
-    P.ACCESSORY_LOAD_W: ("accessory", "electrical_load_w"),
-    P.SOC_LOW: ("control", "soc_low"), P.SOC_HIGH: ("control", "soc_high"),
+# P slot -> the key of the vehicle file whose value it holds, unchanged (already SI). Keys the
+# shipped files leave out hold the schema's default (DEFAULTS).
+COMMON = {
+    P.MASS_KG: "chassis.mass_kg", P.GRAVITY_M_S2: "chassis.gravity_m_s2",
+    P.AIR_DENSITY_KG_M3: "chassis.air_density_kg_m3", P.DRAG_COEFFICIENT: "chassis.drag_coefficient",
+    P.FRONTAL_AREA_M2: "chassis.frontal_area_m2",
+    P.ROLLING_RESISTANCE_COEFFICIENT: "chassis.rolling_resistance_coefficient",
+    P.WHEEL_RADIUS_M: "chassis.wheel_radius_m", P.WHEEL_INERTIA_KG_M2: "chassis.wheel_inertia_kg_m2",
+    P.MASS_FACTOR_CONSTANT: "chassis.mass_factor_constant",
+    P.MASS_FACTOR_PER_RATIO_SQUARED: "chassis.mass_factor_per_ratio_squared",
+    P.ENGINE_IDLE_SPEED_RAD_S: "engine.idle_speed_rad_s", P.ENGINE_LAUNCH_SPEED_RAD_S: "engine.launch_speed_rad_s",
+    P.ENGINE_MAX_SPEED_RAD_S: "engine.max_speed_rad_s", P.FUEL_LHV_J_PER_G: "engine.fuel_lhv_j_per_g",
+    P.ENGINE_REV_RATE_RAD_S2: "engine.rev_rate_rad_s2", P.MIN_TIME_IN_GEAR_S: "transmission.min_time_in_gear_s",
+    P.MOTOR_TORQUE_SCALE: "motor.torque_scale",
+    P.BATTERY_CAPACITY_AH: "battery.capacity_ah", P.SOC_INITIAL: "battery.soc_initial",
+    P.ACCESSORY_ELECTRICAL_W: "accessory.electrical_load_w",
+    P.SOC_LOW: "control.soc_low", P.SOC_HIGH: "control.soc_high",
+    P.ENGINE_MIN_ON_S: "control.engine_min_on_s", P.ENGINE_MIN_OFF_S: "control.engine_min_off_s",
 }
 INSIGHT_ONLY = {
-    P.BATTERY_COULOMBIC_EFFICIENCY: ("battery", "coulombic_efficiency"),
-    P.BATTERY_MIN_VOLTAGE_V: ("battery", "min_voltage_v"), P.BATTERY_MAX_VOLTAGE_V: ("battery", "max_voltage_v"),
-    P.PROPORTIONAL_GAIN_PER_S: ("driver", "proportional_gain_per_s"),
-    P.INTEGRAL_GAIN_PER_S2: ("driver", "integral_gain_per_s2"),
-    P.ASSIST_TORQUE_THRESHOLD_NM: ("control", "assist_driveline_torque_threshold_nm"),
-    P.ASSIST_MIN_FRACTION: ("control", "assist_min_fraction_of_motor_torque"),
-    P.ASSIST_SLOPE: ("control", "assist_slope"),
-    P.ASSIST_MAX_FRACTION: ("control", "assist_max_fraction_of_motor_torque"),
-    P.REGEN_TORQUE_THRESHOLD_NM: ("control", "regen_driveline_torque_threshold_nm"),
-    P.REGEN_SLOPE: ("control", "regen_slope"), P.REGEN_MAX_FRACTION: ("control", "regen_max_fraction_of_motor_torque"),
-    P.ENGINE_OFF_BELOW_SPEED_MPS: ("control", "engine_off_below_speed_mps"),
-    P.CHARGE_BELOW_SOC: ("control", "charge_below_soc"),
-    P.CHARGE_TORQUE_PER_SOC_NM: ("control", "charge_torque_per_soc_nm"),
+    P.BATTERY_COULOMBIC_EFFICIENCY: "battery.coulombic_efficiency",
+    P.BATTERY_MIN_VOLTAGE_V: "battery.min_voltage_v", P.BATTERY_MAX_VOLTAGE_V: "battery.max_voltage_v",
+    P.ASSIST_TORQUE_THRESHOLD_NM: "control.assist_driveline_torque_threshold_nm",
+    P.ASSIST_MIN_FRACTION: "control.assist_min_fraction_of_motor_torque",
+    P.ASSIST_SLOPE: "control.assist_slope",
+    P.ASSIST_MAX_FRACTION: "control.assist_max_fraction_of_motor_torque",
+    P.REGEN_TORQUE_THRESHOLD_NM: "control.regen_driveline_torque_threshold_nm",
+    P.REGEN_SLOPE: "control.regen_slope", P.REGEN_MAX_FRACTION: "control.regen_max_fraction_of_motor_torque",
+    P.ENGINE_OFF_BELOW_SPEED_MPS: "control.engine_off_below_speed_mps",
+    P.CHARGE_BELOW_SOC: "control.charge_below_soc",
+    P.CHARGE_TORQUE_PER_SOC_NM: "control.charge_torque_per_soc_nm",
+    P.WARM_FRACTION_OF_THERMOSTAT: "control.engine_warm_fraction_of_thermostat",
+    P.ENGINE_HEAT_CAPACITY_J_PER_K: "engine.thermal.heat_capacity_j_per_k",
+    P.ENGINE_CONDUCTANCE_W_PER_K: "engine.thermal.conductance_to_ambient_w_per_k",
+    P.EXHAUST_FRACTION_AT_LOW_SPEED: "engine.thermal.exhaust_fraction_of_waste_heat_at_low_speed",
+    P.EXHAUST_FRACTION_AT_HIGH_SPEED: "engine.thermal.exhaust_fraction_of_waste_heat_at_high_speed",
+    P.THERMOSTAT_C: "engine.thermal.thermostat_c",
+    P.ENGINE_TEMPERATURE_INITIAL_C: "engine.thermal.thermostat_c",  # a run starts warm unless told otherwise
+    P.COLD_EFFICIENCY_OFFSET_C: "engine.thermal.cold_efficiency_offset_c",
+    P.COLD_EFFICIENCY_LAG_K: "engine.thermal.cold_efficiency_lag_k",
+    P.COLD_EFFICIENCY_MINIMUM: "engine.thermal.cold_efficiency_minimum",
 }
 THESIS_ONLY = {
-    P.THROTTLE_GAIN_S_PER_M: ("driver", "throttle_gain_s_per_m"),
-    P.BRAKE_GAIN_S_PER_M: ("driver", "brake_gain_s_per_m"),
-    P.ENGINE_RATED_POWER_W: ("control", "engine_rated_power_w"),
-    P.MOTOR_RATED_POWER_W: ("control", "motor_rated_power_w"),
-    P.ASSIST_MIN_THROTTLE: ("control", "assist_min_throttle"), P.REGEN_MIN_BRAKE: ("control", "regen_min_brake"),
+    P.ENGINE_RATED_POWER_W: "control.engine_rated_power_w", P.MOTOR_RATED_POWER_W: "control.motor_rated_power_w",
+    P.ASSIST_MIN_THROTTLE: "control.assist_min_throttle", P.REGEN_MIN_BRAKE: "control.regen_min_brake",
 }
+# Keys stored converted: (P slot, factor to SI); the final drive as the ratio to the file's own.
+CONVERTED = {"control.regen_min_speed_kmh": (P.REGEN_MIN_SPEED_MPS, MPS_PER_KMH),
+             "control.regen_min_speed_mph": (P.REGEN_MIN_SPEED_MPS, MPS_PER_MPH)}
+RELATIVE = {"transmission.final_drive_ratio": P.FINAL_DRIVE_SCALE}
+DEFAULTS = {"chassis.wheel_inertia_kg_m2": 0.0, "chassis.mass_factor_constant": 0.0,
+            "chassis.mass_factor_per_ratio_squared": 0.0, "chassis.air_density_kg_m3": 1.2,
+            "chassis.gravity_m_s2": 9.81, "engine.fuel_lhv_j_per_g": 42_600.0, "engine.rev_rate_rad_s2": 500.0,
+            "transmission.min_time_in_gear_s": 1.0, "motor.torque_scale": 1.0}
+
+
+def file_value(raw: dict, dotted: str) -> float:
+    """The value of a dotted key in a vehicle file, or the schema's default if the file leaves it out."""
+    node = raw
+    for key in dotted.split("."):
+        if key not in node:
+            return DEFAULTS[dotted]
+        node = node[key]
+    return node
 
 
 @pytest.mark.parametrize("name, extra", [("insight2000", INSIGHT_ONLY), ("thesis", THESIS_ONLY)])
 def test_parameter_vector_copies_si_values(name: str, extra: dict) -> None:
     """Keys already in SI land unchanged in their P slot."""
     p, raw = load_vehicle(name).parameters, spec(name)
-    for slot, (section, key) in {**COMMON, **extra}.items():
-        assert p[slot] == raw[section][key], f"{slot.name} <- {section}.{key}"
+    for slot, dotted in {**COMMON, **extra}.items():
+        assert p[slot] == file_value(raw, dotted), f"{slot.name} <- {dotted}"
+
+
+def test_keys_left_out_hold_the_schema_defaults() -> None:
+    """The shipped files leave the engine's rev rate, the gear's minimum time and the motor's
+    torque scale to their defaults: 500 rad/s², 1 s, 1."""
+    for name in ("thesis", "insight2000"):
+        p, raw = load_vehicle(name).parameters, spec(name)
+        assert "rev_rate_rad_s2" not in raw["engine"] and "min_time_in_gear_s" not in raw["transmission"]
+        assert (p[P.ENGINE_REV_RATE_RAD_S2], p[P.MIN_TIME_IN_GEAR_S], p[P.MOTOR_TORQUE_SCALE]) == (500.0, 1.0, 1.0)
+
+
+def test_slots_put_every_key_where_this_table_says() -> None:
+    """kinds.SLOTS["ima_parallel"], which the loader and the batch both read, against the tables
+    above: each key goes to the same slots, with the same conversion; no key besides."""
+    slots = kinds.SLOTS["ima_parallel"]
+    expected: dict[str, set] = {}
+    for slot, dotted in {**COMMON, **INSIGHT_ONLY, **THESIS_ONLY}.items():
+        expected.setdefault(dotted, set()).add(slot)
+    assert set(slots) == set(expected) | set(CONVERTED) | set(RELATIVE)
+    for dotted, entries in expected.items():
+        assert set(slots[dotted].entries) == entries and len(slots[dotted].entries) == len(entries), dotted
+        assert (slots[dotted].to_si, slots[dotted].relative) == (1.0, False), dotted
+    for dotted, (slot, factor) in CONVERTED.items():
+        assert slots[dotted].entries == (slot,) and slots[dotted].to_si == factor and not slots[dotted].relative
+    for dotted, slot in RELATIVE.items():
+        assert slots[dotted].entries == (slot,) and slots[dotted].relative
 
 
 def test_insight_parameter_vector_conversions() -> None:
-    """regen_min_speed 10 mph = 4.4704 m/s; crank inertia = engine 0.1 + rotor 0.0507 kg·m²; kinds."""
-    p = load_vehicle("insight2000").parameters
+    """regen_min_speed 10 mph = 4.4704 m/s; crank inertia = engine 0.1 + rotor 0.0507 kg·m²; the
+    final drive at its own ratio; the warm-up model on at 25 °C; Honda's strategy."""
+    v = load_vehicle("insight2000")
+    p = v.parameters
     assert p[P.REGEN_MIN_SPEED_MPS] == pytest.approx(4.4704, rel=1e-12)
     assert p[P.CRANK_INERTIA_KG_M2] == pytest.approx(0.1507, rel=1e-12)
-    assert p[P.DRIVER_KIND] == DriverKind.FEEDFORWARD_PI
-    assert p[P.STRATEGY_KIND] == StrategyKind.HONDA_IMA
+    assert p[P.FINAL_DRIVE_SCALE] == 1.0
+    assert p[P.THERMAL_MODEL] == 1.0 and p[P.AMBIENT_C] == 25.0
+    assert p[P.ACCESSORY_MECHANICAL_W] == 0.0  # the hybrid's accessories are electrical
+    assert v.strategy == "honda_ima"
 
 
 def test_thesis_parameter_vector_conversions() -> None:
-    """regen_min_speed 16 km/h = 4.444 m/s; the constant-voltage battery has no voltage window."""
-    p = load_vehicle("thesis").parameters
+    """regen_min_speed 16 km/h = 4.444 m/s; the constant-voltage battery has no voltage window
+    and no coulombic loss; no warm-up model; the thesis's rules."""
+    v = load_vehicle("thesis")
+    p = v.parameters
     assert p[P.REGEN_MIN_SPEED_MPS] == pytest.approx(16.0 / 3.6, rel=1e-12)
     assert p[P.BATTERY_COULOMBIC_EFFICIENCY] == 1.0
     assert p[P.BATTERY_MIN_VOLTAGE_V] == 0.0 and p[P.BATTERY_MAX_VOLTAGE_V] == np.inf
-    assert p[P.DRIVER_KIND] == DriverKind.PROPORTIONAL
-    assert p[P.STRATEGY_KIND] == StrategyKind.THESIS_RULES
+    assert p[P.CRANK_INERTIA_KG_M2] == 0.0 and p[P.THERMAL_MODEL] == 0.0
+    assert v.strategy == "thesis_rules"
 
 
 @pytest.mark.parametrize("name", ["thesis", "insight2000"])
@@ -164,7 +226,8 @@ def test_constant_gearbox_efficiency_gives_five_percent_loss() -> None:
     """η = 0.95 (thesis.json): loss = 0.05·|T| at any speed and torque, every gear, exact under bilinear."""
     from hevsim.components.transmission import loss_torque
 
-    speed, torque, loss = load_vehicle("thesis").maps[-3:]
+    maps = load_vehicle("thesis").maps
+    speed, torque, loss = maps.gearbox_speed_rad_s, maps.gearbox_torque_nm, maps.gearbox_loss_nm
     assert loss.shape[0] == 5
     for gear in range(5):
         for w in (0.0, 12.3, 400.0):

@@ -1,4 +1,4 @@
-"""Longitudinal vehicle dynamics: road load and the effective mass.
+"""Longitudinal vehicle dynamics: road load, the effective mass, a rotating part's kinetic energy.
 
 Forces in N, speeds in m/s, masses in kg. Grade is rise over run.
 """
@@ -43,3 +43,10 @@ def effective_mass(mass_kg: float, overall_ratio: float, mass_factor_constant: f
     factor = 1.0 + mass_factor_constant + mass_factor_per_ratio_squared * overall_ratio**2
     rotating = (wheel_inertia_kg_m2 + crank_inertia_kg_m2 * overall_ratio**2) / wheel_radius_m**2
     return mass_kg * factor + rotating
+
+
+@compiled
+def kinetic_change_w(inertia_kg_m2: float, from_rad_s: float, to_rad_s: float, dt_s: float) -> float:
+    """½·J·(ω₁² − ω₀²)/dt, W, written as ½·J·(ω₁ − ω₀)·(ω₁ + ω₀)/dt: exactly 0 when the speed is
+    unchanged (a fused multiply-add of ω₁² − ω₀² leaves the rounding error of ω₀²)."""
+    return 0.5 * inertia_kg_m2 * (to_rad_s - from_rad_s) * (to_rad_s + from_rad_s) / dt_s

@@ -14,7 +14,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..components import battery, brakes, motor, transmission
+from ..components import battery, brakes, motor, transmission, vehicle
 from ..components.interpolation import cell_near, lerp
 from ..jit import compiled
 from .declaration import Declaration
@@ -117,7 +117,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     previous = state[S.MACHINE_SPEED_BEFORE_RAD_S]
     # the rotor, and a mass factor's gear-dependent part as the inertia it stands for (crank.inertia_kg_m2)
     inertia = p[P.MACHINE_INERTIA_KG_M2] + p[P.MASS_FACTOR_PER_RATIO_SQUARED] * p[P.MASS_KG] * p[P.WHEEL_RADIUS_M] ** 2
-    inertia_w = 0.5 * inertia * (machine_speed * machine_speed - previous * previous) / dt_s
+    inertia_w = vehicle.kinetic_change_w(inertia, previous, machine_speed, dt_s)
     shaft_w = transmission.lumped_input_power(wheel_nm * wheel_speed_rad_s, p[P.REDUCTION_EFFICIENCY]) + inertia_w
 
     limit = NO_LIMIT

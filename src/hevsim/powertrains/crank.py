@@ -18,16 +18,17 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..components import engine, transmission
+from ..components import engine, transmission, vehicle
 from ..jit import compiled
 from .declaration import CHASSIS, COMMON_POINT, Declaration, slots
 
 CRANK_PARAMETERS = ("engine_idle_speed_rad_s", "engine_launch_speed_rad_s", "engine_max_speed_rad_s",
                     "crank_inertia_kg_m2", "engine_rev_rate_rad_s2", "fuel_lhv_j_per_g", "final_drive_scale",
                     "min_time_in_gear_s", "accessory_mechanical_w")
-CRANK_POINT = ("gear", "engine_speed_rad_s", "engine_torque_nm", "gearbox_input_torque_nm", "engine_loss_w",
-               "gearbox_loss_w", "clutch_loss_w", "crank_inertia_w", "engine_speed_end_rad_s",
+CRANK_POINT = ("gear", "clutch", "engine_speed_rad_s", "engine_torque_nm", "gearbox_input_torque_nm",
+               "engine_loss_w", "gearbox_loss_w", "clutch_loss_w", "crank_inertia_w", "engine_speed_end_rad_s",
                "wheel_speed_end_rad_s")
+CLUTCH_OPEN, CLUTCH_SLIPPING, CLUTCH_ENGAGED = 0, 1, 2  # the trace's clutch column
 # the crank and wheel speeds at the end of the last step; the gear engaged, from 1 (0: clutch not
 # engaged), and for how long
 CRANK_STATE = ("engine_speed_before_rad_s", "wheel_speed_before_rad_s", "engaged_gear", "time_in_gear_s")
@@ -116,7 +117,7 @@ def motion(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int,
         closed = engine.torque_curves(idle, maps.engine_speed_rad_s, maps.engine_full_load_nm,
                                       maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S], cells[0])[1]
         friction_w = -closed * idle * idle / (2.0 * p[P.ENGINE_REV_RATE_RAD_S2]) / dt_s
-        cranking_w = 0.5 * inertia * (idle * idle - previous * previous) / dt_s + friction_w
+        cranking_w = vehicle.kinetic_change_w(inertia, previous, idle, dt_s) + friction_w
         previous = idle
     loss = 0.0
     if wheel_speed_rad_s > 0.0:
@@ -157,7 +158,7 @@ def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, g
     engine_speed = 0.5 * (m.start_rad_s + m.end_rad_s)
     input_nm = m.input_nm
     inertia = inertia_kg_m2(p)
-    inertia_w = 0.5 * inertia * (m.end_rad_s * m.end_rad_s - m.start_rad_s * m.start_rad_s) / dt_s
+    inertia_w = vehicle.kinetic_change_w(inertia, m.start_rad_s, m.end_rad_s, dt_s)
     crank_load_nm = (p[P.ACCESSORY_MECHANICAL_W] + inertia_w) / engine_speed if engine_speed > 0.0 else 0.0
     full_load, closed, cells[0] = engine.torque_curves(engine_speed, maps.engine_speed_rad_s,
                                                        maps.engine_full_load_nm, maps.engine_closed_throttle_nm,
@@ -212,6 +213,8 @@ def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, g
     point[Pt.FUEL_W] = fuel_w
     point[Pt.ACCESSORY_W] = p[P.ACCESSORY_MECHANICAL_W] if mode != ENGINE_OFF else 0.0
     point[Pt.GEAR] = gear + 1
+    point[Pt.CLUTCH] = (CLUTCH_ENGAGED if mode == DRIVE or mode == FUEL_CUT else
+                        CLUTCH_SLIPPING if mode == LAUNCH else CLUTCH_OPEN)
     point[Pt.ENGINE_SPEED_RAD_S] = engine_speed
     point[Pt.ENGINE_TORQUE_NM] = engine_nm
     point[Pt.GEARBOX_INPUT_TORQUE_NM] = input_nm
@@ -219,7 +222,7 @@ def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, g
     point[Pt.GEARBOX_LOSS_W] = loss * wheel_speed_rad_s
     slip_w = transmission.clutch_slip_loss_w(input_nm, engine_speed, m.input_speed_rad_s) if mode == LAUNCH else 0.0
     point[Pt.CLUTCH_LOSS_W] = slip_w + m.clutch_heat_w
-    point[Pt.CRANK_INERTIA_W] = 0.5 * inertia * (m.end_rad_s * m.end_rad_s - previous * previous) / dt_s
+    point[Pt.CRANK_INERTIA_W] = vehicle.kinetic_change_w(inertia, previous, m.end_rad_s, dt_s)
     point[Pt.ENGINE_SPEED_END_RAD_S] = m.end_rad_s
     point[Pt.WHEEL_SPEED_END_RAD_S] = m.wheel_end_rad_s
     return feasible, machine_nm
@@ -273,7 +276,7 @@ def synchronise(p, previous: float, input_start: float, dt_s: float) -> tuple[fl
     (``blip_fuel_rate`` prices that). Neither pushes on the car, so neither depends on how long
     the step is.
     """
-    stored_w = 0.5 * inertia_kg_m2(p) * (input_start * input_start - previous * previous) / dt_s
+    stored_w = vehicle.kinetic_change_w(inertia_kg_m2(p), previous, input_start, dt_s)
     if stored_w <= 0.0:
         return input_start, -stored_w, 0.0
     return input_start, 0.0, stored_w
@@ -366,8 +369,7 @@ def advance(state, point: np.ndarray, dt_s: float) -> None:
     the gear engaged (a change of gear is a clutch event, ``synchronise``) and for how long."""
     state[S.ENGINE_SPEED_BEFORE_RAD_S] = point[Pt.ENGINE_SPEED_END_RAD_S]
     state[S.WHEEL_SPEED_BEFORE_RAD_S] = point[Pt.WHEEL_SPEED_END_RAD_S]
-    engaged = point[Pt.MODE] == DRIVE or point[Pt.MODE] == FUEL_CUT
-    gear = point[Pt.GEAR] if engaged else 0.0
+    gear = point[Pt.GEAR] if point[Pt.CLUTCH] == CLUTCH_ENGAGED else 0.0
     state[S.TIME_IN_GEAR_S] = state[S.TIME_IN_GEAR_S] + dt_s if gear == state[S.ENGAGED_GEAR] else 0.0
     state[S.ENGAGED_GEAR] = gear
 

@@ -234,16 +234,18 @@ def carry_accessories(p, maps, motor_nm: float, speed_rad_s: float, cells: np.nd
 def strategy_of(rule):
     """The strategy that uses ``rule`` (engine on?, machine torque) with the gear of the
     schedule (``crank.scheduled_gear``; down a gear or more if the powertrain cannot deliver
-    there), the minimum on and off times, and at the SOC floor the engine on, carrying the
-    accessories. ``rule`` is a constant of the compiled strategy (numba freezes a closure's
+    there), the minimum on and off times, a stopped engine left stopped while the car brakes or
+    coasts, and at the SOC floor the engine on, carrying the accessories. ``rule`` is a constant of the compiled strategy (numba freezes a closure's
     variables), so each rule compiles and caches a strategy of its own."""
 
     @compiled
     def decide(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, floor, state, u, cells):
         ratio = maps.overall_ratios[gear] * p[P.FINAL_DRIVE_SCALE]
         wanted, must, motor_nm = rule(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, ratio, state, cells)
+        if wheel_torque_nm <= 0.0 and state[S.ENGINE_RUNNING] < 0.5:
+            wanted = False  # a stopped engine is not cranked just to brake through it
         engine_on = must or floor or engine_may_switch(p, state, wanted)
-        if floor:
+        if floor and p[P.ACCESSORY_ELECTRICAL_W] > 0.0:
             motor_nm = carry_accessories(p, maps, motor_nm, max(wheel_speed_rad_s * ratio,
                                                                 p[P.ENGINE_IDLE_SPEED_RAD_S]), cells)
         u[U.GEAR], u[U.ENGINE_ON], u[U.MOTOR_TORQUE_NM] = gear + 1, 1.0 if engine_on else 0.0, motor_nm
@@ -252,7 +254,7 @@ def strategy_of(rule):
     def strategy(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
                  point: np.ndarray, cells: np.ndarray) -> None:
         gear, settled = crank.scheduled_gear(p, maps, wheel_speed_rad_s, wheel_torque_nm, state)
-        floor = state[S.SOC] <= p[P.SOC_LOW] and p[P.ACCESSORY_ELECTRICAL_W] > 0.0
+        floor = state[S.SOC] <= p[P.SOC_LOW]  # the engine runs: no restart is cranked from an empty battery
         best, most = gear, -np.inf
         for candidate in range(gear, -1, -1):
             decide(p, maps, wheel_speed_rad_s, wheel_torque_nm, candidate, floor, state, u, cells)

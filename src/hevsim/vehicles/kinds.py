@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..components.interpolation import grid
+from ..errors import InputError
 from ..powertrains import bev, conventional, ima_hybrid
 from ..powertrains.declaration import CHASSIS
 from ..units import J_PER_KWH, MPS_PER_KMH, MPS_PER_MPH
@@ -148,6 +149,8 @@ def gearbox(spec: ConventionalSpec, table: Table) -> tuple[np.ndarray, ...]:
         speed, torque, efficiency = tables.grid_map(path, "output_speed_rad_s", "output_torque_Nm", "efficiency",
                                                     by="gear")
         tables.require(path, "efficiency", efficiency, "values in [0, 1]", (efficiency >= 0.0) & (efficiency <= 1.0))
+        if efficiency.shape[0] != len(t.gear_ratios):
+            raise InputError(path, "gear", f"one page per gear ({len(t.gear_ratios)})", efficiency.shape[0])
         loss = tables.gearbox_loss_from_efficiency(torque, efficiency)
     ratios = np.asarray(t.gear_ratios) * t.final_drive_ratio
     return ratios, np.asarray(t.upshift_speeds_kmh) * MPS_PER_KMH, grid(speed), grid(torque), loss
