@@ -7,22 +7,49 @@ a quantity that can be zero without checking it first.
 
 The loop allocates nothing, so it runs without numba's reference-counting runtime
 (``_nrt=False``): with it, every array handed to a compiled function inside the loop costs an
-atomic increment and decrement, about 40 % of a step. Without it, any allocation in these
-functions is a compile error, which keeps the loop allocation-free.
+atomic increment and decrement. Without it, any allocation in these functions is a compile
+error, which keeps the loop allocation-free.
 
 Of the fast-math licences only two are granted: ``arcp``, to multiply by a reciprocal instead of
 dividing (hoisted out of the loop when the divisor is a constant of the run), and ``contract``,
 to fuse a multiply and an add. Both change results only in the last bits; the NaN and infinity
 semantics that the checks rely on are untouched.
 
-``inlined`` is for the few functions called in the hot loop that LLVM would leave as calls:
-numba then inlines them into their caller, sparing a call that passes each array as seven words.
+``inlined`` is for the few functions called in the hot loop that LLVM would leave as calls.
 ``compiled_parallel`` is for a loop over independent runs, spread over every core.
+
+The shared loop is a closure over its topology's compiled functions (``powertrains/loop.py``),
+and numba keys a closure's disk cache by its captured values, pickled: a compiled function
+pickles with an identifier that is random in every process, so each process would compile the
+loop again. Every function compiled here is given an identifier made from its name and the order
+it was made in instead, the same in every process.
 """
+
+from collections import Counter
 
 from numba import njit
 
-SETTINGS = {"cache": True, "error_model": "numpy", "_nrt": False, "fastmath": {"arcp", "contract"}}
-compiled = njit(**SETTINGS)
-inlined = njit(**SETTINGS, inline="always")
-compiled_parallel = njit(**SETTINGS, parallel=True)
+# fastmath as a dict, not a set: the options are pickled into the cache key, and a set pickles in an
+# order that changes with every process's hash seed.
+SETTINGS = {"cache": True, "error_model": "numpy", "_nrt": False, "fastmath": {"arcp": True, "contract": True}}
+_MADE: Counter = Counter()
+
+
+def _stable(dispatcher):
+    """``dispatcher`` with an identifier that does not change from one process to the next."""
+    name = f"{dispatcher.py_func.__module__}.{dispatcher.py_func.__qualname__}"
+    _MADE[name] += 1
+    dispatcher._set_uuid(f"hevsim:{name}#{_MADE[name]}")
+    return dispatcher
+
+
+def compiled(function):
+    return _stable(njit(**SETTINGS)(function))
+
+
+def inlined(function):
+    return _stable(njit(**SETTINGS, inline="always")(function))
+
+
+def compiled_parallel(function):
+    return _stable(njit(**SETTINGS, parallel=True)(function))

@@ -21,7 +21,7 @@ from .declaration import Declaration
 from .loop import compile_strategy, no_boundary
 
 DECLARATION = Declaration(
-    kind="bev",
+    kind="bev", module=__name__,
     parameters=("reduction_ratio", "reduction_efficiency", "power_curve_machine", "machine_max_power_w",
                 "machine_inertia_kg_m2", "machine_torque_scale", "internal_resistance_battery",
                 "battery_efficiency_one_way", "battery_capacity_j", "battery_capacity_ah",
@@ -35,7 +35,7 @@ DECLARATION = Declaration(
     limits=("none", "machine_torque", "machine_power", "battery_power", "soc_low", "soc_high"),
     internal_flows=("machine_electrical_w",),
 )
-P, Pt, S = DECLARATION.P, DECLARATION.Pt, DECLARATION.S
+P, Pt, S, U = DECLARATION.P, DECLARATION.Pt, DECLARATION.S, DECLARATION.U
 STOPPED, DRIVE, REGEN, COAST = range(4)
 NO_LIMIT, MACHINE_TORQUE, MACHINE_POWER, BATTERY_POWER, SOC_LOW, SOC_HIGH = range(6)
 CELLS = 6  # torque curve, efficiency map (2), power curve, battery SOC

@@ -45,7 +45,7 @@ class Maps(NamedTuple):
 
 
 DECLARATION = crank.extends_crank(Declaration(
-    kind="conventional",
+    kind="conventional", module=__name__,
     parameters=CRANK_PARAMETERS + ("engine_max_power_w", "lumped", "drivetrain_efficiency"),
     point=CRANK_POINT,
     state=CRANK_STATE,

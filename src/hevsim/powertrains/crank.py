@@ -34,9 +34,9 @@ CLUTCH_OPEN, CLUTCH_SLIPPING, CLUTCH_ENGAGED = 0, 1, 2  # the trace's clutch col
 CRANK_STATE = ("engine_speed_before_rad_s", "wheel_speed_before_rad_s", "engaged_gear", "time_in_gear_s")
 CRANK_MODES = ("idle", "launch", "drive", "fuel_cut", "engine_off")
 CRANK_LIMITS = ("none", "engine_torque", "engine_speed", "engine_stopped")
-P = slots("CrankP", CHASSIS + CRANK_PARAMETERS)
-Pt = slots("CrankPt", COMMON_POINT + CRANK_POINT)
-S = slots("CrankS", CRANK_STATE)
+P = slots("P", CHASSIS + CRANK_PARAMETERS, __name__)
+Pt = slots("Pt", COMMON_POINT + CRANK_POINT, __name__)
+S = slots("S", CRANK_STATE, __name__)
 IDLE, LAUNCH, DRIVE, FUEL_CUT, ENGINE_OFF = range(5)
 NO_LIMIT, ENGINE_TORQUE, ENGINE_SPEED, ENGINE_STOPPED = range(4)
 # Warm-start cells of the crank's look-ups: torque curves, fuel map (2), gearbox map (2).

@@ -40,9 +40,12 @@ EXTRA_TOTALS = ("distance_m", "speed_error_max_mps", "speed_error_squared_m2_s",
                 "wheel_energy_positive_j", "wheel_energy_braking_j")
 
 
-def slots(name: str, names: tuple[str, ...]) -> type[IntEnum]:
-    """An IntEnum of ``names`` (upper-cased) numbered from 0: the compiled code's slot indices."""
-    return IntEnum(name, [(n.upper(), i) for i, n in enumerate(names)])
+def slots(name: str, names: tuple[str, ...], module: str | None = None) -> type[IntEnum]:
+    """An IntEnum of ``names`` (upper-cased) numbered from 0: the compiled code's slot indices.
+    ``module``: where it is bound, as ``name``, so that it pickles by reference (numba's disk
+    cache pickles what the compiled code refers to; a class made at run time would pickle by
+    value, differently in every process)."""
+    return IntEnum(name, [(n.upper(), i) for i, n in enumerate(names)], module=module, qualname=name)
 
 
 def integrated_name(column: str) -> str | None:
@@ -67,6 +70,7 @@ class Declaration:
     controls: tuple[str, ...] = ()       # what a strategy chooses each step (the control vector u)
     engine_on_modes: tuple[str, ...] = ()
     internal_flows: tuple[str, ...] = ()  # powers between two components, each side already in the balance
+    module: str | None = None             # the topology's module, which binds P, Pt, S and U
 
     def __post_init__(self) -> None:
         repeated = {c for c in self.columns if self.columns.count(c) > 1}
@@ -75,15 +79,15 @@ class Declaration:
 
     @cached_property
     def P(self) -> type[IntEnum]:
-        return slots("P", CHASSIS + self.parameters)
+        return slots("P", CHASSIS + self.parameters, self.module)
 
     @cached_property
     def Pt(self) -> type[IntEnum]:
-        return slots("Pt", COMMON_POINT + self.point)
+        return slots("Pt", COMMON_POINT + self.point, self.module)
 
     @cached_property
     def S(self) -> type[IntEnum]:
-        return slots("S", self.state or ("unused",))
+        return slots("S", self.state or ("unused",), self.module)
 
     @cached_property
     def columns(self) -> tuple[str, ...]:
@@ -93,7 +97,7 @@ class Declaration:
 
     @cached_property
     def U(self) -> type[IntEnum]:
-        return slots("U", self.controls or ("unused",))
+        return slots("U", self.controls or ("unused",), self.module)
 
     @cached_property
     def flows(self) -> tuple[str, ...]:

@@ -60,7 +60,7 @@ THERMAL = ("thermal_model", "engine_heat_capacity_j_per_k", "engine_conductance_
            "cold_efficiency_offset_c", "cold_efficiency_lag_k", "cold_efficiency_minimum", "ambient_c",
            "engine_temperature_initial_c")
 DECLARATION = crank.extends_crank(Declaration(
-    kind="ima_parallel",
+    kind="ima_parallel", module=__name__,
     parameters=CRANK_PARAMETERS + (
         "motor_torque_scale", "battery_capacity_ah", "battery_coulombic_efficiency", "battery_min_voltage_v",
         "battery_max_voltage_v", "soc_initial", "accessory_electrical_w", "soc_low", "soc_high", "engine_min_on_s",
