@@ -66,8 +66,7 @@ def simulate_batch(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path
     the fields of ``Summary``, nested ones flattened (``time_in_mode_s.assist``,
     ``energy_balance_j.fuel_j``, ``vehicle.mass_kg``).
     """
-    vehicle, cycle = as_vehicle(vehicle), as_cycle(cycle)
-    dt = check_dt(dt, vehicle)
+    vehicle, cycle, dt = as_vehicle(vehicle), as_cycle(cycle), check_dt(dt)
     variants = checked_variants(vehicle, overrides)
     topology = TOPOLOGIES[vehicle.kind]
     declaration, lay = topology.DECLARATION, topology.DECLARATION.layout

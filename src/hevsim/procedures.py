@@ -26,6 +26,7 @@ from .vehicles import Vehicle
 
 CHARGE_BALANCE_TOLERANCE = 0.01   # SAE J1711: |net battery energy| ≤ 1 % of the fuel energy
 MAX_REPETITIONS = 12
+PROBE_SOC_STEP = 0.05             # how far from the settled SOC a probe for the correction's slope starts
 FTP_COLD_PHASE_S = (0.0, 505.0)   # 40 CFR 86.130/86.144: UDDS bag 1 (transient)
 FTP_STABILISED_PHASE_S = (505.0, 1369.0)
 FTP_SOAK_S = 600.0                # 10-minute hot soak before the hot-start repeat of bag 1
@@ -41,6 +42,7 @@ class SocCorrection:
     soc_initial: float              # of the last repetition
     net_battery_energy_j: float     # drawn from storage in it (negative: stored)
     net_battery_share_of_fuel: float
+    probed: bool = False            # one more run, from another SOC, to give the correction its slope
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -103,7 +105,14 @@ def charge_balance(run, soc_initial: float) -> tuple[list[tuple[Result, ...]], S
         soc = results[-1].summary.soc_end
     method = "charge_balanced" if abs(net) <= CHARGE_BALANCE_TOLERANCE * fuel else "not_converged"
     share = float(net / fuel) if fuel else 0.0
-    return repetitions, SocCorrection(method, len(repetitions), float(soc), float(net), share)
+    corr = SocCorrection(method, len(repetitions), float(soc), float(net), share)
+    if len(repetitions) >= 2 and abs(net - net_battery_j(repetitions[-2])) < 0.1 * CHARGE_BALANCE_TOLERANCE * fuel:
+        # The car has settled where it neither recovers nor loses charge faster: the last two
+        # repetitions give no slope for the correction. A probe from a SOC nearer balance does.
+        probe_soc = min(max(soc + (PROBE_SOC_STEP if net > 0.0 else -PROBE_SOC_STEP), 0.0), 1.0)
+        repetitions.append(run(probe_soc))
+        corr = replace(corr, probed=True)
+    return repetitions, corr
 
 
 def at_zero_net_energy(repetitions: list[tuple[Result, ...]], figures) -> np.ndarray:
@@ -227,7 +236,8 @@ def assemble(name: str, vehicle: Vehicle, repetitions, corr: SocCorrection, weig
         return Test(name, tuple(repetitions[0]), tuple(repetitions[0]), corr, *raw, *raw)
     fuel_l, l_per_100km, _ = at_zero_net_energy(repetitions, figures)
     mpg = L_PER_US_GALLON / (l_per_100km / 1e5 * M_PER_MILE)  # from the corrected L/100 km, not interpolated
-    return Test(name, tuple(repetitions[0]), tuple(repetitions[-1]), corr, *raw, fuel_l, l_per_100km, mpg)
+    balanced = repetitions[-2] if corr.probed else repetitions[-1]
+    return Test(name, tuple(repetitions[0]), tuple(balanced), corr, *raw, fuel_l, l_per_100km, mpg)
 
 
 def economy(results, density_g_per_l: float, weights) -> tuple[float, float, float]:

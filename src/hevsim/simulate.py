@@ -70,18 +70,13 @@ def as_cycle(cycle: DriveCycle | str | Path) -> DriveCycle:
     return cycle if isinstance(cycle, DriveCycle) else load_cycle(cycle)
 
 
-def check_dt(dt_s: float | None, vehicle: Vehicle | None = None) -> float | None:
-    """The time step, s: as given, checked; None gives the vehicle's converged step."""
+def check_dt(dt_s: float | None) -> float:
+    """The time step, s: as given, checked; None gives the default, ``CONVERGED_STEP_S``."""
     if dt_s is None:
-        return None if vehicle is None else converged_step_s(vehicle)
+        return CONVERGED_STEP_S
     if not (isinstance(dt_s, int | float) and np.isfinite(dt_s) and 0.001 <= dt_s <= 1.0):
         raise InputError("simulate", "dt", "a time step between 0.001 and 1 s", dt_s)
     return float(dt_s)
-
-
-def converged_step_s(vehicle: Vehicle) -> float:
-    """The default step, s: ``CONVERGED_STEP_S``, for every vehicle."""
-    return CONVERGED_STEP_S
 
 
 def run_parameters(vehicle: Vehicle, soc_initial: float | None, engine_temperature_c: float | None,
@@ -113,7 +108,7 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
              soc_initial: float | None = None, engine_temperature_c: float | None = None,
              ambient_c: float | None = None, trace: bool = True) -> Result:
     """Drive ``vehicle`` over ``cycle`` with a fixed step of ``dt`` seconds (default: the
-    largest step at which results have converged, ``converged_step_s``).
+    largest step at which results have converged, ``CONVERGED_STEP_S``).
 
     ``vehicle`` and ``cycle`` may be objects, shipped names or file paths. ``soc_initial``
     overrides the vehicle file's initial state of charge; ``engine_temperature_c`` starts the
@@ -122,8 +117,7 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
     ``Result`` whose ``summary`` has the run totals and whose ``trace`` (unless
     ``trace=False``) has one row per step with every component's signals.
     """
-    vehicle, cycle = as_vehicle(vehicle), as_cycle(cycle)
-    dt = check_dt(dt, vehicle)
+    vehicle, cycle, dt = as_vehicle(vehicle), as_cycle(cycle), check_dt(dt)
     parameters = run_parameters(vehicle, soc_initial, engine_temperature_c, ambient_c)
     topology = TOPOLOGIES[vehicle.kind]
     declaration, lay = topology.DECLARATION, topology.DECLARATION.layout

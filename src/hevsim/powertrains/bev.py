@@ -18,7 +18,7 @@ from ..components import battery, brakes, motor, transmission, vehicle
 from ..components.interpolation import cell_near, lerp
 from ..jit import compiled
 from .declaration import Declaration
-from .loop import compile_strategy, no_boundary
+from .loop import clear, compile_strategy, no_boundary
 
 DECLARATION = Declaration(
     kind="bev", module=__name__,
@@ -105,8 +105,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     """The operating point that delivers ``wheel_torque_nm`` at ``wheel_speed_rad_s`` (braking:
     the blended share of it), written to ``point``; False if a limit of the machine or the
     battery stops it delivering a traction request (``point`` then holds the most it can)."""
-    for i in range(point.shape[0]):
-        point[i] = 0.0
+    clear(point)
     ratio = p[P.REDUCTION_RATIO]
     machine_speed = wheel_speed_rad_s * ratio
     share = 1.0

@@ -23,7 +23,7 @@ from ..jit import compiled
 from . import crank
 from .crank import CRANK_LIMITS, CRANK_MODES, CRANK_PARAMETERS, CRANK_POINT, CRANK_STATE
 from .declaration import Declaration
-from .loop import compile_strategy
+from .loop import clear, compile_strategy
 
 
 class Maps(NamedTuple):
@@ -58,12 +58,6 @@ P, Pt, S, U = DECLARATION.P, DECLARATION.Pt, DECLARATION.S, DECLARATION.U
 ENGINE_POWER = DECLARATION.limits.index("engine_power")
 CELLS = 6  # the crank's five look-ups, then the lumped engine's efficiency curve
 POWER_CURVE_CELL = 5
-
-
-@compiled
-def clear(point: np.ndarray) -> None:
-    for i in range(point.shape[0]):
-        point[i] = 0.0
 
 
 @compiled

@@ -22,7 +22,7 @@ from ..jit import compiled
 from . import crank
 from .crank import CRANK_LIMITS, CRANK_MODES, CRANK_PARAMETERS, CRANK_POINT, CRANK_STATE
 from .declaration import Declaration
-from .loop import compile_strategy
+from .loop import clear, compile_strategy
 
 
 class Maps(NamedTuple):
@@ -80,12 +80,6 @@ MOTOR_TORQUE, BATTERY_POWER, SOC_LOW, SOC_HIGH = (DECLARATION.limits.index(m) fo
                                                   ("motor_torque", "battery_power", "soc_low", "soc_high"))
 CELLS = 9  # the crank's five look-ups, then the machine's torque curve and map (2), the battery's SOC
 MOTOR_LIMIT_CELL, MOTOR_MAP_CELLS, SOC_CELL = 5, (6, 7), 8
-
-
-@compiled
-def clear(point: np.ndarray) -> None:
-    for i in range(point.shape[0]):
-        point[i] = 0.0
 
 
 @compiled

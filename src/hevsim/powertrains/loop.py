@@ -23,7 +23,7 @@ import numpy as np
 from numba import prange
 
 from ..components import brakes, vehicle
-from ..components.interpolation import interp1
+from ..components.interpolation import grid, interp1
 from ..jit import compiled, compiled_parallel
 from .declaration import COMMON_POINT, EXTRA_TOTALS, LOOP_COLUMNS, Declaration
 
@@ -279,6 +279,13 @@ def compile_variants(run):
 
 
 @compiled
+def clear(point: np.ndarray) -> None:
+    """Zero an operating point: the same row serves every call of an ``evaluate``."""
+    for i in range(point.shape[0]):
+        point[i] = 0.0
+
+
+@compiled
 def no_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
     """For a topology whose choices do not jump with speed."""
     return np.nan
@@ -288,8 +295,6 @@ def grade_by_distance(cycle_distance_m: np.ndarray, grade: np.ndarray) -> tuple[
     """The cycle's grade as a function of the distance along it (a grid and its values), so
     that a car behind the trace meets each hill where it is, not when the trace gets there.
     Stretches where the trace stands still repeat a distance; the first grade there is kept."""
-    from ..components.interpolation import grid
-
     distance, first = np.unique(cycle_distance_m, return_index=True)
     if distance.size < 2:
         return grid([0.0, 1.0]), np.full(2, grade[0] if grade.size else 0.0)
