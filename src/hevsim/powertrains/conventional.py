@@ -14,8 +14,6 @@ Two descriptions of the drivetrain share this evaluator:
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
-
 import numpy as np
 
 from ..components import engine, transmission
@@ -26,22 +24,8 @@ from .declaration import Declaration
 from .loop import clear, compile_strategy
 
 
-class Maps(NamedTuple):
-    """Tables, SI. Grids are ``components.interpolation.grid`` rows (knots, inverse widths)."""
-
-    engine_speed_rad_s: np.ndarray       # the crank's (crank.CrankMaps) ...
-    engine_full_load_nm: np.ndarray
-    engine_closed_throttle_nm: np.ndarray
-    fuel_speed_rad_s: np.ndarray
-    fuel_torque_nm: np.ndarray
-    fuel_rate_g_s: np.ndarray
-    overall_ratios: np.ndarray
-    upshift_speeds_mps: np.ndarray
-    gearbox_speed_rad_s: np.ndarray
-    gearbox_torque_nm: np.ndarray
-    gearbox_loss_nm: np.ndarray
-    power_fraction: np.ndarray           # ... then the grid of the lumped engine's efficiency curve
-    power_efficiency: np.ndarray
+# the crank's tables, then the grid of the lumped engine's efficiency curve and its values
+Maps = crank.crank_maps(__name__, "power_fraction", "power_efficiency")
 
 
 DECLARATION = crank.extends_crank(Declaration(

@@ -60,6 +60,16 @@ class CrankMaps(NamedTuple):
     gearbox_loss_nm: np.ndarray          # [gear, speed, torque], wheel side
 
 
+def crank_maps(module: str, *fields: str) -> type:
+    """A topology's Maps: the crank's tables (``CrankMaps``), then ``fields`` (arrays, SI), as a
+    NamedTuple bound in ``module`` as ``Maps``."""
+    names = (*CrankMaps._fields, *fields)
+    maps = NamedTuple("Maps", [(name, np.ndarray) for name in names])
+    maps.__module__ = module
+    maps.__doc__ = f"Tables, SI, grids as components.interpolation.grid rows: {', '.join(names)}."
+    return maps
+
+
 def extends_crank(declaration: Declaration, maps_type: type) -> Declaration:
     """``declaration``, checked to open with the crank's slots, and its Maps with the crank's."""
     ok = (declaration.parameters[:len(CRANK_PARAMETERS)] == CRANK_PARAMETERS

@@ -12,8 +12,6 @@ fitted it (``STRATEGIES``).
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 
 from ..components import battery, engine, engine_thermal, motor
@@ -25,29 +23,11 @@ from .declaration import Declaration
 from .loop import clear, compile_strategy
 
 
-class Maps(NamedTuple):
-    """Tables, SI. Grids are ``components.interpolation.grid`` rows (knots, inverse widths)."""
-
-    engine_speed_rad_s: np.ndarray          # the crank's (crank.CrankMaps) ...
-    engine_full_load_nm: np.ndarray
-    engine_closed_throttle_nm: np.ndarray
-    fuel_speed_rad_s: np.ndarray
-    fuel_torque_nm: np.ndarray
-    fuel_rate_g_s: np.ndarray
-    overall_ratios: np.ndarray
-    upshift_speeds_mps: np.ndarray
-    gearbox_speed_rad_s: np.ndarray
-    gearbox_torque_nm: np.ndarray
-    gearbox_loss_nm: np.ndarray
-    motor_limit_speed_rad_s: np.ndarray     # ... then the machine's: grid of its torque curve
-    motor_max_torque_nm: np.ndarray
-    motor_speed_rad_s: np.ndarray           # grid of its efficiency map
-    motor_torque_nm: np.ndarray             # grid of its efficiency map
-    motor_efficiency: np.ndarray            # [speed, torque]
-    battery_soc: np.ndarray                 # grid of the battery's three curves
-    battery_open_circuit_v: np.ndarray
-    battery_discharge_resistance_ohm: np.ndarray
-    battery_charge_resistance_ohm: np.ndarray
+# the crank's tables, then the machine's (the grid of its torque curve, the curve, the grids of its
+# efficiency map, the map [speed, torque]) and the battery's (the SOC grid, Voc and the two R)
+Maps = crank.crank_maps(__name__, "motor_limit_speed_rad_s", "motor_max_torque_nm", "motor_speed_rad_s",
+                        "motor_torque_nm", "motor_efficiency", "battery_soc", "battery_open_circuit_v",
+                        "battery_discharge_resistance_ohm", "battery_charge_resistance_ohm")
 
 
 THESIS_RULES = ("engine_rated_power_w", "motor_rated_power_w", "assist_min_throttle", "regen_min_speed_mps",
