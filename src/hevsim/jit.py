@@ -23,9 +23,16 @@ and numba keys a closure's disk cache by its captured values, pickled: a compile
 pickles with an identifier that is random in every process, so each process would compile the
 loop again. Every function compiled here is given an identifier made from its name and the order
 it was made in instead, the same in every process.
+
+numba checks a cached function against the file that defines it, not the files of the functions
+it calls, and the loop in ``powertrains/loop.py`` calls every component and topology. Each
+cache here is checked against one digest of every file that holds compiled code instead, so an
+edit anywhere in them compiles the loop again rather than running it with stale callees.
 """
 
+import hashlib
 from collections import Counter
+from pathlib import Path
 
 from numba import njit
 
@@ -33,13 +40,29 @@ from numba import njit
 # order that changes with every process's hash seed.
 SETTINGS = {"cache": True, "error_model": "numpy", "_nrt": False, "fastmath": {"arcp": True, "contract": True}}
 _MADE: Counter = Counter()
+COMPILED_SOURCES = ("jit.py", "components", "powertrains")
+
+
+def sources_digest(root: Path = Path(__file__).parent) -> str:
+    """SHA-256 of the files under ``root`` that hold compiled code, names and contents."""
+    digest = hashlib.sha256()
+    for entry in COMPILED_SOURCES:
+        for path in sorted([root / entry] if entry.endswith(".py") else (root / entry).rglob("*.py")):
+            digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
+
+
+SOURCES_DIGEST = sources_digest()
 
 
 def _stable(dispatcher):
-    """``dispatcher`` with an identifier that does not change from one process to the next."""
+    """``dispatcher`` with an identifier that does not change from one process to the next, and
+    a disk cache valid only for the compiled sources it was made from."""
     name = f"{dispatcher.py_func.__module__}.{dispatcher.py_func.__qualname__}"
     _MADE[name] += 1
     dispatcher._set_uuid(f"hevsim:{name}#{_MADE[name]}")
+    cache_file = dispatcher._cache._cache_file
+    cache_file._source_stamp = (cache_file._source_stamp, SOURCES_DIGEST)
     return dispatcher
 
 

@@ -209,8 +209,9 @@ def strategy_of(rule):
     """The strategy that uses ``rule`` (engine on?, machine torque) with the gear of the
     schedule (``crank.scheduled_gear``; down a gear or more if the powertrain cannot deliver
     there), the minimum on and off times, a stopped engine left stopped while the car brakes or
-    coasts, and at the SOC floor the engine on, carrying the accessories. ``rule`` is a constant of the compiled strategy (numba freezes a closure's
-    variables), so each rule compiles and caches a strategy of its own."""
+    coasts, and at the SOC floor the engine on, carrying the accessories. ``rule`` is a
+    constant of the compiled strategy (numba freezes a closure's variables), so each rule
+    compiles and caches a strategy of its own."""
 
     @compiled
     def decide(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, floor, state, u, cells):
@@ -280,9 +281,9 @@ def honda_ima(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: i
     0.32 of the machine's maximum. Regen below −15 N·m: T_m = 0.7·T_dl, up to the machine's
     maximum, not below 10 mph. Below ``charge_below_soc`` the engine also drives the machine as
     a generator with a torque proportional to the SOC deficit (ADVISOR's parallel charge rule,
-    PTC_PAR ``cs_charge_trq``), out of the torque the engine has to spare. The engine stops with the car, and declutches and stops when
-    decelerating below 4.5 m/s, once warm; it runs while cold or at the SOC floor. Returns
-    (engine wanted, engine required, machine torque N·m)."""
+    PTC_PAR ``cs_charge_trq``), out of the torque the engine has to spare. The engine stops
+    with the car, and declutches and stops when decelerating below 4.5 m/s, once warm; it runs
+    while cold or at the SOC floor. Returns (engine wanted, engine required, machine torque N·m)."""
     v = wheel_speed_rad_s * p[P.WHEEL_RADIUS_M]
     crank_speed = max(wheel_speed_rad_s * ratio, p[P.ENGINE_IDLE_SPEED_RAD_S])
     motor_max = motor_torque_limit(p, maps, crank_speed, cells)

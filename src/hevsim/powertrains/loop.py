@@ -44,11 +44,11 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
 
     ``strategy(p, maps, wheel_speed_rad_s, wheel_torque_nm, state, dt_s, u, point, cells)``
     chooses the control ``u`` (the topology's declared controls), calling the topology's
-    ``evaluate`` as often as it likes, and leaves the chosen operating point in ``point``. ``boundary(p, maps, state, v, v_next)`` is the
-    first speed strictly between ``v`` and ``v_next`` at which the strategy's or the
-    topology's discrete choices change (a gear, a clutch state), NaN if none: the loop ends a
-    piece of the step there, so that a choice changes where the trace makes it change, not at
-    the next step. ``advance(p, maps, state, point, dt_s)`` moves the topology's state on. The
+    ``evaluate`` as often as it likes, and leaves the chosen operating point in ``point``.
+    ``boundary(p, maps, state, v, v_next, dt_s)`` is the first share of the step, strictly
+    between 0 and 1, at which the strategy's or the topology's discrete choices change (a gear,
+    a clutch state), NaN if none: the loop ends a piece of the step there, so that a choice
+    changes where the trace makes it change, not at the next step. ``advance(p, maps, state, point, dt_s)`` moves the topology's state on. The
     declaration's column numbers are constants of the compiled code.
     """
     lay = declaration.layout

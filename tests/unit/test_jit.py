@@ -1,0 +1,47 @@
+"""The disk cache of compiled code is keyed by every file that holds compiled code, so that a
+cached loop never runs with stale callees (numba itself checks only the defining file)."""
+
+import shutil
+from pathlib import Path
+
+from hevsim import jit
+from hevsim.components import brakes
+from hevsim.powertrains import loop
+
+PACKAGE = Path(jit.__file__).parent
+
+
+def copy_of_sources(tmp_path: Path) -> Path:
+    root = tmp_path / "hevsim"
+    root.mkdir()
+    shutil.copy(PACKAGE / "jit.py", root / "jit.py")
+    for folder in ("components", "powertrains"):
+        shutil.copytree(PACKAGE / folder, root / folder, ignore=shutil.ignore_patterns("__pycache__"))
+    return root
+
+
+def test_digest_is_that_of_the_installed_sources():
+    assert jit.SOURCES_DIGEST == jit.sources_digest(PACKAGE)
+
+
+def test_digest_changes_with_any_compiled_file(tmp_path):
+    root = copy_of_sources(tmp_path)
+    before = jit.sources_digest(root)
+    callee = root / "components" / "brakes.py"
+    callee.write_text(callee.read_text() + "\n")
+    edited = jit.sources_digest(root)
+    callee.rename(root / "components" / "brakes_renamed.py")
+    assert len({before, edited, jit.sources_digest(root)}) == 3
+
+
+def test_other_files_leave_the_digest_alone(tmp_path):
+    root = copy_of_sources(tmp_path)
+    before = jit.sources_digest(root)
+    (root / "cli.py").write_text("# not compiled\n")
+    assert jit.sources_digest(root) == before
+
+
+def test_every_compiled_function_is_stamped_with_the_digest():
+    for dispatcher in (brakes.friction_force, loop.clear, loop.no_boundary):
+        stamp = dispatcher._cache._cache_file._source_stamp
+        assert stamp[1] == jit.SOURCES_DIGEST
