@@ -16,7 +16,8 @@ import pandas as pd
 import pytest
 
 import hevsim
-from hevsim.cli import main
+
+from ..helpers import in_process
 
 SRC = Path(hevsim.__file__).resolve().parents[1]
 SHIPPED = SRC / "hevsim" / "vehicles"
@@ -30,16 +31,6 @@ SI_SUFFIXES = ("_s", "_m", "_mps", "_mps2", "_rad_s", "_nm", "_g_s", "_w", "_a",
 # Dimensionless columns: a count (gears, from 1), a 0/1 flag (the engine running, the strategy's
 # engine-on choice), a label, a ratio.
 DIMENSIONLESS = {"grade", "gear", "clutch", "engaged_gear", "u_gear", "engine_running", "u_engine_on", "mode", "limit", "soc"}
-
-
-def in_process(args: list[str], capsys) -> tuple[int, str, str]:
-    """Run ``main(args)``; argparse's usage errors arrive as SystemExit."""
-    try:
-        code = main(args)
-    except SystemExit as exit_:
-        code = exit_.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def as_process(args: list[str], capsys=None) -> tuple[int, str, str]:

@@ -8,7 +8,6 @@ command line with nothing on stdout and no file written.
 
 from __future__ import annotations
 
-import copy
 import json
 import math
 import os
@@ -17,34 +16,14 @@ from pathlib import Path
 import pytest
 
 import hevsim
-from hevsim.cli import main
 from hevsim.errors import InputError
 from hevsim.powertrains import TOPOLOGIES
 from hevsim.vehicles import load_vehicle
 
-SHIPPED = Path(hevsim.__file__).parent / "vehicles"
+from ..helpers import DELETE, edit, in_process, spec, write_vehicle
+
 KINDS = {"thesis": "ima_parallel", "insight2000": "ima_parallel", "advisor_small_conventional": "conventional",
          "fusion2012": "conventional", "leaf2016": "bev"}
-
-
-def spec(name: str) -> dict:
-    return json.loads((SHIPPED / f"{name}.json").read_text(encoding="utf-8"))
-
-
-def write_vehicle(tmp_path: Path, raw: dict, name: str = "car.json") -> Path:
-    """A vehicle file in a folder of its own; its tables are found among the shipped ones."""
-    path = tmp_path / name
-    path.write_text(json.dumps(raw, indent=2), encoding="utf-8")
-    return path
-
-
-def in_process(args: list[str], capsys) -> tuple[int, str, str]:
-    try:
-        code = main(args)
-    except SystemExit as exit_:
-        code = exit_.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 # --- the shipped vehicles -----------------------------------------------------------------------
@@ -78,22 +57,6 @@ def test_run_command_on_a_bev_prints_its_energy_per_distance(capsys) -> None:
 
 
 # --- bad input ----------------------------------------------------------------------------------
-
-DELETE = object()
-
-
-def edit(raw: dict, dotted: str, value) -> dict:
-    raw = copy.deepcopy(raw)
-    *parents, key = dotted.split(".")
-    node = raw
-    for part in parents:
-        node = node[part]
-    if value is DELETE:
-        del node[key]
-    else:
-        node[key] = value
-    return raw
-
 
 BAD = [
     pytest.param(edit(spec("leaf2016"), "powertrain.kind", DELETE), "powertrain.kind", id="bev-kind-missing"),

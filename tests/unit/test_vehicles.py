@@ -12,19 +12,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import hevsim
 from hevsim.components.interpolation import KNOTS
 from hevsim.errors import InputError
 from hevsim.powertrains.ima_hybrid import P
 from hevsim.units import MPS_PER_KMH, MPS_PER_MPH
 from hevsim.vehicles import kinds, list_vehicles, load_vehicle, tables
 
-SHIPPED = Path(hevsim.__file__).parent / "vehicles"
+from ..helpers import DELETE, SHIPPED, edit, spec, write_vehicle
+
 DATA = SHIPPED / "data"
-
-
-def spec(name: str) -> dict:
-    return json.loads((SHIPPED / f"{name}.json").read_text(encoding="utf-8"))
 
 
 # --- shipped vehicles ---------------------------------------------------------------------------
@@ -238,12 +234,6 @@ def test_constant_gearbox_efficiency_gives_five_percent_loss() -> None:
 
 # --- tables found beside the file ---------------------------------------------------------------
 
-def write_vehicle(tmp_path: Path, raw: dict | str, name: str = "car.json") -> Path:
-    path = tmp_path / name
-    path.write_text(raw if isinstance(raw, str) else json.dumps(raw, indent=2), encoding="utf-8")
-    return path
-
-
 def test_copied_file_uses_shipped_tables_or_the_ones_beside_it(tmp_path: Path) -> None:
     """A table beside the vehicle file wins over the shipped one of the same name."""
     path = write_vehicle(tmp_path, spec("insight2000"))
@@ -256,21 +246,6 @@ def test_copied_file_uses_shipped_tables_or_the_ones_beside_it(tmp_path: Path) -
 
 
 # --- bad input: one-line InputError naming the file and the field --------------------------------
-
-def edit(raw: dict, dotted: str, value) -> dict:
-    *parents, key = dotted.split(".")
-    node = raw
-    for part in parents:
-        node = node[part]
-    if value is DELETE:
-        del node[key]
-    else:
-        node[key] = value
-    return raw
-
-
-DELETE = object()
-
 
 def expect_error(path: Path, *fragments: str) -> str:
     with pytest.raises(InputError) as caught:
