@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from functools import partial
 from pathlib import Path
@@ -33,8 +34,7 @@ def build_parser() -> Parser:
     run.add_argument("--cycle", required=True,
                      help="shipped name (see `hevsim cycles`), an EPA test (ftp75, hwfet_epa) or a cycle CSV file")
     run.add_argument("--dt", type=float, default=None,
-                     help="time step, s (default: the vehicle's converged step, 1 s on the shared loop, "
-                          "0.1 s for the IMA hybrid)")
+                     help="time step, s (default 0.1 s, the largest at which results converge)")
     run.add_argument("--soc-initial", type=float, default=None, help="initial state of charge, 0..1")
     run.add_argument("--format", choices=("table", "json"), default="table")
     run.add_argument("--trace", type=Path, help="write the per-step trace to this CSV file")
@@ -44,7 +44,8 @@ def build_parser() -> Parser:
 
     study = commands.add_parser("study", help="reproduce the thesis study and validate against the real car")
     study.add_argument("--out", type=Path, default=Path("hevsim-study"), help="report folder (default ./hevsim-study)")
-    study.add_argument("--dt", type=float, default=None, help="time step, s (default: each vehicle's converged step)")
+    study.add_argument("--dt", type=float, default=None,
+                       help="time step, s (default 0.1 s, the largest at which results converge)")
     study.add_argument("--force", action="store_true", help="overwrite an existing report folder")
     study.set_defaults(handler=command_study)
 
@@ -62,8 +63,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args.handler(args)
     except InputError as error:
-        print(f"hevsim: error: {error}", file=sys.stderr)
+        print(f"hevsim: error: {error.on_command_line()}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader left (``hevsim run ... | head``): no traceback at exit either
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     return 0
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+ARGUMENT = "argument"  # the source of an error in a call's argument, named by the field
 
 class InputError(ValueError):
     """Bad user input. ``str(error)`` is a single line: ``FILE: FIELD: expected EXPECTED[, got GOT]``.
@@ -18,3 +19,9 @@ class InputError(ValueError):
         if got is not None:
             message += f", got {got!r}"
         super().__init__(message)
+
+    def on_command_line(self) -> str:
+        """The line the command line prints: an argument named as its option (``--dt``)."""
+        if self.source != ARGUMENT:
+            return str(self)
+        return str(self).replace(f"{ARGUMENT}: {self.field}", "--" + self.field.replace("_", "-"), 1)

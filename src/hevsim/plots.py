@@ -5,6 +5,7 @@ Uses matplotlib's object API with the Agg canvas, so it never touches a user's p
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -107,7 +108,7 @@ def soc_window(spec) -> tuple[float, float]:
     return spec.battery.soc_min, spec.battery.soc_max
 
 
-def soc_panel(ax, t: np.ndarray, trace, spec) -> None:
+def soc_panel(ax, t: np.ndarray, trace, dt_s: float, spec) -> None:
     """State of charge with its window; the engine temperature on a twin axis if traced."""
     soc = 100.0 * trace["soc"].to_numpy()
     low, high = (100.0 * level for level in soc_window(spec))
@@ -117,8 +118,10 @@ def soc_panel(ax, t: np.ndarray, trace, spec) -> None:
     pad = max(0.08 * (hi - lo), 0.25)
     ax.set_ylim(lo - pad, hi + pad)
     ax.plot(t, soc, color=GREEN, lw=1.4, label="SOC")
-    off_scale = not (lo - pad <= low and high <= hi + pad)
-    label = f"SOC window {low:.0f}–{high:.0f} %" + (" (off scale)" if off_scale else "")
+    off_scale = [f"{level:.0f} %" for level in (low, high) if not lo - pad <= level <= hi + pad]
+    label = f"SOC window {low:.0f}–{high:.0f} %"
+    if off_scale:  # name the one off scale, if only one
+        label += f" ({off_scale[0]} off scale)" if len(off_scale) == 1 else " (off scale)"
     for level in (low, high):
         ax.axhline(level, color="dimgray", ls="--", lw=1.0, label=label if level == low else None)
     ax.set_ylabel("SOC (%)")
@@ -209,6 +212,16 @@ def engine_panel(fig, ax, trace, vehicle) -> None:
     ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=2, fontsize=9, frameon=False)
 
 
+def panels_of(trace, vehicle) -> list[tuple[object, float]]:
+    """(draw, relative height) of the time panels the powertrain has: no SOC or battery energy
+    without a traction battery, no fuel without an engine."""
+    has_battery, has_engine = "soc" in trace.columns, getattr(vehicle.spec, "engine", None) is not None
+    panels = [(speed_panel, 2.4), (partial(soc_panel, spec=vehicle.spec), 1.5) if has_battery else None,
+              (fuel_panel, 1.2) if has_engine else None, (battery_panel, 1.4) if has_battery else None,
+              (mode_panel, 0.45)]
+    return [panel for panel in panels if panel is not None]
+
+
 def plot_run(result: Result, vehicle, path, title: str | None = None) -> Path:
     """Write a one-page PNG of ``result`` (a run of ``vehicle`` with its trace) to ``path``."""
     trace = getattr(result, "trace", None)
@@ -217,23 +230,22 @@ def plot_run(result: Result, vehicle, path, title: str | None = None) -> Path:
     path = Path(path)
     dt_s = trace_dt(trace, result.summary.dt_s)
     t = trace["time_s"].to_numpy()
-    fig = Figure(figsize=(12, 14), dpi=110, layout="constrained")
+    panels = panels_of(trace, vehicle)
+    engine_map = hasattr(vehicle.maps, "fuel_rate_g_s") and np.isfinite(trace["engine_speed_rad_s"]).any()
+    heights = [height for _, height in panels] + ([0.12, 3.2] if engine_map else [])
+    fig = Figure(figsize=(12, 1.0 + 1.35 * sum(heights)), dpi=110, layout="constrained")
     FigureCanvasAgg(fig)
-    grid = fig.add_gridspec(7, 1, height_ratios=[2.4, 1.5, 1.2, 1.4, 0.45, 0.12, 3.2])
+    grid = fig.add_gridspec(len(heights), 1, height_ratios=heights)
     axes = [fig.add_subplot(grid[0])]
-    axes += [fig.add_subplot(grid[i], sharex=axes[0]) for i in range(1, 5)]
-    speed_panel(axes[0], t, trace, dt_s)
-    if "soc" in trace.columns:
-        soc_panel(axes[1], t, trace, vehicle.spec)
-    fuel_panel(axes[2], t, trace, dt_s)
-    battery_panel(axes[3], t, trace, dt_s)
-    mode_panel(axes[4], t, trace, dt_s)
-    for ax in axes[:4]:
+    axes += [fig.add_subplot(grid[i], sharex=axes[0]) for i in range(1, len(panels))]
+    for ax, (draw, _) in zip(axes, panels):
+        draw(ax, t, trace, dt_s)
+    for ax in axes[:-1]:
         ax.tick_params(labelbottom=False)
         ax.grid(alpha=0.3)
     axes[0].set_xlim(t[0], t[-1] + dt_s)
-    if hasattr(vehicle.maps, "fuel_rate_g_s") and np.isfinite(trace["engine_speed_rad_s"]).any():
-        engine_panel(fig, fig.add_subplot(grid[6]), trace, vehicle)  # an engine on its fuel map
+    if engine_map:
+        engine_panel(fig, fig.add_subplot(grid[len(heights) - 1]), trace, vehicle)  # an engine on its fuel map
     headline = default_title(result.summary)
     fig.suptitle(headline if title is None else f"{title}\n{headline}", fontsize=13)
     fig.savefig(path, dpi=110)

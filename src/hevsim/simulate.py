@@ -10,7 +10,7 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
 from .cycles import DriveCycle, load_cycle
-from .errors import InputError
+from .errors import ARGUMENT, InputError
 from .powertrains import TOPOLOGIES
 from .powertrains.loop import grade_by_distance
 from .results import Result, Summary, summarise, trace_frame
@@ -75,7 +75,7 @@ def check_dt(dt_s: float | None) -> float:
     if dt_s is None:
         return CONVERGED_STEP_S
     if not (isinstance(dt_s, int | float) and np.isfinite(dt_s) and 0.001 <= dt_s <= 1.0):
-        raise InputError("simulate", "dt", "a time step between 0.001 and 1 s", dt_s)
+        raise InputError(ARGUMENT, "dt", "a time step between 0.001 and 1 s", dt_s)
     return float(dt_s)
 
 
@@ -89,16 +89,16 @@ def run_parameters(vehicle: Vehicle, soc_initial: float | None, engine_temperatu
             raise InputError(vehicle.source, "soc_initial", "no initial SOC: this vehicle has no traction battery",
                              soc_initial)
         if not 0.0 <= soc_initial <= 1.0:
-            raise InputError("soc_initial", "soc_initial", "a state of charge between 0 and 1", soc_initial)
+            raise InputError(ARGUMENT, "soc_initial", "a state of charge between 0 and 1", soc_initial)
         parameters[declaration.P.SOC_INITIAL] = soc_initial
     thermal = "thermal_model" in declaration.parameters  # the others have no warm-up model: nothing to set
     if ambient_c is not None and thermal:
         if not -40.0 <= ambient_c <= 50.0:
-            raise InputError("ambient_c", "ambient_c", "an ambient temperature between -40 and 50 °C", ambient_c)
+            raise InputError(ARGUMENT, "ambient_c", "an ambient temperature between -40 and 50 °C", ambient_c)
         parameters[declaration.P.AMBIENT_C] = ambient_c
     if engine_temperature_c is not None and thermal:
         if not -40.0 <= engine_temperature_c <= 130.0:
-            raise InputError("engine_temperature_c", "engine_temperature_c",
+            raise InputError(ARGUMENT, "engine_temperature_c",
                              "an engine temperature between -40 and 130 °C", engine_temperature_c)
         parameters[declaration.P.ENGINE_TEMPERATURE_INITIAL_C] = engine_temperature_c
     return parameters

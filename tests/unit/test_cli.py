@@ -68,11 +68,13 @@ def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
                             f"{cycle}: speed_mps (line 3): expected a number, got 'abc'"),
         "bad-vehicle-key": (["run", "--vehicle", str(vehicle), "--cycle", "nycc"], f"{vehicle}: chassis.mass_kgg:"),
         "missing-option": (["run", "--vehicle", "thesis"], "the following arguments are required: --cycle"),
-        "dt-zero": (["run", "--vehicle", "thesis", "--cycle", "nycc", "--dt", "0"], "dt: expected a time step"),
-        "dt-too-large": (["run", "--vehicle", "thesis", "--cycle", "nycc", "--dt", "5"], "dt: expected a time step"),
+        "dt-zero": (["run", "--vehicle", "thesis", "--cycle", "nycc", "--dt", "0"],
+                  "error: --dt: expected a time step"),
+        "dt-too-large": (["run", "--vehicle", "thesis", "--cycle", "nycc", "--dt", "5"],
+                  "error: --dt: expected a time step"),
         "dt-not-a-number": (["run", "--vehicle", "thesis", "--cycle", "nycc", "--dt", "fast"], "invalid float value"),
         "soc-out-of-range": (["run", "--vehicle", "thesis", "--cycle", "nycc", "--soc-initial", "1.5"],
-                             "soc_initial: expected a state of charge between 0 and 1"),
+                             "error: --soc-initial: expected a state of charge between 0 and 1"),
         "show-unknown": (["vehicles", "--show", "prius"], "prius: vehicle: expected one of"),
         "no-command": ([], "arguments are required: command"),
     }
@@ -95,6 +97,18 @@ def test_bad_input_exits_2_with_one_stderr_line(tmp_path: Path, capsys, runner, 
     assert lines[0].startswith("hevsim") and ": error: " in lines[0]
     assert "Traceback" not in err
     assert fragment in lines[0]
+
+
+def test_a_reader_that_leaves_early_gets_no_traceback(short_cycle: Path) -> None:
+    """``hevsim run ... | head``: the pipe closes before the summary is written."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(SRC), os.environ.get("PYTHONPATH")])))
+    process = subprocess.Popen([sys.executable, "-m", "hevsim.cli", "run", "--vehicle", "thesis", "--cycle",
+                                str(short_cycle), "--format", "json"], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, env=env)
+    process.stdout.close()
+    err = process.stderr.read()
+    assert process.wait(timeout=300) == 1
+    assert err == ""
 
 
 # --- run ----------------------------------------------------------------------------------------

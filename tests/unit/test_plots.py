@@ -11,7 +11,7 @@ import pytest
 
 import hevsim
 from hevsim.components.interpolation import KNOTS, grid
-from hevsim.plots import brake_efficiency_map, cumulative, cumulative_battery_kwh, plot_run, trace_dt
+from hevsim.plots import brake_efficiency_map, cumulative, cumulative_battery_kwh, panels_of, plot_run, trace_dt
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -52,6 +52,18 @@ def test_plot_run_rejects_a_result_without_trace(nycc, tmp_path) -> None:
     with pytest.raises(ValueError, match="trace"):
         plot_run(without, vehicle, tmp_path / "none.png")
     assert not (tmp_path / "none.png").exists()
+
+
+@pytest.mark.parametrize("name, expected", [
+    ("insight2000", ["speed", "soc", "fuel", "battery", "mode"]),
+    ("advisor_small_conventional", ["speed", "fuel", "mode"]),
+    ("leaf2016", ["speed", "soc", "battery", "mode"])])
+def test_only_the_panels_the_powertrain_has(name: str, expected: list[str]) -> None:
+    """No empty SOC and battery panels for a car without a traction battery, no fuel for a BEV."""
+    vehicle = hevsim.load_vehicle(name)
+    trace = hevsim.simulate(vehicle, "nycc", 1.0).trace
+    names = [getattr(draw, "func", draw).__name__.removesuffix("_panel") for draw, _ in panels_of(trace, vehicle)]
+    assert names == expected
 
 
 def test_constant_kilowatt_for_an_hour_is_one_kwh_out() -> None:
