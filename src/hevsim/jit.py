@@ -47,7 +47,7 @@ from numba import njit
 # order that changes with every process's hash seed.
 SETTINGS = {"cache": True, "error_model": "numpy", "_nrt": False, "fastmath": {"arcp": True, "contract": True}}
 _MADE: Counter = Counter()
-COMPILED_SOURCES = ("jit.py", "components", "powertrains")
+COMPILED_SOURCES = ("jit.py", "components", "powertrains", "optimal")
 
 
 def sources_digest(root: Path = Path(__file__).parent) -> str:

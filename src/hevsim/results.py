@@ -77,6 +77,8 @@ class Summary:
     wall_kwh_per_100km: float
     wall_wh_per_mile: float
     vehicle: dict[str, float] = field(default_factory=dict)
+    strategy: str = ""                    # what chose the controls: the vehicle's own, or an optimiser
+    optimum: dict[str, float] = field(default_factory=dict)  # what an optimiser found (hevsim.optimal)
 
     def to_dict(self) -> dict:
         return asdict(self)

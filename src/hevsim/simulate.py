@@ -5,6 +5,7 @@ from __future__ import annotations
 import numbers
 import sys
 import weakref
+from dataclasses import replace
 from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
@@ -14,6 +15,7 @@ import pandas as pd
 from numpy.lib.stride_tricks import sliding_window_view
 
 from . import chunked
+from . import optimal
 from .cycles import DriveCycle, load_cycle
 from .errors import ARGUMENT, InputError
 from .powertrains import TOPOLOGIES
@@ -138,7 +140,7 @@ def run_parameters(vehicle: Vehicle, soc_initial: float | None, engine_temperatu
 def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: float | None = None, *,
              soc_initial: float | None = None, engine_temperature_c: float | None = None,
              ambient_c: float | None = None, trace: bool = True,
-             trace_to: Callable[[pd.DataFrame], None] | None = None) -> Result:
+             trace_to: Callable[[pd.DataFrame], None] | None = None, strategy: str | None = None) -> Result:
     """Drive ``vehicle`` over ``cycle`` with a fixed step of ``dt`` seconds (default: the
     largest step at which results have converged, ``CONVERGED_STEP_S``).
 
@@ -150,7 +152,10 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
     ``trace=False``) has one row per step with every component's signals. ``trace_to``, a
     function, receives the trace instead, in pieces of at least ``chunked.CHUNK_STEPS`` rows
     (DataFrames of the same columns) as the run makes them, so that a trace written to disk
-    does not grow the run's memory; the Result then has no trace.
+    does not grow the run's memory; the Result then has no trace. ``strategy`` replaces the
+    vehicle's own by an optimising one (``optimal``): "dp" (the dynamic programme's optimum,
+    replayed through this model), "ecms" (adaptive) or "ecms_tuned" (the equivalence factor that
+    ends the cycle charge-balanced); the summary's ``optimum`` says what it found.
     """
     vehicle, cycle, dt, trace = as_vehicle(vehicle), as_cycle(cycle), check_dt(dt), check_flag("trace", trace)
     parameters = run_parameters(vehicle, soc_initial, engine_temperature_c, ambient_c)
@@ -159,16 +164,34 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
     prepared = prepared_cycle(cycle, dt)
     steps = prepared.uniform.time_s.size - 1
     state = topology.initial_state(parameters, prepared.uniform.speed_mps[0])
-    loops = topology.STRATEGIES[vehicle.strategy]
+    strategy = check_strategy(vehicle, strategy)
+    if strategy == vehicle.strategy:
+        loops, maps, optimum = topology.STRATEGIES[strategy], vehicle.maps, {}
+    else:
+        def trial(loops, maps, trace: bool):  # a run before this one: the driver's gears, or shooting for a factor
+            return run_whole(loops, declaration, parameters, maps, prepared, dt, state.copy(),
+                             np.zeros(topology.CELLS, dtype=np.int64), trace)
+
+        loops, maps, optimum = optimal.loops_and_maps(strategy, vehicle, parameters, prepared, dt, trial)
     cells = np.zeros(topology.CELLS, dtype=np.int64)
     if trace_to is not None or (not trace and steps >= chunked.PROGRESS_MIN_STEPS and sys.stderr.isatty()):
-        totals = chunked.run_in_pieces(loops.run_traced, declaration, parameters, vehicle.maps, prepared, dt, state,
+        totals = chunked.run_in_pieces(loops.run_traced, declaration, parameters, maps, prepared, dt, state,
                                        cells, checked_sink(trace_to))
         frame = None
     else:
-        totals, frame = run_whole(loops, declaration, parameters, vehicle.maps, prepared, dt, state, cells, trace)
+        totals, frame = run_whole(loops, declaration, parameters, maps, prepared, dt, state, cells, trace)
     summary = summary_of(totals, vehicle, parameters, cycle, prepared, dt, initial_soc(declaration, parameters))
-    return Result(summary, frame)
+    return Result(replace(summary, strategy=strategy, optimum=optimum), frame)
+
+
+def check_strategy(vehicle: Vehicle, strategy: object) -> str:
+    """The strategy to run: the vehicle's own (None, or its name), or an optimising one."""
+    if strategy is None or strategy == vehicle.strategy:
+        return vehicle.strategy
+    if strategy not in optimal.OPTIMISING_STRATEGIES:
+        raise InputError(ARGUMENT, "strategy", f"the vehicle's own ({vehicle.strategy}) or one of "
+                         f"{', '.join(optimal.OPTIMISING_STRATEGIES)}", strategy)
+    return strategy
 
 
 def checked_sink(trace_to):
@@ -180,7 +203,8 @@ def checked_sink(trace_to):
 
 def run_whole(loops, declaration, parameters: np.ndarray, maps, prepared: PreparedCycle, dt: float,
               state: np.ndarray, cells: np.ndarray, trace: bool) -> tuple[np.ndarray, pd.DataFrame | None]:
-    """One call of the compiled loop over the whole cycle: its totals, and its trace if asked."""
+    """One call of the compiled loop over the whole cycle: its totals, and its trace if asked.
+    ``state`` is left at the run's end."""
     lay = declaration.layout
     totals = np.zeros(lay.n_totals)
     rows = np.zeros((prepared.uniform.time_s.size - 1 if trace else 1, lay.n_columns))
@@ -203,11 +227,11 @@ def summary_of(totals: np.ndarray, vehicle: Vehicle, parameters: np.ndarray, cyc
                prepared: PreparedCycle, dt: float, soc_start: float) -> Summary:
     """The Summary of one run's totals (shared by ``simulate`` and the batch)."""
     topology = TOPOLOGIES[vehicle.kind]
-    return summarise(totals, topology.DECLARATION, vehicle_name=vehicle.name, parameters=parameters,
+    return replace(summarise(totals, topology.DECLARATION, vehicle_name=vehicle.name, parameters=parameters,
                         cycle_name=cycle.name, dt_s=dt, duration_s=(prepared.uniform.time_s.size - 1) * dt,
                         cycle_distance_m=prepared.distance_m, soc_start=soc_start,
                         fuel_density_g_per_l=fuel_density(vehicle),
-                        recharge_efficiency=topology.recharge_efficiency(parameters))
+                        recharge_efficiency=topology.recharge_efficiency(parameters)), strategy=vehicle.strategy)
 
 
 def fuel_density(vehicle: Vehicle) -> float:

@@ -366,9 +366,61 @@ def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
         state[S.ENGINE_TEMPERATURE_C] = engine_thermal.temperature_step(
             state[S.ENGINE_TEMPERATURE_C], point[Pt.ENGINE_LOSS_W], share, p[P.ENGINE_CONDUCTANCE_W_PER_K],
             p[P.ENGINE_HEAT_CAPACITY_J_PER_K], p[P.AMBIENT_C], p[P.THERMOSTAT_C], dt_s)
-    running = 1.0 if point[Pt.MODE] != crank.ENGINE_OFF and point[Pt.MODE] != IDLE_STOP else 0.0
+    running = 1.0 if engine_runs(point) else 0.0
     state[S.TIME_SINCE_SWITCH_S] = state[S.TIME_SINCE_SWITCH_S] + dt_s if running == state[S.ENGINE_RUNNING] else 0.0
     state[S.ENGINE_RUNNING] = running
+
+
+@compiled
+def engine_runs(point: np.ndarray) -> bool:
+    """Whether the engine turns at the end of this operating point's step."""
+    return point[Pt.MODE] != crank.ENGINE_OFF and point[Pt.MODE] != IDLE_STOP
+
+
+# --- the controls an optimiser chooses among (``optimal/``) ------------------------------------
+
+@compiled
+def candidate_count(p, maps, splits: int) -> int:
+    """In a gear: ``splits`` machine torques with the engine on, and the engine off."""
+    return splits + 1
+
+
+@compiled
+def candidate(p, maps, wheel_speed_rad_s: float, gear: int, c: int, splits: int, u: np.ndarray,
+              cells: np.ndarray) -> None:
+    """The ``c``-th control in ``gear`` (0-based) into ``u``: the engine on and the machine's
+    torque an even share from −1 to 1 of its largest at the crank's speed (never below idle);
+    the last one the engine off (the crank stands, the machine with it)."""
+    u[U.GEAR] = gear + 1
+    if c >= splits:
+        u[U.ENGINE_ON], u[U.MOTOR_TORQUE_NM] = 0.0, 0.0
+        return
+    share = -1.0 + 2.0 * c / (splits - 1)
+    speed = max(wheel_speed_rad_s * maps.overall_ratios[gear] * p[P.FINAL_DRIVE_SCALE], p[P.ENGINE_IDLE_SPEED_RAD_S])
+    u[U.ENGINE_ON], u[U.MOTOR_TORQUE_NM] = 1.0, share * motor_torque_limit(p, maps, speed, cells)
+
+
+@compiled
+def stage_state(p, maps, wheel_start_rad_s: float, previous_gear: int, running: bool, state: np.ndarray) -> None:
+    """The state a step starts from, for an optimiser that tracks only SOC and whether the
+    engine runs, the driver's gears given: the wheels at ``wheel_start_rad_s``; the engine
+    stopped, or turning with the clutch engaged in ``previous_gear`` (the last step's, 1-based;
+    0: none), or at idle where that would turn it slower (at its launch speed if the car was
+    moving); SOC and temperature at the run's initial ones (the powertrain's response hardly
+    depends on SOC; the optimiser works out the battery's at every SOC itself)."""
+    crank_speed = 0.0
+    if previous_gear > 0:
+        crank_speed = wheel_start_rad_s * maps.overall_ratios[previous_gear - 1] * p[P.FINAL_DRIVE_SCALE]
+    engaged = running and crank_speed >= p[P.ENGINE_IDLE_SPEED_RAD_S]
+    open_speed = p[P.ENGINE_LAUNCH_SPEED_RAD_S] if wheel_start_rad_s > 0.0 else p[P.ENGINE_IDLE_SPEED_RAD_S]
+    state[S.ENGINE_SPEED_BEFORE_RAD_S] = (crank_speed if engaged else open_speed) if running else 0.0
+    state[S.WHEEL_SPEED_BEFORE_RAD_S] = wheel_start_rad_s
+    state[S.ENGAGED_GEAR] = previous_gear if engaged else 0.0
+    state[S.TIME_IN_GEAR_S] = np.inf
+    state[S.SOC] = p[P.SOC_INITIAL]
+    state[S.ENGINE_TEMPERATURE_C] = p[P.ENGINE_TEMPERATURE_INITIAL_C] if p[P.THERMAL_MODEL] > 0.0 else p[P.THERMOSTAT_C]
+    state[S.ENGINE_RUNNING] = 1.0 if running else 0.0
+    state[S.TIME_SINCE_SWITCH_S] = np.inf
 
 
 def initial_state(parameters: np.ndarray, speed_mps: float) -> np.ndarray:

@@ -73,16 +73,10 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
         """Ask the powertrain for the step from ``v`` to ``v_next``: the road load at the mean
         speed, where the car is at mid-step, and the force that makes that change. Returns
         (delivered?, force asked N, rolling, aerodynamic and grade forces N, grade, cell)."""
-        mass, g, rho, cd, area, crr, r, j_wheels, c0 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8]
-        v_mid = 0.5 * (v + v_next)
-        theta, grade_cell = interp1(grade_distance_m, grade, distance + 0.25 * dt_s * (1.5 * v + 0.5 * v_next),
-                                    grade_cell)
-        f_roll = vehicle.rolling_resistance(mass, g, crr, theta)
-        f_aero = vehicle.aerodynamic_drag(v_mid, rho, cd, area)
-        f_grade = vehicle.grade_force(mass, g, theta)
-        m_eff = vehicle.effective_mass(mass, 0.0, c0, 0.0, j_wheels, 0.0, r)
-        force_asked = m_eff * (v_next - v) / dt_s + f_roll + f_aero + f_grade
-        strategy(p, maps, v_mid / r, force_asked * r, state, dt_s, u, point, cells)
+        r = p[6]
+        force_asked, f_roll, f_aero, f_grade, theta, grade_cell = road_demand(p, v, v_next, distance, dt_s,
+                                                                               grade_distance_m, grade, grade_cell)
+        strategy(p, maps, 0.5 * (v + v_next) / r, force_asked * r, state, dt_s, u, point, cells)
         delivered = point[c_wheel - point_at] / r >= force_asked - 1e-9 * (1.0 + abs(force_asked))
         return delivered, force_asked, f_roll, f_aero, f_grade, theta, grade_cell
 
@@ -281,6 +275,23 @@ def compile_variants(run):
                 states[i], totals[i], scratch[i], scratch[i], cells[i])
 
     return run_variants
+
+
+@compiled
+def road_demand(p, v: float, v_next: float, distance: float, dt_s: float, grade_distance_m: np.ndarray,
+                grade: np.ndarray, grade_cell: int) -> tuple[float, float, float, float, float, int]:
+    """The tractive force, N, that takes the car from ``v`` to ``v_next`` in ``dt_s`` from
+    ``distance`` along the road: M_eff·(v₁ − v₀)/dt plus the road load at the mean speed, the
+    grade read where the car is at mid-step. Returns (force, rolling, aerodynamic and grade
+    forces N, the grade, its cell)."""
+    mass, g, rho, cd, area, crr, r, j_wheels, c0 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8]
+    theta, grade_cell = interp1(grade_distance_m, grade, distance + 0.25 * dt_s * (1.5 * v + 0.5 * v_next),
+                                grade_cell)
+    f_roll = vehicle.rolling_resistance(mass, g, crr, theta)
+    f_aero = vehicle.aerodynamic_drag(0.5 * (v + v_next), rho, cd, area)
+    f_grade = vehicle.grade_force(mass, g, theta)
+    m_eff = vehicle.effective_mass(mass, 0.0, c0, 0.0, j_wheels, 0.0, r)
+    return m_eff * (v_next - v) / dt_s + f_roll + f_aero + f_grade, f_roll, f_aero, f_grade, theta, grade_cell
 
 
 @compiled

@@ -1,0 +1,192 @@
+"""The optimum of the same model: dynamic programming over the whole cycle (``dp.py``) and ECMS
+in the forward loop (``guided.py``), both on the topology's own ``evaluate``.
+
+``solve`` runs the DP; ``loops_and_maps`` gives ``simulate`` the compiled loop and the maps of
+an optimising strategy: "dp" replays the DP's optimum through the forward model, "ecms" is
+adaptive ECMS, "ecms_tuned" ECMS with the one equivalence factor that ends the cycle charge
+balanced (found by shooting: the best any ECMS of a constant factor can do).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..components import battery
+from ..errors import InputError
+from ..powertrains import TOPOLOGIES
+from . import dp
+from .guided import Guide, guide, guided_loops
+
+OPTIMISING_STRATEGIES = ("dp", "ecms", "ecms_tuned")
+# The DP's grid: SOC nodes 0.001 apart over the window, 21 machine torques from −max to +max
+# (DynaProg's HEV example: Miretti, Misul & Spessa, SoftwareX 14, 2021).
+DP_SOC_STEP = 0.001
+DP_SPLITS = 21
+# Adaptive ECMS: s₀ is the fuel energy a unit of battery energy stands for at the engine's
+# typical efficiency and the electric path's (1 / (0.30 · 0.85 · 1/0.85) ≈ 3 would be the engine's
+# best point; the Insight's average brake efficiency on the city cycles is nearer 0.25–0.30,
+# and a unit stored costs a round trip of the machine and battery, so s₀ = 2.5 is the middle of
+# the 2–3 band Onori, Serrao & Rizzoni (2016, §5.4) report for parallel hybrids); k_p moves s
+# by 1 for 0.05 of SOC from the target.
+ECMS_EQUIVALENCE = 2.5
+ECMS_SOC_GAIN = 20.0
+
+
+@dataclass(frozen=True, eq=False)
+class Solution:
+    """A DP solved on one cycle: its optimum on its grid model, and what it took."""
+
+    fuel_g: float                  # least fuel to end charge-sustaining, on the DP's grid model
+    soc_path: np.ndarray           # the DP's own optimal SOC at every step boundary
+    cost_to_go: np.ndarray         # [step boundary, engine running, SOC node], g
+    soc_low: float
+    soc_step: float
+    splits: int
+    dt_s: float
+    evaluations: int               # calls of the topology's evaluate
+    cells: int                     # (step, engine state, SOC node, candidate) combinations weighed
+    tables_s: float                # wall time of the stage tables
+    backward_s: float              # wall time of the backward induction
+
+
+def optimisable(vehicle) -> object:
+    """The vehicle's topology, if an optimiser knows its controls."""
+    topology = TOPOLOGIES[vehicle.kind]
+    if not hasattr(topology, "candidate"):
+        kinds = ", ".join(sorted(kind for kind, t in TOPOLOGIES.items() if hasattr(t, "candidate")))
+        raise InputError(vehicle.source, "powertrain.kind", f"a hybrid an optimiser can drive ({kinds})",
+                         vehicle.kind)
+    return topology
+
+
+def soc_grid(parameters: np.ndarray, P, soc_step: float) -> tuple[float, int]:
+    """(lowest node, node count): the window from its floor in ``soc_step``, the initial SOC on a
+    node (the window's ceiling may fall just short of the last)."""
+    low, high, start = parameters[P.SOC_LOW], parameters[P.SOC_HIGH], parameters[P.SOC_INITIAL]
+    below = int(np.floor((start - low) / soc_step + 1e-9))
+    lowest = start - below * soc_step
+    return lowest, below + int(np.floor((high - start) / soc_step + 1e-9)) + 1
+
+
+def battery_nodes(topology, parameters: np.ndarray, maps, soc: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Voc, R discharging and charging, and the two power limits, at each SOC node."""
+    P = topology.DECLARATION.P
+    cells = np.zeros(topology.CELLS, dtype=np.int64)
+    voc, r_dis, r_chg = np.array([topology.battery_state(parameters, maps, s, cells) for s in soc]).T.copy()
+    discharge_max = np.array([battery.discharge_power_limit(v, r, parameters[P.BATTERY_MIN_VOLTAGE_V])
+                              for v, r in zip(voc, r_dis)])
+    charge_max = np.array([battery.charge_power_limit(v, r, parameters[P.BATTERY_MAX_VOLTAGE_V])
+                           for v, r in zip(voc, r_chg)])
+    return voc, r_dis, r_chg, discharge_max, charge_max
+
+
+_TABLES: dict = {}
+
+
+def solve(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndarray, *,
+          soc_step: float = DP_SOC_STEP, splits: int = DP_SPLITS) -> Solution:
+    """The DP on ``prepared`` (a ``simulate.PreparedCycle``) at step ``dt_s``, from the SOC in
+    ``parameters``, in the driver's ``gears`` (0-based, a step each); ``InputError`` if no
+    control keeps the car on the trace to the end charge-sustaining."""
+    topology = optimisable(vehicle)
+    P, maps = topology.DECLARATION.P, vehicle.maps
+    speed = np.ascontiguousarray(prepared.uniform.speed_mps)
+    n = speed.size - 1
+    demand = np.zeros((3, n))
+    dp.stage_demand(parameters, speed, prepared.grade_distance_m, prepared.grade, dt_s, *demand)
+    candidates = int(topology.candidate_count(parameters, maps, splits))
+    fuel_g, terminal_w = np.zeros((n, 2, candidates)), np.zeros((n, 2, candidates))
+    runs_after = np.zeros((n, 2, candidates), dtype=np.int8)
+    lay = topology.DECLARATION.layout
+    tables = _TABLES.setdefault(topology.__name__, dp.compile_stage_tables(topology))
+    started = time.perf_counter()
+    tables(parameters, maps, *demand, np.ascontiguousarray(gears, dtype=np.int64), dt_s, splits, fuel_g, terminal_w, runs_after,
+           np.zeros((n, lay.n_state)), np.zeros((n, lay.n_controls)), np.zeros((n, lay.n_point)),
+           np.zeros((n, topology.CELLS), dtype=np.int64))
+    tables_s = time.perf_counter() - started
+    check_followable(vehicle, fuel_g, prepared, dt_s)
+
+    soc_low, n_soc = soc_grid(parameters, P, soc_step)
+    nodes = battery_nodes(topology, parameters, maps, soc_low + soc_step * np.arange(n_soc))
+    cost_to_go = np.empty((n + 1, 2, n_soc))
+    started = time.perf_counter()
+    battery_args = (*nodes, parameters[P.BATTERY_CAPACITY_AH], parameters[P.BATTERY_COULOMBIC_EFFICIENCY], dt_s)
+    dp.backward(fuel_g, terminal_w, runs_after, soc_low, soc_step, *battery_args, parameters[P.SOC_INITIAL],
+                cost_to_go)
+    backward_s = time.perf_counter() - started
+    soc_path, choices = np.zeros(n + 1), np.zeros(n, dtype=np.int64)
+    dp.planned(fuel_g, terminal_w, runs_after, soc_low, soc_step, parameters[P.SOC_INITIAL], *battery_args,
+               cost_to_go, soc_path, choices)
+    start_node = int(round((parameters[P.SOC_INITIAL] - soc_low) / soc_step))
+    optimum = float(cost_to_go[0, 1, start_node])
+    if not np.isfinite(optimum):
+        raise InputError(vehicle.source, "battery", f"a battery that can end {prepared.uniform.name} where it "
+                         "began: no control does within its SOC window", f"SOC {parameters[P.SOC_INITIAL]:g}")
+    return Solution(optimum, soc_path, cost_to_go, soc_low, soc_step, splits, dt_s, 2 * n * candidates,
+                    2 * n * candidates * n_soc, tables_s, backward_s)
+
+
+def check_followable(vehicle, fuel_g: np.ndarray, prepared, dt_s: float) -> None:
+    """A trace the car cannot follow has no optimum on it: an error naming the first step no
+    control can drive, rather than an optimum of a trace it did not drive."""
+    stuck = np.flatnonzero(~np.isfinite(fuel_g).any(axis=(1, 2)))
+    if stuck.size:
+        t = prepared.uniform.time_s[stuck[0]]
+        raise InputError(vehicle.source, "powertrain", f"a car that can follow {prepared.uniform.name}: at "
+                         f"{t:g} s no control delivers the torque the trace asks ({stuck.size} steps in all)",
+                         "too weak")
+
+
+def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_s: float, trial,
+                   **options) -> tuple[object, Guide, dict[str, float]]:
+    """(the compiled loops, the maps to run them with, what the optimiser found) for an
+    optimising ``strategy``. ``trial(loops, maps, trace)`` runs the cycle, returning (its totals,
+    its trace or None): the vehicle's own strategy, run once, gives the driver's gears (an
+    optimiser chooses the energy's split, not the gear lever), and ``ecms_tuned`` shoots with it."""
+    topology = optimisable(vehicle)
+    declaration = topology.DECLARATION
+    soc_target = parameters[declaration.P.SOC_INITIAL]
+    splits = options.get("splits", DP_SPLITS)
+    gears = trial(topology.STRATEGIES[vehicle.strategy], vehicle.maps, True)[1]["gear"].to_numpy() - 1
+    if strategy == "dp":
+        solution = solve(vehicle, parameters, prepared, dt_s, gears, **options)
+        maps = guide(vehicle.maps, gears, dt_s, solution.splits, cost_to_go=solution.cost_to_go,
+                     soc_low=solution.soc_low, soc_step=solution.soc_step)
+        return guided_loops(topology, "dp"), maps, {
+            "dp_fuel_g": solution.fuel_g, "dp_soc_step": solution.soc_step, "dp_torque_splits": solution.splits,
+            "dp_evaluations": solution.evaluations, "dp_cells": solution.cells,
+            "dp_seconds": solution.tables_s + solution.backward_s}
+    loops = guided_loops(topology, "ecms")
+
+    def ecms_guide(s0: float, gain: float) -> Guide:
+        return guide(vehicle.maps, gears, dt_s, splits, equivalence=(s0, gain, soc_target))
+
+    if strategy == "ecms":
+        s0, gain = options.get("equivalence", ECMS_EQUIVALENCE), options.get("soc_gain", ECMS_SOC_GAIN)
+        return loops, ecms_guide(s0, gain), {"equivalence_factor": s0, "soc_gain": gain}
+    soc_end = declaration.totals.index("soc_end")
+    s0 = tuned_equivalence(lambda s: trial(loops, ecms_guide(s, 0.0), False)[0][soc_end] - soc_target)
+    return loops, ecms_guide(s0, 0.0), {"equivalence_factor": s0}
+
+
+# Where the equivalence factor is sought: below 1 a stored joule is worth less than the fuel it
+# took at any engine efficiency, above 10 the engine would have to run at 10 %.
+EQUIVALENCE_RANGE = (1.0, 10.0)
+EQUIVALENCE_TOLERANCE = 1e-4
+
+
+def tuned_equivalence(soc_error) -> float:
+    """The constant equivalence factor at which ``soc_error(s)`` (final minus target SOC, which
+    rises with s: a dearer battery is spared) is zero, by Brent's method; the nearer end of
+    ``EQUIVALENCE_RANGE`` if it has no root there."""
+    low, high = EQUIVALENCE_RANGE
+    error_low, error_high = soc_error(low), soc_error(high)
+    if error_low >= 0.0:
+        return low
+    if error_high <= 0.0:
+        return high
+    return float(brentq(soc_error, low, high, xtol=EQUIVALENCE_TOLERANCE))

@@ -1,0 +1,238 @@
+"""Dynamic programming: the least fuel over a whole cycle, by backward induction (Bellman).
+
+The state is (SOC, engine running); the stage is one step of the trace; the control is one of
+the topology's candidates (``candidate``: for the IMA hybrid every gear × machine torque with
+the engine on, and the engine off). The trace gives each step's wheel speed and torque (the
+driver on the trace, ``loop.road_demand``), so the stage costs are known in advance:
+
+1. ``stage_tables``: each (step, engine running before, candidate) is one call of the
+   topology's ``evaluate``, from the state the step starts in (``stage_state``): the fuel it
+   burns, g, the battery terminal power it asks, W, whether the engine runs after, and whether it
+   delivers the wheels' torque at all (infeasible: fuel = inf). Whether the engine ran before
+   matters: a restart's cranking is drawn from the battery.
+2. ``backward``: J_N(SOC) = 0 where SOC ≥ the initial SOC (charge-sustaining), inf elsewhere;
+   J_k(SOC, e) = min over candidates of fuel + J_{k+1}(SOC', e'), with SOC' from the battery's
+   own model at this SOC (Voc(SOC), R(SOC), coulombic efficiency, ``battery.current``), a
+   candidate excluded where its terminal power is beyond the battery's limits at this SOC or
+   SOC' leaves the window. J_{k+1} is interpolated linearly in SOC between grid nodes, and is
+   infinite if either node is: an infeasible region never leaks a finite cost into its
+   neighbour (Sundström, Ambühl & Guzzella, "On implementation of dynamic programming for
+   optimal control problems with final state constraints", Oil & Gas Sci. Tech. 65, 2010, on
+   the leak of nearest-neighbour and penalty schemes).
+
+The battery is the only part whose response depends on SOC (the powertrain's limits aside, which
+the window and the battery's power limits at each node enforce), so each (step, candidate) is
+evaluated once and its battery worked out at every SOC node: the cost of a cell is one square
+root and one interpolation. ``numpy_backward`` is the same recursion written as a user would in
+NumPy, for the benchmark and the tests.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import prange
+
+from ..components import battery
+from ..jit import compiled, compiled_parallel
+from ..powertrains.loop import road_demand
+
+NO_CANDIDATE = -1
+# A SOC this far outside the grid still counts as on it (round-off of SOC' near an edge).
+SOC_EDGE_TOLERANCE = 1e-9
+
+
+@compiled
+def interpolated(row: np.ndarray, x: float) -> float:
+    """``row`` (values at nodes 0, 1, …) at fractional node ``x``, linearly; inf if either
+    neighbour is (no leak out of an infeasible region); inf off the grid."""
+    last = row.shape[0] - 1
+    if x < -SOC_EDGE_TOLERANCE or x > last + SOC_EDGE_TOLERANCE:
+        return math.inf
+    j = min(max(int(x), 0), max(last - 1, 0))
+    t = min(max(x - j, 0.0), 1.0)
+    if last == 0 or t == 0.0:
+        return row[j]
+    if t == 1.0:
+        return row[j + 1]
+    a, b = row[j], row[j + 1]
+    if a == math.inf or b == math.inf:
+        return math.inf
+    return a + t * (b - a)
+
+
+@compiled
+def next_soc(soc: float, terminal_w: float, open_circuit_v: float, r_discharge: float, r_charge: float,
+             capacity_ah: float, coulombic_efficiency: float, dt_s: float) -> float:
+    """SOC after ``dt_s`` at this terminal power (W, discharging > 0): the Rint current, the
+    charge stored with the coulombic efficiency (``battery.soc_rate``)."""
+    current = battery.current(terminal_w, open_circuit_v, r_discharge if terminal_w > 0.0 else r_charge)
+    return soc + battery.soc_rate(current, capacity_ah, coulombic_efficiency) * dt_s
+
+
+@compiled
+def best_choice(k: int, i: int, soc: float, running: int, fuel_g, terminal_w, runs_after, soc_low: float,
+                soc_step: float, open_circuit_v, r_discharge, r_charge, discharge_max_w, charge_max_w,
+                capacity_ah: float, coulombic_efficiency: float, dt_s: float, cost_to_go) -> tuple[float, int, float]:
+    """(least cost to go, g; its candidate; the SOC it leads to) from node ``i`` (at ``soc``)
+    of step ``k`` with the engine ``running`` (0, 1) before it."""
+    best, choice, soc_best = math.inf, NO_CANDIDATE, soc
+    for c in range(fuel_g.shape[2]):
+        fuel = fuel_g[k, running, c]
+        if fuel == math.inf:
+            continue
+        power = terminal_w[k, running, c]
+        if power > discharge_max_w[i] or -power > charge_max_w[i]:
+            continue
+        soc_next = next_soc(soc, power, open_circuit_v[i], r_discharge[i], r_charge[i], capacity_ah,
+                            coulombic_efficiency, dt_s)
+        cost = fuel + interpolated(cost_to_go[k + 1, runs_after[k, running, c]], (soc_next - soc_low) / soc_step)
+        if cost < best:
+            best, choice, soc_best = cost, c, soc_next
+    return best, choice, soc_best
+
+
+@compiled
+def terminal_cost(cost_to_go, soc_low: float, soc_step: float, soc_final_min: float) -> None:
+    """J_N: nothing left to pay where SOC has come back to at least ``soc_final_min``."""
+    last = cost_to_go.shape[0] - 1
+    for i in range(cost_to_go.shape[2]):
+        value = 0.0 if soc_low + i * soc_step >= soc_final_min - SOC_EDGE_TOLERANCE * soc_step else math.inf
+        cost_to_go[last, 0, i] = value
+        cost_to_go[last, 1, i] = value
+
+
+@compiled_parallel
+def backward(fuel_g, terminal_w, runs_after, soc_low: float, soc_step: float, open_circuit_v, r_discharge,
+             r_charge, discharge_max_w, charge_max_w, capacity_ah: float, coulombic_efficiency: float, dt_s: float,
+             soc_final_min: float, cost_to_go) -> None:
+    """Fill ``cost_to_go[step, running, SOC node]`` (g) by backward induction over the stage
+    tables ``fuel_g``, ``terminal_w``, ``runs_after`` [step, running before, candidate]; the
+    battery's Voc, R and power limits are given at each SOC node."""
+    terminal_cost(cost_to_go, soc_low, soc_step, soc_final_min)
+    n_soc = cost_to_go.shape[2]
+    for k in range(fuel_g.shape[0] - 1, -1, -1):
+        for i in prange(n_soc):
+            soc = soc_low + i * soc_step
+            for running in range(2):
+                cost_to_go[k, running, i] = best_choice(
+                    k, i, soc, running, fuel_g, terminal_w, runs_after, soc_low, soc_step, open_circuit_v,
+                    r_discharge, r_charge, discharge_max_w, charge_max_w, capacity_ah, coulombic_efficiency, dt_s,
+                    cost_to_go)[0]
+
+
+def numpy_backward(fuel_g, terminal_w, runs_after, soc_low, soc_step, open_circuit_v, r_discharge, r_charge,
+                   discharge_max_w, charge_max_w, capacity_ah, coulombic_efficiency, dt_s, soc_final_min):
+    """``backward`` as vectorised NumPy (SOC nodes × candidates at once, per step and engine
+    state): what a user writes without a compiler, for the benchmark and the tests."""
+    n_steps, _, n_candidates = fuel_g.shape
+    n_soc = open_circuit_v.size
+    soc = soc_low + soc_step * np.arange(n_soc)
+    cost_to_go = np.empty((n_steps + 1, 2, n_soc))
+    cost_to_go[-1] = np.where(soc >= soc_final_min - SOC_EDGE_TOLERANCE * soc_step, 0.0, np.inf)
+    voc, capacity = open_circuit_v[:, None], 3600.0 * capacity_ah
+    for k in range(n_steps - 1, -1, -1):
+        for running in range(2):
+            power = terminal_w[k, running][None, :]
+            resistance = np.where(power > 0.0, r_discharge[:, None], r_charge[:, None])
+            current = 2.0 * power / (voc + np.sqrt(np.maximum(voc**2 - 4.0 * resistance * power, 0.0)))
+            stored = np.where(current > 0.0, current, coulombic_efficiency * current)
+            x = (soc[:, None] - stored * dt_s / capacity - soc_low) / soc_step
+            j = np.clip(x.astype(np.int64), 0, max(n_soc - 2, 0))
+            t = np.clip(x - j, 0.0, 1.0)
+            rows = cost_to_go[k + 1][runs_after[k, running]]  # [candidate, SOC]
+            a = np.take_along_axis(rows, j.T, axis=1).T
+            b = np.take_along_axis(rows, np.minimum(j + 1, n_soc - 1).T, axis=1).T
+            with np.errstate(invalid="ignore"):
+                future = np.where(t == 0.0, a, np.where(t == 1.0, b, a + t * (b - a)))
+            future[np.isinf(a) & (t < 1.0) | np.isinf(b) & (t > 0.0)] = np.inf
+            off_grid = (x < -SOC_EDGE_TOLERANCE) | (x > n_soc - 1 + SOC_EDGE_TOLERANCE)
+            beyond = (power > discharge_max_w[:, None]) | (-power > charge_max_w[:, None])
+            cost = np.where(off_grid | beyond, np.inf, fuel_g[k, running][None, :] + future)
+            cost_to_go[k, running] = cost.min(axis=1)
+    return cost_to_go
+
+
+@compiled
+def planned(fuel_g, terminal_w, runs_after, soc_low: float, soc_step: float, soc_initial: float, open_circuit_v,
+            r_discharge, r_charge, discharge_max_w, charge_max_w, capacity_ah: float, coulombic_efficiency: float,
+            dt_s: float, cost_to_go, soc_path, choices) -> None:
+    """The DP's own optimal path on its grid model, from ``soc_initial`` with the engine
+    running: SOC at every step boundary into ``soc_path`` and each step's candidate into
+    ``choices`` (``NO_CANDIDATE`` once no finite cost is left). Between nodes the battery's
+    values are those of the nearest node (as ``backward`` has them only at nodes)."""
+    soc, running = soc_initial, 1
+    soc_path[0] = soc
+    n_soc = cost_to_go.shape[2]
+    for k in range(fuel_g.shape[0]):
+        i = min(max(int(round((soc - soc_low) / soc_step)), 0), n_soc - 1)
+        cost, c, soc_next = best_choice(k, i, soc, running, fuel_g, terminal_w, runs_after, soc_low, soc_step,
+                                        open_circuit_v, r_discharge, r_charge, discharge_max_w, charge_max_w,
+                                        capacity_ah, coulombic_efficiency, dt_s, cost_to_go)
+        choices[k] = c
+        if c == NO_CANDIDATE:
+            for rest in range(k + 1, soc_path.shape[0]):
+                soc_path[rest] = np.nan
+            return
+        soc, running = soc_next, runs_after[k, running, c]
+        soc_path[k + 1] = soc
+
+
+@compiled
+def stage_demand(p, speed_mps, grade_distance_m, grade, dt_s: float, wheel_start_rad_s, wheel_speed_rad_s,
+                 wheel_torque_nm) -> None:
+    """Each step's demand with the car on the trace, as the forward loop asks it
+    (``loop.road_demand``): the wheels' speed at the step's start and middle, rad/s, and the
+    torque asked of them, N·m (none while parked)."""
+    r = p[6]
+    distance, cell = 0.0, 0
+    for k in range(speed_mps.shape[0] - 1):
+        v, v_next = speed_mps[k], speed_mps[k + 1]
+        wheel_start_rad_s[k] = v / r
+        wheel_speed_rad_s[k] = 0.5 * (v + v_next) / r
+        if v <= 0.0 and v_next <= 0.0:
+            wheel_torque_nm[k] = 0.0
+        else:
+            force, _, _, _, _, cell = road_demand(p, v, v_next, distance, dt_s, grade_distance_m, grade, cell)
+            wheel_torque_nm[k] = force * r
+        distance += 0.5 * (v + v_next) * dt_s
+
+
+def compile_stage_tables(topology):
+    """The stage tables' builder for one topology (its ``evaluate``, ``candidate``,
+    ``stage_state`` and ``engine_runs``), compiled on first use, the steps shared among threads.
+
+    ``tables(p, maps, wheel_start_rad_s, wheel_speed_rad_s, wheel_torque_nm, gears, dt_s,
+    splits, fuel_g, terminal_w, runs_after, states, us, points, cells)``: each step's demand
+    (the wheels' speed at its start and middle, the torque asked of them) and the driver's gear
+    (0-based; a lower one where no candidate in it delivers) in, the tables out; ``states``,
+    ``us``, ``points`` and ``cells`` are a row of working space per step."""
+    Pt = topology.DECLARATION.Pt
+    wheel_slot, fuel_slot, terminal_slot = int(Pt.WHEEL_TORQUE_NM), int(Pt.FUEL_RATE_G_S), int(Pt.BATTERY_TERMINAL_W)
+    evaluate, candidate, stage_state, engine_runs = (topology.evaluate, topology.candidate, topology.stage_state,
+                                                     topology.engine_runs)
+
+    @compiled_parallel
+    def tables(p, maps, wheel_start_rad_s, wheel_speed_rad_s, wheel_torque_nm, gears, dt_s, splits, fuel_g,
+               terminal_w, runs_after, states, us, points, cells):
+        for k in prange(wheel_speed_rad_s.shape[0]):
+            state, u, point, cell = states[k], us[k], points[k], cells[k]
+            asked = wheel_torque_nm[k]
+            previous_gear = gears[k - 1] + 1 if k > 0 else 0
+            for running in range(2):
+                for gear in range(gears[k], -1, -1):
+                    any_delivered = False
+                    for c in range(fuel_g.shape[2]):
+                        candidate(p, maps, wheel_speed_rad_s[k], gear, c, splits, u, cell)
+                        stage_state(p, maps, wheel_start_rad_s[k], previous_gear, running == 1, state)
+                        feasible = evaluate(p, maps, wheel_speed_rad_s[k], asked, u, state, dt_s, point, cell)
+                        delivered = feasible and point[wheel_slot] >= asked - 1e-9 * (1.0 + abs(asked))
+                        any_delivered = any_delivered or delivered
+                        fuel_g[k, running, c] = point[fuel_slot] * dt_s if delivered else math.inf
+                        terminal_w[k, running, c] = point[terminal_slot]
+                        runs_after[k, running, c] = 1 if engine_runs(point) else 0
+                    if any_delivered:
+                        break
+
+    return tables
