@@ -12,7 +12,7 @@ from pathlib import Path
 
 from . import __version__
 from .cycles import list_cycles, load_cycle
-from .errors import InputError
+from .errors import ARGUMENT, InputError
 from .outputs import (TRACE_SUFFIXES, Output, TraceWriter, check_files, check_folder, check_suffix, phase_paths,
                       plot_suffixes, require_parquet, writing)
 from .results import Summary
@@ -47,6 +47,12 @@ def build_parser() -> Parser:
                      help="write plots of the run to this file (.png, .svg, .pdf, ...); for ftp75 one per phase, "
                           "named FILE_ftp75_cold.png and so on")
     run.add_argument("--force", action="store_true", help="overwrite the trace or plot file if it exists")
+    run.add_argument("--strategy", choices=("dp", "ecms", "ecms_tuned"), default=None,
+                     help="drive a hybrid by an optimiser instead of its own strategy: dp (the dynamic programme's "
+                          "optimum, replayed), ecms (adaptive), ecms_tuned (its factor shot for charge balance)")
+    run.add_argument("--compare-optimal", action="store_true",
+                     help="print the vehicle's own strategy beside ECMS and the DP optimum, SOC-corrected, "
+                          "with each one's gap to the optimum")
     run.set_defaults(handler=command_run)
 
     perf = commands.add_parser("perf", help="full-throttle performance: acceleration, passing, top speed, grade")
@@ -119,8 +125,12 @@ def command_run(args: argparse.Namespace) -> None:
     vehicle = load_vehicle(args.vehicle)
     check_dt(args.dt)
     name = test_name(args.cycle)
+    if (args.strategy or args.compare_optimal) and name is not None:
+        raise InputError(ARGUMENT, "cycle", "a single cycle for an optimiser (it has no cold-start model)", name)
+    if args.compare_optimal:
+        return compare_optimal(vehicle, load_cycle(args.cycle), args.dt, args.format)
     run = (partial(procedures.TESTS[name], vehicle, args.dt) if name is not None else
-           partial(procedures.single_cycle, vehicle, load_cycle(args.cycle), args.dt))
+           partial(procedures.single_cycle, vehicle, load_cycle(args.cycle), args.dt, strategy=args.strategy))
     if trace is not None and not plots:  # the trace goes to disk as it is made
         with TraceWriter(trace) as writer:
             test = run(trace=False, soc_initial=args.soc_initial, trace_to=partial(write_phase, writer, name == "ftp75"))
@@ -136,6 +146,21 @@ def command_run(args: argparse.Namespace) -> None:
         print(json.dumps(finite_or_null(test.to_dict()), indent=2, allow_nan=False))
     else:
         print(report_table(test))
+
+
+def compare_optimal(vehicle, cycle, dt: float | None, output_format: str) -> None:
+    from .optimality import compare
+
+    table = compare(vehicle, cycle, dt)
+    if output_format == "json":
+        rows = [{"strategy": strategy, **row} for strategy, row in table.to_dict(orient="index").items()]
+        print(json.dumps(finite_or_null(rows), indent=2, allow_nan=False))
+        return
+    print(f"{vehicle.name} on {cycle.name}, SOC-corrected (SAE J1711)\n")
+    print(f"{'strategy':<12}{'L/100 km':>10}{'mpg (US)':>10}{'fuel g':>9}{'SOC end':>9}{'gap to DP':>11}")
+    for strategy, row in table.iterrows():
+        print(f"{strategy:<12}{row.fuel_l_per_100km_soc_corrected:>10.3f}{row.mpg_us_soc_corrected:>10.2f}"
+              f"{row.fuel_g:>9.1f}{row.soc_end:>9.4f}{row.gap_to_dp_percent:>+10.2f}%")
 
 
 def finite_or_null(value):

@@ -135,16 +135,17 @@ def at_zero_net_energy(repetitions: list[tuple[Result, ...]], figures) -> np.nda
 
 def single_cycle(vehicle: Vehicle | str, cycle: DriveCycle | str, dt: float | None = None, *,
                  soc_initial: float | None = None, engine_temperature_c: float | None = None,
-                 trace: bool = True, trace_to: TraceSink | None = None) -> Test:
+                 trace: bool = True, trace_to: TraceSink | None = None, strategy: str | None = None) -> Test:
     """One cycle, raw and, for a hybrid, SOC-corrected (a car without a traction battery, or
     with nothing but one, has nothing to correct: its one run is both). ``trace_to(phase,
-    piece)`` receives the raw run's trace as it is made (see ``simulate``)."""
+    piece)`` receives the raw run's trace as it is made; ``strategy`` replaces the vehicle's
+    own (see ``simulate``)."""
     vehicle, cycle = as_vehicle(vehicle), as_cycle(cycle)
     raw_sink = first_run_only(trace_to)
 
     def run(soc: float | None) -> tuple[Result, ...]:
         return (simulate(vehicle, cycle, dt, soc_initial=soc, engine_temperature_c=engine_temperature_c, trace=trace,
-                         trace_to=raw_sink(cycle.name)),)
+                         trace_to=raw_sink(cycle.name), strategy=strategy),)
 
     if not charge_sustaining(vehicle):
         results = run(soc_initial)

@@ -15,7 +15,6 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from ..components import battery
 from ..errors import InputError
 from ..powertrains import TOPOLOGIES
 from . import dp
@@ -73,15 +72,21 @@ def soc_grid(parameters: np.ndarray, P, soc_step: float) -> tuple[float, int]:
 
 
 def battery_nodes(topology, parameters: np.ndarray, maps, soc: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Voc, R discharging and charging, and the two power limits, at each SOC node."""
-    P = topology.DECLARATION.P
+    """Voc, and R discharging and charging, at each SOC node."""
     cells = np.zeros(topology.CELLS, dtype=np.int64)
-    voc, r_dis, r_chg = np.array([topology.battery_state(parameters, maps, s, cells) for s in soc]).T.copy()
-    discharge_max = np.array([battery.discharge_power_limit(v, r, parameters[P.BATTERY_MIN_VOLTAGE_V])
-                              for v, r in zip(voc, r_dis)])
-    charge_max = np.array([battery.charge_power_limit(v, r, parameters[P.BATTERY_MAX_VOLTAGE_V])
-                           for v, r in zip(voc, r_chg)])
-    return voc, r_dis, r_chg, discharge_max, charge_max
+    return tuple(np.array([topology.battery_state(parameters, maps, s, cells) for s in soc]).T.copy())
+
+
+# The DP's price of ending short of the initial SOC, or of leaving the window: the pack's energy
+# per unit of SOC as fuel burnt at this efficiency, far below any engine's, so that the optimum
+# ends charge-sustaining and within the window whenever any control can.
+SHORTFALL_EFFICIENCY = 0.01
+
+
+def shortfall_penalty_g(parameters: np.ndarray, P, open_circuit_v: float) -> float:
+    """g per unit of SOC short of the target at the end (``dp.terminal_cost``)."""
+    pack_j = parameters[P.BATTERY_CAPACITY_AH] * 3600.0 * open_circuit_v
+    return pack_j / (parameters[P.FUEL_LHV_J_PER_G] * SHORTFALL_EFFICIENCY)
 
 
 _TABLES: dict = {}
@@ -115,15 +120,14 @@ def solve(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndar
     cost_to_go = np.empty((n + 1, 2, n_soc))
     started = time.perf_counter()
     battery_args = (*nodes, parameters[P.BATTERY_CAPACITY_AH], parameters[P.BATTERY_COULOMBIC_EFFICIENCY], dt_s)
-    dp.backward(fuel_g, terminal_w, runs_after, soc_low, soc_step, *battery_args, parameters[P.SOC_INITIAL],
-                cost_to_go)
+    soc_target = parameters[P.SOC_INITIAL]
+    penalty = shortfall_penalty_g(parameters, P, nodes[0][0])
+    dp.backward(fuel_g, terminal_w, runs_after, soc_low, soc_step, *battery_args, soc_target, penalty, cost_to_go)
     backward_s = time.perf_counter() - started
     soc_path, choices = np.zeros(n + 1), np.zeros(n, dtype=np.int64)
-    dp.planned(fuel_g, terminal_w, runs_after, soc_low, soc_step, parameters[P.SOC_INITIAL], *battery_args,
-               cost_to_go, soc_path, choices)
-    start_node = int(round((parameters[P.SOC_INITIAL] - soc_low) / soc_step))
-    optimum = float(cost_to_go[0, 1, start_node])
-    if not np.isfinite(optimum):
+    optimum = dp.planned(fuel_g, terminal_w, runs_after, soc_low, soc_step, soc_target, *battery_args, penalty,
+                         cost_to_go, soc_path, choices)
+    if not np.isfinite(optimum) or soc_path[-1] < soc_target - soc_step:
         raise InputError(vehicle.source, "battery", f"a battery that can end {prepared.uniform.name} where it "
                          "began: no control does within its SOC window", f"SOC {parameters[P.SOC_INITIAL]:g}")
     return Solution(optimum, soc_path, cost_to_go, soc_low, soc_step, splits, dt_s, 2 * n * candidates,

@@ -10,20 +10,22 @@ driver on the trace, ``loop.road_demand``), so the stage costs are known in adva
    burns, g, the battery terminal power it asks, W, whether the engine runs after, and whether it
    delivers the wheels' torque at all (infeasible: fuel = inf). Whether the engine ran before
    matters: a restart's cranking is drawn from the battery.
-2. ``backward``: J_N(SOC) = 0 where SOC ≥ the initial SOC (charge-sustaining), inf elsewhere;
+2. ``backward``: J_N(SOC) = 0 where SOC ≥ the initial SOC (charge-sustaining), a penalty far
+   above any fuel's price per unit of SOC short of it below (``terminal_cost``);
    J_k(SOC, e) = min over candidates of fuel + J_{k+1}(SOC', e'), with SOC' from the battery's
    own model at this SOC (Voc(SOC), R(SOC), coulombic efficiency, ``battery.current``), a
-   candidate excluded where its terminal power is beyond the battery's limits at this SOC or
-   SOC' leaves the window. J_{k+1} is interpolated linearly in SOC between grid nodes, and is
-   infinite if either node is: an infeasible region never leaks a finite cost into its
-   neighbour (Sundström, Ambühl & Guzzella, "On implementation of dynamic programming for
+   step that would leave the window priced at the same penalty per unit of SOC it would leave
+   it by (``future_cost``).
+   J_{k+1} is interpolated linearly in SOC between grid nodes, and is infinite if either node
+   is: an infeasible region never leaks a finite cost into its neighbour (Sundström, Ambühl & Guzzella, "On implementation of dynamic programming for
    optimal control problems with final state constraints", Oil & Gas Sci. Tech. 65, 2010, on
    the leak of nearest-neighbour and penalty schemes).
 
-The battery is the only part whose response depends on SOC (the powertrain's limits aside, which
-the window and the battery's power limits at each node enforce), so each (step, candidate) is
+The battery is the only part whose response depends on SOC, so each (step, candidate) is
 evaluated once and its battery worked out at every SOC node: the cost of a cell is one square
-root and one interpolation. ``numpy_backward`` is the same recursion written as a user would in
+root and one interpolation. The battery's power limits are ``evaluate``'s, at the initial SOC
+(over the Insight's window they move by ±12 %); the replay through the forward model applies
+them at the SOC it is at. ``numpy_backward`` is the same recursion written as a user would in
 NumPy, for the benchmark and the tests.
 """
 
@@ -39,17 +41,13 @@ from ..jit import compiled, compiled_parallel
 from ..powertrains.loop import road_demand
 
 NO_CANDIDATE = -1
-# A SOC this far outside the grid still counts as on it (round-off of SOC' near an edge).
-SOC_EDGE_TOLERANCE = 1e-9
 
 
 @compiled
 def interpolated(row: np.ndarray, x: float) -> float:
-    """``row`` (values at nodes 0, 1, …) at fractional node ``x``, linearly; inf if either
-    neighbour is (no leak out of an infeasible region); inf off the grid."""
+    """``row`` (values at nodes 0, 1, …) at fractional node ``x`` within them, linearly; inf if
+    either neighbour is (no leak out of an infeasible region)."""
     last = row.shape[0] - 1
-    if x < -SOC_EDGE_TOLERANCE or x > last + SOC_EDGE_TOLERANCE:
-        return math.inf
     j = min(max(int(x), 0), max(last - 1, 0))
     t = min(max(x - j, 0.0), 1.0)
     if last == 0 or t == 0.0:
@@ -63,6 +61,20 @@ def interpolated(row: np.ndarray, x: float) -> float:
 
 
 @compiled
+def future_cost(row: np.ndarray, x: float, soc_step: float, penalty_g: float) -> float:
+    """The cost to go at fractional node ``x``: ``interpolated`` within the window, and beyond it
+    the edge's value plus ``penalty_g`` per unit of SOC outside. A hard edge (inf outside) would
+    leak inwards: interpolating next to an infeasible node is infeasible, so the infeasible band
+    would grow by a node every step however short the step, until it filled the window."""
+    last = row.shape[0] - 1
+    if x < 0.0:
+        return row[0] + penalty_g * -x * soc_step
+    if x > last:
+        return row[last] + penalty_g * (x - last) * soc_step
+    return interpolated(row, x)
+
+
+@compiled
 def next_soc(soc: float, terminal_w: float, open_circuit_v: float, r_discharge: float, r_charge: float,
              capacity_ah: float, coulombic_efficiency: float, dt_s: float) -> float:
     """SOC after ``dt_s`` at this terminal power (W, discharging > 0): the Rint current, the
@@ -73,8 +85,9 @@ def next_soc(soc: float, terminal_w: float, open_circuit_v: float, r_discharge: 
 
 @compiled
 def best_choice(k: int, i: int, soc: float, running: int, fuel_g, terminal_w, runs_after, soc_low: float,
-                soc_step: float, open_circuit_v, r_discharge, r_charge, discharge_max_w, charge_max_w,
-                capacity_ah: float, coulombic_efficiency: float, dt_s: float, cost_to_go) -> tuple[float, int, float]:
+                soc_step: float, open_circuit_v, r_discharge, r_charge, 
+                capacity_ah: float, coulombic_efficiency: float, dt_s: float, penalty_g: float,
+                cost_to_go) -> tuple[float, int, float]:
     """(least cost to go, g; its candidate; the SOC it leads to) from node ``i`` (at ``soc``)
     of step ``k`` with the engine ``running`` (0, 1) before it."""
     best, choice, soc_best = math.inf, NO_CANDIDATE, soc
@@ -83,34 +96,36 @@ def best_choice(k: int, i: int, soc: float, running: int, fuel_g, terminal_w, ru
         if fuel == math.inf:
             continue
         power = terminal_w[k, running, c]
-        if power > discharge_max_w[i] or -power > charge_max_w[i]:
-            continue
         soc_next = next_soc(soc, power, open_circuit_v[i], r_discharge[i], r_charge[i], capacity_ah,
                             coulombic_efficiency, dt_s)
-        cost = fuel + interpolated(cost_to_go[k + 1, runs_after[k, running, c]], (soc_next - soc_low) / soc_step)
+        cost = fuel + future_cost(cost_to_go[k + 1, runs_after[k, running, c]], (soc_next - soc_low) / soc_step,
+                                  soc_step, penalty_g)
         if cost < best:
             best, choice, soc_best = cost, c, soc_next
     return best, choice, soc_best
 
 
 @compiled
-def terminal_cost(cost_to_go, soc_low: float, soc_step: float, soc_final_min: float) -> None:
-    """J_N: nothing left to pay where SOC has come back to at least ``soc_final_min``."""
+def terminal_cost(cost_to_go, soc_low: float, soc_step: float, soc_target: float, penalty_g: float) -> None:
+    """J_N: nothing left to pay at or above ``soc_target``, ``penalty_g`` per unit of SOC short
+    of it below. Linear in SOC on either side of a node, so the interpolation is exact and
+    nothing leaks; a hard constraint (inf below) would not do: with steps too short to cross a
+    node, no node below the target could ever reach it."""
     last = cost_to_go.shape[0] - 1
     for i in range(cost_to_go.shape[2]):
-        value = 0.0 if soc_low + i * soc_step >= soc_final_min - SOC_EDGE_TOLERANCE * soc_step else math.inf
+        value = penalty_g * max(soc_target - (soc_low + i * soc_step), 0.0)
         cost_to_go[last, 0, i] = value
         cost_to_go[last, 1, i] = value
 
 
 @compiled_parallel
 def backward(fuel_g, terminal_w, runs_after, soc_low: float, soc_step: float, open_circuit_v, r_discharge,
-             r_charge, discharge_max_w, charge_max_w, capacity_ah: float, coulombic_efficiency: float, dt_s: float,
-             soc_final_min: float, cost_to_go) -> None:
+             r_charge, capacity_ah: float, coulombic_efficiency: float, dt_s: float,
+             soc_target: float, penalty_g: float, cost_to_go) -> None:
     """Fill ``cost_to_go[step, running, SOC node]`` (g) by backward induction over the stage
     tables ``fuel_g``, ``terminal_w``, ``runs_after`` [step, running before, candidate]; the
     battery's Voc, R and power limits are given at each SOC node."""
-    terminal_cost(cost_to_go, soc_low, soc_step, soc_final_min)
+    terminal_cost(cost_to_go, soc_low, soc_step, soc_target, penalty_g)
     n_soc = cost_to_go.shape[2]
     for k in range(fuel_g.shape[0] - 1, -1, -1):
         for i in prange(n_soc):
@@ -118,19 +133,19 @@ def backward(fuel_g, terminal_w, runs_after, soc_low: float, soc_step: float, op
             for running in range(2):
                 cost_to_go[k, running, i] = best_choice(
                     k, i, soc, running, fuel_g, terminal_w, runs_after, soc_low, soc_step, open_circuit_v,
-                    r_discharge, r_charge, discharge_max_w, charge_max_w, capacity_ah, coulombic_efficiency, dt_s,
-                    cost_to_go)[0]
+                    r_discharge, r_charge, capacity_ah, coulombic_efficiency, dt_s,
+                    penalty_g, cost_to_go)[0]
 
 
 def numpy_backward(fuel_g, terminal_w, runs_after, soc_low, soc_step, open_circuit_v, r_discharge, r_charge,
-                   discharge_max_w, charge_max_w, capacity_ah, coulombic_efficiency, dt_s, soc_final_min):
+                   capacity_ah, coulombic_efficiency, dt_s, soc_target, penalty_g):
     """``backward`` as vectorised NumPy (SOC nodes × candidates at once, per step and engine
     state): what a user writes without a compiler, for the benchmark and the tests."""
     n_steps, _, n_candidates = fuel_g.shape
     n_soc = open_circuit_v.size
     soc = soc_low + soc_step * np.arange(n_soc)
     cost_to_go = np.empty((n_steps + 1, 2, n_soc))
-    cost_to_go[-1] = np.where(soc >= soc_final_min - SOC_EDGE_TOLERANCE * soc_step, 0.0, np.inf)
+    cost_to_go[-1] = penalty_g * np.maximum(soc_target - soc, 0.0)
     voc, capacity = open_circuit_v[:, None], 3600.0 * capacity_ah
     for k in range(n_steps - 1, -1, -1):
         for running in range(2):
@@ -147,36 +162,40 @@ def numpy_backward(fuel_g, terminal_w, runs_after, soc_low, soc_step, open_circu
             with np.errstate(invalid="ignore"):
                 future = np.where(t == 0.0, a, np.where(t == 1.0, b, a + t * (b - a)))
             future[np.isinf(a) & (t < 1.0) | np.isinf(b) & (t > 0.0)] = np.inf
-            off_grid = (x < -SOC_EDGE_TOLERANCE) | (x > n_soc - 1 + SOC_EDGE_TOLERANCE)
-            beyond = (power > discharge_max_w[:, None]) | (-power > charge_max_w[:, None])
-            cost = np.where(off_grid | beyond, np.inf, fuel_g[k, running][None, :] + future)
+            below, above = x < 0.0, x > n_soc - 1
+            future[below] = (rows[:, 0][None, :] + penalty_g * -x * soc_step)[below]
+            future[above] = (rows[:, -1][None, :] + penalty_g * (x - (n_soc - 1)) * soc_step)[above]
+            cost = fuel_g[k, running][None, :] + future
             cost_to_go[k, running] = cost.min(axis=1)
     return cost_to_go
 
 
 @compiled
 def planned(fuel_g, terminal_w, runs_after, soc_low: float, soc_step: float, soc_initial: float, open_circuit_v,
-            r_discharge, r_charge, discharge_max_w, charge_max_w, capacity_ah: float, coulombic_efficiency: float,
-            dt_s: float, cost_to_go, soc_path, choices) -> None:
+            r_discharge, r_charge, capacity_ah: float, coulombic_efficiency: float,
+            dt_s: float, penalty_g: float, cost_to_go, soc_path, choices) -> float:
     """The DP's own optimal path on its grid model, from ``soc_initial`` with the engine
-    running: SOC at every step boundary into ``soc_path`` and each step's candidate into
-    ``choices`` (``NO_CANDIDATE`` once no finite cost is left). Between nodes the battery's
-    values are those of the nearest node (as ``backward`` has them only at nodes)."""
-    soc, running = soc_initial, 1
+    running: SOC at every step boundary into ``soc_path``, each step's candidate into
+    ``choices`` (``NO_CANDIDATE`` once no finite cost is left); returns its fuel, g. Between
+    nodes the battery's values are those of the nearest node (``backward`` has them only at
+    nodes)."""
+    soc, running, fuel = soc_initial, 1, 0.0
     soc_path[0] = soc
     n_soc = cost_to_go.shape[2]
     for k in range(fuel_g.shape[0]):
         i = min(max(int(round((soc - soc_low) / soc_step)), 0), n_soc - 1)
         cost, c, soc_next = best_choice(k, i, soc, running, fuel_g, terminal_w, runs_after, soc_low, soc_step,
-                                        open_circuit_v, r_discharge, r_charge, discharge_max_w, charge_max_w,
-                                        capacity_ah, coulombic_efficiency, dt_s, cost_to_go)
+                                        open_circuit_v, r_discharge, r_charge, 
+                                        capacity_ah, coulombic_efficiency, dt_s, penalty_g, cost_to_go)
         choices[k] = c
         if c == NO_CANDIDATE:
             for rest in range(k + 1, soc_path.shape[0]):
                 soc_path[rest] = np.nan
-            return
+            return math.inf
+        fuel += fuel_g[k, running, c]
         soc, running = soc_next, runs_after[k, running, c]
         soc_path[k + 1] = soc
+    return fuel
 
 
 @compiled
