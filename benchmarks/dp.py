@@ -101,10 +101,10 @@ def backward_arguments(setup: tuple, soc_step: float, splits: int) -> tuple[tupl
     dp.stage_demand(parameters, speed_mps, prepared.grade_distance_m, prepared.grade, DT_S, *demand)
     candidates = int(topology.candidate_count(parameters, maps, splits))
     fuel_g, terminal_w = np.zeros((n, 2, candidates)), np.zeros((n, 2, candidates))
-    runs_after = np.zeros((n, 2, candidates), dtype=np.int8)
+    runs_after, beyond = np.zeros((n, 2, candidates), dtype=np.int8), np.zeros(n, dtype=np.int8)
     dp.compile_stage_tables(topology)(
         parameters, maps, *demand, np.ascontiguousarray(gears, dtype=np.int64), DT_S, splits, fuel_g, terminal_w,
-        runs_after, np.zeros((n, lay.n_state)), np.zeros((n, lay.n_controls)), np.zeros((n, lay.n_point)),
+        runs_after, beyond, np.zeros((n, lay.n_state)), np.zeros((n, lay.n_controls)), np.zeros((n, lay.n_point)),
         np.zeros((n, topology.CELLS), dtype=np.int64))
     soc_low, n_soc = optimal.soc_grid(parameters, P, soc_step)
     nodes = optimal.battery_nodes(topology, parameters, maps, soc_low + soc_step * np.arange(n_soc))

@@ -46,6 +46,7 @@ class Solution:
     soc_step: float
     splits: int
     dt_s: float
+    steps_beyond_the_car: int      # steps no control can drive on the trace (the replay falls behind there)
     evaluations: int               # calls of the topology's evaluate
     cells: int                     # (step, engine state, SOC node, candidate) combinations weighed
     tables_s: float                # wall time of the stage tables
@@ -96,7 +97,7 @@ def solve(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndar
           soc_step: float = DP_SOC_STEP, splits: int = DP_SPLITS) -> Solution:
     """The DP on ``prepared`` (a ``simulate.PreparedCycle``) at step ``dt_s``, from the SOC in
     ``parameters``, in the driver's ``gears`` (0-based, a step each); ``InputError`` if no
-    control keeps the car on the trace to the end charge-sustaining."""
+    control ends it charge-sustaining within the SOC window."""
     topology = optimisable(vehicle)
     P, maps = topology.DECLARATION.P, vehicle.maps
     speed = np.ascontiguousarray(prepared.uniform.speed_mps)
@@ -105,15 +106,14 @@ def solve(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndar
     dp.stage_demand(parameters, speed, prepared.grade_distance_m, prepared.grade, dt_s, *demand)
     candidates = int(topology.candidate_count(parameters, maps, splits))
     fuel_g, terminal_w = np.zeros((n, 2, candidates)), np.zeros((n, 2, candidates))
-    runs_after = np.zeros((n, 2, candidates), dtype=np.int8)
+    runs_after, beyond = np.zeros((n, 2, candidates), dtype=np.int8), np.zeros(n, dtype=np.int8)
     lay = topology.DECLARATION.layout
     tables = _TABLES.setdefault(topology.__name__, dp.compile_stage_tables(topology))
     started = time.perf_counter()
-    tables(parameters, maps, *demand, np.ascontiguousarray(gears, dtype=np.int64), dt_s, splits, fuel_g, terminal_w, runs_after,
-           np.zeros((n, lay.n_state)), np.zeros((n, lay.n_controls)), np.zeros((n, lay.n_point)),
+    tables(parameters, maps, *demand, np.ascontiguousarray(gears, dtype=np.int64), dt_s, splits, fuel_g, terminal_w,
+           runs_after, beyond, np.zeros((n, lay.n_state)), np.zeros((n, lay.n_controls)), np.zeros((n, lay.n_point)),
            np.zeros((n, topology.CELLS), dtype=np.int64))
     tables_s = time.perf_counter() - started
-    check_followable(vehicle, fuel_g, prepared, dt_s)
 
     soc_low, n_soc = soc_grid(parameters, P, soc_step)
     nodes = battery_nodes(topology, parameters, maps, soc_low + soc_step * np.arange(n_soc))
@@ -130,19 +130,8 @@ def solve(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndar
     if not np.isfinite(optimum) or soc_path[-1] < soc_target - soc_step:
         raise InputError(vehicle.source, "battery", f"a battery that can end {prepared.uniform.name} where it "
                          "began: no control does within its SOC window", f"SOC {parameters[P.SOC_INITIAL]:g}")
-    return Solution(optimum, soc_path, cost_to_go, soc_low, soc_step, splits, dt_s, 2 * n * candidates,
-                    2 * n * candidates * n_soc, tables_s, backward_s)
-
-
-def check_followable(vehicle, fuel_g: np.ndarray, prepared, dt_s: float) -> None:
-    """A trace the car cannot follow has no optimum on it: an error naming the first step no
-    control can drive, rather than an optimum of a trace it did not drive."""
-    stuck = np.flatnonzero(~np.isfinite(fuel_g).any(axis=(1, 2)))
-    if stuck.size:
-        t = prepared.uniform.time_s[stuck[0]]
-        raise InputError(vehicle.source, "powertrain", f"a car that can follow {prepared.uniform.name}: at "
-                         f"{t:g} s no control delivers the torque the trace asks ({stuck.size} steps in all)",
-                         "too weak")
+    return Solution(optimum, soc_path, cost_to_go, soc_low, soc_step, splits, dt_s, int(np.count_nonzero(beyond)),
+                    2 * n * candidates, 2 * n * candidates * n_soc, tables_s, backward_s)
 
 
 def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_s: float, trial,
@@ -162,7 +151,7 @@ def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_
                      soc_low=solution.soc_low, soc_step=solution.soc_step)
         return guided_loops(topology, "dp"), maps, {
             "dp_fuel_g": solution.fuel_g, "dp_soc_step": solution.soc_step, "dp_torque_splits": solution.splits,
-            "dp_evaluations": solution.evaluations, "dp_cells": solution.cells,
+            "dp_steps_beyond_the_car": solution.steps_beyond_the_car, "dp_evaluations": solution.evaluations, "dp_cells": solution.cells,
             "dp_seconds": solution.tables_s + solution.backward_s}
     loops = guided_loops(topology, "ecms")
 

@@ -223,35 +223,55 @@ def compile_stage_tables(topology):
     ``stage_state`` and ``engine_runs``), compiled on first use, the steps shared among threads.
 
     ``tables(p, maps, wheel_start_rad_s, wheel_speed_rad_s, wheel_torque_nm, gears, dt_s,
-    splits, fuel_g, terminal_w, runs_after, states, us, points, cells)``: each step's demand
-    (the wheels' speed at its start and middle, the torque asked of them) and the driver's gear
-    (0-based; a lower one where no candidate in it delivers) in, the tables out; ``states``,
-    ``us``, ``points`` and ``cells`` are a row of working space per step."""
+    splits, fuel_g, terminal_w, runs_after, beyond, states, us, points, cells)``: each step's
+    demand (the wheels' speed at its start and middle, the torque asked of them) and the
+    driver's gear (0-based; a lower one where no candidate in it delivers) in, the tables out.
+    Where no candidate in any gear delivers, the step is beyond the car: its candidates are
+    costed at what they deliver and ``beyond[k]`` counts the engine states where that happened
+    (the DP then assumes the car keeps to the trace, which it does not: the replay shows where
+    it falls behind). ``states``, ``us``, ``points`` and ``cells`` are a row of working space
+    per step."""
     Pt = topology.DECLARATION.Pt
     wheel_slot, fuel_slot, terminal_slot = int(Pt.WHEEL_TORQUE_NM), int(Pt.FUEL_RATE_G_S), int(Pt.BATTERY_TERMINAL_W)
     evaluate, candidate, stage_state, engine_runs = (topology.evaluate, topology.candidate, topology.stage_state,
                                                      topology.engine_runs)
 
+    @compiled
+    def fill(p, maps, k, running, gear, wheel_start_rad_s, wheel_speed_rad_s, asked, previous_gear, dt_s, splits,
+             fuel_g, terminal_w, runs_after, state, u, point, cell, must_deliver) -> bool:
+        """One (step, engine state)'s candidates in ``gear``; whether any delivers the torque
+        asked. Unless ``must_deliver``, each is costed at what it does deliver."""
+        any_delivered = False
+        for c in range(fuel_g.shape[2]):
+            candidate(p, maps, wheel_speed_rad_s, gear, c, splits, u, cell)
+            stage_state(p, maps, wheel_start_rad_s, previous_gear, running == 1, state)
+            feasible = evaluate(p, maps, wheel_speed_rad_s, asked, u, state, dt_s, point, cell)
+            delivered = feasible and point[wheel_slot] >= asked - 1e-9 * (1.0 + abs(asked))
+            any_delivered = any_delivered or delivered
+            fuel_g[k, running, c] = point[fuel_slot] * dt_s if delivered or not must_deliver else math.inf
+            terminal_w[k, running, c] = point[terminal_slot]
+            runs_after[k, running, c] = 1 if engine_runs(point) else 0
+        return any_delivered
+
     @compiled_parallel
     def tables(p, maps, wheel_start_rad_s, wheel_speed_rad_s, wheel_torque_nm, gears, dt_s, splits, fuel_g,
-               terminal_w, runs_after, states, us, points, cells):
+               terminal_w, runs_after, beyond, states, us, points, cells):
         for k in prange(wheel_speed_rad_s.shape[0]):
             state, u, point, cell = states[k], us[k], points[k], cells[k]
-            asked = wheel_torque_nm[k]
             previous_gear = gears[k - 1] + 1 if k > 0 else 0
+            beyond[k] = 0
             for running in range(2):
+                delivered = False
                 for gear in range(gears[k], -1, -1):
-                    any_delivered = False
-                    for c in range(fuel_g.shape[2]):
-                        candidate(p, maps, wheel_speed_rad_s[k], gear, c, splits, u, cell)
-                        stage_state(p, maps, wheel_start_rad_s[k], previous_gear, running == 1, state)
-                        feasible = evaluate(p, maps, wheel_speed_rad_s[k], asked, u, state, dt_s, point, cell)
-                        delivered = feasible and point[wheel_slot] >= asked - 1e-9 * (1.0 + abs(asked))
-                        any_delivered = any_delivered or delivered
-                        fuel_g[k, running, c] = point[fuel_slot] * dt_s if delivered else math.inf
-                        terminal_w[k, running, c] = point[terminal_slot]
-                        runs_after[k, running, c] = 1 if engine_runs(point) else 0
-                    if any_delivered:
+                    delivered = fill(p, maps, k, running, gear, wheel_start_rad_s[k], wheel_speed_rad_s[k],
+                                     wheel_torque_nm[k], previous_gear, dt_s, splits, fuel_g, terminal_w, runs_after,
+                                     state, u, point, cell, True)
+                    if delivered:
                         break
+                if not delivered:  # beyond the car: what it can do, in the driver's gear
+                    beyond[k] += 1
+                    fill(p, maps, k, running, gears[k], wheel_start_rad_s[k], wheel_speed_rad_s[k],
+                         wheel_torque_nm[k], previous_gear, dt_s, splits, fuel_g, terminal_w, runs_after, state, u,
+                         point, cell, False)
 
     return tables
