@@ -89,36 +89,12 @@ def speed(setup: tuple, repeats: int) -> None:
           f"≤ {DYNAPROG_SECONDS:g} s: {'met' if total_s <= DYNAPROG_SECONDS else 'MISSED'}\n")
 
 
-def backward_arguments(setup: tuple, soc_step: float, splits: int) -> tuple[tuple, int]:
-    """(``dp.backward``'s arguments but its output, the start node): ``optimal.solve`` up to its
-    backward pass."""
-    vehicle, parameters, prepared, gears = setup
-    topology = optimal.optimisable(vehicle)
-    P, maps, lay = topology.DECLARATION.P, vehicle.maps, topology.DECLARATION.layout
-    speed_mps = np.ascontiguousarray(prepared.uniform.speed_mps)
-    n = speed_mps.size - 1
-    demand = np.zeros((3, n))
-    dp.stage_demand(parameters, speed_mps, prepared.grade_distance_m, prepared.grade, DT_S, *demand)
-    candidates = int(topology.candidate_count(parameters, maps, splits))
-    fuel_g, terminal_w = np.zeros((n, 2, candidates)), np.zeros((n, 2, candidates))
-    runs_after, beyond = np.zeros((n, 2, candidates), dtype=np.int8), np.zeros(n, dtype=np.int8)
-    dp.compile_stage_tables(topology)(
-        parameters, maps, *demand, np.ascontiguousarray(gears, dtype=np.int64), DT_S, splits, fuel_g, terminal_w,
-        runs_after, beyond, np.zeros((n, lay.n_state)), np.zeros((n, lay.n_controls)), np.zeros((n, lay.n_point)),
-        np.zeros((n, topology.CELLS), dtype=np.int64))
-    soc_low, n_soc = optimal.soc_grid(parameters, P, soc_step)
-    nodes = optimal.battery_nodes(topology, parameters, maps, soc_low + soc_step * np.arange(n_soc))
-    target = parameters[P.SOC_INITIAL]
-    return ((fuel_g, terminal_w, runs_after, soc_low, soc_step, *nodes, parameters[P.BATTERY_CAPACITY_AH],
-             parameters[P.BATTERY_COULOMBIC_EFFICIENCY], DT_S, target,
-             optimal.shortfall_penalty_g(parameters, P, nodes[0][0])), int(round((target - soc_low) / soc_step)))
-
-
 def beside_numpy(setup: tuple, repeats: int) -> None:
     """``dp.backward`` (median of ``repeats`` after a compiling run) and ``dp.numpy_backward``
     (once) on one set of stage tables."""
-    arguments, start = backward_arguments(setup, SPEED_SOC_STEP, SPEED_SPLITS[0])
-    compiled, times = np.empty((arguments[0].shape[0] + 1, 2, arguments[5].size)), []
+    problem = optimal.stages(*setup[:3], DT_S, setup[3], soc_step=SPEED_SOC_STEP, splits=SPEED_SPLITS[0])
+    arguments, start = problem.recursion(), problem.start_node
+    compiled, times = np.empty((problem.fuel_g.shape[0] + 1, 2, problem.battery[0].size)), []
     for _ in range(repeats + 1):
         started = time.perf_counter()
         dp.backward(*arguments, compiled)
@@ -156,14 +132,14 @@ def grid(cycles: list[str]) -> None:
             summary = hevsim.simulate(VEHICLE, cycle, DT_S, strategy="dp", trace=False).summary
             optimum = summary.optimum["dp_fuel_g"]
             replays.append([cycle, f"{optimum:.3f}", f"{summary.fuel_g:.3f}",
-                            f"{100 * (summary.fuel_g / optimum - 1):+.3f}"])
+                            f"{100 * (summary.fuel_g / optimum - 1):+.3f}", summary.optimum["dp_steps_beyond_the_car"]])
         except InputError as error:
-            replays.append([cycle, "no optimum", "-", "-"])
+            replays.append([cycle, "no optimum", "-", "-", "-"])
             notes[cycle] = error
     print(f"DP fuel by grid: {VEHICLE} at {DT_S:g} s, change against {GRID_SOC_STEPS[-1]:g} × {GRID_SPLITS[-1]}")
     table(["cycle", "SOC step", "splits", "DP fuel g", "change %"], rows)
     print(f"replayed through the forward model, default grid ({optimal.DP_SOC_STEP:g} × {optimal.DP_SPLITS})")
-    table(["cycle", "DP fuel g", "replayed fuel g", "replay − DP %"], replays)
+    table(["cycle", "DP fuel g", "replayed fuel g", "replay − DP %", "steps beyond the car"], replays)
     for cycle, error in notes.items():
         print(f"no optimum on {cycle} (some grid or all): {error}\n")
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from scipy.optimize import brentq
@@ -90,16 +91,39 @@ def shortfall_penalty_g(parameters: np.ndarray, P, open_circuit_v: float) -> flo
     return pack_j / (parameters[P.FUEL_LHV_J_PER_G] * SHORTFALL_EFFICIENCY)
 
 
+class Stages(NamedTuple):
+    """A DP's problem: its stage tables, SOC grid and battery, ready for ``dp.backward``."""
+
+    fuel_g: np.ndarray             # [step, engine running before, candidate]; inf: cannot deliver
+    terminal_w: np.ndarray
+    runs_after: np.ndarray
+    soc_low: float
+    soc_step: float
+    battery: tuple                 # Voc, R discharging, R charging at each node; A·h, coulombic efficiency, step s
+    soc_target: float
+    penalty_g: float               # per unit of SOC short of the target or outside the window
+    steps_beyond_the_car: int
+    tables_s: float
+
+    def recursion(self) -> tuple:
+        """``dp.backward``'s arguments but the cost to go (``dp.numpy_backward``'s, all of them)."""
+        return (self.fuel_g, self.terminal_w, self.runs_after, self.soc_low, self.soc_step, *self.battery,
+                self.soc_target, self.penalty_g)
+
+    @property
+    def start_node(self) -> int:
+        return int(round((self.soc_target - self.soc_low) / self.soc_step))
+
+
 _TABLES: dict = {}
 
 
-def solve(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndarray, *,
-          soc_step: float = DP_SOC_STEP, splits: int = DP_SPLITS) -> Solution:
-    """The DP on ``prepared`` (a ``simulate.PreparedCycle``) at step ``dt_s``, from the SOC in
-    ``parameters``, in the driver's ``gears`` (0-based, a step each); ``InputError`` if no
-    control ends it charge-sustaining within the SOC window."""
+def stages(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndarray, *,
+           soc_step: float = DP_SOC_STEP, splits: int = DP_SPLITS) -> Stages:
+    """The DP's problem on ``prepared`` (a ``simulate.PreparedCycle``) at step ``dt_s``, from the
+    SOC in ``parameters``, in the driver's ``gears`` (0-based, a step each)."""
     topology = optimisable(vehicle)
-    P, maps = topology.DECLARATION.P, vehicle.maps
+    P, maps, lay = topology.DECLARATION.P, vehicle.maps, topology.DECLARATION.layout
     speed = np.ascontiguousarray(prepared.uniform.speed_mps)
     n = speed.size - 1
     demand = np.zeros((3, n))
@@ -107,31 +131,39 @@ def solve(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndar
     candidates = int(topology.candidate_count(parameters, maps, splits))
     fuel_g, terminal_w = np.zeros((n, 2, candidates)), np.zeros((n, 2, candidates))
     runs_after, beyond = np.zeros((n, 2, candidates), dtype=np.int8), np.zeros(n, dtype=np.int8)
-    lay = topology.DECLARATION.layout
     tables = _TABLES.setdefault(topology.__name__, dp.compile_stage_tables(topology))
     started = time.perf_counter()
     tables(parameters, maps, *demand, np.ascontiguousarray(gears, dtype=np.int64), dt_s, splits, fuel_g, terminal_w,
            runs_after, beyond, np.zeros((n, lay.n_state)), np.zeros((n, lay.n_controls)), np.zeros((n, lay.n_point)),
            np.zeros((n, topology.CELLS), dtype=np.int64))
     tables_s = time.perf_counter() - started
-
     soc_low, n_soc = soc_grid(parameters, P, soc_step)
     nodes = battery_nodes(topology, parameters, maps, soc_low + soc_step * np.arange(n_soc))
+    battery = (*nodes, parameters[P.BATTERY_CAPACITY_AH], parameters[P.BATTERY_COULOMBIC_EFFICIENCY], dt_s)
+    return Stages(fuel_g, terminal_w, runs_after, soc_low, soc_step, battery, parameters[P.SOC_INITIAL],
+                  shortfall_penalty_g(parameters, P, nodes[0][0]), int(np.count_nonzero(beyond)), tables_s)
+
+
+def solve(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndarray, *,
+          soc_step: float = DP_SOC_STEP, splits: int = DP_SPLITS) -> Solution:
+    """The DP's optimum (``stages``); ``InputError`` if no control ends the cycle
+    charge-sustaining within the SOC window."""
+    problem = stages(vehicle, parameters, prepared, dt_s, gears, soc_step=soc_step, splits=splits)
+    n, _, candidates = problem.fuel_g.shape
+    n_soc = problem.battery[0].size
     cost_to_go = np.empty((n + 1, 2, n_soc))
     started = time.perf_counter()
-    battery_args = (*nodes, parameters[P.BATTERY_CAPACITY_AH], parameters[P.BATTERY_COULOMBIC_EFFICIENCY], dt_s)
-    soc_target = parameters[P.SOC_INITIAL]
-    penalty = shortfall_penalty_g(parameters, P, nodes[0][0])
-    dp.backward(fuel_g, terminal_w, runs_after, soc_low, soc_step, *battery_args, soc_target, penalty, cost_to_go)
+    dp.backward(*problem.recursion(), cost_to_go)
     backward_s = time.perf_counter() - started
     soc_path, choices = np.zeros(n + 1), np.zeros(n, dtype=np.int64)
-    optimum = dp.planned(fuel_g, terminal_w, runs_after, soc_low, soc_step, soc_target, *battery_args, penalty,
-                         cost_to_go, soc_path, choices)
-    if not np.isfinite(optimum) or soc_path[-1] < soc_target - soc_step:
+    optimum = dp.planned(problem.fuel_g, problem.terminal_w, problem.runs_after, problem.soc_low, soc_step,
+                         problem.soc_target, *problem.battery, problem.penalty_g, cost_to_go, soc_path, choices)
+    if not np.isfinite(optimum) or soc_path[-1] < problem.soc_target - soc_step:
         raise InputError(vehicle.source, "battery", f"a battery that can end {prepared.uniform.name} where it "
-                         "began: no control does within its SOC window", f"SOC {parameters[P.SOC_INITIAL]:g}")
-    return Solution(optimum, soc_path, cost_to_go, soc_low, soc_step, splits, dt_s, int(np.count_nonzero(beyond)),
-                    2 * n * candidates, 2 * n * candidates * n_soc, tables_s, backward_s)
+                         "began: no control does within its SOC window", f"SOC {problem.soc_target:g}")
+    return Solution(optimum, soc_path, cost_to_go, problem.soc_low, soc_step, splits, dt_s,
+                    problem.steps_beyond_the_car, 2 * n * candidates, 2 * n * candidates * n_soc, problem.tables_s,
+                    backward_s)
 
 
 def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_s: float, trial,
