@@ -176,7 +176,8 @@ def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_
     declaration = topology.DECLARATION
     soc_target = parameters[declaration.P.SOC_INITIAL]
     splits = options.get("splits", DP_SPLITS)
-    gears = trial(topology.STRATEGIES[vehicle.strategy], vehicle.maps, True)[1]["gear"].to_numpy() - 1
+    own = trial(topology.STRATEGIES[vehicle.strategy], vehicle.maps, True)[1]
+    gears = own["gear"].to_numpy() - 1 if "gear" in own else np.zeros(len(own), dtype=np.int64)  # none to shift
     if strategy == "dp":
         solution = solve(vehicle, parameters, prepared, dt_s, gears, **options)
         maps = guide(vehicle.maps, gears, dt_s, solution.splits, cost_to_go=solution.cost_to_go,
