@@ -156,13 +156,13 @@ def compare_optimal(vehicle, cycle, dt: float | None, output_format: str) -> Non
         rows = [{"strategy": strategy, **row} for strategy, row in table.to_dict(orient="index").items()]
         print(json.dumps(finite_or_null(rows), indent=2, allow_nan=False))
         return
-    print(f"{vehicle.name} on {cycle.name}, charge-sustaining (SAE J1711: corrected where the battery's net "
-          "energy exceeds 1 % of the fuel's)\n")
-    print(f"{'strategy':<12}{'L/100 km':>10}{'mpg (US)':>10}{'corrected':>11}{'fuel g':>9}{'SOC end':>9}"
+    print(f"{vehicle.name} on {cycle.name}: fuel brought to the initial SOC at the optimum's price of charge, "
+          f"{table.attrs['fuel_per_soc_g']:.1f} g per unit of SOC\n")
+    print(f"{'strategy':<12}{'L/100 km':>10}{'mpg (US)':>10}{'fuel g':>9}{'SOC end':>9}{'on trace':>10}"
           f"{'gap to DP':>11}")
     for strategy, row in table.iterrows():
-        print(f"{strategy:<12}{row.fuel_l_per_100km:>10.3f}{row.mpg_us:>10.2f}{'yes' if row.soc_corrected else 'no':>11}"
-              f"{row.fuel_g:>9.1f}{row.soc_end:>9.4f}{row.gap_to_dp_percent:>+10.2f}%")
+        print(f"{strategy:<12}{row.fuel_l_per_100km:>10.3f}{row.mpg_us:>10.2f}{row.fuel_g:>9.1f}{row.soc_end:>9.4f}"
+              f"{'yes' if row.trace_followed else 'NO':>10}{row.gap_to_dp_percent:>+10.2f}%")
 
 
 def finite_or_null(value):

@@ -1,10 +1,12 @@
 """How far from optimal: a hybrid's own strategy beside adaptive ECMS, ECMS at its best constant
-factor and the dynamic programme's optimum, on one cycle, each made charge-sustaining the same
-way, so that no strategy gains by ending with an emptier battery: SAE J1711's rule, the raw
-figure where the net battery energy is within 1 % of the fuel energy, else the figure corrected
-to zero net energy (``procedures.single_cycle``). (The correction's slope comes from repeated
-runs; for a strategy that steers SOC back itself, as ECMS and the DP do, the repetitions differ
-by little and the slope is noise, which is why the raw figure is taken where J1711 allows.)"""
+factor and the dynamic programme's optimum, on one cycle, from the same initial SOC.
+
+Each run's fuel is brought to the SOC it started at with one exchange rate, the optimum's own
+price of stored charge on this cycle: the co-state −∂J₀/∂SOC₀ of the DP (``optimal.Solution``),
+fuel + price·(SOC_end − SOC_start)·(−1). SAE J1711's correction through repeated runs is the
+project's figure for a test (``procedures``), but for strategies that steer SOC back themselves,
+as ECMS and the DP do, the repetitions differ by little and its slope is noise (it put adaptive
+ECMS 49 % below the optimum on WVU 5-peak); one price for every strategy is a fair comparison."""
 
 from __future__ import annotations
 
@@ -12,26 +14,52 @@ import pandas as pd
 
 from .cycles import DriveCycle
 from .optimal import OPTIMISING_STRATEGIES
-from .procedures import CHARGE_BALANCE_TOLERANCE, single_cycle
-from .simulate import as_cycle, as_vehicle
+from .results import fuel_economy
+from .simulate import as_cycle, as_vehicle, fuel_density, simulate
 from .vehicles import Vehicle
 
 
 def compare(vehicle: Vehicle | str, cycle: DriveCycle | str, dt: float | None = None) -> pd.DataFrame:
-    """A row per strategy (the vehicle's own first, the DP's last): charge-sustaining fuel
-    (L/100 km, mpg), whether J1711 needed it corrected, the raw run's fuel and final SOC, and
-    the gap to the DP's in per cent."""
+    """A row per strategy (the vehicle's own first, the DP's last): fuel at the SOC it started at
+    (g, L/100 km, mpg), the raw fuel and final SOC, whether it kept to the trace, and the gap to
+    the DP's in per cent."""
     vehicle, cycle = as_vehicle(vehicle), as_cycle(cycle)
+    optimum = simulate(vehicle, cycle, dt, trace=False, strategy="dp").summary
+    price = optimum.optimum["dp_fuel_per_soc_g"]
+    runs = [simulate(vehicle, cycle, dt, trace=False, strategy=strategy).summary
+            for strategy in (vehicle.strategy, *OPTIMISING_STRATEGIES[1:])] + [optimum]
     rows = []
-    for strategy in (vehicle.strategy, *OPTIMISING_STRATEGIES[1:], OPTIMISING_STRATEGIES[0]):
-        test = single_cycle(vehicle, cycle, dt, trace=False, strategy=strategy)
-        s = test.summary
-        balanced = abs(s.battery_net_energy_j) <= CHARGE_BALANCE_TOLERANCE * s.fuel_energy_j
-        rows.append({"strategy": strategy,
-                     "fuel_l_per_100km": test.fuel_l_per_100km if balanced else test.fuel_l_per_100km_soc_corrected,
-                     "mpg_us": test.mpg_us if balanced else test.mpg_us_soc_corrected, "soc_corrected": not balanced,
-                     "fuel_g": s.fuel_g, "soc_start": s.soc_start, "soc_end": s.soc_end,
-                     "trace_followed": s.trace_followed})
+    for s in runs:
+        corrected_g = s.fuel_g + price * (s.soc_start - s.soc_end)
+        l_per_100km, mpg = fuel_economy(corrected_g / fuel_density(vehicle), s.distance_m)
+        rows.append({"strategy": s.strategy, "fuel_g_at_start_soc": corrected_g, "fuel_l_per_100km": l_per_100km,
+                     "mpg_us": mpg, "fuel_g": s.fuel_g, "soc_start": s.soc_start, "soc_end": s.soc_end,
+                     "trace_followed": s.trace_followed,
+                     "steps_beyond_the_car": s.optimum.get("dp_steps_beyond_the_car", float("nan"))})
     table = pd.DataFrame(rows).set_index("strategy")
     table["gap_to_dp_percent"] = 100.0 * (table["fuel_l_per_100km"] / table["fuel_l_per_100km"].iloc[-1] - 1.0)
+    table.attrs["fuel_per_soc_g"] = price
     return table
+
+
+def optimisable_hybrids(names) -> list[str]:
+    """Of ``names``, the charge-sustaining hybrids an optimiser can drive."""
+    from .powertrains import TOPOLOGIES
+
+    def fits(name: str) -> bool:
+        topology = TOPOLOGIES[as_vehicle(name).kind]
+        return hasattr(topology, "candidate") and topology.CHARGE_SUSTAINING
+
+    return [name for name in names if fits(name)]
+
+
+def gap_row(vehicle: str, cycle: str, table: pd.DataFrame) -> dict:
+    """One line of the study's "how far from optimal" table."""
+    own = table.index[0]
+    return {"vehicle": vehicle, "cycle": cycle, "own strategy": own,
+            "own L/100 km": table.loc[own, "fuel_l_per_100km"], "DP L/100 km": table.loc["dp", "fuel_l_per_100km"],
+            "own gap %": table.loc[own, "gap_to_dp_percent"],
+            "adaptive ECMS gap %": table.loc["ecms", "gap_to_dp_percent"],
+            "tuned ECMS gap %": table.loc["ecms_tuned", "gap_to_dp_percent"],
+            "every trace followed": bool(table["trace_followed"].all()),
+            "DP steps beyond the car": int(table.loc["dp", "steps_beyond_the_car"])}

@@ -11,6 +11,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from . import calibration, procedures
+from .optimality import compare, gap_row, optimisable_hybrids
 from .performance import Performance, performance, published_comparison
 from .units import J_PER_KWH
 from .vehicles import list_vehicles, load_vehicle
@@ -18,6 +19,10 @@ from .vehicles import list_vehicles, load_vehicle
 STUDY_CYCLES = ("nycc", "hwfet", "wvu_5peak")
 STUDY_VEHICLES = ("thesis", "insight2000")
 FLEET_CYCLES = ("udds", "hwfet", "us06")  # every shipped vehicle on these
+OPTIMALITY_CYCLES = ("nycc", "udds", "hwfet", "us06", "wvu_5peak")
+# The step of the "how far from optimal" table: the dynamic programme's stage, as DynaProg's (a
+# tenth of it costs ten times the cells; benchmarks/dp.py and docs/optimal.md give the difference).
+OPTIMALITY_STEP_S = 1.0
 # The thesis's Tables 4.2, 4.3 and 5.1 (it gives no HWFET figures). Its "3.42 L/100 km, 82 mpg"
 # uses imperial gallons: 3.42 L/100 km is 68.8 US mpg.
 THESIS = {"nycc": {"fuel_l": 0.06464, "l_per_100km": 3.42, "regen_kwh": 0.3992, "consumed_kwh": 0.2968},
@@ -36,6 +41,7 @@ class Study:
     fleet_table: pd.DataFrame
     performance_table: pd.DataFrame
     published_performance_table: pd.DataFrame
+    optimality_table: pd.DataFrame
     tests: dict          # name -> procedures.Test, for the plots
 
 
@@ -61,9 +67,12 @@ def run_study(dt: float | None = None, progress: bool | None = None) -> Study:
             tests[key] = tests.get(key) or procedures.single_cycle(name, cycle, dt)  # the thesis study ran some
             fleet.append(fleet_row(name, tests[key]))
     figures = [performance(name) for name in list_vehicles()]
+    optimality = [gap_row(name, cycle, compare(name, cycle, OPTIMALITY_STEP_S))
+                  for name in optimisable_hybrids(list_vehicles()) for cycle in OPTIMALITY_CYCLES]
     return Study(pd.DataFrame(rows), pd.DataFrame(validation), pd.DataFrame(calibration_rows), pd.DataFrame(fleet),
                  pd.DataFrame([performance_row(f) for f in figures]),
-                 pd.DataFrame([row for f in figures for row in published_comparison(f)]), tests)
+                 pd.DataFrame([row for f in figures for row in published_comparison(f)]), pd.DataFrame(optimality),
+                 tests)
 
 
 def fleet_row(vehicle: str, test: procedures.Test) -> dict:
@@ -189,6 +198,14 @@ def markdown(study: Study) -> str:
         table(study.performance_table),
         "Against published road tests:",
         table(study.published_performance_table),
+        "## How far from optimal",
+        f"Each hybrid's own strategy beside adaptive ECMS, ECMS with its factor shot for charge balance, and the "
+        f"dynamic programme's optimum of the same model (docs/optimal.md), in the driver's gears, at a "
+        f"{OPTIMALITY_STEP_S:g} s step; charge-sustaining by SAE J1711's rule (raw within 1 % of the fuel energy, "
+        "else corrected). Where the trace asks more than the car has (`DP steps beyond the car`), the DP plans "
+        "those steps on the trace and its replay falls behind: such a row compares runs that did not all drive the "
+        "trace (`every trace followed`).",
+        table(study.optimality_table),
     ]) + "\n"
 
 
@@ -197,13 +214,14 @@ def write_report(study: Study, out: Path, plot) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     (out / "plots").mkdir(exist_ok=True)
     files = [out / "study.md", out / "thesis_study.csv", out / "validation.csv", out / "calibration.csv",
-             out / "performance.csv", out / "fleet.csv"]
+             out / "performance.csv", out / "fleet.csv", out / "optimality.csv"]
     files[0].write_text(markdown(study), encoding="utf-8")
     study.thesis_table.to_csv(files[1], index=False)
     study.validation_table.to_csv(files[2], index=False)
     study.calibration_table.to_csv(files[3], index=False)
     study.performance_table.to_csv(files[4], index=False)
     study.fleet_table.to_csv(files[5], index=False)
+    study.optimality_table.to_csv(files[6], index=False)
     for name, test in study.tests.items():
         vehicle = load_vehicle(test.summary.vehicle_name)
         for result in test.raw:

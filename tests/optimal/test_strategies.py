@@ -40,7 +40,7 @@ def test_adaptive_ecms_within_5_percent_of_the_optimum(table):
 def test_tuned_ecms_within_3_percent_of_the_optimum(table, request):
     cycle, t = table
     if cycle == "nycc":
-        request.applymarker(pytest.mark.xfail(strict=True, reason="tuned ECMS is 3.2 % above the DP on NYCC: "
+        request.applymarker(pytest.mark.xfail(strict=True, reason="tuned ECMS is 3.01 % above the DP on NYCC: "
                                               "it prices restarts only when they happen"))
     assert t.loc["ecms_tuned", "gap_to_dp_percent"] <= 3.0, cycle
 

@@ -47,6 +47,7 @@ class Solution:
     soc_step: float
     splits: int
     dt_s: float
+    fuel_per_soc_g: float          # −∂J₀/∂SOC₀: fuel the optimum saves per unit of SOC more at the start
     steps_beyond_the_car: int      # steps no control can drive on the trace (the replay falls behind there)
     evaluations: int               # calls of the topology's evaluate
     cells: int                     # (step, engine state, SOC node, candidate) combinations weighed
@@ -162,8 +163,15 @@ def solve(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndar
         raise InputError(vehicle.source, "battery", f"a battery that can end {prepared.uniform.name} where it "
                          "began: no control does within its SOC window", f"SOC {problem.soc_target:g}")
     return Solution(optimum, soc_path, cost_to_go, problem.soc_low, soc_step, splits, dt_s,
-                    problem.steps_beyond_the_car, 2 * n * candidates, 2 * n * candidates * n_soc, problem.tables_s,
+                    marginal_fuel_per_soc(cost_to_go[0, 1], problem.start_node, soc_step), problem.steps_beyond_the_car, 2 * n * candidates, 2 * n * candidates * n_soc, problem.tables_s,
                     backward_s)
+
+
+def marginal_fuel_per_soc(cost_to_go: np.ndarray, node: int, soc_step: float) -> float:
+    """−dJ/dSOC at ``node`` of a cost-to-go row, g per unit of SOC: the optimum's price of
+    stored charge (its co-state), by central difference (one-sided at an edge)."""
+    low, high = max(node - 1, 0), min(node + 1, cost_to_go.size - 1)
+    return float((cost_to_go[low] - cost_to_go[high]) / ((high - low) * soc_step))
 
 
 def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_s: float, trial,
@@ -183,7 +191,7 @@ def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_
         maps = guide(vehicle.maps, gears, dt_s, solution.splits, cost_to_go=solution.cost_to_go,
                      soc_low=solution.soc_low, soc_step=solution.soc_step)
         return guided_loops(topology, "dp"), maps, {
-            "dp_fuel_g": solution.fuel_g, "dp_soc_step": solution.soc_step, "dp_torque_splits": solution.splits,
+            "dp_fuel_g": solution.fuel_g, "dp_fuel_per_soc_g": solution.fuel_per_soc_g, "dp_soc_step": solution.soc_step, "dp_torque_splits": solution.splits,
             "dp_steps_beyond_the_car": solution.steps_beyond_the_car, "dp_evaluations": solution.evaluations, "dp_cells": solution.cells,
             "dp_seconds": solution.tables_s + solution.backward_s}
     loops = guided_loops(topology, "ecms")
