@@ -25,7 +25,8 @@ from tqdm import tqdm
 from .cycles import DriveCycle
 from .errors import InputError
 from .powertrains import TOPOLOGIES
-from .simulate import as_cycle, as_vehicle, check_dt, initial_soc, prepared_cycle, summary_of
+from .simulate import (as_cycle, as_vehicle, check_dt, check_strategy, initial_soc, prepared_cycle, simulate,
+                       summary_of)
 from .vehicles import Vehicle
 from .vehicles.kinds import SLOTS
 
@@ -53,7 +54,7 @@ class Variants:
 
 def simulate_batch(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path,
                    overrides: dict[str, object], dt: float | None = None, workers: int | None = None, *,
-                   progress: bool | None = None) -> pd.DataFrame:
+                   progress: bool | None = None, strategy: str | None = None) -> pd.DataFrame:
     """Run every variant of ``vehicle`` given by ``overrides`` over ``cycle`` with a fixed step
     of ``dt`` s (default: the vehicle's converged step, as for ``simulate``); one summary row
     per variant.
@@ -66,10 +67,14 @@ def simulate_batch(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path
     vehicle to ``simulate`` with its trace. ``progress``: a progress bar (default: for batches
     of more than one chunk, on a terminal). The DataFrame has a column per override path, then
     the fields of ``Summary``, nested ones flattened (``time_in_mode_s.assist``,
-    ``energy_balance_j.fuel_j``, ``vehicle.mass_kg``).
+    ``energy_balance_j.fuel_j``, ``vehicle.mass_kg``). ``strategy`` (see ``simulate``) drives
+    every variant by an optimiser instead: "dp" gives each variant's own optimum, a design
+    sweep of optimal fuel; those run one after another, each optimiser on every core.
     """
     vehicle, cycle, dt = as_vehicle(vehicle), as_cycle(cycle), check_dt(dt)
     variants = checked_variants(vehicle, overrides)
+    if check_strategy(vehicle, strategy) != vehicle.strategy:
+        return optimised_batch(vehicle, cycle, variants, dt, workers, progress, strategy)
     topology = TOPOLOGIES[vehicle.kind]
     declaration, lay = topology.DECLARATION, topology.DECLARATION.layout
     run_variants = topology.STRATEGIES[vehicle.strategy].run_variants
@@ -91,6 +96,19 @@ def simulate_batch(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path
                                           initial_soc(declaration, parameters[i])).to_dict())
                      for i in range(stop - start)]
             bar.update(stop - start)
+    return pd.concat([pd.DataFrame(variants.columns), pd.DataFrame(rows)], axis=1)
+
+
+def optimised_batch(vehicle: Vehicle, cycle: DriveCycle, variants: Variants, dt: float, workers: int | None,
+                    progress: bool | None, strategy: str) -> pd.DataFrame:
+    """``simulate_batch`` by an optimising strategy: each variant ``simulate``d in turn."""
+    rows = []
+    shown = (None if variants.count > 1 else True) if progress is None else not progress  # each takes a while
+    with numba_threads(workers), tqdm(total=variants.count, unit="variant", disable=shown) as bar:
+        for parameters in parameter_rows(vehicle, variants, 0, variants.count):
+            one = Vehicle(vehicle.spec, parameters, vehicle.maps, vehicle.source)
+            rows.append(flattened(simulate(one, cycle, dt, trace=False, strategy=strategy).summary.to_dict()))
+            bar.update()
     return pd.concat([pd.DataFrame(variants.columns), pd.DataFrame(rows)], axis=1)
 
 

@@ -91,3 +91,12 @@ def test_cli_compares_with_the_optimum(capsys):
     out = capsys.readouterr().out
     assert "honda_ima" in out and "gap to DP" in out
     assert main(["run", "--vehicle", "insight2000", "--cycle", "ftp75", "--strategy", "dp"]) == 2
+
+
+def test_a_batch_gives_each_variant_its_own_optimum():
+    overrides = {"chassis.mass_kg": [900.0, 1000.0, 1100.0]}
+    batch = hevsim.simulate_batch("insight2000", "udds", overrides, DT, strategy="dp")
+    one = hevsim.simulate(hevsim.variant("insight2000", overrides, 2), "udds", DT, strategy="dp", trace=False).summary
+    assert batch["fuel_g"].iloc[2] == one.fuel_g and batch["optimum.dp_fuel_g"].iloc[2] == one.optimum["dp_fuel_g"]
+    assert batch["optimum.dp_fuel_g"].is_monotonic_increasing  # a heavier car needs more fuel, at its optimum too
+    assert (batch["strategy"] == "dp").all()
