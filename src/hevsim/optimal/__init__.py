@@ -26,12 +26,10 @@ OPTIMISING_STRATEGIES = ("dp", "ecms", "ecms_tuned")
 # (DynaProg's HEV example: Miretti, Misul & Spessa, SoftwareX 14, 2021).
 DP_SOC_STEP = 0.001
 DP_SPLITS = 21
-# Adaptive ECMS: s₀ is the fuel energy a unit of battery energy stands for at the engine's
-# typical efficiency and the electric path's (1 / (0.30 · 0.85 · 1/0.85) ≈ 3 would be the engine's
-# best point; the Insight's average brake efficiency on the city cycles is nearer 0.25–0.30,
-# and a unit stored costs a round trip of the machine and battery, so s₀ = 2.5 is the middle of
-# the 2–3 band Onori, Serrao & Rizzoni (2016, §5.4) report for parallel hybrids); k_p moves s
-# by 1 for 0.05 of SOC from the target.
+# Adaptive ECMS: s₀ prices a joule of the battery's chemical energy at the fuel energy it stands
+# for, about the reciprocal of the engine's brake efficiency where it makes that charge (0.3–0.4
+# on the Insight's map: s₀ = 2.5–3.3); 2.5, a hevsim choice tuned to no cycle. k_p moves s by 1
+# for 0.05 of SOC away from the target.
 ECMS_EQUIVALENCE = 2.5
 ECMS_SOC_GAIN = 20.0
 
