@@ -15,7 +15,6 @@ import pandas as pd
 from numpy.lib.stride_tricks import sliding_window_view
 
 from . import chunked
-from . import optimal
 from .cycles import DriveCycle, load_cycle
 from .errors import ARGUMENT, InputError
 from .powertrains import TOPOLOGIES
@@ -172,6 +171,8 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
             return run_whole(loops, declaration, parameters, maps, prepared, dt, state.copy(),
                              np.zeros(topology.CELLS, dtype=np.int64), trace)
 
+        from . import optimal  # loaded only for an optimiser: SciPy and its compiled strategies
+
         loops, maps, optimum = optimal.loops_and_maps(strategy, vehicle, parameters, prepared, dt, trial)
     cells = np.zeros(topology.CELLS, dtype=np.int64)
     if trace_to is not None or (not trace and steps >= chunked.PROGRESS_MIN_STEPS and sys.stderr.isatty()):
@@ -188,9 +189,11 @@ def check_strategy(vehicle: Vehicle, strategy: object) -> str:
     """The strategy to run: the vehicle's own (None, or its name), or an optimising one."""
     if strategy is None or strategy == vehicle.strategy:
         return vehicle.strategy
-    if strategy not in optimal.OPTIMISING_STRATEGIES:
+    from .optimal import OPTIMISING_STRATEGIES
+
+    if strategy not in OPTIMISING_STRATEGIES:
         raise InputError(ARGUMENT, "strategy", f"the vehicle's own ({vehicle.strategy}) or one of "
-                         f"{', '.join(optimal.OPTIMISING_STRATEGIES)}", strategy)
+                         f"{', '.join(OPTIMISING_STRATEGIES)}", strategy)
     return strategy
 
 

@@ -36,9 +36,6 @@ def test_soc_never_leaves_zero_to_one(vehicle: str, cycle: str) -> None:
     assert np.all(minima >= 0.0) and np.all(maxima <= 1.0), (minima.min(), maxima.max())
 
 
-@pytest.mark.xfail(strict=True, reason="the physics lets a small pack's SOC pass soc_low when a run starts at "
-                                       "its edge (0.05 Ah, from soc_low + 1e-6: thesis reaches 0.114 of 0.2, "
-                                       "insight2000 0.109 on NYCC); the powertrain must hold it and record the limit")
 def test_soc_never_leaves_its_window() -> None:
     outside = []
     for vehicle in sorted(CAPACITY):

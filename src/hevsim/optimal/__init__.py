@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..errors import InputError
 from ..powertrains import TOPOLOGIES
@@ -215,6 +214,8 @@ def tuned_equivalence(soc_error) -> float:
     """The constant equivalence factor at which ``soc_error(s)`` (final minus target SOC, which
     rises with s: a dearer battery is spared) is zero, by Brent's method; the nearer end of
     ``EQUIVALENCE_RANGE`` if it has no root there."""
+    from scipy.optimize import brentq
+
     low, high = EQUIVALENCE_RANGE
     error_low, error_high = soc_error(low), soc_error(high)
     if error_low >= 0.0:

@@ -124,9 +124,7 @@ def motion(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int,
                       0.5 * inertia * previous * previous / dt_s, True, wheel_end)
     cranking_w = friction_w = 0.0
     if previous <= 0.0:  # stopped: a restart
-        closed = engine.torque_curves(idle, maps.engine_speed_rad_s, maps.engine_full_load_nm,
-                                      maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S], cells[0])[1]
-        friction_w = -closed * idle * idle / (2.0 * p[P.ENGINE_REV_RATE_RAD_S2]) / dt_s
+        friction_w = restart_friction_j(p, maps, cells) / dt_s
         cranking_w = vehicle.kinetic_change_w(inertia, previous, idle, dt_s) + friction_w
         previous = idle
     loss = 0.0
@@ -153,6 +151,23 @@ def motion(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int,
         loss = 0.0
     return Motion(mode, ratio, input_speed, input_nm, loss, start, end, heat_w, blip_w, cranking_w, friction_w,
                   fuel_cut, wheel_end)
+
+
+@compiled
+def restart_friction_j(p, maps, cells: np.ndarray) -> float:
+    """The engine's drag over the angle it turns while cranked to idle at its rev rate, J:
+    |T_ct(ω_idle)|·ω_idle²/(2·rev rate)."""
+    idle = p[P.ENGINE_IDLE_SPEED_RAD_S]
+    closed = engine.torque_curves(idle, maps.engine_speed_rad_s, maps.engine_full_load_nm,
+                                  maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S], cells[0])[1]
+    return -closed * idle * idle / (2.0 * p[P.ENGINE_REV_RATE_RAD_S2])
+
+
+@compiled
+def restart_energy_j(p, maps, cells: np.ndarray) -> float:
+    """A restart's mechanical energy, J: the crank's ½·J·ω_idle² and its drag on the way."""
+    idle = p[P.ENGINE_IDLE_SPEED_RAD_S]
+    return 0.5 * inertia_kg_m2(p) * idle * idle + restart_friction_j(p, maps, cells)
 
 
 @compiled

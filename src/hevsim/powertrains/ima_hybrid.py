@@ -61,6 +61,7 @@ MOTOR_TORQUE, BATTERY_POWER, SOC_LOW, SOC_HIGH = (DECLARATION.limits.index(m) fo
                                                   ("motor_torque", "battery_power", "soc_low", "soc_high"))
 CELLS = 9  # the crank's five look-ups, then the machine's torque curve and map (2), the battery's SOC
 MOTOR_LIMIT_CELL, MOTOR_MAP_CELLS, SOC_CELL = 5, (6, 7), 8
+TORQUE_FOR_POWER_ITERATIONS = 12  # the map's efficiency changes little with torque: a few settle it
 
 
 @compiled
@@ -94,14 +95,18 @@ def battery_state(p, maps, soc: float, cells: np.ndarray) -> tuple[float, float,
 def torque_for_electrical_power(p, maps, electrical_w: float, speed_rad_s: float, eta: float,
                                 cells: np.ndarray) -> float:
     """The machine's torque, N·m, that draws (> 0) or gives (< 0) ``electrical_w`` at this
-    speed: solved with the efficiency ``eta`` of the torque first asked, then twice again with
-    the efficiency where the machine ends (far apart near zero torque, where the map falls)."""
+    speed: solved with the efficiency ``eta`` of the torque first asked, then again with the
+    efficiency where the machine ends (far apart near zero torque, where the map falls) until
+    the torque settles: a power limit, such as the SOC window's, must hold to round-off."""
     torque = motor.torque_for_electrical_power(electrical_w, speed_rad_s, eta)
-    for _ in range(2):
+    for _ in range(TORQUE_FOR_POWER_ITERATIONS):
         if torque == 0.0:
             break
+        previous = torque
         torque = motor.torque_for_electrical_power(electrical_w, speed_rad_s,
                                                    motor_efficiency(p, maps, speed_rad_s, torque, cells))
+        if abs(torque - previous) <= 1e-12 * abs(torque):
+            break
     return torque
 
 
@@ -230,6 +235,20 @@ def carry_accessories(p, maps, motor_nm: float, speed_rad_s: float, cells: np.nd
     return min(motor_nm, -carry_nm / motor_efficiency(p, maps, speed_rad_s, -carry_nm, cells))
 
 
+@compiled
+def restart_soc(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> float:
+    """The SOC a restart within a step of ``dt_s`` draws, with the accessories' over that step
+    and the one before (a stopped engine is restarted a step after SOC comes this near): the
+    cranking through the machine at half idle speed, and the battery's current for that power
+    (``battery.current``). Within this of its floor the engine is kept running, since it could
+    not be started again."""
+    speed = 0.5 * p[P.ENGINE_IDLE_SPEED_RAD_S]
+    eta = motor_efficiency(p, maps, speed, motor_torque_limit(p, maps, speed, cells), cells)
+    voc, r_discharge, _ = battery_state(p, maps, soc, cells)
+    terminal_w = crank.restart_energy_j(p, maps, cells) / eta / dt_s + 2.0 * p[P.ACCESSORY_ELECTRICAL_W]
+    return battery.current(terminal_w, voc, r_discharge) * dt_s / (3600.0 * p[P.BATTERY_CAPACITY_AH])
+
+
 def strategy_of(rule):
     """The strategy that uses ``rule`` (engine on?, machine torque) with the gear of the
     schedule (``crank.scheduled_gear``; down a gear or more if the powertrain cannot deliver
@@ -254,7 +273,7 @@ def strategy_of(rule):
     def strategy(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
                  point: np.ndarray, cells: np.ndarray) -> None:
         gear, settled = crank.scheduled_gear(p, maps, wheel_speed_rad_s, wheel_torque_nm, state)
-        floor = state[S.SOC] <= p[P.SOC_LOW]  # the engine runs: no restart is cranked from an empty battery
+        floor = state[S.SOC] <= p[P.SOC_LOW] + restart_soc(p, maps, state[S.SOC], dt_s, cells)  # none beyond it
         best, most = gear, -np.inf
         for candidate in range(gear, -1, -1):
             decide(p, maps, wheel_speed_rad_s, wheel_torque_nm, candidate, floor, state, u, cells)
