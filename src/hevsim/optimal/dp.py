@@ -6,10 +6,12 @@ the engine on, and the engine off). The trace gives each step's wheel speed and 
 driver on the trace, ``loop.road_demand``), so the stage costs are known in advance:
 
 1. ``stage_tables``: each (step, engine running before, candidate) is one call of the
-   topology's ``evaluate``, from the state the step starts in (``stage_state``): the fuel it
-   burns, g, the battery terminal power it asks, W, whether the engine runs after, and whether it
-   delivers the wheels' torque at all (infeasible: fuel = inf). Whether the engine ran before
-   matters: a restart's cranking is drawn from the battery.
+   topology's ``evaluate``, from the state the step starts in (``stage_state``; it is given
+   the candidate, so that what the DP does not track, as the power split's engine speed, may
+   start where that control holds it): the fuel it burns, g, the battery terminal power it
+   asks, W, whether the engine runs after, and whether it delivers the wheels' torque at all
+   (infeasible: fuel = inf). Whether the engine ran before matters: a restart's cranking is
+   drawn from the battery.
 2. ``backward``: J_N(SOC) = 0 where SOC ≥ the initial SOC (charge-sustaining), a penalty far
    above any fuel's price per unit of SOC short of it below (``terminal_cost``);
    J_k(SOC, e) = min over candidates of fuel + J_{k+1}(SOC', e'), with SOC' from the battery's
@@ -244,7 +246,7 @@ def compile_stage_tables(topology):
         any_delivered = False
         for c in range(fuel_g.shape[2]):
             candidate(p, maps, wheel_speed_rad_s, gear, c, splits, u, cell)
-            stage_state(p, maps, wheel_start_rad_s, previous_gear, running == 1, state)
+            stage_state(p, maps, wheel_start_rad_s, previous_gear, running == 1, u, state)
             feasible = evaluate(p, maps, wheel_speed_rad_s, asked, u, state, dt_s, point, cell)
             delivered = feasible and point[wheel_slot] >= asked - 1e-9 * (1.0 + abs(asked))
             any_delivered = any_delivered or delivered

@@ -401,9 +401,11 @@ def candidate(p, maps, wheel_speed_rad_s: float, gear: int, c: int, splits: int,
 
 
 @compiled
-def stage_state(p, maps, wheel_start_rad_s: float, previous_gear: int, running: bool, state: np.ndarray) -> None:
+def stage_state(p, maps, wheel_start_rad_s: float, previous_gear: int, running: bool, u: np.ndarray,
+                state: np.ndarray) -> None:
     """The state a step starts from, for an optimiser that tracks only SOC and whether the
-    engine runs, the driver's gears given: the wheels at ``wheel_start_rad_s``; the engine
+    engine runs, the driver's gears given (the candidate ``u`` changes nothing of it here):
+    the wheels at ``wheel_start_rad_s``; the engine
     stopped, or turning with the clutch engaged in ``previous_gear`` (the last step's, 1-based;
     0: none), or at idle where that would turn it slower (at its launch speed if the car was
     moving); SOC and temperature at the run's initial ones (the powertrain's response hardly
