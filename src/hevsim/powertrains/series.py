@@ -175,6 +175,15 @@ def cranking_energy_j(p, maps, cells: np.ndarray) -> float:
 
 
 @compiled
+def battery_state(p, maps, soc: float, cells: np.ndarray) -> tuple[float, float, float]:
+    """(open-circuit voltage V, discharge and charge resistance Ω) of an Rint battery at this SOC."""
+    cells[SOC_CELL], t = cell_near(maps.battery_soc, soc, cells[SOC_CELL])
+    return (lerp(maps.battery_open_circuit_v, cells[SOC_CELL], t),
+            lerp(maps.battery_discharge_resistance_ohm, cells[SOC_CELL], t),
+            lerp(maps.battery_charge_resistance_ohm, cells[SOC_CELL], t))
+
+
+@compiled
 def battery_window(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> tuple[float, float, float, float, float]:
     """(largest discharge power, largest charge power, both W at the terminals; Voc V, R
     discharging Ω, R charging Ω) at this SOC over a piece of ``dt_s``: within the voltage limits,
@@ -187,10 +196,7 @@ def battery_window(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> tuple
         discharge = min(p[P.BATTERY_MAX_POWER_W], eta * max(soc - p[P.SOC_MIN], 0.0) * capacity / dt_s)
         charge = min(p[P.BATTERY_MAX_POWER_W], max(p[P.SOC_MAX] - soc, 0.0) * capacity / (eta * dt_s))
         return discharge, charge, 0.0, 0.0, 0.0
-    cells[SOC_CELL], t = cell_near(maps.battery_soc, soc, cells[SOC_CELL])
-    voc = lerp(maps.battery_open_circuit_v, cells[SOC_CELL], t)
-    r_dis = lerp(maps.battery_discharge_resistance_ohm, cells[SOC_CELL], t)
-    r_chg = lerp(maps.battery_charge_resistance_ohm, cells[SOC_CELL], t)
+    voc, r_dis, r_chg = battery_state(p, maps, soc, cells)
     coulombs = 3600.0 * p[P.BATTERY_CAPACITY_AH]
     most_out_a = max(soc - p[P.SOC_MIN], 0.0) * coulombs / dt_s
     most_in_a = max(p[P.SOC_MAX] - soc, 0.0) * coulombs / (p[P.BATTERY_COULOMBIC_EFFICIENCY] * dt_s)
@@ -393,6 +399,12 @@ def strategy_of(follows_demand: bool):
 
 
 @compiled
+def engine_runs(point: np.ndarray) -> bool:
+    """Whether the engine turns at the end of this operating point's step."""
+    return point[Pt.MODE] >= GENSET_STOPPED
+
+
+@compiled
 def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     """The SOC from the cells' current (an Rint battery) or energy (a constant-efficiency one);
     the machine's speed (its kinetic energy carries over);
@@ -403,7 +415,7 @@ def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     else:
         state[S.SOC] -= point[Pt.BATTERY_CHEMICAL_W] * dt_s / p[P.BATTERY_CAPACITY_J]
     state[S.MACHINE_SPEED_BEFORE_RAD_S] = point[Pt.MACHINE_SPEED_RAD_S]
-    running = 1.0 if point[Pt.MODE] >= GENSET_STOPPED else 0.0
+    running = 1.0 if engine_runs(point) else 0.0
     state[S.TIME_SINCE_SWITCH_S] = state[S.TIME_SINCE_SWITCH_S] + dt_s if running == state[S.ENGINE_RUNNING] else 0.0
     state[S.ENGINE_RUNNING] = running
 
@@ -424,6 +436,63 @@ def recharge_efficiency(parameters: np.ndarray) -> float:
     battery_in = (parameters[P.BATTERY_COULOMBIC_EFFICIENCY] if parameters[P.INTERNAL_RESISTANCE_BATTERY] > 0.0
                   else parameters[P.BATTERY_EFFICIENCY_ONE_WAY])
     return parameters[P.CHARGER_EFFICIENCY] * battery_in
+
+
+# --- the controls an optimiser chooses among (``optimal/``) ------------------------------------
+
+boundary = no_boundary  # no choice of this topology jumps with speed within a step
+
+
+@compiled
+def candidate_count(p, maps, splits: int) -> int:
+    """``splits`` engine powers, and the engine off."""
+    return splits + 1
+
+
+# An engine known only by its efficiency against power is offered down to this share of its
+# maximum: below it FASTSim's curves fall towards zero efficiency.
+LOWEST_CURVE_POWER_SHARE = 0.05
+
+
+@compiled
+def genset_power_range(p, maps) -> tuple[float, float]:
+    """(lowest, highest) engine power an optimiser offers, W: the best-efficiency line's from
+    its lowest power to its top within the generator's limit (``genset_point``); an engine
+    known only by its efficiency against power, from ``LOWEST_CURVE_POWER_SHARE`` of its
+    maximum to its maximum within the generator's."""
+    if p[P.POWER_CURVE_ENGINE] > 0.0:
+        highest = min(p[P.ENGINE_MAX_POWER_W], p[P.GENERATOR_MAX_POWER_W])
+        return LOWEST_CURVE_POWER_SHARE * highest, highest
+    return maps.line_power_w[0, 0], min(maps.line_power_w[0, -1], p[P.GENERATOR_MAX_POWER_W])
+
+
+@compiled
+def candidate(p, maps, wheel_speed_rad_s: float, gear: int, c: int, splits: int, u: np.ndarray,
+              cells: np.ndarray) -> None:
+    """The ``c``-th control into ``u``: the engine's power an even share of
+    ``genset_power_range`` from its lowest to its highest; the last one the engine off. No gear:
+    ``gear`` is ignored."""
+    if c >= splits:
+        u[U.ENGINE_POWER_WATTS] = 0.0
+        return
+    lowest, highest = genset_power_range(p, maps)
+    u[U.ENGINE_POWER_WATTS] = lowest + (highest - lowest) * c / max(splits - 1, 1)
+
+
+@compiled
+def stage_state(p, maps, wheel_start_rad_s: float, previous_gear: int, running: bool, u: np.ndarray,
+                state: np.ndarray) -> None:
+    """The state a step starts from, for an optimiser that tracks only SOC and whether the
+    engine runs: the engine running or stopped (a stopped one is cranked if ``u`` starts it, as
+    in the forward loop), long enough ago that its minimum on and off times never bind; the
+    machine turning at the wheels' speed at the step's start (the forward loop's is the last
+    step's mean speed, so the DP prices the change of the machine's kinetic energy from the
+    step's start instead); SOC at the run's initial one (the optimiser works out the battery's
+    response at every SOC itself)."""
+    state[S.SOC] = p[P.SOC_INITIAL]
+    state[S.MACHINE_SPEED_BEFORE_RAD_S] = wheel_start_rad_s * p[P.REDUCTION_RATIO]
+    state[S.ENGINE_RUNNING] = 1.0 if running else 0.0
+    state[S.TIME_SINCE_SWITCH_S] = np.inf
 
 
 # Does a fuel figure need its battery brought back to where it began (SOC correction)?
