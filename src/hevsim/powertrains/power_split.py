@@ -121,6 +121,15 @@ def motor_electrical_w(maps, speed_rad_s: float, torque_nm: float, cells: np.nda
 
 
 @compiled
+def battery_state(p, maps, soc: float, cells: np.ndarray) -> tuple[float, float, float]:
+    """(open-circuit voltage V, discharge and charge resistance Ω) at this SOC."""
+    cells[SOC_CELL], t = cell_near(maps.battery_soc, soc, cells[SOC_CELL])
+    return (lerp(maps.battery_open_circuit_v, cells[SOC_CELL], t),
+            lerp(maps.battery_discharge_resistance_ohm, cells[SOC_CELL], t),
+            lerp(maps.battery_charge_resistance_ohm, cells[SOC_CELL], t))
+
+
+@compiled
 def battery_window(p, maps, soc: float, dt_s: float, reserved_a: float,
                    cells: np.ndarray) -> tuple[float, float, float, float, float, float, float]:
     """(largest discharge and charge power at the terminals that the voltage limits allow, the
@@ -129,10 +138,7 @@ def battery_window(p, maps, soc: float, dt_s: float, reserved_a: float,
     a charge current up to soc_max, |I|·η_c ≤ (soc_max − SOC)·3600·C/dt; the terminal power of a
     current is Voc·I − R·I². ``reserved_a``: the stored current an engine start or stop draws
     in this piece, which the window's budget carries first."""
-    cells[SOC_CELL], t = cell_near(maps.battery_soc, soc, cells[SOC_CELL])
-    voc = lerp(maps.battery_open_circuit_v, cells[SOC_CELL], t)
-    r_dis = lerp(maps.battery_discharge_resistance_ohm, cells[SOC_CELL], t)
-    r_chg = lerp(maps.battery_charge_resistance_ohm, cells[SOC_CELL], t)
+    voc, r_dis, r_chg = battery_state(p, maps, soc, cells)
     charge_as = 3600.0 * p[P.BATTERY_CAPACITY_AH] / dt_s
     out_a = max(soc - p[P.SOC_MIN], 0.0) * charge_as - reserved_a
     in_a = max(p[P.SOC_MAX] - soc, 0.0) * charge_as / p[P.BATTERY_COULOMBIC_EFFICIENCY]
@@ -166,15 +172,22 @@ def motor_torque_within(maps, torque_nm: float, speed_rad_s: float, other_w: flo
 # --- evaluate ----------------------------------------------------------------------------------
 
 @compiled
+def engine_speed_range(p, ring_rad_s: float) -> tuple[float, float]:
+    """(lowest, highest) speed of a running engine, rad/s: its idle and governed speeds, within
+    those that keep MG1 within its speed limit, |ω_s| ≤ ω_s,max, at this ring speed (the Willis
+    equation: ω_c = (Zs·ω_s + Zr·ω_r)/(Zs + Zr))."""
+    zs, zr, most = p[P.SUN_TEETH], p[P.RING_TEETH], p[P.GENERATOR_MAX_SPEED_RAD_S]
+    return (max(p[P.ENGINE_IDLE_SPEED_RAD_S], planetary.carrier_speed(-most, ring_rad_s, zs, zr)),
+            min(p[P.ENGINE_MAX_SPEED_RAD_S], planetary.carrier_speed(most, ring_rad_s, zs, zr)))
+
+
+@compiled
 def engine_speed_for(p, maps, power_w: float, ring_rad_s: float, before_rad_s: float, dt_s: float,
                      cells: np.ndarray) -> float:
     """The engine's speed for this power: its best-efficiency line, reached from the speed it ran
     at at no more than ``engine_speed_rate_rad_s2`` (a start brings it to its lowest speed),
-    within its idle and governed speeds and the speeds that keep MG1 within its limit,
-    |ω_s| ≤ ω_s,max, for this ring speed (the Willis equation: ω_c = (Zs·ω_s + Zr·ω_r)/(Zs + Zr))."""
-    zs, zr, most = p[P.SUN_TEETH], p[P.RING_TEETH], p[P.GENERATOR_MAX_SPEED_RAD_S]
-    low = max(p[P.ENGINE_IDLE_SPEED_RAD_S], planetary.carrier_speed(-most, ring_rad_s, zs, zr))
-    high = min(p[P.ENGINE_MAX_SPEED_RAD_S], planetary.carrier_speed(most, ring_rad_s, zs, zr))
+    within ``engine_speed_range`` at this ring speed."""
+    low, high = engine_speed_range(p, ring_rad_s)
     speed, cells[LINE_CELL] = interp1(maps.line_power_w, maps.line_speed_rad_s, power_w, cells[LINE_CELL])
     step = p[P.ENGINE_SPEED_RATE_RAD_S2] * dt_s
     speed = min(max(speed, before_rad_s - step), before_rad_s + step) if before_rad_s > 0.0 else low
@@ -306,10 +319,8 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
 
     # the battery: its voltage limits and the SOC window's edges, an event's draw carried first
     soc = state[S.SOC]
-    cells[SOC_CELL], t = cell_near(maps.battery_soc, soc, cells[SOC_CELL])
-    event_chemical_w, event_stored_a = event_battery(
-        p, event_elec_w, lerp(maps.battery_open_circuit_v, cells[SOC_CELL], t),
-        lerp(maps.battery_discharge_resistance_ohm, cells[SOC_CELL], t), dt_s)
+    event_voc, event_r, _ = battery_state(p, maps, soc, cells)
+    event_chemical_w, event_stored_a = event_battery(p, event_elec_w, event_voc, event_r, dt_s)
     voltage_out, voltage_in, window_out, window_in, voc, r_dis, r_chg = battery_window(p, maps, soc, dt_s,
                                                                                        event_stored_a, cells)
     discharge_w, charge_w = min(voltage_out, window_out), min(voltage_in, window_in)
@@ -452,6 +463,12 @@ def boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
 
 
 @compiled
+def engine_runs(point: np.ndarray) -> bool:
+    """Whether the engine turns at the end of this operating point's step."""
+    return point[Pt.ENGINE_SPEED_RAD_S] > 0.0
+
+
+@compiled
 def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     """SOC from the charge the cells gave or stored; the rotating parts' speeds, for their
     kinetic energy; whether the engine runs and how long since it switched."""
@@ -459,7 +476,7 @@ def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     state[S.ENGINE_SPEED_BEFORE_RAD_S] = point[Pt.ENGINE_SPEED_RAD_S]
     state[S.GENERATOR_SPEED_BEFORE_RAD_S] = point[Pt.GENERATOR_SPEED_RAD_S]
     state[S.MOTOR_SPEED_BEFORE_RAD_S] = point[Pt.MOTOR_SPEED_RAD_S]
-    running = 1.0 if point[Pt.ENGINE_SPEED_RAD_S] > 0.0 else 0.0
+    running = 1.0 if engine_runs(point) else 0.0
     state[S.TIME_SINCE_SWITCH_S] = state[S.TIME_SINCE_SWITCH_S] + dt_s if running == state[S.ENGINE_RUNNING] else 0.0
     state[S.ENGINE_RUNNING] = running
 
@@ -480,6 +497,52 @@ def initial_state(parameters: np.ndarray, speed_mps: float) -> np.ndarray:
 def recharge_efficiency(parameters: np.ndarray) -> float:
     """Not charged from the grid: no wall energy (NaN)."""
     return float("nan")
+
+
+# --- the controls an optimiser chooses among (``optimal/``) ------------------------------------
+
+@compiled
+def candidate_count(p, maps, splits: int) -> int:
+    """``splits`` engine powers, and the engine off."""
+    return splits + 1
+
+
+@compiled
+def candidate(p, maps, wheel_speed_rad_s: float, gear: int, c: int, splits: int, u: np.ndarray,
+              cells: np.ndarray) -> None:
+    """The ``c``-th control into ``u``: the engine on at an even share of its best-efficiency
+    line's powers, from its lowest (none: turning, as MG1's speed limit may need it) to its
+    highest; the last one the engine off. No gear: ``gear`` is ignored."""
+    if c >= splits:
+        u[U.ENGINE_ON], u[U.ENGINE_POWER_KW] = 0.0, 0.0
+        return
+    lowest, highest = maps.line_power_w[0, 0], maps.line_power_w[0, -1]
+    u[U.ENGINE_ON], u[U.ENGINE_POWER_KW] = 1.0, 1e-3 * (lowest + (highest - lowest) * c / max(splits - 1, 1))
+
+
+@compiled
+def stage_state(p, maps, wheel_start_rad_s: float, previous_gear: int, running: bool, u: np.ndarray,
+                state: np.ndarray) -> None:
+    """The state a step starts from, for an optimiser that tracks only SOC and whether the
+    engine runs: MG2 and the ring at the wheels' speed at the step's start; the engine stopped
+    (a start of it is then priced, as in the forward loop) or turning where the candidate ``u``
+    puts it on its best-efficiency line, so that its speed and its rotating energy change only
+    as far as the ring's speed moves MG1 (the DP does not track the engine's speed: the forward
+    loop moves it at a bounded rate and prices the change; a stop is priced from the line's
+    speed at no power); MG1 where the Willis equation puts it; SOC at the run's initial one,
+    the last switch long enough ago that the minimum on and off times never bind."""
+    ring = wheel_start_rad_s * p[P.FINAL_DRIVE_RATIO]
+    carrier = 0.0
+    if running:
+        low, high = engine_speed_range(p, ring)
+        line, _ = interp1(maps.line_power_w, maps.line_speed_rad_s, 1000.0 * u[U.ENGINE_POWER_KW], 0)
+        carrier = min(max(line, low), high)
+    state[S.SOC] = p[P.SOC_INITIAL]
+    state[S.ENGINE_SPEED_BEFORE_RAD_S] = carrier
+    state[S.GENERATOR_SPEED_BEFORE_RAD_S] = planetary.sun_speed(carrier, ring, p[P.SUN_TEETH], p[P.RING_TEETH])
+    state[S.MOTOR_SPEED_BEFORE_RAD_S] = ring
+    state[S.ENGINE_RUNNING] = 1.0 if running else 0.0
+    state[S.TIME_SINCE_SWITCH_S] = np.inf
 
 
 # Does a fuel figure need its battery brought back to where it began (SOC correction)?
