@@ -91,27 +91,44 @@ def guided_strategy(topology, price):
     return strategy
 
 
+@compiled
+def nothing_stored(p, state, point) -> float:
+    """A topology with no store but its battery: 0 W."""
+    return 0.0
+
+
+def untracked_store(topology):
+    """The topology's ``stored_w(p, state, point)``: the power, W, a step puts into a store the
+    optimiser does not track (the power split's spinning engine), which a price counts as kept
+    in the battery (what comes back later is priced when it does); else ``nothing_stored``."""
+    return getattr(topology, "stored_w", nothing_stored)
+
+
 def ecms_price(topology):
-    """s·(chemical energy)/LHV, g, with s = s₀ + k_p·(SOC_target − SOC)."""
+    """s·(chemical energy − energy into an untracked store)/LHV, g, with
+    s = s₀ + k_p·(SOC_target − SOC)."""
     P, Pt = topology.DECLARATION.P, topology.DECLARATION.Pt
     chemical_slot, lhv_slot, soc_slot = int(Pt.BATTERY_CHEMICAL_W), int(P.FUEL_LHV_J_PER_G), \
         int(topology.DECLARATION.S.SOC)
+    stored_w = untracked_store(topology)
 
     @compiled
     def price(p, g, state, point, dt_s: float) -> float:
         s0, gain, target = g.equivalence[0], g.equivalence[1], g.equivalence[2]
-        return (s0 + gain * (target - state[soc_slot])) * point[chemical_slot] * dt_s / p[lhv_slot]
+        battery_w = point[chemical_slot] - stored_w(p, state, point)
+        return (s0 + gain * (target - state[soc_slot])) * battery_w * dt_s / p[lhv_slot]
 
     return price
 
 
 def dp_price(topology):
-    """The DP's cost to go where this step leaves the battery and the engine, g; beyond what
-    the DP can still bring back, the nearest SOC it can, plus ``BEYOND_REACH_G_PER_SOC``."""
+    """The DP's cost to go where this step leaves the battery and the engine, g (energy into an
+    untracked store counted as charge at the battery's voltage); beyond what the DP can still
+    bring back, the nearest SOC it can, plus ``BEYOND_REACH_G_PER_SOC``."""
     P, Pt, S = topology.DECLARATION.P, topology.DECLARATION.Pt, topology.DECLARATION.S
-    current_slot, soc_slot = int(Pt.BATTERY_CURRENT_A), int(S.SOC)
+    current_slot, voltage_slot, soc_slot = int(Pt.BATTERY_CURRENT_A), int(Pt.BATTERY_VOLTAGE_V), int(S.SOC)
     capacity_slot, coulombic_slot = int(P.BATTERY_CAPACITY_AH), int(P.BATTERY_COULOMBIC_EFFICIENCY)
-    engine_runs = topology.engine_runs
+    engine_runs, stored_w = topology.engine_runs, untracked_store(topology)
 
     @compiled
     def price(p, g, state, point, dt_s: float) -> float:
@@ -119,6 +136,7 @@ def dp_price(topology):
         last = g.cost_to_go.shape[0] - 1
         k_next = min(int(math.ceil((g.clock[0] + dt_s) / step_s - 1e-6)), last)
         soc = state[soc_slot] + battery.soc_rate(point[current_slot], p[capacity_slot], p[coulombic_slot]) * dt_s
+        soc += stored_w(p, state, point) * dt_s / (point[voltage_slot] * 3600.0 * p[capacity_slot])
         row = g.cost_to_go[k_next, 1 if engine_runs(point) else 0]
         x = (soc - soc_low) / soc_step
         value = interpolated(row, x)

@@ -545,6 +545,16 @@ def stage_state(p, maps, wheel_start_rad_s: float, previous_gear: int, running: 
     state[S.TIME_SINCE_SWITCH_S] = np.inf
 
 
+@compiled
+def stored_w(p, state, point: np.ndarray) -> float:
+    """The power, W, the step puts into the engine's and MG1's rotation when the engine ran at
+    its start: an optimiser that does not track the engine's speed (``stage_state``) counts it
+    as kept in the battery, for it comes back as the engine slows (and what a stop leaves in
+    it is lost, which the price then sees). A start's is the optimiser's own cost; with the
+    engine standing MG1 turns with the ring, a part of the car's motion."""
+    return point[Pt.SPIN_INERTIA_W] if state[S.ENGINE_RUNNING] > 0.5 else 0.0
+
+
 # Does a fuel figure need its battery brought back to where it began (SOC correction)?
 CHARGE_SUSTAINING = True
 STRATEGIES = {"toyota_rules": compile_strategy(DECLARATION, strategy, boundary, advance)}
