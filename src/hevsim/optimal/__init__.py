@@ -124,6 +124,9 @@ def stages(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.nda
     SOC in ``parameters``, in the driver's ``gears`` (0-based, a step each)."""
     topology = optimisable(vehicle)
     P, maps, lay = topology.DECLARATION.P, vehicle.maps, topology.DECLARATION.layout
+    if not parameters[P.BATTERY_CAPACITY_AH] > 0.0:  # a constant-efficiency battery has no charge to count
+        raise InputError(vehicle.source, "battery.model", "a battery the DP can model: internal_resistance "
+                         "(Voc and R against SOC, its capacity in A·h)", vehicle.spec.battery.model)
     speed = np.ascontiguousarray(prepared.uniform.speed_mps)
     n = speed.size - 1
     demand = np.zeros((3, n))
