@@ -1,0 +1,81 @@
+"""DP and ECMS on the shipped series hybrid and power split: the optimum beats every rule, the
+DP's optimum survives its replay through the forward model, and every run stays in its window.
+
+At a 1 s step (the DP's stage; the comparison is made at one step for all strategies)."""
+
+import pytest
+
+import hevsim
+from hevsim.errors import InputError
+from hevsim.optimality import compare
+
+DT = 1.0
+CYCLES = ("nycc", "udds", "hwfet")
+# How far the DP's optimum moves when its grids are refined: the margin by which a rule may seem to beat it.
+GRID_ERROR = 0.005
+# The DP's SOC window: each vehicle file's control.soc_low and soc_high.
+WINDOW = {"advisor_small_series": (0.4, 0.8), "prius_jpn": (0.45, 0.75)}
+# The power split's engine and MG1 spin up and down at a bounded rate, their rotating energy drawn from
+# and given back to the battery; the DP tracks only whether the engine runs, so it prices none of that.
+SPINNING = "the DP does not track the engine's speed: its replay pays the engine's and MG1's rotating energy"
+BEATS_THE_REPLAY = {
+    ("advisor_small_series", "nycc"): "the thermostat never starts the engine on NYCC from SOC 0.7, and J1711's "
+                                      "correction from repeated runs then gives 0 L/100 km",
+    ("prius_jpn", "nycc"): f"adaptive ECMS is 3.8 % below the DP's replay on NYCC (the replay 9.1 % above the DP): "
+                           f"{SPINNING}",
+    ("prius_jpn", "udds"): f"Toyota's rules are 2.2 % below the DP's replay on UDDS (the replay 2.1 % above the "
+                           f"DP): {SPINNING}",
+}
+REPLAY_ABOVE_THE_DP = {("prius_jpn", "nycc"): f"the replay burns 9.1 % more than the DP planned: {SPINNING}",
+                       ("prius_jpn", "udds"): f"the replay burns 2.1 % more than the DP planned: {SPINNING}"}
+
+
+def cases(misses: dict) -> list:
+    """Each (vehicle, cycle), a strict xfail where ``misses`` gives the measured reason."""
+    return [pytest.param(vehicle, cycle, marks=pytest.mark.xfail(strict=True, reason=misses[vehicle, cycle]))
+            if (vehicle, cycle) in misses else pytest.param(vehicle, cycle)
+            for vehicle in WINDOW for cycle in CYCLES]
+
+
+@pytest.mark.parametrize(("vehicle", "cycle"), cases(BEATS_THE_REPLAY))
+def test_the_optimum_is_at_most_every_strategy(vehicle, cycle):
+    t = compare(vehicle, cycle, DT)
+    optimum = t.loc["dp", "fuel_l_per_100km"]
+    for strategy, row in t.iterrows():
+        assert row.trace_followed, strategy
+        assert optimum <= row.fuel_l_per_100km * (1.0 + GRID_ERROR), strategy
+
+
+@pytest.mark.parametrize(("vehicle", "cycle"), cases(REPLAY_ABOVE_THE_DP))
+def test_the_replayed_optimum_is_the_dps_and_keeps_its_window(vehicle, cycle):
+    s = hevsim.simulate(vehicle, cycle, DT, strategy="dp", trace=False).summary
+    low, high = WINDOW[vehicle]
+    assert abs(s.soc_end - s.soc_start) <= 0.005  # charge-sustaining, as the DP's final constraint asks
+    assert low <= s.soc_min and s.soc_max <= high
+    assert abs(s.energy_balance_residual_j) <= 1e-9 * s.energy_throughput_j
+    assert s.fuel_g == pytest.approx(s.optimum["dp_fuel_g"], rel=0.01)
+
+
+# s₀ = 2.5 prices a stored joule below what these cars pay to make one: all of a series hybrid's
+# charge comes through its engine and generator, 1/(η_engine·η_generator) ≈ 1/(0.30·0.95) = 3.5.
+CHEAP_BATTERY = "adaptive ECMS's s₀ = 2.5 is below the factor that balances these cars (3.0–3.5): it ends "
+
+
+@pytest.mark.parametrize(("vehicle", "strategy"), [
+    pytest.param("advisor_small_series", "ecms", marks=pytest.mark.xfail(
+        strict=True, reason=CHEAP_BATTERY + "UDDS 0.044 below its initial SOC")),
+    ("advisor_small_series", "ecms_tuned"),
+    pytest.param("prius_jpn", "ecms", marks=pytest.mark.xfail(
+        strict=True, reason=CHEAP_BATTERY + "UDDS 0.022 below its initial SOC")),
+    ("prius_jpn", "ecms_tuned")])
+def test_ecms_is_charge_sustaining_and_keeps_its_window(vehicle, strategy):
+    s = hevsim.simulate(vehicle, "udds", DT, strategy=strategy, trace=False).summary
+    low, high = WINDOW[vehicle]
+    assert low <= s.soc_min and s.soc_max <= high
+    assert abs(s.soc_end - s.soc_start) <= 0.01
+
+
+def test_the_dp_refuses_a_battery_it_cannot_model():
+    # The Volt's pack is a constant-efficiency one (FASTSim's): no Voc, R or A·h for the DP's battery.
+    with pytest.raises(InputError, match="battery.model"):
+        hevsim.simulate("volt2016", "udds", DT, soc_initial=0.18, strategy="dp")
