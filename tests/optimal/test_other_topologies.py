@@ -19,11 +19,7 @@ WINDOW = {"advisor_small_series": (0.4, 0.8), "prius_jpn": (0.45, 0.75)}
 # and given back to the battery; the DP tracks only whether the engine runs, so it prices none of that.
 SPINNING = "the DP does not track the engine's speed: its replay pays the engine's and MG1's rotating energy"
 BEATS_THE_REPLAY = {
-    ("advisor_small_series", "nycc"): "the thermostat never starts the engine on NYCC from SOC 0.7, and J1711's "
-                                      "correction from repeated runs then gives 0 L/100 km",
-    ("prius_jpn", "nycc"): f"adaptive ECMS is 3.8 % below the DP's replay on NYCC (the replay 9.1 % above the DP): "
-                           f"{SPINNING}",
-    ("prius_jpn", "udds"): f"Toyota's rules are 2.2 % below the DP's replay on UDDS (the replay 2.1 % above the "
+    ("prius_jpn", "nycc"): f"Toyota's rules are 1.3 % below the DP's replay on NYCC (the replay 9.1 % above the "
                            f"DP): {SPINNING}",
 }
 REPLAY_ABOVE_THE_DP = {("prius_jpn", "nycc"): f"the replay burns 9.1 % more than the DP planned: {SPINNING}",

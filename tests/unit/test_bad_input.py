@@ -197,7 +197,7 @@ def test_a_table_value_past_its_units_range(tmp_path: Path) -> None:
     ("leaf2016", "battery.capacity_kwh", 0.05, "greater than or equal to 0.1"),
     ("insight2000", "chassis.mass_kg", 5.0, "greater than 100"),
     ("insight2000", "battery.coulombic_efficiency", 1.5, "less than or equal to 1"),
-    ("insight2000", "motor.rotor_inertia_kg_m2", 136.0, "less than or equal to 2"),  # drove the SOC below 0
+    ("insight2000", "motor.rotor_inertia_kg_m2", 136.0, "less than or equal to 0.1"),  # drove the SOC below 0
     ("insight2000", "engine.inertia_kg_m2", 6e300, "less than or equal to 5"),
     ("advisor_small_conventional", "transmission.upshift_speeds_kmh", [1.2e-322, 40.0, 64.0, 75.0],
      "greater than or equal to 1"),  # gave infinite fuel

@@ -18,9 +18,12 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
 NonNegative = Annotated[float, Field(ge=0.0)]
 # Rotating inertias, kg·m²: a car's engine flywheel is about 0.1, a traction motor's rotor 0.05,
-# a wheel 1; ten times the largest of a kind is a wrong unit.
+# a wheel 1; ten times the largest of a kind is a wrong unit. A rotor is held to twice the largest
+# shipped (the Insight's 0.0507): the power split spins its MG1 at the engine's speed rate, and a
+# rotor of 0.2 kg·m² already draws more spin power than the Prius pack's SOC window allows (its
+# SOC fell to 0.397 on US06, below the hard floor of 0.4), which the model does not yet limit.
 EngineInertia = Annotated[float, Field(ge=0.0, le=5.0)]
-RotorInertia = Annotated[float, Field(ge=0.0, le=2.0)]
+RotorInertia = Annotated[float, Field(ge=0.0, le=0.1)]
 WheelsInertia = Annotated[float, Field(ge=0.0, le=100.0)]  # all the wheels together
 
 
