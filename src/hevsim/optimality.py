@@ -43,12 +43,14 @@ def compare(vehicle: Vehicle | str, cycle: DriveCycle | str, dt: float | None = 
 
 
 def optimisable_hybrids(names) -> list[str]:
-    """Of ``names``, the charge-sustaining hybrids an optimiser can drive."""
+    """Of ``names``, the charge-sustaining hybrids the DP can optimise (``optimal.dp_models``)."""
+    from .optimal import dp_models
     from .powertrains import TOPOLOGIES
 
     def fits(name: str) -> bool:
-        topology = TOPOLOGIES[as_vehicle(name).kind]
-        return hasattr(topology, "candidate") and topology.CHARGE_SUSTAINING
+        vehicle = as_vehicle(name)
+        topology = TOPOLOGIES[vehicle.kind]
+        return hasattr(topology, "candidate") and topology.CHARGE_SUSTAINING and dp_models(vehicle)
 
     return [name for name in names if fits(name)]
 

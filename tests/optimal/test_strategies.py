@@ -10,7 +10,7 @@ import pytest
 import hevsim
 from hevsim.cli import main
 from hevsim.errors import InputError
-from hevsim.optimality import compare
+from hevsim.optimality import compare, optimisable_hybrids
 
 DT = 1.0
 CYCLES = ("nycc", "udds", "hwfet", "us06")
@@ -100,3 +100,13 @@ def test_a_batch_gives_each_variant_its_own_optimum():
     assert batch["fuel_g"].iloc[2] == one.fuel_g and batch["optimum.dp_fuel_g"].iloc[2] == one.optimum["dp_fuel_g"]
     assert batch["optimum.dp_fuel_g"].is_monotonic_increasing  # a heavier car needs more fuel, at its optimum too
     assert (batch["strategy"] == "dp").all()
+
+
+def test_the_studys_optimality_table_runs_for_every_hybrid_it_names():
+    # The study compares every shipped hybrid the DP can model; a plug-in's constant-efficiency
+    # battery (volt2016) has no charge in A·h for it to count, and is left out rather than failing.
+    names = optimisable_hybrids(hevsim.list_vehicles())
+    assert "volt2016" not in names and {"insight2000", "thesis", "prius_jpn", "advisor_small_series"} <= set(names)
+    short = hevsim.load_cycle("udds").segment(0.0, 120.0, name="udds_120s")
+    for name in names:
+        assert compare(name, short, DT).index[-1] == "dp"

@@ -113,6 +113,14 @@ class Stages(NamedTuple):
         return int(round((self.soc_target - self.soc_low) / self.soc_step))
 
 
+def dp_models(vehicle, parameters: np.ndarray | None = None) -> bool:
+    """Whether the DP can model the vehicle's battery: Voc and R against SOC, a charge in A·h
+    to count (a constant-efficiency battery has none)."""
+    topology = optimisable(vehicle)
+    row = vehicle.parameters if parameters is None else parameters
+    return bool(row[topology.DECLARATION.P.BATTERY_CAPACITY_AH] > 0.0)
+
+
 _TABLES: dict = {}
 
 
@@ -122,7 +130,7 @@ def stages(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.nda
     SOC in ``parameters``, in the driver's ``gears`` (0-based, a step each)."""
     topology = optimisable(vehicle)
     P, maps, lay = topology.DECLARATION.P, vehicle.maps, topology.DECLARATION.layout
-    if not parameters[P.BATTERY_CAPACITY_AH] > 0.0:  # a constant-efficiency battery has no charge to count
+    if not dp_models(vehicle, parameters):
         raise InputError(vehicle.source, "battery.model", "a battery the DP can model: internal_resistance "
                          "(Voc and R against SOC, its capacity in A·h)", vehicle.spec.battery.model)
     speed = np.ascontiguousarray(prepared.uniform.speed_mps)
