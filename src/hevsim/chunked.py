@@ -22,7 +22,7 @@ from .components.interpolation import KNOTS
 from .powertrains.declaration import Declaration
 from .results import trace_frame
 
-CHUNK_STEPS = 10_000          # at least this many steps a piece: about 6 MB of trace rows
+CHUNK_STEPS = 2_000           # at least this many steps a piece: about 1 MB of trace rows
 PROGRESS_MIN_STEPS = 1_000_000  # a bar for runs this long (seconds of computing), on a terminal
 
 

@@ -32,11 +32,26 @@ CONVERGED_STEP_S = 0.1
 
 
 def epa_band(speed_mps: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """The EPA trace tolerance: (lower, upper) speed at each point, m/s."""
+    """The EPA trace tolerance: (lower, upper) speed at each point, m/s: the lowest and highest
+    speed within ±1 s (the window cut by the cycle's ends), less and plus 2 mph."""
     half = max(int(round(EPA_TIME_TOLERANCE_S / dt_s)), 0)
-    padded = np.pad(speed_mps, half, mode="edge")
-    windows = sliding_window_view(padded, 2 * half + 1)
-    return windows.min(axis=1) - EPA_SPEED_TOLERANCE_MPS, windows.max(axis=1) + EPA_SPEED_TOLERANCE_MPS
+    low, high = window_extreme(speed_mps, half, np.min), window_extreme(speed_mps, half, np.max)
+    low -= EPA_SPEED_TOLERANCE_MPS
+    high += EPA_SPEED_TOLERANCE_MPS
+    return low, high
+
+
+def window_extreme(values: np.ndarray, half: int, extreme) -> np.ndarray:
+    """``extreme`` (np.min, np.max) of ``values`` over ±``half`` samples at each sample, written
+    straight into the result: a long cycle's band costs its arrays, with no padded copy."""
+    n, width = values.size, 2 * half + 1
+    out = np.empty(n)
+    if n >= width:
+        extreme(sliding_window_view(values, width), axis=1, out=out[half:n - half])
+    inner_end = n - half if n >= width else 0
+    for i in (*range(min(half, n)), *range(max(inner_end, min(half, n)), n)):
+        out[i] = extreme(values[max(i - half, 0):i + half + 1])
+    return out
 
 
 class PreparedCycle(NamedTuple):

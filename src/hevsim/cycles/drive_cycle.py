@@ -18,11 +18,21 @@ def _frozen(name: str, field: str, values: object) -> np.ndarray:
     if kind not in "iuf":
         got = type(values).__name__ if kind in ("table", "O") else f"an array of {np.asarray(values).dtype}"
         raise InputError(name, field, "a 1-D sequence of numbers", got)
+    if (isinstance(values, np.ndarray) and values.dtype == np.float64 and values.base is None
+            and not values.flags.writeable):
+        return values  # read-only and its own memory already: a copy would only double a long cycle's
     array = np.array(values, dtype=np.float64, copy=True)
     array.flags.writeable = False
     return array
 
 
+def _read_only(array: np.ndarray) -> np.ndarray:
+    """``array``, made read-only: a cycle takes it without a copy (``_frozen``)."""
+    array.flags.writeable = False
+    return array
+
+
+INTEGRAL_PIECE = 1 << 16  # samples a piece of a long integral
 # A speed below a micrometre a week is no measurement: it is zero (a subnormal one would
 # overflow the cycle's distance grid).
 NEGLIGIBLE_SPEED_MPS = 1e-12
@@ -45,7 +55,7 @@ class DriveCycle:
             raise InputError("DriveCycle", "name", "a str", type(self.name).__name__)
         time = _frozen(self.name, "time_s", self.time_s)
         speed = _frozen(self.name, "speed_mps", self.speed_mps)
-        grade = _frozen(self.name, "grade", np.zeros_like(time) if self.grade is None else self.grade)
+        grade = _frozen(self.name, "grade", _read_only(np.zeros(time.shape)) if self.grade is None else self.grade)
         if time.ndim != 1 or time.size < 2:
             raise InputError(self.name, "time_s", "a 1-D array of at least two times", got=time.shape)
         if speed.shape != time.shape or grade.shape != time.shape:
@@ -73,8 +83,11 @@ class DriveCycle:
 
     @property
     def distance_m(self) -> float:
-        """Distance driven, m: the trapezoidal integral of speed, exact for a piecewise-linear trace."""
-        return float(np.trapezoid(self.speed_mps, self.time_s))
+        """Distance driven, m: the trapezoidal integral of speed, exact for a piecewise-linear trace
+        (in pieces, so that a long cycle's integral needs no temporary arrays as long as it)."""
+        last = self.time_s.size - 1
+        return float(sum(np.trapezoid(self.speed_mps[i:i + INTEGRAL_PIECE + 1], self.time_s[i:i + INTEGRAL_PIECE + 1])
+                         for i in range(0, last, INTEGRAL_PIECE)))
 
     @property
     def mean_speed_mps(self) -> float:
@@ -103,12 +116,17 @@ class DriveCycle:
         check_steps(self.name, f"steps of {dt_s:g} s over {self.duration_s:g} s", count - 1)  # before allocating
         if count < 2:
             raise InputError(self.name, "time_s", f"a cycle at least one time step ({dt_s:g} s) long", self.duration_s)
-        time = self.time_s[0] + dt_s * np.arange(count)
+        time = np.arange(count, dtype=np.float64)  # scaled in place: no temporaries as long as the grid
+        time *= dt_s
+        time += self.time_s[0]
         if np.isclose(time[-1], self.time_s[-1], rtol=0, atol=1e-9 * max(1.0, self.duration_s)):
             time[-1] = self.time_s[-1]  # land exactly on the endpoint, not a rounding error beside it
-        time = time[time <= self.time_s[-1]]
-        return DriveCycle(self.name, time, np.interp(time, self.time_s, self.speed_mps),
-                          np.interp(time, self.time_s, self.grade))
+        inside = int(np.searchsorted(time, self.time_s[-1], side="right"))
+        if inside < time.size:
+            time = time[:inside].copy()
+        flat = not self.grade.any()  # a flat road's zeros cost no memory until written (calloc)
+        return DriveCycle(self.name, _read_only(time), _read_only(np.interp(time, self.time_s, self.speed_mps)),
+                          None if flat else _read_only(np.interp(time, self.time_s, self.grade)))
 
     def segment(self, t_start_s: float, t_end_s: float, name: str | None = None) -> DriveCycle:
         """The part between ``t_start_s`` and ``t_end_s`` (s), with time re-based to start at 0.
@@ -170,7 +188,7 @@ def _check_plausible(name: str, time: np.ndarray, speed: np.ndarray, grade: np.n
         raise InputError(name, f"speed_mps (from {time[steepest]:g} to {time[steepest + 1]:g} s)",
                          f"accelerations up to {MAX_ACCELERATION_MPS2:g} m/s² between samples (are the times "
                          "in seconds?)", float(acceleration[steepest]))
-    if np.abs(grade).max() > MAX_GRADE_ANY:
+    if max(grade.max(), -grade.min()) > MAX_GRADE_ANY:  # no |grade| array: a flat road's zeros stay unwritten
         at = int(np.argmax(np.abs(grade)))
         raise InputError(name, f"grade (at {time[at]:g} s)", f"a grade from {-MAX_GRADE_ANY:g} to {MAX_GRADE_ANY:g}",
                          float(grade[at]))
