@@ -51,3 +51,13 @@ def test_a_bev_at_its_floor_stays_there() -> None:
     frame = hevsim.simulate_batch("leaf2016", "nycc", {"battery.soc_min": 0.0, "battery.soc_initial": 0.0},
                                   progress=False)
     assert frame["soc_min"].iloc[0] >= 0.0, frame["soc_min"].iloc[0]
+
+
+@pytest.mark.xfail(strict=True, reason="the power split's starts, stops and engine-speed changes spin MG1 with no regard "
+                                       "to the SOC window: with a 0.05 A·h pack its SOC reaches 0.31-0.83 on US06, "
+                                       "against its window of 0.45-0.75 (the pack's hard one 0.4-0.8), and with "
+                                       "0.1 kg·m² rotors it falls below 0")
+def test_the_power_split_keeps_its_window_on_the_smallest_pack() -> None:
+    low, high = soc_window(hevsim.load_vehicle("prius_jpn").spec)
+    frame = hevsim.simulate_batch("prius_jpn", "us06", {"battery.capacity_ah": [0.05]}, progress=False)
+    assert frame["soc_min"].iloc[0] >= low - 1e-9 and frame["soc_max"].iloc[0] <= high + 1e-9
