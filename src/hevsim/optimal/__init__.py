@@ -170,8 +170,9 @@ def solve(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndar
     if not np.isfinite(optimum) or soc_path[-1] < problem.soc_target - soc_step:
         raise InputError(vehicle.source, "battery", f"a battery that can end {prepared.uniform.name} where it "
                          "began: no control does within its SOC window", f"SOC {problem.soc_target:g}")
-    return Solution(optimum, soc_path, cost_to_go, problem.soc_low, soc_step, splits, dt_s,
-                    marginal_fuel_per_soc(cost_to_go[0, 1], problem.start_node, soc_step), problem.steps_beyond_the_car, 2 * n * candidates, 2 * n * candidates * n_soc, problem.tables_s,
+    price = marginal_fuel_per_soc(cost_to_go[0, 1], problem.start_node, soc_step)
+    return Solution(optimum, soc_path, cost_to_go, problem.soc_low, soc_step, splits, dt_s, price,
+                    problem.steps_beyond_the_car, 2 * n * candidates, 2 * n * candidates * n_soc, problem.tables_s,
                     backward_s)
 
 
@@ -198,10 +199,7 @@ def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_
         solution = solve(vehicle, parameters, prepared, dt_s, gears, **options)
         maps = guide(vehicle.maps, gears, dt_s, solution.splits, cost_to_go=solution.cost_to_go,
                      soc_low=solution.soc_low, soc_step=solution.soc_step)
-        return guided_loops(topology, "dp"), maps, {
-            "dp_fuel_g": solution.fuel_g, "dp_fuel_per_soc_g": solution.fuel_per_soc_g, "dp_soc_step": solution.soc_step, "dp_torque_splits": solution.splits,
-            "dp_steps_beyond_the_car": solution.steps_beyond_the_car, "dp_evaluations": solution.evaluations, "dp_cells": solution.cells,
-            "dp_seconds": solution.tables_s + solution.backward_s}
+        return guided_loops(topology, "dp"), maps, found(solution)
     loops = guided_loops(topology, "ecms")
 
     def ecms_guide(s0: float, gain: float) -> Guide:
@@ -213,6 +211,14 @@ def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_
     soc_end = declaration.totals.index("soc_end")
     s0 = tuned_equivalence(lambda s: trial(loops, ecms_guide(s, 0.0), False)[0][soc_end] - soc_target)
     return loops, ecms_guide(s0, 0.0), {"equivalence_factor": s0}
+
+
+def found(solution: Solution) -> dict[str, float]:
+    """What a run's summary says of the DP it replayed (``Summary.optimum``)."""
+    return {"dp_fuel_g": solution.fuel_g, "dp_fuel_per_soc_g": solution.fuel_per_soc_g,
+            "dp_soc_step": solution.soc_step, "dp_torque_splits": solution.splits,
+            "dp_steps_beyond_the_car": solution.steps_beyond_the_car, "dp_evaluations": solution.evaluations,
+            "dp_cells": solution.cells, "dp_seconds": solution.tables_s + solution.backward_s}
 
 
 # Where the equivalence factor is sought: below 1 a stored joule is worth less than the fuel it

@@ -19,9 +19,10 @@ driver on the trace, ``loop.road_demand``), so the stage costs are known in adva
    step that would leave the window priced at the same penalty per unit of SOC it would leave
    it by (``future_cost``).
    J_{k+1} is interpolated linearly in SOC between grid nodes, and is infinite if either node
-   is: an infeasible region never leaks a finite cost into its neighbour (Sundström, Ambühl & Guzzella, "On implementation of dynamic programming for
-   optimal control problems with final state constraints", Oil & Gas Sci. Tech. 65, 2010, on
-   the leak of nearest-neighbour and penalty schemes).
+   is: an infeasible region never leaks a finite cost into its neighbour (Sundström, Ambühl &
+   Guzzella, "On implementation of dynamic programming for optimal control problems with final
+   state constraints", Oil & Gas Sci. Tech. 65, 2010, on the leak of nearest-neighbour and
+   penalty schemes).
 
 The battery is the only part whose response depends on SOC, so each (step, candidate) is
 evaluated once and its battery worked out at every SOC node: the cost of a cell is one square
