@@ -12,6 +12,16 @@ from __future__ import annotations
 import math
 
 from ..jit import compiled
+from .interpolation import cell_near, lerp
+
+
+@compiled
+def rint_state(soc_grid, open_circuit_v, r_discharge_ohm, r_charge_ohm, soc: float,
+               cell: int) -> tuple[float, float, float, int]:
+    """(Voc V, R discharging Ω, R charging Ω) at this SOC from the tables on ``soc_grid`` (a
+    ``components.interpolation.grid`` row), and the SOC's cell, searched from ``cell``."""
+    cell, t = cell_near(soc_grid, soc, cell)
+    return (lerp(open_circuit_v, cell, t), lerp(r_discharge_ohm, cell, t), lerp(r_charge_ohm, cell, t), cell)
 
 
 @compiled

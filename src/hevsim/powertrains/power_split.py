@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..components import battery, engine, motor, planetary, transmission, vehicle
-from ..components.interpolation import cell_near, interp1, lerp
+from ..components.interpolation import interp1
 from ..jit import compiled
 from . import crank
 from .declaration import Declaration
@@ -123,10 +123,10 @@ def motor_electrical_w(maps, speed_rad_s: float, torque_nm: float, cells: np.nda
 @compiled
 def battery_state(p, maps, soc: float, cells: np.ndarray) -> tuple[float, float, float]:
     """(open-circuit voltage V, discharge and charge resistance Ω) at this SOC."""
-    cells[SOC_CELL], t = cell_near(maps.battery_soc, soc, cells[SOC_CELL])
-    return (lerp(maps.battery_open_circuit_v, cells[SOC_CELL], t),
-            lerp(maps.battery_discharge_resistance_ohm, cells[SOC_CELL], t),
-            lerp(maps.battery_charge_resistance_ohm, cells[SOC_CELL], t))
+    voc, r_discharge, r_charge, cells[SOC_CELL] = battery.rint_state(
+        maps.battery_soc, maps.battery_open_circuit_v, maps.battery_discharge_resistance_ohm,
+        maps.battery_charge_resistance_ohm, soc, cells[SOC_CELL])
+    return voc, r_discharge, r_charge
 
 
 @compiled

@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..components import battery, brakes, engine, motor, transmission, vehicle
-from ..components.interpolation import cell_near, interp1, lerp
+from ..components.interpolation import interp1
 from ..jit import compiled
 from .declaration import Declaration
 from .loop import clear, compile_strategy, no_boundary
@@ -177,10 +177,10 @@ def cranking_energy_j(p, maps, cells: np.ndarray) -> float:
 @compiled
 def battery_state(p, maps, soc: float, cells: np.ndarray) -> tuple[float, float, float]:
     """(open-circuit voltage V, discharge and charge resistance Ω) of an Rint battery at this SOC."""
-    cells[SOC_CELL], t = cell_near(maps.battery_soc, soc, cells[SOC_CELL])
-    return (lerp(maps.battery_open_circuit_v, cells[SOC_CELL], t),
-            lerp(maps.battery_discharge_resistance_ohm, cells[SOC_CELL], t),
-            lerp(maps.battery_charge_resistance_ohm, cells[SOC_CELL], t))
+    voc, r_discharge, r_charge, cells[SOC_CELL] = battery.rint_state(
+        maps.battery_soc, maps.battery_open_circuit_v, maps.battery_discharge_resistance_ohm,
+        maps.battery_charge_resistance_ohm, soc, cells[SOC_CELL])
+    return voc, r_discharge, r_charge
 
 
 @compiled
