@@ -81,7 +81,8 @@ def default_title(summary) -> str:
         economy = f"{summary.mpg_us:.1f} mpg (US), {summary.fuel_l_per_100km:.2f} L/100 km"
     else:
         economy = f"{summary.battery_net_kwh_per_100km:.2f} kWh/100 km at the battery"
-    return f"{summary.vehicle_name} on {summary.cycle.upper()}: {economy}, time step {summary.dt_s:g} s"
+    driven = f" driven by {summary.strategy}" if summary.optimum else ""  # an optimiser, not the car's own rules
+    return f"{summary.vehicle_name} on {summary.cycle.upper()}{driven}: {economy}, time step {summary.dt_s:g} s"
 
 
 def speed_panel(ax, t: np.ndarray, trace, dt_s: float) -> None:

@@ -110,3 +110,11 @@ def test_the_studys_optimality_table_runs_for_every_hybrid_it_names():
     short = hevsim.load_cycle("udds").segment(0.0, 120.0, name="udds_120s")
     for name in names:
         assert compare(name, short, DT).index[-1] == "dp"
+
+
+@pytest.mark.parametrize("vehicle", ["insight2000", "prius_jpn", "advisor_small_series"])
+@pytest.mark.parametrize("strategy", ["dp", "ecms"])
+def test_no_loss_is_negative_at_any_step_of_an_optimised_run(vehicle, strategy):
+    trace = hevsim.simulate(vehicle, "udds", DT, strategy=strategy).trace
+    for column in (c for c in trace.columns if c.endswith("_loss_w")):
+        assert trace[column].min() >= -1e-6, (column, trace[column].min())
