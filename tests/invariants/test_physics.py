@@ -90,9 +90,11 @@ def test_fuel_converges_with_time_step(vehicle, cycle):
 @pytest.mark.parametrize("cycle", CYCLES)
 def test_car_leaves_the_band_only_where_a_named_limit_binds(vehicle, cycle):
     """Any miss is the vehicle's limit, never the driver's: every stretch of steps that end outside
-    the EPA ±2 mph / ±1 s band begins at a step where a named limit binds, and at each step of it
-    where none binds the driver closes the gap to the trace (by the share dt/CATCH_UP_S of it the
-    loop's driver closes each step) instead of letting it grow."""
+    the EPA ±2 mph / ±1 s band begins at a step where a named limit binds, or while the driver
+    closes a gap that a limit opened (every step since the last limit closing it, as below: the
+    band's ±1 s can move past a car catching up); and at each step of it where none binds the
+    driver closes the gap to the trace (by the share dt/CATCH_UP_S of it the loop's driver closes
+    each step) instead of letting it grow."""
     from hevsim.simulate import prepared_cycle
 
     dt = 0.1
@@ -107,10 +109,18 @@ def test_car_leaves_the_band_only_where_a_named_limit_binds(vehicle, cycle):
     desired = trace.speed_desired_mps.to_numpy()
     gap_before = desired - speed
     gap_after = np.append(desired[1:], prepared.uniform.speed_mps[-1]) - end
-    starts = np.flatnonzero(outside & ~np.append(False, outside[:-1]))
-    assert [f"step {k} (t = {trace.time_s.iloc[k]:.6g} s)" for k in starts if not limited[k]] == []
-    closing = outside & ~limited
     shrunk = np.abs(gap_after) <= np.abs(gap_before) * max(1.0 - dt / CATCH_UP_S, 0.0) + 1e-6 * (1.0 + end)
+
+    def opened_by_a_limit(k: int) -> bool:
+        while k >= 0 and not limited[k]:
+            if not shrunk[k]:
+                return False
+            k -= 1
+        return k >= 0
+
+    starts = np.flatnonzero(outside & ~np.append(False, outside[:-1]))
+    assert [f"step {k} (t = {trace.time_s.iloc[k]:.6g} s)" for k in starts if not opened_by_a_limit(k)] == []
+    closing = outside & ~limited
     assert [f"step {k} (t = {trace.time_s.iloc[k]:.6g} s): gap {gap_before[k]:.6g} -> {gap_after[k]:.6g} m/s"
             for k in np.flatnonzero(closing & ~shrunk)] == []
 

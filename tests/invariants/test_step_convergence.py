@@ -17,8 +17,8 @@ def figure(summary: hevsim.Summary) -> float:
     return summary.fuel_g if summary.fuel_g > 0.0 else summary.battery_net_energy_j
 
 
-THESIS_US06 = ("the 1500 kg thesis car cannot follow US06 (52 s outside the band, at full throttle, its battery "
-               "at the floor of its window): its fuel moves by 0.7 % between 0.1 s and 0.01 s steps")
+THESIS_US06 = ("the 1500 kg thesis car cannot follow US06 (at full throttle, its battery at the floor of its "
+               "window): its fuel moves by 0.54 % between 0.1 s and 0.01 s steps")
 CASES = [pytest.param(vehicle, cycle, marks=pytest.mark.xfail(strict=True, reason=THESIS_US06))
          if (vehicle, cycle) == ("thesis", "us06") else (vehicle, cycle)
          for vehicle in hevsim.list_vehicles() for cycle in ("udds", "hwfet", "nycc", "us06")]

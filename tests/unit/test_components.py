@@ -153,6 +153,28 @@ def test_torque_curves_on_the_curves_and_no_full_load_from_max_speed() -> None:
         assert engine.torque_curves(w, speeds, curve, closed, w_max, 0)[0] == 0.0
 
 
+@pytest.mark.parametrize("torque, expected_rpm", [
+    (60.0, 1000.0),    # the curve gives it at the launch speed: launched there
+    (77.8, 1000.0),
+    (78.0, 4582.0),    # more than that: floored, at the speed of the curve's peak (90.8 N·m)
+    (200.0, 4582.0),   # beyond the curve's peak: still there, the most a slipping clutch passes
+])
+def test_launch_speed_is_the_launch_speed_or_the_peak_torque_speed(torque: float, expected_rpm: float) -> None:
+    """FC_INSIGHT's full-load curve: 77.89 N·m at 1000 rpm, peaking at 90.84 N·m at 4582 rpm."""
+    speeds, curve = MAPS.engine_speed_rad_s, MAPS.engine_full_load_nm
+    w_max = INSIGHT.parameters[P.ENGINE_MAX_SPEED_RAD_S]
+    launch = engine.launch_speed(torque, 1000.0 * RAD_S_PER_RPM, speeds, curve, w_max)
+    assert launch == pytest.approx(expected_rpm * RAD_S_PER_RPM, rel=1e-4)
+
+
+def test_launch_speed_never_reaches_the_governed_speed() -> None:
+    """A curve rising to the governed speed: the peak is taken below it, where full load is."""
+    speeds = grid([100.0, 300.0, 600.0])
+    curve = np.array([50.0, 80.0, 120.0])
+    assert engine.launch_speed(200.0, 100.0, speeds, curve, 600.0) == 300.0
+    assert engine.launch_speed(200.0, 100.0, speeds, curve, 601.0) == 600.0
+
+
 # --- motor (ADVISOR MC_INSIGHT_draft) ----------------------------------------------------------
 
 def test_electrical_power_sign_conventions() -> None:
@@ -415,7 +437,7 @@ def thesis(p: np.ndarray = PT_, *, crank_rad_s: float | None = None, speed_mps: 
         wheel_torque_nm = (throttle * ratio * (full_load + motor_max) if throttle > 0.0
                            else -brake * R_T * p[P.MASS_KG] * p[P.GRAVITY_M_S2])
     state = ima_hybrid.initial_state(p, wheel * R_T)
-    return thesis_rules(p, THESIS.maps, wheel, wheel_torque_nm, gear, ratio, state, cells())
+    return thesis_rules(p, THESIS.maps, wheel, wheel_torque_nm, gear, ratio, state, cells())[:3]
 
 
 def test_thesis_assist_torque_is_p_mg_over_omega_capped_at_t_max() -> None:
@@ -502,17 +524,20 @@ N_I = INSIGHT.maps.overall_ratios
 
 
 def ima(p: np.ndarray = PH, *, driveline_nm: float, speed_mps: float = 10.0, gear: int = 2, soc: float = 0.7,
-        warm: bool = True, exact: bool = False, wheel_rad_s: float | None = None):
+        warm: bool = True, exact: bool = False, wheel_rad_s: float | None = None, short: bool = False):
     """Honda's rule asked for the crankshaft torque T_dl = T_w/N at ``speed_mps`` (or
     ``wheel_rad_s``) in ``gear`` (third: at 10 m/s the crank turns at 128 rad/s, where
-    T_m,max = 46.5 N·m); ``exact``: T_dl to the last bit (a threshold)."""
+    T_m,max = 46.5 N·m); ``exact``: T_dl to the last bit (a threshold). (engine wanted, engine
+    required, machine torque), or with ``short`` the machine torque where the engine cannot
+    give the rest."""
     wheel = speed_mps / R_I if wheel_rad_s is None else wheel_rad_s
     speed_mps = wheel * R_I
     state = ima_hybrid.initial_state(p, speed_mps)
     state[S.SOC] = soc
     state[S.ENGINE_TEMPERATURE_C] = p[P.THERMOSTAT_C] if warm else p[P.AMBIENT_C]
     torque = wheel_torque_for(driveline_nm, N_I[gear]) if exact else driveline_nm * N_I[gear]
-    return honda_ima(p, INSIGHT.maps, wheel, torque, gear, N_I[gear], state, cells())
+    rule = honda_ima(p, INSIGHT.maps, wheel, torque, gear, N_I[gear], state, cells())
+    return rule[3] if short else rule[:3]
 
 
 T_EMAX = 78.72  # the engine's full-load torque at 128 rad/s (10 m/s in third), FC_INSIGHT
@@ -537,6 +562,17 @@ def test_honda_assist_is_one_eleventh_clipped_then_full(driveline: float, assist
 
 def test_full_assist_is_never_in_first_gear() -> None:
     assert ima(driveline_nm=300.0, gear=0)[2] == 0.0
+
+
+@pytest.mark.parametrize("gear, soc, most", [
+    (2, 0.7, T_MMAX),   # short of the torque asked: the machine's all (a step in which T_dl is a
+    (1, 0.5, T_MMAX),   # little below T_e,max, the gearbox's loss and the crank's inertia on top)
+    (0, 0.7, 0.0),      # never in first gear,
+    (0, 0.5, 0.0),      # where the charge is dropped instead
+])
+def test_honda_gives_full_assist_where_the_engine_falls_short(gear: int, soc: float, most: float) -> None:
+    assert ima(driveline_nm=70.0, gear=gear, soc=soc, short=True) == most
+    assert ima(driveline_nm=-40.0, gear=gear, soc=soc, short=True) == ima(driveline_nm=-40.0, gear=gear, soc=soc)[2]
 
 
 def test_honda_no_assist_in_first_gear() -> None:

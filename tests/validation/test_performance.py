@@ -18,7 +18,8 @@ import pytest
 
 import hevsim
 from hevsim import performance as perf
-from hevsim.units import MPS_PER_KMH
+from hevsim.powertrains import crank, ima_hybrid
+from hevsim.units import MPS_PER_KMH, RAD_S_PER_RPM
 
 TOLERANCE = 0.10
 SHIPPED = tuple(hevsim.list_vehicles())
@@ -34,9 +35,10 @@ def launch(vehicle: str) -> pd.DataFrame:
     return perf.full_throttle(hevsim.load_vehicle(vehicle), 0.0, perf.REST_S, perf.SPRINT_S, perf.PERFORMANCE_STEP_S)
 
 
-@pytest.mark.xfail(strict=True, reason="13.5 s, +24 %: the driver launches at the engine's 1,000 rpm launch speed "
-                                       "and ADVISOR's Insight gives no assist in 1st gear (to 56 km/h); a driver "
-                                       "model that launches at full throttle is the fix, not a fitted parameter")
+@pytest.mark.xfail(strict=True, reason="12.35 s, +13 %: at the EPA test mass (1,000 kg, with the EPA's 136 kg "
+                                       "load); at the curb mass plus a 80 kg driver (936 kg) 11.6 s, +6.5 %, but the "
+                                       "road test's mass is not published. No assist in 1st gear (to 56 km/h) and "
+                                       "the pack's 120 V floor (7.5 kW of the machine's 10 kW) bound the rest")
 def test_insight_zero_to_100_within_10_percent_of_the_road_test() -> None:
     value, _ = perf.PUBLISHED["insight2000"]["zero_to_100_kmh_s"]
     assert figures("insight2000").zero_to_100_kmh_s == pytest.approx(value, rel=TOLERANCE)
@@ -47,6 +49,36 @@ def test_insight_zero_to_100_within_10_percent_of_the_road_test() -> None:
 def test_leaf_zero_to_60_within_10_percent_of_the_published_figure() -> None:
     value, _ = perf.PUBLISHED["leaf2016"]["zero_to_60_mph_s"]
     assert figures("leaf2016").zero_to_60_mph_s == pytest.approx(value, rel=TOLERANCE)
+
+
+def test_a_full_throttle_launch_slips_the_clutch_at_the_engines_peak_torque() -> None:
+    """FC_INSIGHT's full-load curve peaks at 4,582 rpm (90.8 N·m): a driver flooring it holds the
+    engine there while the clutch slips, and lets the clutch in only when the gearbox input has
+    caught up; ADVISOR's 1,000 rpm launch speed is for the light launches of a drive cycle."""
+    trace = launch("insight2000")
+    slipping = trace[(trace["time_s"] >= perf.REST_S + 0.1) & (trace["clutch"] == crank.CLUTCH_SLIPPING)]
+    assert len(slipping) > 100
+    assert np.allclose(slipping["engine_speed_rad_s"], 4582.0 * RAD_S_PER_RPM, rtol=1e-4)
+    engaged = trace[(trace["time_s"] > slipping["time_s"].max()) & (trace["time_s"] < perf.REST_S + 10.0)]
+    assert (engaged["clutch"] == crank.CLUTCH_ENGAGED).all()
+    assert engaged["engine_speed_rad_s"].iloc[0] >= 4582.0 * RAD_S_PER_RPM * (1 - 1e-3)
+
+
+def test_full_throttle_from_second_gear_up_is_full_assist() -> None:
+    """Honda: full assist under heavy acceleration. Every full-throttle step in 2nd gear or above
+    has the machine at its torque curve or the pack at its 120 V floor, none at partial assist."""
+    vehicle = hevsim.load_vehicle("insight2000")
+    trace = launch("insight2000")
+    p, maps = vehicle.parameters, vehicle.maps
+    below_governor = trace["engine_speed_rad_s"] < 0.999 * p[ima_hybrid.P.ENGINE_MAX_SPEED_RAD_S]  # not shifting
+    flat_out = trace[(trace["gear"] >= 2) & below_governor
+                     & (trace["clutch"] == crank.CLUTCH_ENGAGED)]
+    assert len(flat_out) > 500
+    cells = np.zeros(ima_hybrid.CELLS, dtype=np.int64)
+    curve = np.array([ima_hybrid.motor_torque_limit(p, maps, w, cells) for w in flat_out["engine_speed_rad_s"]])
+    at_curve = flat_out["motor_torque_nm"].to_numpy() >= curve * (1 - 1e-9)
+    at_floor = flat_out["battery_voltage_v"].to_numpy() <= vehicle.spec.battery.min_voltage_v + 1e-6
+    assert (at_curve | at_floor).all()
 
 
 def test_every_published_figure_is_compared_with_its_source() -> None:

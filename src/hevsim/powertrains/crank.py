@@ -101,11 +101,12 @@ class Motion(NamedTuple):
 
 
 @compiled
-def motion(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, engine_on: bool, state,
-           dt_s: float, cells: np.ndarray) -> Motion:
+def motion(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, engine_on: bool, assist_nm: float,
+           state, dt_s: float, cells: np.ndarray) -> Motion:
     """The clutch and the crank's speeds for this wheel speed and torque in ``gear``.
 
-    The clutch slips to launch, with the engine blipped to its launch speed; is engaged above
+    The clutch slips to launch (``launch_target``; ``assist_nm``, N·m: what a machine on the crank
+    is asked to give of the torque), with the engine blipped to its launch speed; is engaged above
     idle; is otherwise open, the engine idling. Speeds at the step's start and end as well as its
     middle: the crank's kinetic energy changes between the two ends. Two events, whose energy
     does not depend on the step: an engine switched off stops, its flywheel's energy going into
@@ -115,7 +116,7 @@ def motion(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int,
     """
     ratio = maps.overall_ratios[gear] * p[P.FINAL_DRIVE_SCALE]
     input_speed = wheel_speed_rad_s * ratio
-    idle, launch, inertia = p[P.ENGINE_IDLE_SPEED_RAD_S], p[P.ENGINE_LAUNCH_SPEED_RAD_S], inertia_kg_m2(p)
+    idle, inertia = p[P.ENGINE_IDLE_SPEED_RAD_S], inertia_kg_m2(p)
     wheel_start = state[S.WHEEL_SPEED_BEFORE_RAD_S]
     wheel_end = 2.0 * wheel_speed_rad_s - wheel_start
     previous = state[S.ENGINE_SPEED_BEFORE_RAD_S]
@@ -134,10 +135,13 @@ def motion(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int,
                                                               maps.gearbox_loss_nm, (cells[3], cells[4]))
     input_nm = transmission.input_torque(wheel_torque_nm, ratio, loss)
     start, heat_w, blip_w, fuel_cut = previous, 0.0, 0.0, False
-    if wheel_torque_nm > 0.0 and input_speed < launch:
+    target = launch_target(p, maps, input_speed, input_nm - max(assist_nm, 0.0), previous,
+                           (wheel_end - wheel_start) * ratio / dt_s, state[S.ENGAGED_GEAR] <= 0.0) \
+        if wheel_torque_nm > 0.0 else 0.0
+    if input_speed < target:
         mode = LAUNCH  # the driver blips the engine to its launch speed (a rev-match, as below) and slips the clutch
-        start, heat_w, blip_w = synchronise(p, previous, launch, dt_s)
-        end = launch
+        start, heat_w, blip_w = synchronise(p, previous, target, dt_s)
+        end = target
     elif input_speed >= idle and wheel_speed_rad_s > 0.0:
         mode = DRIVE
         start, heat_w, blip_w = synchronise(p, previous, wheel_start * ratio, dt_s)
@@ -151,6 +155,30 @@ def motion(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int,
         loss = 0.0
     return Motion(mode, ratio, input_speed, input_nm, loss, start, end, heat_w, blip_w, cranking_w, friction_w,
                   fuel_cut, wheel_end)
+
+
+@compiled
+def launch_target(p, maps, input_speed: float, engine_share_nm: float, previous: float, input_acceleration: float,
+                  declutched: bool) -> float:
+    """The engine speed, rad/s, at which the clutch slips for the engine to give
+    ``engine_share_nm`` of the gearbox input's torque, or 0 where it is let in (engaged). Below
+    the launch speed a launch slips at that speed, raised as the torque asks
+    (``engine.launch_speed``: at full throttle, to the speed of peak torque). Above it, a clutch not engaged last step (``declutched``) is let in
+    once the engine, turning with the gearbox input, gives what is asked and accelerates its own
+    inertia with the car's (``input_acceleration``, rad/s²). Until the clutch is in, the engine
+    is kept no slower than it turns: a driver does not let a raised engine fall back and rev it
+    again within one launch."""
+    launch = p[P.ENGINE_LAUNCH_SPEED_RAD_S]
+    speed_grid, full_load, governed = maps.engine_speed_rad_s, maps.engine_full_load_nm, p[P.ENGINE_MAX_SPEED_RAD_S]
+    if input_speed < launch:
+        return engine.launch_speed(engine_share_nm, max(launch, previous) if declutched else launch, speed_grid,
+                                   full_load, governed)
+    if not declutched or input_speed < p[P.ENGINE_IDLE_SPEED_RAD_S]:
+        return 0.0
+    engaged_nm = engine_share_nm + inertia_kg_m2(p) * input_acceleration + p[P.ACCESSORY_MECHANICAL_W] / input_speed
+    if engine.torque_curves(input_speed, speed_grid, full_load, full_load, governed, 0)[0] >= engaged_nm:
+        return 0.0
+    return engine.launch_speed(engine_share_nm, max(previous, input_speed), speed_grid, full_load, governed)
 
 
 @compiled

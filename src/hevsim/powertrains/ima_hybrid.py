@@ -164,7 +164,8 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     if they cannot deliver a traction request (``point`` then holds the most they can)."""
     clear(point)
     gear = int(u[U.GEAR]) - 1
-    m = crank.motion(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, u[U.ENGINE_ON] > 0.5, state, dt_s, cells)
+    m = crank.motion(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, u[U.ENGINE_ON] > 0.5, u[U.MOTOR_TORQUE_NM], state,
+                     dt_s, cells)
     crank_speed = 0.5 * (m.start_rad_s + m.end_rad_s)
     soc = state[S.SOC]
     voc, r_dis, r_chg = battery_state(p, maps, soc, cells)
@@ -250,24 +251,40 @@ def restart_soc(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> float:
 
 
 def strategy_of(rule):
-    """The strategy that uses ``rule`` (engine on?, machine torque) with the gear of the
-    schedule (``crank.scheduled_gear``; down a gear or more if the powertrain cannot deliver
-    there), the minimum on and off times, a stopped engine left stopped while the car brakes or
-    coasts, and at the SOC floor the engine on, carrying the accessories. ``rule`` is a
-    constant of the compiled strategy (numba freezes a closure's variables), so each rule
-    compiles and caches a strategy of its own."""
+    """The strategy that uses ``rule`` (engine on?, machine torque, the most torque the rule lets
+    the machine give where the engine cannot deliver the rest) with the gear of the schedule
+    (``crank.scheduled_gear``; down a gear or more if the powertrain cannot deliver there), the
+    minimum on and off times, a stopped engine left stopped while the car brakes or coasts, and
+    at the SOC floor the engine on, carrying the accessories. ``rule`` is a constant of the
+    compiled strategy (numba freezes a closure's variables), so each rule compiles and caches a
+    strategy of its own."""
 
     @compiled
-    def decide(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, floor, state, u, cells):
+    def decide(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, floor, state, u, cells) -> float:
+        """The rule's control into ``u``; returns the most machine torque it allows, N·m."""
         ratio = maps.overall_ratios[gear] * p[P.FINAL_DRIVE_SCALE]
-        wanted, must, motor_nm = rule(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, ratio, state, cells)
+        wanted, must, motor_nm, most_nm = rule(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, ratio, state, cells)
         if wheel_torque_nm <= 0.0 and state[S.ENGINE_RUNNING] < 0.5:
             wanted = False  # a stopped engine is not cranked just to brake through it
         engine_on = must or floor or engine_may_switch(p, state, wanted)
-        if floor and p[P.ACCESSORY_ELECTRICAL_W] > 0.0:
-            motor_nm = carry_accessories(p, maps, motor_nm, max(wheel_speed_rad_s * ratio,
-                                                                p[P.ENGINE_IDLE_SPEED_RAD_S]), cells)
+        if floor:
+            most_nm = motor_nm = carry_accessories(p, maps, motor_nm, max(wheel_speed_rad_s * ratio,
+                                                   p[P.ENGINE_IDLE_SPEED_RAD_S]), cells) \
+                if p[P.ACCESSORY_ELECTRICAL_W] > 0.0 else motor_nm
         u[U.GEAR], u[U.ENGINE_ON], u[U.MOTOR_TORQUE_NM] = gear + 1, 1.0 if engine_on else 0.0, motor_nm
+        return most_nm
+
+    @compiled
+    def deliver(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, floor, state, dt_s, u, point, cells) -> bool:
+        """The rule's control in ``gear``, evaluated into ``point``; where the engine cannot
+        deliver the rest, the machine at the most the rule allows. Returns whether delivered."""
+        most_nm = decide(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, floor, state, u, cells)
+        if evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells):
+            return True
+        if most_nm <= u[U.MOTOR_TORQUE_NM]:
+            return False
+        u[U.MOTOR_TORQUE_NM] = most_nm
+        return evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
 
     @compiled
     def strategy(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
@@ -276,20 +293,19 @@ def strategy_of(rule):
         floor = state[S.SOC] <= p[P.SOC_LOW] + restart_soc(p, maps, state[S.SOC], dt_s, cells)  # none beyond it
         best, most = gear, -np.inf
         for candidate in range(gear, -1, -1):
-            decide(p, maps, wheel_speed_rad_s, wheel_torque_nm, candidate, floor, state, u, cells)
-            if evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells) or not settled:
+            if deliver(p, maps, wheel_speed_rad_s, wheel_torque_nm, candidate, floor, state, dt_s, u, point, cells) \
+                    or not settled:
                 return
             if point[Pt.WHEEL_TORQUE_NM] > most:
                 best, most = candidate, point[Pt.WHEEL_TORQUE_NM]
-        decide(p, maps, wheel_speed_rad_s, wheel_torque_nm, best, floor, state, u, cells)
-        evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
+        deliver(p, maps, wheel_speed_rad_s, wheel_torque_nm, best, floor, state, dt_s, u, point, cells)
 
     return strategy
 
 
 @compiled
 def thesis_rules(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, ratio: float, state,
-                 cells: np.ndarray) -> tuple[bool, bool, float]:
+                 cells: np.ndarray) -> tuple[bool, bool, float, float]:
     """The thesis's power-management controller (its eqs. 1–3 and §4.3), on the pedal positions
     that ask for this wheel torque: PT = T_w/(N·(T_max(ω) + T_m,max(ω))), PB = −F_w/(M·g).
 
@@ -297,7 +313,7 @@ def thesis_rules(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear
     P_mg > 0, PT > 0.5 and gear > 1: T_m = min(P_mg/ω, T_m,max). Regen when P_mg < 0, PT = 0,
     v > 16 km/h and PB > 0.05: T_m = −PB·T_m,max. The engine runs while the car is asked to
     move or turns above idle (below 900 rpm with no throttle it stops). Returns (engine wanted,
-    engine required, machine torque N·m)."""
+    engine required, machine torque N·m, the same: the thesis gives no more where short)."""
     speed = max(wheel_speed_rad_s * ratio, p[P.ENGINE_LAUNCH_SPEED_RAD_S])
     full_load = engine.torque_curves(speed, maps.engine_speed_rad_s, maps.engine_full_load_nm,
                                      maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S], cells[0])[0]
@@ -312,12 +328,12 @@ def thesis_rules(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear
     elif (motor_power_w < 0.0 and throttle == 0.0 and wheel_speed_rad_s * p[P.WHEEL_RADIUS_M] > p[P.REGEN_MIN_SPEED_MPS]
           and brake > p[P.REGEN_MIN_BRAKE]):
         motor_nm = -brake * motor_max
-    return wanted, False, motor_nm
+    return wanted, False, motor_nm, motor_nm
 
 
 @compiled
 def honda_ima(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, ratio: float, state,
-              cells: np.ndarray) -> tuple[bool, bool, float]:
+              cells: np.ndarray) -> tuple[bool, bool, float, float]:
     """Honda's IMA torque split as ADVISOR fitted it to NREL/ANL tests (PTC_INSIGHT), on the
     torque asked at the crankshaft, T_dl = T_w/N (negative to brake).
 
@@ -325,12 +341,16 @@ def honda_ima(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: i
     0.32 of the machine's maximum; under heavy acceleration, where T_dl exceeds
     ``full_assist_above_engine_load`` of the engine's full-load torque, the machine's maximum
     (Honda's Insight owner's manual, "Acceleration / Assist Mode": partial assist under light
-    acceleration, full capacity under heavy acceleration). Regen below −15 N·m:
+    acceleration, full capacity under heavy acceleration); the machine's maximum too wherever
+    the engine at full load cannot give the rest (the gearbox's loss and the crank's inertia
+    make that a little below T_dl), and no charging where the engine has nothing to spare.
+    Regen below −15 N·m:
     T_m = 0.7·T_dl, up to the machine's maximum, not below 10 mph. Below ``charge_below_soc``
     the engine also drives the machine as a generator with a torque proportional to the SOC
     deficit (ADVISOR's parallel charge rule, PTC_PAR ``cs_charge_trq``), out of the torque the
     engine has to spare. The engine stops with the car, and declutches and stops when
-    decelerating below 4.5 m/s, once warm; it runs while cold or at the SOC floor. Returns (engine wanted, engine required, machine torque N·m)."""
+    decelerating below 4.5 m/s, once warm; it runs while cold or at the SOC floor. Returns (engine
+    wanted, engine required, machine torque N·m, the most machine torque where short, N·m)."""
     v = wheel_speed_rad_s * p[P.WHEEL_RADIUS_M]
     crank_speed = max(wheel_speed_rad_s * ratio, p[P.ENGINE_IDLE_SPEED_RAD_S])
     motor_max = motor_torque_limit(p, maps, crank_speed, cells)
@@ -358,7 +378,10 @@ def honda_ima(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: i
         spare_nm = full_load - driveline_nm  # the engine charges with what it has to spare, not with the wheels' torque
         motor_nm = -min(p[P.CHARGE_TORQUE_PER_SOC_NM] * (p[P.CHARGE_BELOW_SOC] - soc),
                         p[P.ASSIST_MAX_FRACTION] * motor_max, max(spare_nm, 0.0))
-    return wanted, must, motor_nm
+    most_nm = motor_nm
+    if driveline_nm > 0.0:  # short of the torque asked: no charging, and full assist but in first gear
+        most_nm = motor_max if gear > 0 else max(motor_nm, 0.0)
+    return wanted, must, motor_nm, max(most_nm, motor_nm)
 
 
 @compiled
