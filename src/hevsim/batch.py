@@ -228,18 +228,20 @@ def range_error(owner: BaseModel, owner_path: str, names: list[str], row: np.nda
     return InputError(SOURCE, paths, first["msg"].removeprefix("Value error, "), row.tolist())
 
 
+def limits(owner: BaseModel, path: str) -> dict[str, float]:
+    """The schema's bounds on ``path``, by kind: ``{"gt": 100.0, "le": 50000.0}``."""
+    found = {}
+    for rule in type(owner).model_fields[path.rpartition(".")[2]].metadata:
+        found.update({kind: getattr(rule, kind) for kind in ("gt", "ge", "lt", "le")
+                      if getattr(rule, kind, None) is not None})
+    return found
+
+
 def allowed(owner: BaseModel, path: str) -> str:
     """The schema's range for ``path`` as text: 'a value in (100, 50000]'."""
-    low, high = "(-inf", "inf)"
-    for rule in type(owner).model_fields[path.rpartition(".")[2]].metadata:
-        if getattr(rule, "gt", None) is not None:
-            low = f"({rule.gt:g}"
-        if getattr(rule, "ge", None) is not None:
-            low = f"[{rule.ge:g}"
-        if getattr(rule, "lt", None) is not None:
-            high = f"{rule.lt:g})"
-        if getattr(rule, "le", None) is not None:
-            high = f"{rule.le:g}]"
+    bounds = limits(owner, path)
+    low = f"[{bounds['ge']:g}" if "ge" in bounds else f"({bounds['gt']:g}" if "gt" in bounds else "(-inf"
+    high = f"{bounds['le']:g}]" if "le" in bounds else f"{bounds['lt']:g})" if "lt" in bounds else "inf)"
     return f"a value in {low}, {high}"
 
 
