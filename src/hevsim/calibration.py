@@ -1,47 +1,192 @@
-"""Calibrating road load on one EPA test, to predict the other.
+"""Fitting a vehicle's parameters to measured test results, with the fit's uncertainty.
 
-Only a parameter a real car has is calibrated: the tyres' rolling-resistance coefficient, which
-for the Insight is an estimate (ADVISOR WH_INSIGHT: the small-car 0.009 less 40 % for Honda's
-low-rolling-resistance claim, 0.0054). It is solved for on the SOC-corrected highway test,
-whose fuel is dominated by road load; the city test is then a prediction.
+A user with a car's measured results (its EPA tests, a dynamometer run of any cycle) can fit
+any of its schema values, named by the dotted paths ``simulate_batch`` overrides use
+(``chassis.rolling_resistance_coefficient``, ``chassis.mass_kg``, ``accessory.electrical_load_w``),
+jointly: weighted, bounded least squares (``scipy.optimize.least_squares``), each residual
+divided by its measurement's standard uncertainty. The fit reports the parameters' covariance
+(JᵀWJ)⁻¹, J the Jacobian of the model's figures in the parameters at the solution and
+W = diag(1/σ²).
+
+No shipped vehicle is fitted to a result it is validated against: ``hevsim study`` uses this to
+show which value of each uncertain parameter would match the Insight's EPA highway test, and
+what the city test would then read.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from scipy.optimize import brentq
+import numpy as np
+from scipy.optimize import least_squares
 
-from .procedures import hwfet_epa, with_parameter
+from . import batch
+from .errors import InputError
+from .procedures import TESTS, Test, single_cycle
+from .simulate import as_vehicle
 from .vehicles import Vehicle
 
+SOURCE = "calibrate"
 EPA_HWFET_RAW_MPG = 89.7   # SPEC.md §4: 70 mpg label / 0.78 (2000 Insight, 5-speed)
 EPA_FTP_RAW_MPG = 67.8     # SPEC.md §4: 61 mpg label / 0.90
-ROLLING_RESISTANCE_BRACKET = (0.003, 0.015)  # every passenger-car tyre lies inside
+# A label is rounded to a whole mpg: ±0.5 mpg, uniform, is a standard uncertainty of 0.5/√3 on
+# the label, divided by the label factor on the raw figure (the measurement's own repeatability
+# is not published for this car and is not included).
+EPA_HWFET_ROUNDING_MPG = 0.5 / np.sqrt(3.0) / 0.78
+EPA_FTP_ROUNDING_MPG = 0.5 / np.sqrt(3.0) / 0.90
+ROLLING_RESISTANCE_ESTIMATE = 0.0054  # ADVISOR WH_INSIGHT: small-car 0.009 less 40 % (the shipped value)
+QUANTITIES = ("mpg_us_soc_corrected", "mpg_us", "fuel_l_per_100km_soc_corrected", "fuel_l_per_100km",
+              "fuel_l_soc_corrected", "fuel_l")
+# Relative finite-difference step of the Jacobian. The model's figures step, by up to about
+# 0.5 % of the mpg, as discrete events (an engine start, a repetition of the charge balancing)
+# shift; 1 % recovered synthetic parameters best (tests/unit/test_calibration.py).
+DIFF_STEP = 0.01
 
 
 @dataclass(frozen=True)
-class Calibration:
-    parameter: str
+class Target:
+    """A measured result: ``quantity`` (a figure of ``procedures.Test``) of ``test`` (an EPA test
+    of ``procedures.TESTS`` or a drive cycle, run by ``single_cycle``), its ``value`` and its
+    standard ``uncertainty``, both in that figure's unit."""
+
+    test: str
     value: float
-    target: str
-    target_mpg: float
+    uncertainty: float
+    quantity: str = "mpg_us_soc_corrected"
 
 
-def with_rolling_resistance(vehicle: Vehicle, coefficient: float) -> Vehicle:
-    return with_parameter(vehicle, "rolling_resistance_coefficient", coefficient)
+@dataclass(frozen=True)
+class Fit:
+    """Fitted ``values`` of ``parameters`` (schema units), their covariance and standard errors,
+    the model's figure for each target at the fit, and χ² = Σ((model − measured)/σ)²."""
+
+    parameters: tuple[str, ...]
+    values: np.ndarray
+    covariance: np.ndarray
+    standard_errors: np.ndarray
+    targets: tuple[Target, ...]
+    predicted: np.ndarray
+    chi_squared: float
+    evaluations: int
+    vehicle: Vehicle
+
+    def value(self, parameter: str) -> float:
+        return float(self.values[self.parameters.index(parameter)])
+
+    def standard_error(self, parameter: str) -> float:
+        return float(self.standard_errors[self.parameters.index(parameter)])
 
 
-def calibrate_rolling_resistance(vehicle: Vehicle, target_mpg: float = EPA_HWFET_RAW_MPG,
-                                 dt: float | None = None) -> Calibration:
+def calibrate(vehicle: Vehicle | str, parameters: Sequence[str] | Mapping[str, tuple[float, float]],
+              targets: Sequence[Target | tuple], dt: float | None = None, *,
+              diff_step: float = DIFF_STEP) -> Fit:
+    """Fit ``parameters`` of ``vehicle`` jointly to ``targets`` (``Target``s or tuples of its
+    fields), from the vehicle's own values. ``parameters``: schema paths, or a mapping of each to
+    its (low, high) bounds (default: the schema's range). Minimises Σ((model − measured)/σ)²
+    by least squares (trust-region reflective, bounded) on the parameters relative to their
+    starting values, so that a mass and a coefficient weigh alike."""
+    vehicle = as_vehicle(vehicle)
+    targets = checked_targets(targets)
+    bounds = checked_bounds(vehicle, parameters)
+    names = tuple(bounds)
+    start = np.array([batch.own_value(vehicle, name) for name in names], dtype=float)
+    scale = np.where(start != 0.0, np.abs(start), 1.0)
+    low, high = (np.array([bounds[n][i] for n in names]) / scale for i in (0, 1))
+    measured = np.array([t.value for t in targets])
+    sigma = np.array([t.uncertainty for t in targets])
+
+    def residuals(relative: np.ndarray) -> np.ndarray:
+        return (figures(varied(vehicle, names, relative * scale), targets, dt) - measured) / sigma
+
+    solution = least_squares(residuals, np.clip(start / scale, low, high), bounds=(low, high),
+                             diff_step=diff_step, x_scale=1.0, xtol=1e-8, ftol=1e-10)
+    covariance = covariance_of(solution.jac) * np.outer(scale, scale)
+    values = solution.x * scale
+    fitted = varied(vehicle, names, values)
+    return Fit(names, values, covariance, np.sqrt(np.diag(covariance)), targets,
+               figures(fitted, targets, dt), float(2.0 * solution.cost), int(solution.nfev), fitted)
+
+
+def covariance_of(jacobian: np.ndarray) -> np.ndarray:
+    """(JᵀWJ)⁻¹ from the Jacobian of the weighted residuals (which is W^½·J); infinite where the
+    targets do not determine the parameters (a singular JᵀWJ)."""
+    information = jacobian.T @ jacobian
+    try:
+        return np.linalg.inv(information)
+    except np.linalg.LinAlgError:
+        return np.full_like(information, np.inf)
+
+
+def varied(vehicle: Vehicle, names: tuple[str, ...], values: np.ndarray) -> Vehicle:
+    """The vehicle with the schema values at ``names`` set to ``values``."""
+    return batch.variant(vehicle, {name: float(v) for name, v in zip(names, values, strict=True)}, 0)
+
+
+def figures(vehicle: Vehicle, targets: tuple[Target, ...], dt: float | None) -> np.ndarray:
+    """The model's figure for each target; each test run once however many targets it has."""
+    runs: dict[str, Test] = {}
+    for target in targets:
+        if target.test not in runs:
+            run = TESTS.get(target.test)
+            runs[target.test] = (run(vehicle, dt, trace=False) if run is not None
+                                 else single_cycle(vehicle, target.test, dt, trace=False))
+    return np.array([getattr(runs[t.test], t.quantity) for t in targets], dtype=float)
+
+
+def checked_targets(targets: Sequence[Target | tuple]) -> tuple[Target, ...]:
+    """``targets`` as ``Target``s: at least one, each a known figure with a finite value and a
+    positive uncertainty; ``InputError`` otherwise."""
+    if isinstance(targets, Target | str) or not isinstance(targets, Sequence) or not targets:
+        raise InputError(SOURCE, "targets", "a non-empty list of (test, measured value, standard uncertainty)",
+                         targets)
+    checked = []
+    for given in targets:
+        try:
+            target = given if isinstance(given, Target) else Target(*given)
+        except TypeError:
+            raise InputError(SOURCE, "targets", "(test, measured value, standard uncertainty[, quantity])",
+                             given) from None
+        if target.quantity not in QUANTITIES:
+            raise InputError(SOURCE, "targets.quantity", f"one of {', '.join(QUANTITIES)}", target.quantity)
+        if not (np.isfinite(target.value) and np.isfinite(target.uncertainty) and target.uncertainty > 0.0):
+            raise InputError(SOURCE, "targets", "a finite measured value and a positive standard uncertainty", given)
+        checked.append(target)
+    return tuple(checked)
+
+
+def checked_bounds(vehicle: Vehicle, parameters) -> dict[str, tuple[float, float]]:
+    """Each parameter's (low, high) bounds: given, or the schema's range (an open end moved in
+    by one floating-point step); ``InputError`` for a path the vehicle cannot vary or none."""
+    if isinstance(parameters, str) or not parameters:
+        raise InputError(SOURCE, "parameters", "a non-empty list of schema paths, such as "
+                                               "'chassis.rolling_resistance_coefficient'", parameters)
+    given = dict(parameters) if isinstance(parameters, Mapping) else dict.fromkeys(parameters)
+    bounds = {}
+    for name, pair in given.items():
+        try:
+            owner = batch.owner_of(vehicle, name)
+        except InputError as error:
+            raise InputError(SOURCE, error.field, error.expected) from None
+        low, high = schema_bounds(owner, name) if pair is None else map(float, pair)
+        own = batch.own_value(vehicle, name)
+        if not low <= own <= high:
+            raise InputError(SOURCE, name, f"(low, high) bounds around the vehicle's own value {own:g}", pair)
+        bounds[name] = (low, high)
+    return bounds
+
+
+def schema_bounds(owner, name: str) -> tuple[float, float]:
+    """The schema's range of ``name`` as closed bounds for the optimiser."""
+    rule = batch.limits(owner, name)
+    low = rule.get("ge", np.nextafter(rule["gt"], np.inf) if "gt" in rule else -np.inf)
+    high = rule.get("le", np.nextafter(rule["lt"], -np.inf) if "lt" in rule else np.inf)
+    return float(low), float(high)
+
+
+def calibrate_rolling_resistance(vehicle: Vehicle | str, target_mpg: float = EPA_HWFET_RAW_MPG,
+                                 dt: float | None = None) -> Fit:
     """The rolling-resistance coefficient at which the SOC-corrected EPA highway test gives
-    ``target_mpg`` (Brent's method, to 1e-6)."""
-
-    def miss(coefficient: float) -> float:
-        test = hwfet_epa(with_rolling_resistance(vehicle, coefficient), dt, trace=False)
-        return test.mpg_us_soc_corrected - target_mpg
-
-    value = brentq(miss, *ROLLING_RESISTANCE_BRACKET, xtol=1e-6)
-    return Calibration("chassis.rolling_resistance_coefficient", float(value), "hwfet_epa", target_mpg)
-
-ROLLING_RESISTANCE_ESTIMATE = 0.0054  # ADVISOR WH_INSIGHT, the value before calibration
+    ``target_mpg`` (σ: the label's rounding)."""
+    return calibrate(vehicle, ["chassis.rolling_resistance_coefficient"],
+                     [Target("hwfet_epa", target_mpg, EPA_HWFET_ROUNDING_MPG)], dt)

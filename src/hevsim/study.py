@@ -10,7 +10,7 @@ from pathlib import Path
 import pandas as pd
 from tqdm import tqdm
 
-from . import calibration, procedures
+from . import batch, calibration, procedures
 from .optimality import compare, gap_row, optimisable_hybrids
 from .performance import Performance, performance, published_comparison
 from .units import J_PER_KWH
@@ -37,7 +37,7 @@ CEILING_MPG = {"nycc": 86.0, "udds": 118.0, "hwfet": 129.0, "wvu_5peak": 192.0}
 class Study:
     thesis_table: pd.DataFrame
     validation_table: pd.DataFrame
-    calibration_table: pd.DataFrame
+    knob_table: pd.DataFrame
     fleet_table: pd.DataFrame
     performance_table: pd.DataFrame
     published_performance_table: pd.DataFrame
@@ -56,8 +56,8 @@ def run_study(dt: float | None = None, progress: bool | None = None) -> Study:
             tests[f"{vehicle_name}_{cycle}"] = test
             rows.append(thesis_row(vehicle_name, cycle, test))
             bar.update()
-        bar.set_postfix_str("EPA tests and calibration")
-        validation, calibration_rows, epa_tests = validate(dt)
+        bar.set_postfix_str("EPA tests and the knob spread")
+        validation, knobs, epa_tests = validate(dt)
         bar.update()
     tests.update(epa_tests)
     fleet = []
@@ -69,7 +69,7 @@ def run_study(dt: float | None = None, progress: bool | None = None) -> Study:
     figures = [performance(name) for name in list_vehicles()]
     optimality = [gap_row(name, cycle, compare(name, cycle, OPTIMALITY_STEP_S))
                   for name in optimisable_hybrids(list_vehicles()) for cycle in OPTIMALITY_CYCLES]
-    return Study(pd.DataFrame(rows), pd.DataFrame(validation), pd.DataFrame(calibration_rows), pd.DataFrame(fleet),
+    return Study(pd.DataFrame(rows), pd.DataFrame(validation), pd.DataFrame(knobs), pd.DataFrame(fleet),
                  pd.DataFrame([performance_row(f) for f in figures]),
                  pd.DataFrame([row for f in figures for row in published_comparison(f)]), pd.DataFrame(optimality),
                  tests)
@@ -114,31 +114,65 @@ def thesis_row(vehicle: str, cycle: str, test: procedures.Test) -> dict:
     }
 
 
+# The Insight's uncertain single knobs, each with its plausible range and where that range comes
+# from (SPEC.md §3; /data/insight/ in the project's reference data). Nothing shipped is fitted.
+KNOBS = (
+    ("chassis.rolling_resistance_coefficient", 0.0054, 0.009,
+     "ADVISOR WH_INSIGHT: 0.0054 its low-rolling-resistance estimate, 0.009 the small-car tyre it starts from"),
+    ("chassis.mass_kg", 974.0, 1000.0,
+     "curb 838 kg (no A/C, technofile.com) + EPA's 300 lb load; 1000 kg ADVISOR INSIGHT_defaults_in"),
+    ("chassis.drag_coefficient", 0.25, 0.29, "0.25 ADVISOR VEH_INSIGHT, moto123.com, new-cars.com; 0.29 everything2.com"),
+    ("accessory.electrical_load_w", 200.0, 700.0,
+     "200 W ADVISOR ACC_INSIGHT (NREL test data); 700 W ADVISOR ACC_HYBRID, its generic hybrid load"),
+)
+EPA_TARGETS = {"ftp75": calibration.EPA_FTP_RAW_MPG, "hwfet_epa": calibration.EPA_HWFET_RAW_MPG}
+EPA_TESTS = calibration.checked_targets([("ftp75", calibration.EPA_FTP_RAW_MPG, calibration.EPA_FTP_ROUNDING_MPG),
+                                         ("hwfet_epa", calibration.EPA_HWFET_RAW_MPG, calibration.EPA_HWFET_ROUNDING_MPG),
+                                         ("hwfet_epa", calibration.EPA_HWFET_RAW_MPG, 1.0, "mpg_us")])
+
+
 def validate(dt: float | None) -> tuple[list[dict], list[dict], dict]:
-    """insight2000 on the EPA tests: calibrated on the highway test, predicting the city test."""
+    """insight2000, nothing fitted, on the EPA tests beside the real car's results; and for each
+    uncertain knob, the value matching the highway test and the city test it then predicts."""
     shipped = load_vehicle("insight2000")
-    recalibrated = calibration.calibrate_rolling_resistance(shipped, dt=dt)
-    estimate = calibration.with_rolling_resistance(shipped, calibration.ROLLING_RESISTANCE_ESTIMATE)
-    runs = {"ftp75": (procedures.ftp75(shipped, dt), calibration.EPA_FTP_RAW_MPG, "predicted"),
-            "ftp75_always_warm": (procedures.ftp75(shipped, dt, warm_up_model=False), calibration.EPA_FTP_RAW_MPG,
-                                  "predicted, engine always warm"),
-            "hwfet_epa": (procedures.hwfet_epa(shipped, dt), calibration.EPA_HWFET_RAW_MPG, "calibrated")}
-    rows = []
-    for name, (test, epa, role) in runs.items():
-        before = (procedures.ftp75(estimate, dt, warm_up_model=name == "ftp75", trace=False) if name != "hwfet_epa"
-                  else procedures.hwfet_epa(estimate, dt, trace=False))
-        rows.append({"test": name, "role": role, "mpg_us_raw": test.mpg_us,
-                     "mpg_us_soc_corrected": test.mpg_us_soc_corrected, "epa_raw_mpg_us": epa,
-                     "error_percent": 100 * (test.mpg_us_soc_corrected / epa - 1),
-                     "mpg_us_soc_corrected_uncalibrated": before.mpg_us_soc_corrected,
-                     "soc_correction": test.correction.method, "repetitions": test.correction.repetitions})
-    calibration_rows = [{"parameter": recalibrated.parameter,
-                         "estimate": calibration.ROLLING_RESISTANCE_ESTIMATE,
-                         "estimate_source": "ADVISOR WH_INSIGHT (small-car 0.009 less 40 %)",
-                         "shipped": shipped.spec.chassis.rolling_resistance_coefficient,
-                         "recalibrated_now": recalibrated.value,
-                         "calibrated_on": f"{recalibrated.target} = {recalibrated.target_mpg} mpg (SOC-corrected)"}]
-    return rows, calibration_rows, {f"insight2000_{k}": v[0] for k, v in runs.items()}
+    runs = {"ftp75": procedures.ftp75(shipped, dt),
+            "ftp75_always_warm": procedures.ftp75(shipped, dt, warm_up_model=False),
+            "hwfet_epa": procedures.hwfet_epa(shipped, dt)}
+    rows = [epa_row(name, test) for name, test in runs.items()]
+    knobs = [knob_row(shipped, *knob, dt) for knob in KNOBS]
+    return rows, knobs, {f"insight2000_{k}": v for k, v in runs.items()}
+
+
+def epa_row(name: str, test: procedures.Test) -> dict:
+    """A test's raw and SOC-corrected figures beside the EPA's raw result, and the error."""
+    epa = EPA_TARGETS[name.removesuffix("_always_warm")]
+    return {"test": name, "role": "predicted, engine always warm" if name.endswith("_always_warm") else "predicted",
+            "mpg_us_raw": test.mpg_us, "mpg_us_soc_corrected": test.mpg_us_soc_corrected, "epa_raw_mpg_us": epa,
+            "error_percent": 100 * (test.mpg_us_soc_corrected / epa - 1), "soc_correction": test.correction.method,
+            "repetitions": test.correction.repetitions}
+
+
+def knob_row(vehicle, path: str, low: float, high: float, source: str, dt: float | None) -> dict:
+    """One knob: its shipped value and plausible range, the SOC-corrected EPA figures at each end of
+    the range, the value at which the highway test reads the EPA's 89.7 mpg and the city test then."""
+    match = calibration.calibrate(vehicle, [path], [calibration.Target(
+        "hwfet_epa", calibration.EPA_HWFET_RAW_MPG, calibration.EPA_HWFET_ROUNDING_MPG)], dt)
+    ends = {end: calibration.figures(calibration.varied(vehicle, (path,), [value]), EPA_TESTS, dt)
+            for end, value in (("low", low), ("high", high))}
+    city = calibration.figures(match.vehicle, EPA_TESTS[:1], dt)[0]
+    return {"knob": path, "shipped": batch.own_value(vehicle, path), "plausible_low": low,
+            "plausible_high": high, "range_source": source,
+            "hwfet_at_low": ends["low"][1], "hwfet_at_high": ends["high"][1],
+            "hwfet_raw_at_low": ends["low"][2], "hwfet_raw_at_high": ends["high"][2],
+            "ftp75_at_low": ends["low"][0], "ftp75_at_high": ends["high"][0],
+            "value_matching_hwfet": match.value(path),
+            "within_plausible_range": bool(low <= match.value(path) <= high),
+            "ftp75_predicted_then": city, "ftp75_error_percent": 100 * (city / calibration.EPA_FTP_RAW_MPG - 1)}
+
+
+def knob_spread(knobs: pd.DataFrame) -> tuple[float, float]:
+    """The lowest and highest city prediction among the knobs that each match the highway test."""
+    return float(knobs["ftp75_predicted_then"].min()), float(knobs["ftp75_predicted_then"].max())
 
 
 HEVSIM_COLUMNS = {"vehicle": "vehicle", "cycle": "cycle", "fuel_l": "fuel L", "fuel_l_per_100km": "L/100 km",
@@ -180,11 +214,11 @@ def markdown(study: Study) -> str:
         table(study.thesis_table, COMPARISON_COLUMNS),
         "## The real car: insight2000 on the EPA tests",
         "SOC-corrected fuel economy against the 2000 Insight's EPA raw results (61/70 mpg label ÷ 0.90/0.78). "
-        "Rolling resistance is calibrated on the highway test; the city test is a prediction. "
-        "`uncalibrated` uses ADVISOR's estimate of the rolling resistance.",
+        "Nothing in the vehicle file is fitted to them: both tests are predictions.",
         table(study.validation_table),
-        "## Calibration",
-        table(study.calibration_table),
+        "## How far the prediction moves with each uncertain knob",
+        knob_text(study.knob_table),
+        table(study.knob_table),
         "## Every shipped vehicle on UDDS, HWFET and US06",
         "Fuel SOC-corrected where the battery is charge-sustaining (`SOC correction`; a plug-in's is then its "
         "charge-sustaining figure, and `hevsim.plugin.plugin_test` gives its SAE J1711 charge-depleting and "
@@ -209,16 +243,30 @@ def markdown(study: Study) -> str:
     ]) + "\n"
 
 
+def knob_text(knobs: pd.DataFrame) -> str:
+    """What the knob table says: the spread of the city predictions is the model's uncertainty."""
+    low, high = knob_spread(knobs)
+    return (f"Each knob alone, across its plausible range (`range_source`), moves both tests; set to the value at "
+            f"which the highway test reads the EPA's {calibration.EPA_HWFET_RAW_MPG} mpg (`value_matching_hwfet`, "
+            f"found by hevsim.calibration, often outside its plausible range), it predicts a city test of "
+            f"{low:.1f} to {high:.1f} mpg against the EPA's {calibration.EPA_FTP_RAW_MPG}. That spread, "
+            f"{100 * (low / calibration.EPA_FTP_RAW_MPG - 1):+.1f} % to {100 * (high / calibration.EPA_FTP_RAW_MPG - 1):+.1f} %, "
+            "is the model's honest uncertainty on the city test once the highway test is matched by one knob: which "
+            "knob is wrong, the data cannot tell. Where a SOC-corrected figure at a range's end is far from the raw "
+            "one (`hwfet_raw_at_…`), the charge balancing took more than two repetitions and SAE J1711's linear "
+            "correction through the last two is stretched: read that end with care.")
+
+
 def write_report(study: Study, out: Path, plot) -> list[Path]:
     """Write the tables (Markdown, CSV) and one PNG per run into ``out``; returns the files."""
     out.mkdir(parents=True, exist_ok=True)
     (out / "plots").mkdir(exist_ok=True)
-    files = [out / "study.md", out / "thesis_study.csv", out / "validation.csv", out / "calibration.csv",
+    files = [out / "study.md", out / "thesis_study.csv", out / "validation.csv", out / "knob_spread.csv",
              out / "performance.csv", out / "fleet.csv", out / "optimality.csv"]
     files[0].write_text(markdown(study), encoding="utf-8")
     study.thesis_table.to_csv(files[1], index=False)
     study.validation_table.to_csv(files[2], index=False)
-    study.calibration_table.to_csv(files[3], index=False)
+    study.knob_table.to_csv(files[3], index=False)
     study.performance_table.to_csv(files[4], index=False)
     study.fleet_table.to_csv(files[5], index=False)
     study.optimality_table.to_csv(files[6], index=False)
