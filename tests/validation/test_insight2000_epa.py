@@ -1,33 +1,72 @@
 """insight2000 against the real 2000 Insight's EPA results (SPEC.md §4), SOC-corrected.
 
-Rolling resistance is calibrated on the highway test (hevsim.calibration); the city test is a
-prediction. Targets: HWFET within 5 % of 89.7 mpg, FTP-75 within 10 % of 67.8 mpg.
+Nothing in the vehicle file is fitted to these results: both tests are predictions.
+
+The uncertainty the tolerances come from:
+- the EPA figure's own: the label (61 city / 70 highway) is rounded to a whole mpg, a standard
+  uncertainty of 0.5/√3 mpg on the label, 0.32 mpg on the raw city and 0.37 mpg on the raw
+  highway figure (``calibration.EPA_*_ROUNDING_MPG``); the test's repeatability on this car is
+  not published and is not included;
+- the model's: each uncertain knob (``study.KNOBS``: rolling resistance, mass, drag coefficient,
+  accessory load) across its sourced plausible range. The EPA figure must lie within the range
+  of predictions those ends give, widened by twice the rounding uncertainty.
+- the knob spread: each knob alone set to match the highway test predicts a city figure; the EPA
+  city figure must lie within the spread of those predictions, widened likewise.
+- SPEC.md §4's peer: ANL's PSAT Insight within 5 % of measured fuel economy.
 """
 
 from __future__ import annotations
 
+import pandas as pd
 import pytest
 
 import hevsim
-from hevsim import calibration, procedures
+from hevsim import calibration, procedures, study
 from hevsim.study import CEILING_MPG
 
+EPA = {"ftp75": (calibration.EPA_FTP_RAW_MPG, calibration.EPA_FTP_ROUNDING_MPG),
+       "hwfet_epa": (calibration.EPA_HWFET_RAW_MPG, calibration.EPA_HWFET_ROUNDING_MPG)}
 
-def test_shipped_rolling_resistance_is_the_calibrated_one():
-    """The shipped coefficient is what the calibration finds today (to its 3 significant figures)."""
+
+@pytest.fixture(scope="module")
+def validation() -> tuple[pd.DataFrame, pd.DataFrame]:
+    rows, knobs, _ = study.validate(None)
+    return pd.DataFrame(rows).set_index("test"), pd.DataFrame(knobs)
+
+
+def test_shipped_rolling_resistance_is_the_cited_estimate():
+    """ADVISOR WH_INSIGHT's 0.0054, not a value fitted to the EPA tests."""
     vehicle = hevsim.load_vehicle("insight2000")
-    found = calibration.calibrate_rolling_resistance(vehicle)
-    assert vehicle.spec.chassis.rolling_resistance_coefficient == pytest.approx(found.value, rel=0.002)
+    assert vehicle.spec.chassis.rolling_resistance_coefficient == calibration.ROLLING_RESISTANCE_ESTIMATE == 0.0054
 
 
-def test_hwfet_within_5_percent_of_epa():
-    mpg = procedures.hwfet_epa("insight2000", trace=False).mpg_us_soc_corrected
-    assert mpg == pytest.approx(calibration.EPA_HWFET_RAW_MPG, rel=0.05)
+@pytest.mark.parametrize("test", ["ftp75", "hwfet_epa"])
+def test_epa_figure_within_the_predictions_across_the_knobs(validation, test):
+    _, knobs = validation
+    epa, sigma = EPA[test]
+    column = "ftp75" if test == "ftp75" else "hwfet"
+    ends = knobs[[f"{column}_at_low", f"{column}_at_high"]].to_numpy()
+    assert ends.min() - 2 * sigma <= epa <= ends.max() + 2 * sigma
 
 
-def test_ftp75_predicted_within_10_percent_of_epa():
-    mpg = procedures.ftp75("insight2000", trace=False).mpg_us_soc_corrected
-    assert mpg == pytest.approx(calibration.EPA_FTP_RAW_MPG, rel=0.10)
+def test_epa_city_within_the_knob_spread(validation):
+    _, knobs = validation
+    epa, sigma = EPA["ftp75"]
+    low, high = study.knob_spread(knobs)
+    assert low - 2 * sigma <= epa <= high + 2 * sigma
+
+
+def test_hwfet_predicted_within_5_percent_of_epa(validation):
+    rows, _ = validation
+    assert rows.loc["hwfet_epa", "mpg_us_soc_corrected"] == pytest.approx(calibration.EPA_HWFET_RAW_MPG, rel=0.05)
+
+
+@pytest.mark.xfail(strict=True, reason="71.4 mpg SOC-corrected, +5.4 % of 67.8: with every knob at its cited value "
+                                       "the car reads high on both tests (highway +4.4 %); the knob spread shows any "
+                                       "one knob matching the highway test brings the city within -2.0 to +4.0 %")
+def test_ftp75_predicted_within_5_percent_of_epa(validation):
+    rows, _ = validation
+    assert rows.loc["ftp75", "mpg_us_soc_corrected"] == pytest.approx(calibration.EPA_FTP_RAW_MPG, rel=0.05)
 
 
 @pytest.mark.parametrize("vehicle", ["thesis", "insight2000"])
