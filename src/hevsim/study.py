@@ -248,7 +248,7 @@ def knob_text(knobs: pd.DataFrame) -> str:
     low, high = knob_spread(knobs)
     return (f"Each knob alone, across its plausible range (`range_source`), moves both tests; set to the value at "
             f"which the highway test reads the EPA's {calibration.EPA_HWFET_RAW_MPG} mpg (`value_matching_hwfet`, "
-            f"found by hevsim.calibration, often outside its plausible range), it predicts a city test of "
+            f"found by hevsim.calibration; `within_plausible_range` says whether it is), it predicts a city test of "
             f"{low:.1f} to {high:.1f} mpg against the EPA's {calibration.EPA_FTP_RAW_MPG}. That spread, "
             f"{100 * (low / calibration.EPA_FTP_RAW_MPG - 1):+.1f} % to {100 * (high / calibration.EPA_FTP_RAW_MPG - 1):+.1f} %, "
             "is the model's honest uncertainty on the city test once the highway test is matched by one knob: which "
