@@ -121,14 +121,17 @@ KNOBS = (
      "ADVISOR WH_INSIGHT: 0.0054 its low-rolling-resistance estimate, 0.009 the small-car tyre it starts from"),
     ("chassis.mass_kg", 974.0, 1000.0,
      "curb 838 kg (no A/C, technofile.com) + EPA's 300 lb load; 1000 kg ADVISOR INSIGHT_defaults_in"),
-    ("chassis.drag_coefficient", 0.25, 0.29, "0.25 ADVISOR VEH_INSIGHT, moto123.com, new-cars.com; 0.29 everything2.com"),
+    ("chassis.drag_coefficient", 0.25, 0.29,
+     "0.25 ADVISOR VEH_INSIGHT, moto123.com, new-cars.com; 0.29 everything2.com"),
     ("accessory.electrical_load_w", 200.0, 700.0,
      "200 W ADVISOR ACC_INSIGHT (NREL test data); 700 W ADVISOR ACC_HYBRID, its generic hybrid load"),
 )
 EPA_TARGETS = {"ftp75": calibration.EPA_FTP_RAW_MPG, "hwfet_epa": calibration.EPA_HWFET_RAW_MPG}
-EPA_TESTS = calibration.checked_targets([("ftp75", calibration.EPA_FTP_RAW_MPG, calibration.EPA_FTP_ROUNDING_MPG),
-                                         ("hwfet_epa", calibration.EPA_HWFET_RAW_MPG, calibration.EPA_HWFET_ROUNDING_MPG),
-                                         ("hwfet_epa", calibration.EPA_HWFET_RAW_MPG, 1.0, "mpg_us")])
+# The figures read at each end of a knob's range: city and highway SOC-corrected, highway raw.
+EPA_TESTS = calibration.checked_targets([
+    ("ftp75", calibration.EPA_FTP_RAW_MPG, calibration.EPA_FTP_ROUNDING_MPG),
+    ("hwfet_epa", calibration.EPA_HWFET_RAW_MPG, calibration.EPA_HWFET_ROUNDING_MPG),
+    ("hwfet_epa", calibration.EPA_HWFET_RAW_MPG, 1.0, "mpg_us")])
 
 
 def validate(dt: float | None) -> tuple[list[dict], list[dict], dict]:
@@ -246,11 +249,12 @@ def markdown(study: Study) -> str:
 def knob_text(knobs: pd.DataFrame) -> str:
     """What the knob table says: the spread of the city predictions is the model's uncertainty."""
     low, high = knob_spread(knobs)
+    below, above = (100 * (mpg / calibration.EPA_FTP_RAW_MPG - 1) for mpg in (low, high))
     return (f"Each knob alone, across its plausible range (`range_source`), moves both tests; set to the value at "
             f"which the highway test reads the EPA's {calibration.EPA_HWFET_RAW_MPG} mpg (`value_matching_hwfet`, "
             f"found by hevsim.calibration; `within_plausible_range` says whether it is), it predicts a city test of "
             f"{low:.1f} to {high:.1f} mpg against the EPA's {calibration.EPA_FTP_RAW_MPG}. That spread, "
-            f"{100 * (low / calibration.EPA_FTP_RAW_MPG - 1):+.1f} % to {100 * (high / calibration.EPA_FTP_RAW_MPG - 1):+.1f} %, "
+            f"{below:+.1f} % to {above:+.1f} %, "
             "is the model's honest uncertainty on the city test once the highway test is matched by one knob: which "
             "knob is wrong, the data cannot tell. Where a SOC-corrected figure at a range's end is far from the raw "
             "one (`hwfet_raw_at_…`), the charge balancing took more than two repetitions and SAE J1711's linear "

@@ -45,7 +45,8 @@ def test_uncertainty_shrinks_with_the_targets():
     narrow = calibration.calibrate("insight2000", [CRR], [("hwfet_epa", 89.7, 0.1)])
     assert narrow.value(CRR) == pytest.approx(wide.value(CRR), rel=0.01)
     assert narrow.standard_error(CRR) == pytest.approx(wide.standard_error(CRR) / 10, rel=0.1)
-    assert narrow.covariance.shape == (1, 1) and narrow.covariance[0, 0] == pytest.approx(narrow.standard_error(CRR) ** 2)
+    assert narrow.covariance.shape == (1, 1)
+    assert narrow.covariance[0, 0] == pytest.approx(narrow.standard_error(CRR) ** 2)
 
 
 def test_rolling_resistance_on_the_highway_test():

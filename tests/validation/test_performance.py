@@ -34,7 +34,7 @@ def launch(vehicle: str) -> pd.DataFrame:
     return perf.full_throttle(hevsim.load_vehicle(vehicle), 0.0, perf.REST_S, perf.SPRINT_S, perf.PERFORMANCE_STEP_S)
 
 
-@pytest.mark.xfail(strict=True, reason="13.4 s, +22 %: the driver launches at the engine's 1,000 rpm launch speed "
+@pytest.mark.xfail(strict=True, reason="13.4 s, +23 %: the driver launches at the engine's 1,000 rpm launch speed "
                                        "and ADVISOR's Insight gives no assist in 1st gear (to 56 km/h); a driver "
                                        "model that launches at full throttle is the fix, not a fitted parameter")
 def test_insight_zero_to_100_within_10_percent_of_the_road_test() -> None:
