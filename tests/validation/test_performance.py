@@ -35,8 +35,8 @@ def launch(vehicle: str) -> pd.DataFrame:
     return perf.full_throttle(hevsim.load_vehicle(vehicle), 0.0, perf.REST_S, perf.SPRINT_S, perf.PERFORMANCE_STEP_S)
 
 
-@pytest.mark.xfail(strict=True, reason="12.35 s, +13 %: at the EPA test mass (1,000 kg, with the EPA's 136 kg "
-                                       "load); at the curb mass plus a 80 kg driver (936 kg) 11.6 s, +6.5 %, but the "
+@pytest.mark.xfail(strict=True, reason="12.27 s, +13 %: at the EPA test mass (1,000 kg, with the EPA's 136 kg "
+                                       "load); at the curb mass plus a 80 kg driver (936 kg) 11.5 s, +5.8 %, but the "
                                        "road test's mass is not published. No assist in 1st gear (to 56 km/h) and "
                                        "the pack's 120 V floor (7.5 kW of the machine's 10 kW) bound the rest")
 def test_insight_zero_to_100_within_10_percent_of_the_road_test() -> None:
