@@ -158,8 +158,9 @@ def schema_error(path: Path, raw: object, error: ValidationError) -> InputError:
     field = ".".join(key_path(raw, first["loc"])) or "(top level)"
     if first["type"] in ("union_tag_invalid", "union_tag_not_found"):
         tag = first["ctx"]["discriminator"].strip("'")
-        return InputError(path, f"{field}.{tag}", f"one of {first['ctx'].get('expected_tags', '')}",
-                          first["ctx"].get("tag"))
+        if first["type"] == "union_tag_not_found":  # pydantic names no tags when the key is missing
+            return InputError(path, f"{field}.{tag}", "this key (it is required)")
+        return InputError(path, f"{field}.{tag}", f"one of {first['ctx']['expected_tags']}", first["ctx"].get("tag"))
     if first["type"] == "extra_forbidden":
         kind = raw["powertrain"]["kind"]
         if len(first["loc"]) == 1:
@@ -182,7 +183,9 @@ def did_you_mean(error: ValidationError, extra: dict) -> str:
     parent = extra["loc"][:-1]
     missing = [str(e["loc"][-1]) for e in error.errors() if e["type"] == "missing" and e["loc"][:-1] == parent]
     close = difflib.get_close_matches(str(extra["loc"][-1]), missing, n=1)
-    return f" (did you mean {close[0]!r}?)" if close else " (see the shipped vehicles for the allowed keys)"
+    if close:
+        return f" (did you mean {close[0]!r}?)"
+    return f" (missing here: {', '.join(missing)})" if missing else " (see the shipped vehicles for the allowed keys)"
 
 
 def key_path(raw: object, location: tuple) -> list[str]:
