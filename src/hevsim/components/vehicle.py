@@ -1,6 +1,11 @@
 """Longitudinal vehicle dynamics: road load, the effective mass, a rotating part's kinetic energy.
 
 Forces in N, speeds in m/s, masses in kg. Grade is rise over run.
+
+The road load on a grade θ is F(v, θ) = A·cos θ + B·v + C·v² + M·g·sin θ (SAE J2263 and
+40 CFR 1066.301–1066.315 fit A, B, C to a coast-down on the level). A vehicle gives it either
+physically, A = f_r·M·g, B = 0, C = ½·ρ·C_d·A_front (thesis eqs. 23–24), or as those coast-down
+coefficients; the loop holds both forms in the physical form's slots (``coast_down_slots``).
 """
 
 from __future__ import annotations
@@ -14,6 +19,12 @@ from ..jit import compiled
 def rolling_resistance(mass_kg: float, gravity_m_s2: float, coefficient: float, grade: float) -> float:
     """R_x = f_r·M·g·cos θ, N (thesis eq. 23, with the normal force on a grade)."""
     return coefficient * mass_kg * gravity_m_s2 / math.sqrt(1.0 + grade * grade)  # cos(atan(grade))
+
+
+@compiled
+def linear_road_load(speed_mps: float, coefficient_n_per_mps: float) -> float:
+    """B·v, N: the coast-down's term proportional to speed (SAE J2263), 0 in the physical form."""
+    return coefficient_n_per_mps * speed_mps
 
 
 @compiled
@@ -50,3 +61,27 @@ def kinetic_change_w(inertia_kg_m2: float, from_rad_s: float, to_rad_s: float, d
     """½·J·(ω₁² − ω₀²)/dt, W, written as ½·J·(ω₁ − ω₀)·(ω₁ + ω₀)/dt: exactly 0 when the speed is
     unchanged (a fused multiply-add of ω₁² − ω₀² leaves the rounding error of ω₀²)."""
     return 0.5 * inertia_kg_m2 * (to_rad_s - from_rad_s) * (to_rad_s + from_rad_s) / dt_s
+
+
+def coast_down_slots(a_n: float, b_n_per_mps: float, c_n_per_mps2: float, mass_kg: float, gravity_m_s2: float,
+                     air_density_kg_m3: float) -> dict[str, float]:
+    """Coast-down coefficients A (N), B (N/(m/s)), C (N/(m/s)²) as the physical form's chassis slots:
+    f_r = A/(M·g), C_d·A_front = 2·C/ρ (with the frontal area 1 m²), and B in a slot of its own.
+
+    Each term is exact at the file's own mass and air density. A changed mass (a batch's
+    ``chassis.mass_kg``) keeps f_r, so the A term scales with the normal force, as a tyre's
+    rolling resistance does; B and C, aerodynamic and speed-dependent, stay as given. A changed
+    air density scales C by ρ/ρ_file."""
+    return {"rolling_resistance_coefficient": a_n / (mass_kg * gravity_m_s2),
+            "drag_coefficient": 2.0 * c_n_per_mps2 / air_density_kg_m3, "frontal_area_m2": 1.0,
+            "road_load_linear_n_per_mps": b_n_per_mps}
+
+
+def coast_down_coefficients(mass_kg: float, gravity_m_s2: float, air_density_kg_m3: float, drag_coefficient: float,
+                            frontal_area_m2: float, rolling_resistance_coefficient: float,
+                            road_load_linear_n_per_mps: float) -> dict[str, float]:
+    """The road load on the level as coast-down coefficients, SI: A = f_r·M·g (N), B (N/(m/s)),
+    C = ½·ρ·C_d·A_front (N/(m/s)²); the inverse of ``coast_down_slots``."""
+    return {"road_load_a_n": rolling_resistance_coefficient * mass_kg * gravity_m_s2,
+            "road_load_b_n_per_mps": road_load_linear_n_per_mps,
+            "road_load_c_n_per_mps2": 0.5 * air_density_kg_m3 * drag_coefficient * frontal_area_m2}

@@ -283,12 +283,14 @@ def road_demand(p, v: float, v_next: float, distance: float, dt_s: float, grade_
     """The tractive force, N, that takes the car from ``v`` to ``v_next`` in ``dt_s`` from
     ``distance`` along the road: M_eff·(v₁ − v₀)/dt plus the road load at the mean speed, the
     grade read where the car is at mid-step. Returns (force, rolling, aerodynamic and grade
-    forces N, the grade, its cell)."""
-    mass, g, rho, cd, area, crr, r, j_wheels, c0 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8]
+    forces N, the grade, its cell). The rolling force carries a coast-down's B·v too: tyre and
+    bearing losses that grow with speed, dissipated as rolling resistance is."""
+    mass, g, rho, cd, area, crr, r, j_wheels, c0, b = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[10]
     theta, grade_cell = interp1(grade_distance_m, grade, distance + 0.25 * dt_s * (1.5 * v + 0.5 * v_next),
                                 grade_cell)
-    f_roll = vehicle.rolling_resistance(mass, g, crr, theta)
-    f_aero = vehicle.aerodynamic_drag(0.5 * (v + v_next), rho, cd, area)
+    v_mid = 0.5 * (v + v_next)
+    f_roll = vehicle.rolling_resistance(mass, g, crr, theta) + vehicle.linear_road_load(v_mid, b)
+    f_aero = vehicle.aerodynamic_drag(v_mid, rho, cd, area)
     f_grade = vehicle.grade_force(mass, g, theta)
     m_eff = vehicle.effective_mass(mass, 0.0, c0, 0.0, j_wheels, 0.0, r)
     return m_eff * (v_next - v) / dt_s + f_roll + f_aero + f_grade, f_roll, f_aero, f_grade, theta, grade_cell

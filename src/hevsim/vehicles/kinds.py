@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..components import vehicle
 from ..components.interpolation import grid
 from ..errors import InputError
 from ..components.engine import best_efficiency_line
@@ -18,7 +19,7 @@ from ..powertrains.declaration import CHASSIS
 from ..units import J_PER_KWH, MPS_PER_KMH, MPS_PER_MPH
 from . import split_tables, tables
 from .loader import DEFAULT_AMBIENT_C, battery_tables, value_at
-from .schema import (BevSpec, ConstantVoltageBattery, ConventionalSpec, EfficiencyCurveEngine, FuelMapEngine,
+from .schema import (BevSpec, Chassis, ConstantVoltageBattery, ConventionalSpec, EfficiencyCurveEngine, FuelMapEngine,
                      BrakeBlending, LumpedTransmission, MapMachine, Motor, PowerFollower, PowerSplitSpec,
                      SeriesSpec, SpeedBlending, TractionInternalResistanceBattery, VehicleBase, VehicleSpec)
 
@@ -44,7 +45,7 @@ def slots(enum, paths: dict[str, str | tuple[str, ...]], relative: tuple[str, ..
           to_si: dict[str, float] | None = None) -> dict[str, Slot]:
     """Schema path -> the slots of ``enum`` (a topology's P) its value goes to: the chassis's
     keys, then ``paths``; ``relative`` ones are stored as a ratio to the vehicle's own value."""
-    named = {**{f"chassis.{name}": name for name in CHASSIS}, **paths}
+    named = {**{f"chassis.{name}": name for name in CHASSIS if name in Chassis.model_fields}, **paths}
     return {path: Slot(tuple(enum[name.upper()] for name in ((names,) if isinstance(names, str) else names)),
                        (to_si or {}).get(path, 1.0), path in relative)
             for path, names in named.items()}
@@ -141,16 +142,28 @@ SLOTS = {
 
 
 def record(kind: str, enum, spec: VehicleBase, flags: dict[str, float]) -> np.ndarray:
-    """The topology's parameter vector: every value of ``SLOTS[kind]`` the file has, in SI,
-    then the model choices (``flags``, by slot name) that no key holds as a number."""
+    """The topology's parameter vector: every value of ``SLOTS[kind]`` the file has, in SI, a
+    coast-down's road load in the chassis slots, then the model choices (``flags``, by slot
+    name) that no key holds as a number."""
     p = np.zeros(len(enum))
     for path, slot in SLOTS[kind].items():
         value = value_at(spec, path)
         if value is not None:
             p[list(slot.entries)] = 1.0 if slot.relative else value * slot.to_si
+    for name, value in road_load_slots(spec.chassis).items():
+        p[enum[name.upper()]] = value
     for name, value in flags.items():
         p[enum[name.upper()]] = value
     return p
+
+
+def road_load_slots(chassis: Chassis) -> dict[str, float]:
+    """The chassis slots a coast-down's coefficients fill (``vehicle.coast_down_slots``); none for
+    the physical form, whose keys fill them and whose B slot stays 0."""
+    if chassis.coast_down is None:
+        return {}
+    return vehicle.coast_down_slots(*chassis.coast_down.in_si(), chassis.mass_kg, chassis.gravity_m_s2,
+                                    chassis.air_density_kg_m3)
 
 
 def efficiency_curve(path: Path) -> tuple[np.ndarray, np.ndarray]:

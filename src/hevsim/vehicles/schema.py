@@ -11,9 +11,11 @@ driver section: every car follows the trace the same way (``powertrains/loop.py`
 from __future__ import annotations
 
 from itertools import pairwise
-from typing import Annotated, Literal
+from typing import Annotated, ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from ..units import MPS_PER_MPH, N_PER_LBF, polynomial_in_si
 
 Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
 NonNegative = Annotated[float, Field(ge=0.0)]
@@ -45,17 +47,79 @@ class Strict(BaseModel):
         return value
 
 
+class CoastDownCoefficients(Strict):
+    """Road load on the level F = a + b·v + c·v² (SAE J2263), in the units its ``units`` names."""
+
+    FORCE_UNIT_N: ClassVar[float]
+    SPEED_UNIT_MPS: ClassVar[float]
+    KEYS: ClassVar[tuple[str, str, str]]  # a, b, c
+
+    def coefficients(self) -> tuple[float, ...]:
+        """(a, b, c) as the file gives them."""
+        return tuple(getattr(self, key) for key in self.KEYS)
+
+    def in_si(self) -> tuple[float, ...]:
+        """(A N, B N/(m/s), C N/(m/s)²)."""
+        return polynomial_in_si(self.coefficients(), self.FORCE_UNIT_N, self.SPEED_UNIT_MPS)
+
+
+class CoastDownSI(CoastDownCoefficients):
+    """F in N, v in m/s. A car's a is about 150 N, b 0 to 5, c 0.3 to 0.6 (C_d·A_front = 2c/ρ,
+    0.5 to 1 m²); a 40 t truck's a about 2,500 N, c about 4. c of at least 0.1 (0.17 m², below
+    any road car's) refuses a car's lbf/mph² (0.015 to 0.03) given as N/(m/s)²."""
+
+    FORCE_UNIT_N, SPEED_UNIT_MPS, KEYS = 1.0, 1.0, ("a_n", "b_n_per_mps", "c_n_per_mps2")
+    units: Literal["si"]
+    a_n: Annotated[float, Field(gt=0.0, le=10_000.0)]
+    b_n_per_mps: Annotated[float, Field(ge=0.0, le=200.0)]
+    c_n_per_mps2: Annotated[float, Field(ge=0.1, le=10.0)]
+
+
+class CoastDownLbfMph(CoastDownCoefficients):
+    """F in lbf, v in mph: the EPA Test Car List's target coefficients. A car's a is about 30 lbf,
+    b 0 to 0.5 lbf/mph, c 0.015 to 0.03 lbf/mph²; a pickup's c about 0.05. c from 0.0045 to 0.25
+    (0.1 to 5.6 N/(m/s)²) refuses a car's N/(m/s)² (0.3 to 0.6) given as lbf/mph²."""
+
+    FORCE_UNIT_N, SPEED_UNIT_MPS, KEYS = N_PER_LBF, MPS_PER_MPH, ("a_lbf", "b_lbf_per_mph", "c_lbf_per_mph2")
+    units: Literal["lbf_mph"]
+    a_lbf: Annotated[float, Field(gt=0.0, le=2_000.0)]
+    b_lbf_per_mph: Annotated[float, Field(ge=0.0, le=20.0)]
+    c_lbf_per_mph2: Annotated[float, Field(ge=0.0045, le=0.25)]
+
+
+CoastDown = Annotated[CoastDownSI | CoastDownLbfMph, Field(discriminator="units")]
+PHYSICAL_ROAD_LOAD = ("rolling_resistance_coefficient", "drag_coefficient", "frontal_area_m2")
+
+
 class Chassis(Strict):
+    """The body on its wheels. Road load is given one of two ways: physically (the three keys of
+    ``PHYSICAL_ROAD_LOAD``) or as ``coast_down`` coefficients, measured on the road in neutral
+    (40 CFR 1066.301–1066.315), which take in tyres, aerodynamics, brake drag, wheel bearings and
+    the driveline downstream of neutral; hevsim's driveline losses come on top of either."""
+
     mass_kg: Annotated[float, Field(gt=100.0, le=50_000.0)]
-    rolling_resistance_coefficient: Annotated[float, Field(gt=0.0, le=0.05)]
-    drag_coefficient: Annotated[float, Field(gt=0.0, le=2.0)]
-    frontal_area_m2: Annotated[float, Field(gt=0.0, le=20.0)]
+    rolling_resistance_coefficient: Annotated[float | None, Field(gt=0.0, le=0.05)] = None
+    drag_coefficient: Annotated[float | None, Field(gt=0.0, le=2.0)] = None
+    frontal_area_m2: Annotated[float | None, Field(gt=0.0, le=20.0)] = None
+    coast_down: CoastDown | None = None
     wheel_radius_m: Annotated[float, Field(gt=0.1, le=1.5)]
     wheel_inertia_kg_m2: WheelsInertia = 0.0
     mass_factor_constant: Annotated[float, Field(ge=0.0, le=1.0)] = 0.0
     mass_factor_per_ratio_squared: Annotated[float, Field(ge=0.0, le=0.1)] = 0.0
     air_density_kg_m3: Annotated[float, Field(gt=0.5, le=1.5)] = 1.2
     gravity_m_s2: Annotated[float, Field(gt=9.7, le=9.9)] = 9.81
+
+    @model_validator(mode="after")
+    def _one_road_load(self) -> Chassis:
+        given = [name for name in PHYSICAL_ROAD_LOAD if getattr(self, name) is not None]
+        if self.coast_down is not None and given:
+            raise ValueError(f"chassis.coast_down: either coast_down or {', '.join(PHYSICAL_ROAD_LOAD)}, not both "
+                             f"(the file has {given[0]} too)")
+        if self.coast_down is None and len(given) < len(PHYSICAL_ROAD_LOAD):
+            missing = next(name for name in PHYSICAL_ROAD_LOAD if name not in given)
+            raise ValueError(f"chassis.{missing}: this key (it is required), or the road load as "
+                             "coast_down instead of " + ", ".join(PHYSICAL_ROAD_LOAD))
+        return self
 
 
 class EngineThermal(Strict):
