@@ -192,12 +192,14 @@ def owner_of(vehicle: Vehicle, path: str) -> BaseModel:
 
 def schema_owner(spec: BaseModel, path: str) -> BaseModel | None:
     """The schema model holding the last key of ``path``; None if this spec has no such key
-    (a gain of the other driver model, the thermal model of an engine without one)."""
+    (a gain of the other driver model, the thermal model of an engine without one) or leaves it
+    out for another (a drag coefficient where the road load is given by coast-down coefficients)."""
     *parents, name = path.split(".")
     owner: object = spec
     for part in parents:
         owner = getattr(owner, part, None)
-    return owner if isinstance(owner, BaseModel) and name in type(owner).model_fields else None
+    has_key = isinstance(owner, BaseModel) and name in type(owner).model_fields
+    return owner if has_key and getattr(owner, name) is not None else None
 
 
 def check_ranges(vehicle: Vehicle, owner_path: str, columns: dict[str, np.ndarray]) -> None:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from scipy.optimize import brentq
 
-from .procedures import hwfet_epa, with_parameter
+from .procedures import hwfet_epa, parameter, with_parameter
 from .vehicles import Vehicle
 
 EPA_HWFET_RAW_MPG = 89.7   # SPEC.md §4: 70 mpg label / 0.78 (2000 Insight, 5-speed)
@@ -42,6 +42,16 @@ def calibrate_rolling_resistance(vehicle: Vehicle, target_mpg: float = EPA_HWFET
         return test.mpg_us_soc_corrected - target_mpg
 
     value = brentq(miss, *ROLLING_RESISTANCE_BRACKET, xtol=1e-6)
-    return Calibration("chassis.rolling_resistance_coefficient", float(value), "hwfet_epa", target_mpg)
+    return Calibration(*in_file_terms(vehicle, float(value)), "hwfet_epa", target_mpg)
+
+
+def in_file_terms(vehicle: Vehicle, coefficient: float) -> tuple[str, float]:
+    """A rolling-resistance coefficient f_r as the key by which the vehicle file gives its road
+    load, and its value there: f_r itself, or a coast-down's a = f_r·M·g in the file's unit of force."""
+    coast_down = vehicle.spec.chassis.coast_down
+    if coast_down is None:
+        return "chassis.rolling_resistance_coefficient", coefficient
+    weight_n = parameter(vehicle, "mass_kg") * parameter(vehicle, "gravity_m_s2")
+    return f"chassis.coast_down.{coast_down.KEYS[0]}", coefficient * weight_n / coast_down.FORCE_UNIT_N
 
 ROLLING_RESISTANCE_ESTIMATE = 0.0054  # ADVISOR WH_INSIGHT, the value before calibration

@@ -7,6 +7,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 import pandas as pd
 
+from .components import vehicle
+from .powertrains.declaration import CHASSIS
 from .units import J_PER_KWH, L_PER_US_GALLON, M_PER_MILE
 
 # A run "follows the trace" when it leaves the EPA band (±2 mph, ±1 s) for at most this long in all.
@@ -103,12 +105,13 @@ class Result:
 
 def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters: np.ndarray, cycle_name: str,
                  dt_s: float, duration_s: float, cycle_distance_m: float, soc_start: float,
-                 fuel_density_g_per_l: float, recharge_efficiency: float) -> Summary:
+                 fuel_density_g_per_l: float, recharge_efficiency: float, coast_down: bool = False) -> Summary:
     """The Summary of one run on the shared loop, from the totals its declaration names and
     the parameters it ran with.
 
     ``recharge_efficiency``: cell energy restored per unit of wall (AC) energy, for a vehicle
-    charged from the grid; NaN for one that is not."""
+    charged from the grid; NaN for one that is not. ``coast_down``: its file gives the road load
+    as coast-down coefficients, and the summary does too."""
     t = dict(zip(declaration.totals, totals.tolist(), strict=True))
     distance = t["distance_m"]
     fuel_l = t["fuel_g"] / fuel_density_g_per_l if t["fuel_g"] > 0.0 else 0.0
@@ -151,8 +154,19 @@ def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters:
         energy_throughput_j=sum(abs(v) for v in balance.values()), powertrain_kind=declaration.kind,
         **per_distance(battery_net if has_battery else nan, distance, "battery_net"),
         wall_energy_j=wall_j, **per_distance(wall_j, distance, "wall"),
-        vehicle={name: float(parameters[declaration.P[name.upper()]])
-                 for name in ("mass_kg", "rolling_resistance_coefficient", "drag_coefficient", "frontal_area_m2")})
+        vehicle=road_load(parameters, declaration.P, coast_down))
+
+
+def road_load(parameters: np.ndarray, P, coast_down: bool) -> dict[str, float]:
+    """The mass and road load a run had, in the form its vehicle file gives them: f_r, C_d and
+    A_front, or a coast-down's A, B, C in SI (``vehicle.coast_down_coefficients``)."""
+    c = {name: float(parameters[P[name.upper()]]) for name in CHASSIS}
+    if coast_down:
+        return {"mass_kg": c["mass_kg"], **vehicle.coast_down_coefficients(
+            c["mass_kg"], c["gravity_m_s2"], c["air_density_kg_m3"], c["drag_coefficient"], c["frontal_area_m2"],
+            c["rolling_resistance_coefficient"], c["road_load_linear_n_per_mps"])}
+    return {name: c[name] for name in ("mass_kg", "rolling_resistance_coefficient", "drag_coefficient",
+                                       "frontal_area_m2")}
 
 
 def trace_frame(rows: np.ndarray, declaration) -> pd.DataFrame:
