@@ -11,6 +11,7 @@ from hevsim.cli import main
 
 SHIPPED = Path(hevsim.__file__).parent / "vehicles"
 DELETE = object()  # for ``edit``: remove the key
+LBF_N, MPH_MPS = 4.4482216152605, 0.44704  # exact: 0.45359237 kg at 9.80665 m/s²; 1609.344 m in 3600 s
 
 
 def spec(name: str) -> dict:
@@ -35,6 +36,22 @@ def edit(raw: dict, dotted: str | tuple, value) -> dict:
         del node[key]
     else:
         node[key] = value
+    return raw
+
+
+def coast_down_of(raw: dict, units: str = "si", b_n_per_mps: float = 0.0) -> dict:
+    """The vehicle file with its physical road load replaced by the same road load as coast-down
+    coefficients: A = f_r·M·g, C = ½·ρ·C_d·A_front, and ``b_n_per_mps``."""
+    raw = copy.deepcopy(raw)
+    chassis = raw["chassis"]
+    rho, g = chassis.get("air_density_kg_m3", 1.2), chassis.get("gravity_m_s2", 9.81)
+    a = chassis.pop("rolling_resistance_coefficient") * chassis["mass_kg"] * g
+    c = 0.5 * rho * chassis.pop("drag_coefficient") * chassis.pop("frontal_area_m2")
+    if units == "si":
+        chassis["coast_down"] = {"units": "si", "a_n": a, "b_n_per_mps": b_n_per_mps, "c_n_per_mps2": c}
+    else:
+        chassis["coast_down"] = {"units": "lbf_mph", "a_lbf": a / LBF_N, "b_lbf_per_mph": b_n_per_mps * MPH_MPS / LBF_N,
+                                 "c_lbf_per_mph2": c * MPH_MPS**2 / LBF_N}
     return raw
 
 

@@ -19,7 +19,7 @@ from hevsim.batch import schema_owner, slots_of
 from hevsim.cycles import csv_reader
 from hevsim.vehicles.loader import read_vehicle
 
-from ..helpers import DELETE, edit, spec, value_at
+from ..helpers import DELETE, coast_down_of, edit, spec, value_at
 
 SHORT = hevsim.load_cycle("udds").segment(0.0, 120.0, name="udds_120s")  # a launch, a hill of speed, a stop
 CORE = ("distance_m", "fuel_g", "energy_consumed_j", "energy_regen_braking_j", "wheel_energy_positive_j",
@@ -136,6 +136,8 @@ def numeric_leaves(raw) -> list[tuple]:
 @given(st.sampled_from(hevsim.list_vehicles()), st.data())
 def test_vehicle_loader_refuses_cleanly_or_loads_a_vehicle_that_simulates(name: str, data) -> None:
     raw = spec(name)
+    if data.draw(st.integers(0, 3)) == 0:  # its road load as coast-down coefficients, with a B term
+        raw = coast_down_of(raw, data.draw(st.sampled_from(["si", "lbf_mph"])), data.draw(st.floats(0.0, 20.0)))
     for _ in range(data.draw(st.sampled_from([0, 1, 1, 1, 2, 3]))):
         path = data.draw(st.one_of(st.sampled_from(numeric_leaves(raw)), st.sampled_from(leaves(raw))))
         raw = edit(raw, path, data.draw(values_near(value_at(raw, path))))
