@@ -66,7 +66,8 @@ def kinetic_change_w(inertia_kg_m2: float, from_rad_s: float, to_rad_s: float, d
 def coast_down_slots(a_n: float, b_n_per_mps: float, c_n_per_mps2: float, mass_kg: float, gravity_m_s2: float,
                      air_density_kg_m3: float) -> dict[str, float]:
     """Coast-down coefficients A (N), B (N/(m/s)), C (N/(m/s)²) as the physical form's chassis slots:
-    f_r = A/(M·g), C_d·A_front = 2·C/ρ (with the frontal area 1 m²), and B in a slot of its own.
+    f_r = A/(M·g), C_d·A_front = 2·C/ρ (thesis eqs. 23–24 solved for them; the frontal area
+    taken as 1 m²), and B in a slot of its own.
 
     Each term is exact at the file's own mass and air density. A changed mass (a batch's
     ``chassis.mass_kg``) keeps f_r, so the A term scales with the normal force, as a tyre's
@@ -80,8 +81,8 @@ def coast_down_slots(a_n: float, b_n_per_mps: float, c_n_per_mps2: float, mass_k
 def coast_down_coefficients(mass_kg: float, gravity_m_s2: float, air_density_kg_m3: float, drag_coefficient: float,
                             frontal_area_m2: float, rolling_resistance_coefficient: float,
                             road_load_linear_n_per_mps: float) -> dict[str, float]:
-    """The road load on the level as coast-down coefficients, SI: A = f_r·M·g (N), B (N/(m/s)),
-    C = ½·ρ·C_d·A_front (N/(m/s)²); the inverse of ``coast_down_slots``."""
+    """The road load on the level as coast-down coefficients, SI: A = f_r·M·g (N, thesis eq. 23),
+    B (N/(m/s)), C = ½·ρ·C_d·A_front (N/(m/s)², eq. 24); the inverse of ``coast_down_slots``."""
     return {"road_load_a_n": rolling_resistance_coefficient * mass_kg * gravity_m_s2,
             "road_load_b_n_per_mps": road_load_linear_n_per_mps,
             "road_load_c_n_per_mps2": 0.5 * air_density_kg_m3 * drag_coefficient * frontal_area_m2}
