@@ -46,6 +46,15 @@ def test_soc_never_leaves_its_window() -> None:
     assert not outside, outside
 
 
+@pytest.mark.parametrize("vehicle, floor", [("thesis", "control.soc_low"), ("advisor_small_series", "battery.soc_min"),
+                                             ("leaf2016", "battery.soc_min")])
+def test_a_floor_of_zero_is_never_crossed_by_round_off(vehicle: str, floor: str) -> None:
+    """thesis from soc_low = soc_initial = 0 reached -1.0e-17 on UDDS: the current that takes a
+    step to the floor came back through the terminal power's inverse a few ulps too large."""
+    frame = hevsim.simulate_batch(vehicle, "udds", {floor: 0.0, "battery.soc_initial": 0.0}, progress=False)
+    assert frame["soc_min"].iloc[0] >= 0.0, frame["soc_min"].iloc[0]
+
+
 def test_a_bev_at_its_floor_stays_there() -> None:
     """leaf2016 from soc_min = soc_initial = 0 once reached -0.00028 on NYCC."""
     frame = hevsim.simulate_batch("leaf2016", "nycc", {"battery.soc_min": 0.0, "battery.soc_initial": 0.0},

@@ -276,6 +276,14 @@ def test_power_limits_without_resistance_are_unbounded() -> None:
     assert battery.charge_power_limit(144.0, 0.0, 180.0) == math.inf
 
 
+def test_soc_after_lands_on_an_edge_crossed_by_round_off_only() -> None:
+    assert battery.soc_after(0.3, -0.1 - 1e-15, 0.2, 0.8) == 0.2
+    assert battery.soc_after(0.0, -1e-17, 0.0, 1.0) == 0.0
+    assert battery.soc_after(0.7, 0.1 + 1e-15, 0.2, 0.8) == 0.8
+    assert battery.soc_after(0.3, -0.1 - 1e-9, 0.2, 0.8) < 0.2  # a real overshoot is left to be seen
+    assert battery.soc_after(0.5, 0.01, 0.2, 0.8) == 0.51
+
+
 def test_soc_rate_coulombic_efficiency_only_on_charge() -> None:
     """ESS_NIMH6: 6.0 A·h, coulombic efficiency 0.905 on charge; dSOC/dt = −I/(3600·6) on discharge."""
     p = INSIGHT.parameters

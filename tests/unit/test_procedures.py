@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import hevsim
 from hevsim import procedures
 from hevsim.results import fuel_economy
 from hevsim.units import L_PER_US_GALLON, M_PER_MILE
@@ -91,3 +92,18 @@ def test_fuel_economy_of_numbers_and_of_arrays_agree_also_where_undefined() -> N
     np.testing.assert_allclose(rows[0], (1.0, 235.2145833), rtol=1e-9)
     np.testing.assert_array_equal(np.array(rows).T, np.array(columns))
     assert np.isnan(rows[1]).all() and np.isnan(rows[3]).all() and rows[2] == (0.0, np.inf)
+
+
+def test_a_correction_never_moves_fuel_more_than_its_net_energy_could_buy():
+    """insight2000 with Cd 0.29 drains 138 kJ per HWFET whatever its SOC (Honda's charge rule
+    does not steer it there): the last repetitions and a probe all draw the same net energy, and
+    a line through them put the highway test at 76.6 mpg against 90.0 raw. A correction moves
+    the fuel's energy by at most the net battery energy over a 20 % engine-and-charging
+    efficiency, below any hybrid's."""
+    from hevsim import calibration
+
+    car = calibration.varied(hevsim.load_vehicle("insight2000"), ("chassis.drag_coefficient",), [0.29])
+    test = procedures.hwfet_epa(car, trace=False)
+    balanced_j = procedures.fuel_energy_j(test.balanced)
+    corrected_j = balanced_j * test.fuel_l_soc_corrected / sum(r.summary.fuel_l for r in test.balanced)
+    assert abs(corrected_j - balanced_j) <= abs(test.correction.net_battery_energy_j) / 0.2

@@ -76,6 +76,23 @@ def soc_window_power_limits(soc: float, soc_min: float, soc_max: float, capacity
     return discharge_w, (open_circuit_v + r_charge_ohm * charge_a) * charge_a
 
 
+SOC_ROUND_OFF = 1e-12  # how far a step held to an edge of its window may land past it by round-off
+
+
+@compiled
+def soc_after(soc: float, change: float, soc_min: float, soc_max: float) -> float:
+    """SOC after a step that changes it by ``change``. A step held to an edge of the window
+    (``soc_window_power_limits``) lands on it: its current comes back through the inverse of
+    the terminal power, whose round-off can cross the edge by 1e-17 and a floor of 0 with it.
+    Landing past it by more than ``SOC_ROUND_OFF`` is a fault, left for the invariants to see."""
+    after = soc + change
+    if soc_min - SOC_ROUND_OFF <= after < soc_min:
+        return soc_min
+    if soc_max < after <= soc_max + SOC_ROUND_OFF:
+        return soc_max
+    return after
+
+
 @compiled
 def soc_rate(current_a: float, capacity_ah: float, coulombic_efficiency: float) -> float:
     """dSOC/dt, 1/s. Charge current is stored with the coulombic efficiency (0.905 for the

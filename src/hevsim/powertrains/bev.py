@@ -211,10 +211,11 @@ def no_choice(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, 
 def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     """SOC from the charge (Rint battery) or the energy (constant-efficiency battery) drawn."""
     if p[P.INTERNAL_RESISTANCE_BATTERY] > 0.0:
-        state[S.SOC] += battery.soc_rate(point[Pt.BATTERY_CURRENT_A], p[P.BATTERY_CAPACITY_AH],
-                                         p[P.BATTERY_COULOMBIC_EFFICIENCY]) * dt_s
+        change = battery.soc_rate(point[Pt.BATTERY_CURRENT_A], p[P.BATTERY_CAPACITY_AH],
+                                  p[P.BATTERY_COULOMBIC_EFFICIENCY]) * dt_s
     else:
-        state[S.SOC] -= point[Pt.BATTERY_CHEMICAL_W] * dt_s / p[P.BATTERY_CAPACITY_J]
+        change = -point[Pt.BATTERY_CHEMICAL_W] * dt_s / p[P.BATTERY_CAPACITY_J]
+    state[S.SOC] = battery.soc_after(state[S.SOC], change, p[P.SOC_MIN], p[P.SOC_MAX])
     state[S.MACHINE_SPEED_BEFORE_RAD_S] = point[Pt.MACHINE_SPEED_RAD_S]
 
 

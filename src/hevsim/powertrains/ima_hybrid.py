@@ -399,8 +399,9 @@ def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     """The crank's state (``crank.advance``); the SOC from the cells' current; the engine's
     temperature (its lumped warm-up model) and how long it has been running or stopped."""
     crank.advance(state, point, dt_s)
-    state[S.SOC] += battery.soc_rate(point[Pt.BATTERY_CURRENT_A], p[P.BATTERY_CAPACITY_AH],
-                                     p[P.BATTERY_COULOMBIC_EFFICIENCY]) * dt_s
+    change = battery.soc_rate(point[Pt.BATTERY_CURRENT_A], p[P.BATTERY_CAPACITY_AH],
+                              p[P.BATTERY_COULOMBIC_EFFICIENCY]) * dt_s
+    state[S.SOC] = battery.soc_after(state[S.SOC], change, p[P.SOC_LOW], p[P.SOC_HIGH])
     if p[P.THERMAL_MODEL] > 0.0:
         share = engine_thermal.exhaust_fraction(point[Pt.ENGINE_SPEED_RAD_S], maps.fuel_speed_rad_s[KNOTS, 0],
                                                 maps.fuel_speed_rad_s[KNOTS, -1],

@@ -410,10 +410,11 @@ def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     the machine's speed (its kinetic energy carries over);
     whether the engine runs, and for how long it has been running or stopped."""
     if p[P.INTERNAL_RESISTANCE_BATTERY] > 0.0:
-        state[S.SOC] += battery.soc_rate(point[Pt.BATTERY_CURRENT_A], p[P.BATTERY_CAPACITY_AH],
-                                         p[P.BATTERY_COULOMBIC_EFFICIENCY]) * dt_s
+        change = battery.soc_rate(point[Pt.BATTERY_CURRENT_A], p[P.BATTERY_CAPACITY_AH],
+                                  p[P.BATTERY_COULOMBIC_EFFICIENCY]) * dt_s
     else:
-        state[S.SOC] -= point[Pt.BATTERY_CHEMICAL_W] * dt_s / p[P.BATTERY_CAPACITY_J]
+        change = -point[Pt.BATTERY_CHEMICAL_W] * dt_s / p[P.BATTERY_CAPACITY_J]
+    state[S.SOC] = battery.soc_after(state[S.SOC], change, p[P.SOC_MIN], p[P.SOC_MAX])
     state[S.MACHINE_SPEED_BEFORE_RAD_S] = point[Pt.MACHINE_SPEED_RAD_S]
     running = 1.0 if engine_runs(point) else 0.0
     state[S.TIME_SINCE_SWITCH_S] = state[S.TIME_SINCE_SWITCH_S] + dt_s if running == state[S.ENGINE_RUNNING] else 0.0
