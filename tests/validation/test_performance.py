@@ -107,6 +107,18 @@ def test_a_car_behind_its_demand_names_the_limit_that_binds(vehicle: str) -> Non
 
 
 @pytest.mark.parametrize("vehicle", SHIPPED)
+def test_a_car_on_a_grade_too_steep_names_the_limit_that_binds(vehicle: str) -> None:
+    """80 km/h asked up a 50 % grade, beyond every shipped car's gradeability: wherever the car
+    is behind the trace, the trace says what bound it."""
+    speed = 80.0 * MPS_PER_KMH
+    cycle = hevsim.DriveCycle("wall", np.array([0.0, 60.0]), np.full(2, speed), np.full(2, 0.50))
+    trace = hevsim.simulate(vehicle, cycle, perf.PERFORMANCE_STEP_S).trace
+    behind = trace[(trace["time_s"] >= 1.0) & (trace["speed_mps"] < trace["speed_desired_mps"] - 1.0)]
+    assert len(behind) > 100
+    assert (behind["limit"].astype(str) != "none").all(), behind["limit"].astype(str).value_counts()
+
+
+@pytest.mark.parametrize("vehicle", SHIPPED)
 def test_full_throttle_runs_close_their_energy_balance(vehicle: str) -> None:
     cycle = hevsim.DriveCycle("wot", np.array([0.0, perf.REST_S, perf.REST_S + 1.0, 40.0]),
                               np.array([0.0, 0.0, perf.DEMAND_MPS, perf.DEMAND_MPS]))
