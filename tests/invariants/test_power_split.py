@@ -108,17 +108,22 @@ def test_broken_traces_are_reported(vehicle: str) -> None:
 
 
 @pytest.mark.parametrize("vehicle", SPLIT_VEHICLES)
-@pytest.mark.parametrize("soc_initial", [0.4005, 0.7995])
+@pytest.mark.parametrize("edge", ["low", "high"])
 @pytest.mark.parametrize("cycle", ["us06", "japan_10_15"])
-def test_soc_window_holds_from_its_edges(vehicle: str, soc_initial: float, cycle: str) -> None:
-    """Started a hair inside either edge of its window, on the hardest cycle and the mildest: the
-    SOC never leaves the window (the battery's power is limited at its edges within each piece,
-    an engine start's draw included) and the balance still closes."""
+def test_soc_window_holds_from_its_edges(vehicle: str, edge: str, cycle: str) -> None:
+    """Started a hair inside either edge of its window (the strategy's, within the pack's), on
+    the hardest cycle and the mildest: the SOC never leaves the window (the battery's power is
+    limited at its edges within each piece, an engine start's draw included) and the balance
+    still closes."""
+    from hevsim.plots import soc_window
+
     from .test_every_step import soc_outside, step_balance_residual
 
-    battery = hevsim.load_vehicle(vehicle).spec.battery
+    low, high = soc_window(hevsim.load_vehicle(vehicle).spec)
+    soc_initial = low + 5e-4 if edge == "low" else high - 5e-4
     trace = hevsim.simulate(hevsim.variant(vehicle, {"battery.soc_initial": [soc_initial]}, 0), cycle, 0.1).trace
-    assert soc_outside(trace, battery.soc_min, battery.soc_max) == []
+    assert soc_outside(trace, low, high) == []
     assert step_balance_residual(trace) == []
-    edge = battery.soc_min if soc_initial < 0.5 else battery.soc_max
-    assert abs(trace.soc.to_numpy() - edge).min() < 1e-3  # it did reach the edge it started at
+    target = low if edge == "low" else high
+    assert abs(trace.soc.to_numpy()[1:] - target).min() < 1e-3  # it did reach the edge it started at
+

@@ -130,18 +130,27 @@ def battery_state(p, maps, soc: float, cells: np.ndarray) -> tuple[float, float,
 
 
 @compiled
+def soc_edges(p) -> tuple[float, float]:
+    """(floor, ceiling) of SOC: the strategy's window within the pack's, [max(soc_min, soc_low),
+    min(soc_max, soc_high)]. The rules alone cannot hold the strategy's: a small pack crosses it
+    within a step of regeneration or an engine start, so the battery's power is held to it."""
+    return max(p[P.SOC_MIN], p[P.SOC_LOW]), min(p[P.SOC_MAX], p[P.SOC_HIGH])
+
+
+@compiled
 def battery_window(p, maps, soc: float, dt_s: float, reserved_a: float,
                    cells: np.ndarray) -> tuple[float, float, float, float, float, float, float]:
     """(largest discharge and charge power at the terminals that the voltage limits allow, the
     same that the SOC window allows within this piece, all W; Voc V; R discharging, charging Ω).
-    A discharge current I may take the SOC down to soc_min over dt, I ≤ (SOC − soc_min)·3600·C/dt,
-    a charge current up to soc_max, |I|·η_c ≤ (soc_max − SOC)·3600·C/dt; the terminal power of a
-    current is Voc·I − R·I². ``reserved_a``: the stored current an engine start or stop draws
-    in this piece, which the window's budget carries first."""
+    A discharge current I may take the SOC down to its floor over dt, I ≤ (SOC − floor)·3600·C/dt,
+    a charge current up to its ceiling, |I|·η_c ≤ (ceiling − SOC)·3600·C/dt (``soc_edges``); the
+    terminal power of a current is Voc·I − R·I². ``reserved_a``: the stored current an engine
+    start draws in this piece, which the window's budget carries first."""
     voc, r_dis, r_chg = battery_state(p, maps, soc, cells)
     charge_as = 3600.0 * p[P.BATTERY_CAPACITY_AH] / dt_s
-    out_a = max(soc - p[P.SOC_MIN], 0.0) * charge_as - reserved_a
-    in_a = max(p[P.SOC_MAX] - soc, 0.0) * charge_as / p[P.BATTERY_COULOMBIC_EFFICIENCY]
+    floor, ceiling = soc_edges(p)
+    out_a = max(soc - floor, 0.0) * charge_as - reserved_a
+    in_a = max(ceiling - soc, 0.0) * charge_as / p[P.BATTERY_COULOMBIC_EFFICIENCY]
     if out_a >= 0.0:
         window_out = voc * out_a - r_dis * out_a * out_a if out_a < 0.5 * voc / r_dis else np.inf
     else:  # an event drew more than the window held: the rest of the piece must charge it back
