@@ -145,7 +145,7 @@ def battery_window(p, maps, soc: float, dt_s: float, reserved_a: float,
     A discharge current I may take the SOC down to its floor over dt, I ≤ (SOC − floor)·3600·C/dt,
     a charge current up to its ceiling, |I|·η_c ≤ (ceiling − SOC)·3600·C/dt (``soc_edges``); the
     terminal power of a current is Voc·I − R·I². ``reserved_a``: the stored current an engine
-    start draws in this piece, which the window's budget carries first."""
+    start or stop draws in this piece, which the window's budget carries first."""
     voc, r_dis, r_chg = battery_state(p, maps, soc, cells)
     charge_as = 3600.0 * p[P.BATTERY_CAPACITY_AH] / dt_s
     floor, ceiling = soc_edges(p)
@@ -176,6 +176,29 @@ def motor_torque_within(maps, torque_nm: float, speed_rad_s: float, other_w: flo
         else:
             high = middle
     return low
+
+
+@compiled
+def motor_torque_beyond(maps, most_nm: float, least_nm: float, speed_rad_s: float, other_w: float,
+                        discharge_w: float, charge_w: float, cells: np.ndarray) -> float:
+    """MG2's torque nearest zero, on the other side of it, that brings the battery's terminal
+    power (MG2's plus ``other_w``, beyond its limits at zero torque) back within [−charge_w,
+    discharge_w]: generating, braking the car, if too much is drawn, but never below
+    ``least_nm`` (braking more than the driver asks, which a stop could not deliver); motoring,
+    the friction brakes taking its push, if too much is given; as far as it may go, ``most_nm``
+    or ``least_nm``, if even that does not (bisection: the power is monotonic in the torque)."""
+    inner, outer = 0.0, max(-most_nm, min(least_nm, 0.0)) if other_w > discharge_w else most_nm  # ``inner`` breaks
+    w = motor_electrical_w(maps, speed_rad_s, outer, cells) + other_w
+    if not -charge_w <= w <= discharge_w:
+        return outer
+    for _ in range(BISECTIONS):
+        middle = 0.5 * (inner + outer)
+        w = motor_electrical_w(maps, speed_rad_s, middle, cells) + other_w
+        if -charge_w <= w <= discharge_w:
+            outer = middle
+        else:
+            inner = middle
+    return outer
 
 
 # --- evaluate ----------------------------------------------------------------------------------
@@ -255,25 +278,25 @@ def event_battery(p, electrical_w: float, voc: float, r_discharge: float, dt_s: 
 
 
 @compiled
-def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.ndarray, state, dt_s: float,
-             point: np.ndarray, cells: np.ndarray) -> bool:
-    """The operating point for the control ``u`` (engine on, engine power kW) that delivers
-    ``wheel_torque_nm`` at ``wheel_speed_rad_s`` (braking: its regenerated share), written to
-    ``point``: the engine at its power on its line, MG1 holding its reaction, MG2 the rest within
-    its curve and the battery's limits; False if a limit stops it (``point`` then holds what it
-    delivers: less than a traction request, or more, the friction brakes taking the excess)."""
+def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, carrier: float, power_w: float,
+                    accessory_w: float, reverse: bool, state, dt_s: float, point: np.ndarray,
+                    cells: np.ndarray) -> float:
+    """The operating point, written to ``point``, with the engine at speed ``carrier`` rad/s (0:
+    stopped) giving ``power_w``, the accessories drawing ``accessory_w``, MG1 holding the
+    engine's reaction, MG2 the rest within its curve and the battery's limits. Returns what the
+    battery would still carry beyond its limits with MG2 cut back to none, W: > 0 drawn beyond
+    them, < 0 given beyond them, 0 within (the point is then the one the battery carries).
+    ``reverse``: MG2 may then turn its torque past zero (``motor_torque_beyond``)."""
     clear(point)
     zs, zr = p[P.SUN_TEETH], p[P.RING_TEETH]
     ring = wheel_speed_rad_s * p[P.FINAL_DRIVE_RATIO]
-    engine_on = u[U.ENGINE_ON] > 0.5
+    engine_on = carrier > 0.0
     limit = NO_LIMIT
 
     # the engine on its line; MG1 holds its reaction torque on the sun
-    carrier = engine_nm = fuel_g_s = closed = 0.0
+    engine_nm = fuel_g_s = closed = 0.0
     capped = False  # the engine below its power: its torque curve, or MG1's torque on the sun
-    power_w = 1000.0 * max(u[U.ENGINE_POWER_KW], 0.0)
     if engine_on:
-        carrier = engine_speed_for(p, maps, power_w, ring, state[S.ENGINE_SPEED_BEFORE_RAD_S], dt_s, cells)
         full_load, closed, cells[ENGINE_CELL] = engine.torque_curves(
             carrier, maps.engine_speed_rad_s, maps.engine_full_load_nm, maps.engine_closed_throttle_nm,
             p[P.ENGINE_MAX_SPEED_RAD_S] * (1.0 + 1e-9), cells[ENGINE_CELL])
@@ -333,10 +356,15 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     voltage_out, voltage_in, window_out, window_in, voc, r_dis, r_chg = battery_window(p, maps, soc, dt_s,
                                                                                        event_stored_a, cells)
     discharge_w, charge_w = min(voltage_out, window_out), min(voltage_in, window_in)
-    other_w = generator_w + p[P.ACCESSORY_ELECTRICAL_W]
+    other_w = generator_w + accessory_w
     terminal_w = motor_electrical_w(maps, ring, motor_nm, cells) + other_w
     if terminal_w > discharge_w or terminal_w < -charge_w:
         motor_nm = motor_torque_within(maps, motor_nm, ring, other_w, discharge_w, charge_w, cells)
+        if reverse and ring > 0.0 and not overspeed and not -charge_w <= other_w <= discharge_w:
+            asked_w = transmission.lumped_input_power(min(wheel_torque_nm, 0.0) * wheel_speed_rad_s,
+                                                      p[P.FINAL_DRIVE_EFFICIENCY])
+            motor_nm = motor_torque_beyond(maps, motor_most, (asked_w + ring_inertia_w) / ring - ring_engine_nm, ring,
+                                           other_w, discharge_w, charge_w, cells)
         if terminal_w > discharge_w:
             limit = ENGINE_POWER if capped else (SOC_LOW if window_out < voltage_out else BATTERY_POWER)
         else:
@@ -370,7 +398,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     point[Pt.FUEL_W] = fuel_w
     point[Pt.BATTERY_TERMINAL_W] = terminal_w + event_elec_w
     point[Pt.BATTERY_CHEMICAL_W] = chemical_w
-    point[Pt.ACCESSORY_W] = p[P.ACCESSORY_ELECTRICAL_W]
+    point[Pt.ACCESSORY_W] = accessory_w
     point[Pt.ENGINE_SPEED_RAD_S] = carrier
     point[Pt.ENGINE_TORQUE_NM] = engine_nm
     point[Pt.ENGINE_LOSS_W] = fuel_w - engine_nm * carrier + friction_w
@@ -391,7 +419,125 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     point[Pt.RING_INERTIA_W] = ring_inertia_w
     point[Pt.SPIN_INERTIA_W] = spin_w
     point[Pt.CRANKING_W] = continuous_w + event_w
-    return limit == NO_LIMIT
+    return max(terminal_w - discharge_w, 0.0) - max(-charge_w - terminal_w, 0.0)
+
+
+@compiled
+def engine_power_most(p, maps, speed_rad_s: float, cells: np.ndarray) -> float:
+    """The engine's full-load power at this speed, W: T_max(ω)·ω."""
+    full_load, _, cells[ENGINE_CELL] = engine.torque_curves(speed_rad_s, maps.engine_speed_rad_s,
+                                                            maps.engine_full_load_nm, maps.engine_closed_throttle_nm,
+                                                            p[P.ENGINE_MAX_SPEED_RAD_S] * (1.0 + 1e-9),
+                                                            cells[ENGINE_CELL])
+    return full_load * speed_rad_s
+
+
+@compiled
+def held_speed(p, ring_rad_s: float, before_rad_s: float) -> float:
+    """The engine's speed, rad/s, when no change of it is asked: the speed it ran at, within
+    ``engine_speed_range`` at this ring speed (MG1's speed limit may move it); 0 if it stood."""
+    if before_rad_s <= 0.0:
+        return 0.0
+    low, high = engine_speed_range(p, ring_rad_s)
+    return min(max(before_rad_s, low), high)
+
+
+@compiled
+def eased(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, asked: tuple, eased_to: tuple, whole: bool,
+          excess_w: float, state, dt_s: float, point: np.ndarray, cells: np.ndarray) -> tuple[tuple, float]:
+    """The setting (engine speed rad/s, engine power W, accessories W) nearest ``asked`` on the
+    way x = x₀ + λ·(x₁ − x₀) from ``eased_to`` (x₀) that the battery carries, and its excess
+    (``operating_point``): the largest such λ by bisection, the setting at λ = 0 holding and
+    ``asked`` breaking the limits by ``excess_w``; ``whole``: λ is 0 or 1 (an engine start or
+    stop cannot be done in part). If ``eased_to`` breaks them too, whichever breaks them less.
+    ``point`` is left at the setting chosen."""
+    low_w = setting_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, eased_to, state, dt_s, point, cells)
+    if low_w != 0.0 and abs(low_w) > abs(excess_w):
+        return asked, setting_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked, state, dt_s, point, cells)
+    if low_w != 0.0 or whole:
+        return eased_to, low_w
+    low, high = 0.0, 1.0
+    for _ in range(BISECTIONS):
+        middle = 0.5 * (low + high)
+        if setting_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, between(eased_to, asked, middle), state, dt_s,
+                         point, cells) == 0.0:
+            low = middle
+        else:
+            high = middle
+    chosen = between(eased_to, asked, low)
+    return chosen, setting_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, chosen, state, dt_s, point, cells)
+
+
+@compiled
+def between(start: tuple, end: tuple, share: float) -> tuple:
+    """The setting ``share`` of the way from ``start`` to ``end``, each (engine speed, engine power, accessories)."""
+    return (start[0] + share * (end[0] - start[0]), start[1] + share * (end[1] - start[1]),
+            start[2] + share * (end[2] - start[2]))
+
+
+@compiled
+def setting_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, setting: tuple, state, dt_s: float,
+                  point: np.ndarray, cells: np.ndarray) -> float:
+    """``operating_point`` at a setting (engine speed rad/s, engine power W, accessories W)."""
+    return operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, setting[0], setting[1], setting[2], False,
+                           state, dt_s, point, cells)
+
+
+@compiled
+def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.ndarray, state, dt_s: float,
+             point: np.ndarray, cells: np.ndarray) -> bool:
+    """The operating point for the control ``u`` (engine on, engine power kW) that delivers
+    ``wheel_torque_nm`` at ``wheel_speed_rad_s`` (braking: its regenerated share), written to
+    ``point``: the engine at its power on its line (``engine_speed_for``), MG1 holding its
+    reaction, MG2 the rest within its curve and the battery's limits, what is asked eased where
+    the battery cannot carry it even with MG2 cut to none (``within_window``); False if a limit
+    stops it (``point`` then holds what it delivers: less than a traction request, or more, the
+    friction brakes taking the excess)."""
+    on = u[U.ENGINE_ON] > 0.5
+    power_w = 1000.0 * max(u[U.ENGINE_POWER_KW], 0.0) if on else 0.0
+    carrier = engine_speed_for(p, maps, power_w, wheel_speed_rad_s * p[P.FINAL_DRIVE_RATIO],
+                               state[S.ENGINE_SPEED_BEFORE_RAD_S], dt_s, cells) if on else 0.0
+    asked = (carrier, power_w, p[P.ACCESSORY_ELECTRICAL_W])
+    excess_w = setting_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked, state, dt_s, point, cells)
+    if excess_w == 0.0:
+        return point[Pt.LIMIT] == NO_LIMIT
+    binding = point[Pt.LIMIT]
+    within_window(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked, excess_w, state, dt_s, point, cells)
+    if point[Pt.LIMIT] == NO_LIMIT:
+        point[Pt.LIMIT] = binding
+    return False
+
+
+@compiled
+def within_window(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, asked: tuple, excess_w: float, state,
+                  dt_s: float, point: np.ndarray, cells: np.ndarray) -> None:
+    """The point, into ``point``, nearest the setting ``asked`` (engine speed rad/s, engine
+    power W, accessories W) that the battery carries, where ``asked`` breaks its limits by
+    ``excess_w`` even with MG2 cut to none: the rotating energy MG1 gives the engine and itself
+    as the engine's speed changes, starts or stops, the engine's power through MG1, the
+    accessories. Eased in turn (``eased``): the engine's speed change slowed, or its start or
+    stop put off (the engine held at the speed it ran at: ``held_speed``); the engine's power
+    cut (MG1 generates less of it, or, turning backwards, motors less); with too much drawn,
+    the accessories cut, then more engine power (MG1 generating); last, MG2's torque past zero
+    (``motor_torque_beyond``). So no SOC integrates past the window (``battery_window``)."""
+    carrier, power_w = asked[0], asked[1]
+    held = held_speed(p, wheel_speed_rad_s * p[P.FINAL_DRIVE_RATIO], state[S.ENGINE_SPEED_BEFORE_RAD_S])
+    if held != carrier:
+        asked, excess_w = eased(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked, (held, power_w, asked[2]),
+                                (held > 0.0) != (carrier > 0.0), excess_w, state, dt_s, point, cells)
+    if excess_w != 0.0 and asked[0] > 0.0 and asked[1] > 0.0:
+        asked, excess_w = eased(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked, (asked[0], 0.0, asked[2]), False,
+                                excess_w, state, dt_s, point, cells)
+    if excess_w > 0.0 and asked[2] > 0.0:
+        asked, excess_w = eased(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked, (asked[0], asked[1], 0.0), False,
+                                excess_w, state, dt_s, point, cells)
+    if excess_w > 0.0 and asked[0] > 0.0:
+        asked, excess_w = eased(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked,
+                                (asked[0], engine_power_most(p, maps, asked[0], cells), asked[2]), False, excess_w,
+                                state, dt_s, point, cells)
+    if excess_w != 0.0:
+        operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked[0], asked[1], asked[2], True, state, dt_s,
+                        point, cells)
 
 
 # --- strategy ----------------------------------------------------------------------------------
