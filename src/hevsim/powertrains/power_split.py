@@ -550,6 +550,27 @@ def engine_may_switch(p, state, wanted: bool) -> bool:
 
 
 @compiled
+def start_soc(p, maps, soc: float, ring_rad_s: float, dt_s: float, cells: np.ndarray) -> float:
+    """The SOC a start of the engine takes at this ring speed, with the accessories over this
+    step and the next: as ``spinning`` prices it, E = ½·J_e·ω_idle² + ½·J_g·(ω_s,1² − ω_s,0²)
+    + |T_ct|·ω_idle²/(2·ω̇) (MG1 from −(Zr/Zs)·ω_r to its speed with the engine at idle), through
+    MG1 at its cranking efficiency and drawn as ``event_battery`` draws it."""
+    zs, zr, idle = p[P.SUN_TEETH], p[P.RING_TEETH], p[P.ENGINE_IDLE_SPEED_RAD_S]
+    _, closed, cells[ENGINE_CELL] = engine.torque_curves(idle, maps.engine_speed_rad_s, maps.engine_full_load_nm,
+                                                         maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S],
+                                                         cells[ENGINE_CELL])
+    sun_before, sun_after = planetary.sun_speed(0.0, ring_rad_s, zs, zr), planetary.sun_speed(idle, ring_rad_s, zs, zr)
+    drag_j = -closed * idle * idle / (2.0 * p[P.ENGINE_REV_RATE_RAD_S2])
+    energy_j = (0.5 * p[P.ENGINE_INERTIA_KG_M2] * idle * idle + drag_j
+                + 0.5 * p[P.GENERATOR_INERTIA_KG_M2] * (sun_after * sun_after - sun_before * sun_before))
+    voc, r_discharge, _ = battery_state(p, maps, soc, cells)
+    _, stored_a = event_battery(p, max(energy_j, 0.0) / cranking_efficiency(p, maps, cells) / dt_s, voc, r_discharge,
+                                dt_s)
+    stored_a += battery.current(2.0 * p[P.ACCESSORY_ELECTRICAL_W], voc, r_discharge)
+    return stored_a * dt_s / (3600.0 * p[P.BATTERY_CAPACITY_AH])
+
+
+@compiled
 def engine_must_spin(p, ring_rad_s: float) -> bool:
     """With the engine stopped MG1 turns at −(Zr/Zs)·ω_r: beyond its speed limit the engine must run."""
     return p[P.RING_TEETH] / p[P.SUN_TEETH] * ring_rad_s > p[P.GENERATOR_MAX_SPEED_RAD_S]
@@ -579,13 +600,28 @@ def toyota_rules(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, stat
 
 
 @compiled
+def start_later_short(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
+                      point: np.ndarray, cells: np.ndarray) -> bool:
+    """Whether the engine must run now: with it stopped through this step (``evaluate``), the
+    SOC at the step's end, SOC − I_stored·dt/(3600·C), would be within ``start_soc`` of the
+    window's floor, from where the battery could no longer start it."""
+    u[U.ENGINE_ON], u[U.ENGINE_POWER_KW] = 0.0, 0.0
+    evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
+    soc = state[S.SOC] - point[Pt.BATTERY_STORED_CURRENT_A] * dt_s / (3600.0 * p[P.BATTERY_CAPACITY_AH])
+    return soc <= soc_edges(p)[0] + start_soc(p, maps, soc, wheel_speed_rad_s * p[P.FINAL_DRIVE_RATIO], dt_s, cells)
+
+
+@compiled
 def strategy(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
              point: np.ndarray, cells: np.ndarray) -> None:
-    """The rules' engine and power, with the minimum on and off times; then, where the battery
-    cannot carry what MG2 needs (or take what the engine's share gives it), the engine's power
-    moved by the shortfall (or the excess) and tried again, a few times."""
+    """The rules' engine and power, with the minimum on and off times, the engine on whatever
+    they say where a later start would find the battery short (``start_later_short``); then,
+    where the battery cannot carry what MG2 needs (or take what the engine's share gives it),
+    the engine's power moved by the shortfall (or the excess) and tried again, a few times."""
     wanted, required, power_w = toyota_rules(p, maps, wheel_speed_rad_s, wheel_torque_nm, state)
     engine_on = required or engine_may_switch(p, state, wanted)
+    if not engine_on:
+        engine_on = start_later_short(p, maps, wheel_speed_rad_s, wheel_torque_nm, state, dt_s, u, point, cells)
     u[U.ENGINE_ON], u[U.ENGINE_POWER_KW] = (1.0 if engine_on else 0.0), (1e-3 * power_w if engine_on else 0.0)
     for _ in range(6):
         if evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells):
