@@ -127,3 +127,18 @@ def test_soc_window_holds_from_its_edges(vehicle: str, edge: str, cycle: str) ->
     target = low if edge == "low" else high
     assert abs(trace.soc.to_numpy()[1:] - target).min() < 1e-3  # it did reach the edge it started at
 
+
+@pytest.mark.parametrize("rotor_kg_m2", [None, 0.1])
+@pytest.mark.parametrize("cycle", ["us06", "nycc"])
+def test_the_smallest_pack_loses_nothing_and_balances(cycle: str, rotor_kg_m2: float | None) -> None:
+    """The smallest pack the schema allows (0.05 A·h), with the shipped and the heaviest rotors:
+    where the battery cannot carry what MG1 would spin, the engine's speed change is slowed or
+    its start or stop put off, and every step still closes with no loss below zero."""
+    from .test_every_step import negative_losses, step_balance_residual
+
+    overrides = {"battery.capacity_ah": [0.05]}
+    if rotor_kg_m2:
+        overrides |= {"generator.rotor_inertia_kg_m2": [rotor_kg_m2], "motor.rotor_inertia_kg_m2": [rotor_kg_m2]}
+    trace = hevsim.simulate(hevsim.variant("prius_jpn", overrides, 0), cycle, 0.1).trace
+    assert negative_losses(trace) == []
+    assert step_balance_residual(trace) == []

@@ -53,11 +53,17 @@ def test_a_bev_at_its_floor_stays_there() -> None:
     assert frame["soc_min"].iloc[0] >= 0.0, frame["soc_min"].iloc[0]
 
 
-@pytest.mark.xfail(strict=True, reason="the power split's starts, stops and engine-speed changes spin MG1 with no regard "
-                                       "to the SOC window: with a 0.05 A·h pack its SOC reaches 0.31-0.83 on US06, "
-                                       "against its window of 0.45-0.75 (the pack's hard one 0.4-0.8), and with "
-                                       "0.1 kg·m² rotors it falls below 0")
-def test_the_power_split_keeps_its_window_on_the_smallest_pack() -> None:
+ROTORS = ("generator.rotor_inertia_kg_m2", "motor.rotor_inertia_kg_m2")
+
+
+@pytest.mark.parametrize("rotor_kg_m2", [None, 0.1])  # shipped, and the schema's heaviest rotors
+@pytest.mark.parametrize("cycle", CYCLES)
+def test_the_power_split_keeps_its_window_on_the_smallest_pack(cycle: str, rotor_kg_m2: float | None) -> None:
+    """Its starts, stops and engine-speed changes spin MG1 from the battery: on the smallest pack
+    they once took its SOC to 0.31-0.83 on US06 (below 0 with 0.1 kg·m² rotors), against a
+    window of 0.45-0.75."""
     low, high = soc_window(hevsim.load_vehicle("prius_jpn").spec)
-    frame = hevsim.simulate_batch("prius_jpn", "us06", {"battery.capacity_ah": [0.05]}, progress=False)
-    assert frame["soc_min"].iloc[0] >= low - 1e-9 and frame["soc_max"].iloc[0] <= high + 1e-9
+    overrides = {"battery.capacity_ah": [0.05]} | ({path: [rotor_kg_m2] for path in ROTORS} if rotor_kg_m2 else {})
+    frame = hevsim.simulate_batch("prius_jpn", cycle, overrides, progress=False)
+    assert frame["soc_min"].iloc[0] >= low - 1e-9 and frame["soc_max"].iloc[0] <= high + 1e-9, (
+        frame["soc_min"].iloc[0], frame["soc_max"].iloc[0])
