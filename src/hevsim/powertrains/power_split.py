@@ -522,20 +522,20 @@ def within_window(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, ask
     (``motor_torque_beyond``). So no SOC integrates past the window (``battery_window``)."""
     carrier, power_w = asked[0], asked[1]
     held = held_speed(p, wheel_speed_rad_s * p[P.FINAL_DRIVE_RATIO], state[S.ENGINE_SPEED_BEFORE_RAD_S])
-    if held != carrier:
+    if held != carrier:  # what MG1 spins first: the engine's speed change, its start or its stop
         asked, excess_w = eased(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked, (held, power_w, asked[2]),
                                 (held > 0.0) != (carrier > 0.0), excess_w, state, dt_s, point, cells)
-    if excess_w != 0.0 and asked[0] > 0.0 and asked[1] > 0.0:
+    if excess_w != 0.0 and asked[0] > 0.0 and asked[1] > 0.0:  # MG1 carries a share of the engine's power
         asked, excess_w = eased(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked, (asked[0], 0.0, asked[2]), False,
                                 excess_w, state, dt_s, point, cells)
-    if excess_w > 0.0 and asked[2] > 0.0:
+    if excess_w > 0.0 and asked[2] > 0.0:  # as the IMA and the BEV cut them at their floor
         asked, excess_w = eased(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked, (asked[0], asked[1], 0.0), False,
                                 excess_w, state, dt_s, point, cells)
-    if excess_w > 0.0 and asked[0] > 0.0:
+    if excess_w > 0.0 and asked[0] > 0.0:  # MG1 turning forwards generates more of a larger power
         asked, excess_w = eased(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked,
                                 (asked[0], engine_power_most(p, maps, asked[0], cells), asked[2]), False, excess_w,
                                 state, dt_s, point, cells)
-    if excess_w != 0.0:
+    if excess_w != 0.0:  # the ring's own speed change moves MG1: MG2 takes or gives that against the car
         operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked[0], asked[1], asked[2], True, state, dt_s,
                         point, cells)
 
