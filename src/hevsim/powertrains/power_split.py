@@ -16,6 +16,11 @@ supplied by MG1 from the battery; a stopping flywheel's energy goes into the eng
 the running engine's speed moves along its line at a bounded rate, MG1 supplying or taking the
 change; with the engine standing MG1 turns with the ring, which carries its inertia. A machine
 beyond its speed limit gives no torque.
+
+The SOC window (the strategy's, within the pack's) bounds every step: where the battery cannot
+carry what MG1 would spin even with MG2 cut to none, the engine's speed change is slowed or its
+start or stop put off (``within_window``), and the strategy keeps the engine on where a later
+start would find the battery short (``start_later_short``).
 """
 
 from __future__ import annotations
