@@ -609,11 +609,20 @@ def start_later_short(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float,
                       point: np.ndarray, cells: np.ndarray) -> bool:
     """Whether the engine must run now: with it stopped through this step (``evaluate``), the
     SOC at the step's end, SOC − I_stored·dt/(3600·C), would be within ``start_soc`` of the
-    window's floor, from where the battery could no longer start it."""
+    window's floor, from where the battery could no longer start it. Far from the floor, where
+    even the most current the pack gives, at its voltage floor (or its matched load), could not
+    take it there, the step is not evaluated: the answer is no."""
+    floor, capacity_ah = soc_edges(p)[0], p[P.BATTERY_CAPACITY_AH]
+    ring_rad_s = wheel_speed_rad_s * p[P.FINAL_DRIVE_RATIO]
+    voc, r_discharge, _ = battery_state(p, maps, state[S.SOC], cells)
+    most_a = (voc - max(p[P.BATTERY_MIN_VOLTAGE_V], 0.5 * voc)) / r_discharge if r_discharge > 0.0 else np.inf
+    lowest = state[S.SOC] - most_a * dt_s / (3600.0 * capacity_ah)
+    if lowest > floor + start_soc(p, maps, lowest, ring_rad_s, dt_s, cells):
+        return False
     u[U.ENGINE_ON], u[U.ENGINE_POWER_KW] = 0.0, 0.0
     evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
-    soc = state[S.SOC] - point[Pt.BATTERY_STORED_CURRENT_A] * dt_s / (3600.0 * p[P.BATTERY_CAPACITY_AH])
-    return soc <= soc_edges(p)[0] + start_soc(p, maps, soc, wheel_speed_rad_s * p[P.FINAL_DRIVE_RATIO], dt_s, cells)
+    soc = state[S.SOC] - point[Pt.BATTERY_STORED_CURRENT_A] * dt_s / (3600.0 * capacity_ah)
+    return soc <= floor + start_soc(p, maps, soc, ring_rad_s, dt_s, cells)
 
 
 @compiled
@@ -668,7 +677,8 @@ def engine_runs(point: np.ndarray) -> bool:
 def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     """SOC from the charge the cells gave or stored; the rotating parts' speeds, for their
     kinetic energy; whether the engine runs and how long since it switched."""
-    state[S.SOC] -= point[Pt.BATTERY_STORED_CURRENT_A] * dt_s / (3600.0 * p[P.BATTERY_CAPACITY_AH])
+    change = -point[Pt.BATTERY_STORED_CURRENT_A] * dt_s / (3600.0 * p[P.BATTERY_CAPACITY_AH])
+    state[S.SOC] = battery.soc_after(state[S.SOC], change, *soc_edges(p))
     state[S.ENGINE_SPEED_BEFORE_RAD_S] = point[Pt.ENGINE_SPEED_RAD_S]
     state[S.GENERATOR_SPEED_BEFORE_RAD_S] = point[Pt.GENERATOR_SPEED_RAD_S]
     state[S.MOTOR_SPEED_BEFORE_RAD_S] = point[Pt.MOTOR_SPEED_RAD_S]
