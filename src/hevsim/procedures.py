@@ -31,7 +31,9 @@ from .vehicles import Vehicle
 CHARGE_BALANCE_TOLERANCE = 0.01   # SAE J1711: |net battery energy| ≤ 1 % of the fuel energy
 MAX_REPETITIONS = 12
 PROBE_SOC_STEP = 0.05             # how far from the settled SOC a probe for the correction's slope starts
-SLOPE_FLOOR = 0.1                 # two runs whose net energies differ by less (× the tolerance) give no slope
+# At most 5 J of fuel per J of net battery energy: an engine, generator and charge of 20 %
+# together, below any hybrid's; a correction's slope beyond it is round-off, not the car.
+MOST_FUEL_PER_BATTERY_J = 5.0
 FTP_COLD_PHASE_S = (0.0, 505.0)   # 40 CFR 86.130/86.144: UDDS bag 1 (transient)
 FTP_STABILISED_PHASE_S = (505.0, 1369.0)
 FTP_SOAK_S = 600.0                # 10-minute hot soak before the hot-start repeat of bag 1
@@ -113,7 +115,7 @@ def charge_balance(run, soc_initial: float) -> tuple[list[tuple[Result, ...]], S
     method = "charge_balanced" if abs(net) <= CHARGE_BALANCE_TOLERANCE * fuel else "not_converged"
     share = float(net / fuel) if fuel else 0.0
     corr = SocCorrection(method, len(repetitions), float(soc), float(net), share)
-    if len(repetitions) >= 2 and abs(net - net_battery_j(repetitions[-2])) < SLOPE_FLOOR * CHARGE_BALANCE_TOLERANCE * fuel:
+    if len(repetitions) >= 2 and abs(net - net_battery_j(repetitions[-2])) < 0.1 * CHARGE_BALANCE_TOLERANCE * fuel:
         # The car has settled where it neither recovers nor loses charge faster: the last two
         # repetitions give no slope for the correction. A probe from a SOC nearer balance does.
         probe_soc = min(max(soc + (PROBE_SOC_STEP if net > 0.0 else -PROBE_SOC_STEP), 0.0), 1.0)
@@ -125,14 +127,20 @@ def charge_balance(run, soc_initial: float) -> tuple[list[tuple[Result, ...]], S
 def at_zero_net_energy(repetitions: list[tuple[Result, ...]], figures) -> np.ndarray:
     """``figures(results)`` (an array) corrected to zero net battery energy: J1711's linear
     correction through the last two repetitions, which the charge balancing has brought close.
-    Where even a probe from another SOC draws the same net energy (a strategy that does not
-    steer the SOC there), the two give no slope, and a line through them would extrapolate
-    round-off: J1711's 1 % rule then takes the balanced repetition as it is."""
+    Its slope is held to what battery energy can cost in fuel: 0 to ``MOST_FUEL_PER_BATTERY_J``
+    of fuel energy per joule of net battery energy. Where the two repetitions draw nearly the
+    same net energy (a strategy that does not steer the SOC there) a line through them would
+    extrapolate the round-off of their fuel."""
     a, b = repetitions[-2:]
     net_a, net_b = net_battery_j(a), net_battery_j(b)
     at_a, at_b = figures(a), figures(b)
-    if abs(net_a - net_b) < SLOPE_FLOOR * CHARGE_BALANCE_TOLERANCE * fuel_energy_j(b):
+    if net_a == net_b:
         return at_b
+    rate = (fuel_energy_j(b) - fuel_energy_j(a)) / (net_a - net_b)  # fuel saved per joule drawn
+    if rate > MOST_FUEL_PER_BATTERY_J:
+        at_a = at_b + (at_a - at_b) * (MOST_FUEL_PER_BATTERY_J / rate)
+    elif rate < 0.0:
+        return at_b  # drawing more cost fuel: no slope to correct by
     with np.errstate(invalid="ignore"):  # a repetition without fuel has infinite mpg; its L/100 km is what counts
         return at_b + (at_a - at_b) * (0.0 - net_b) / (net_a - net_b)
 

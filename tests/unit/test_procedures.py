@@ -99,11 +99,11 @@ def test_a_correction_never_moves_fuel_more_than_its_net_energy_could_buy():
     does not steer it there): the last repetitions and a probe all draw the same net energy, and
     a line through them put the highway test at 76.6 mpg against 90.0 raw. A correction moves
     the fuel's energy by at most the net battery energy over a 20 % engine-and-charging
-    efficiency, below any hybrid's."""
+    efficiency, below any hybrid's (``procedures.MOST_FUEL_PER_BATTERY_J``)."""
     from hevsim import calibration
 
     car = calibration.varied(hevsim.load_vehicle("insight2000"), ("chassis.drag_coefficient",), [0.29])
     test = procedures.hwfet_epa(car, trace=False)
     balanced_j = procedures.fuel_energy_j(test.balanced)
     corrected_j = balanced_j * test.fuel_l_soc_corrected / sum(r.summary.fuel_l for r in test.balanced)
-    assert abs(corrected_j - balanced_j) <= abs(test.correction.net_battery_energy_j) / 0.2
+    assert abs(corrected_j - balanced_j) <= abs(test.correction.net_battery_energy_j) / 0.2 * (1 + 1e-9)
