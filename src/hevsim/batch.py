@@ -113,11 +113,12 @@ def optimised_batch(vehicle: Vehicle, cycle: DriveCycle, variants: Variants, dt:
 
 
 def flattened(summary: dict) -> dict:
-    """A summary's fields, nested ones with dotted names (``time_in_mode_s.drive``)."""
+    """A summary's fields, nested ones with dotted names (``time_in_mode_s.drive``,
+    ``behaviour.time_share.assist``)."""
     flat = {}
     for name, value in summary.items():
         if isinstance(value, dict):
-            flat.update({f"{name}.{key}": inner for key, inner in value.items()})
+            flat.update({f"{name}.{key}": inner for key, inner in flattened(value).items()})
         else:
             flat[name] = value
     return flat

@@ -33,6 +33,67 @@ def fuel_economy(fuel_l, distance_m):
 
 
 @dataclass(frozen=True)
+class Behaviour:
+    """How a run drove: the share of its time and of its wheel energy in each mode, of its time
+    in each gear, the battery's throughput and the engine's starts.
+
+    Traction is the positive energy at the wheels, (F_powertrain − F_friction)·v where positive;
+    braking the energy taken from them, by the powertrain and the friction brakes together. A
+    share whose whole is zero (no braking at all) is NaN. Gears are counted from 1, their time
+    with the clutch open included; a drivetrain without gears has none. The battery's charge, A·h,
+    is its current's positive (out) and negative (in) parts integrated: NaN for a battery
+    modelled at constant efficiency, which has no current, and without a battery; its energy,
+    kWh, is at its terminals. An engine start is a step that ends with the engine running and
+    began with it stopped; an engine that never stops (no stop-start) has none."""
+
+    time_share: dict[str, float]          # of the run's time, per mode: sums to 1
+    traction_share: dict[str, float]      # of the positive wheel energy, per mode
+    braking_share: dict[str, float]       # of the braking energy at the wheels, per mode
+    gear_share: dict[str, float]          # of the run's time, per gear
+    traction_in_mode_j: dict[str, float]
+    braking_in_mode_j: dict[str, float]
+    time_in_gear_s: dict[str, float]
+    battery_out_ah: float
+    battery_in_ah: float
+    battery_out_kwh: float
+    battery_in_kwh: float
+    engine_starts: int
+
+
+def shares(parts: dict[str, float]) -> dict[str, float]:
+    """Each part's share of their sum; NaN where the sum is zero."""
+    whole = sum(parts.values())
+    return {k: v / whole if whole > 0.0 else float("nan") for k, v in parts.items()}
+
+
+def behaviour(time_in_mode_s: dict[str, float], traction_in_mode_j: dict[str, float],
+              braking_in_mode_j: dict[str, float], time_in_gear_s: dict[str, float], battery_out_ah: float,
+              battery_in_ah: float, battery_out_j: float, battery_in_j: float, engine_starts: int) -> Behaviour:
+    """The Behaviour of one run, or of several, from their summed times (s), energies (J),
+    charges (A·h) and starts."""
+    return Behaviour(
+        time_share=shares(time_in_mode_s), traction_share=shares(traction_in_mode_j),
+        braking_share=shares(braking_in_mode_j), gear_share=shares(time_in_gear_s) if time_in_gear_s else {},
+        traction_in_mode_j=traction_in_mode_j, braking_in_mode_j=braking_in_mode_j, time_in_gear_s=time_in_gear_s,
+        battery_out_ah=battery_out_ah, battery_in_ah=battery_in_ah, battery_out_kwh=battery_out_j / J_PER_KWH,
+        battery_in_kwh=battery_in_j / J_PER_KWH, engine_starts=int(engine_starts))
+
+
+def combined_behaviour(summaries) -> Behaviour:
+    """The Behaviour of several runs of one vehicle taken as one (a test's phases)."""
+    b = [s.behaviour for s in summaries]
+
+    def summed(parts: list[dict[str, float]]) -> dict[str, float]:
+        return {k: sum(p[k] for p in parts) for k in parts[0]}
+
+    return behaviour(summed([s.time_in_mode_s for s in summaries]), summed([x.traction_in_mode_j for x in b]),
+                     summed([x.braking_in_mode_j for x in b]), summed([x.time_in_gear_s for x in b]),
+                     sum(x.battery_out_ah for x in b), sum(x.battery_in_ah for x in b),
+                     J_PER_KWH * sum(x.battery_out_kwh for x in b), J_PER_KWH * sum(x.battery_in_kwh for x in b),
+                     sum(x.engine_starts for x in b))
+
+
+@dataclass(frozen=True)
 class Summary:
     """Run totals, SI (energies in J, battery energies at its terminals)."""
 
@@ -69,6 +130,7 @@ class Summary:
     engine_temperature_end_c: float
     cold_engine_extra_fuel_g: float
     time_in_mode_s: dict[str, float]
+    behaviour: Behaviour
     energy_balance_j: dict[str, float]
     energy_balance_residual_j: float
     energy_throughput_j: float            # Σ|terms| of the balance: the scale its residual is judged on
@@ -105,9 +167,10 @@ class Result:
 
 def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters: np.ndarray, cycle_name: str,
                  dt_s: float, duration_s: float, cycle_distance_m: float, soc_start: float,
-                 fuel_density_g_per_l: float, recharge_efficiency: float, coast_down: bool = False) -> Summary:
+                 fuel_density_g_per_l: float, recharge_efficiency: float, coast_down: bool = False,
+                 gears: int = 0) -> Summary:
     """The Summary of one run on the shared loop, from the totals its declaration names and
-    the parameters it ran with.
+    the parameters it ran with; ``gears``: how many its gearbox has.
 
     ``recharge_efficiency``: cell energy restored per unit of wall (AC) energy, for a vehicle
     charged from the grid; NaN for one that is not. ``coast_down``: its file gives the road load
@@ -149,12 +212,32 @@ def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters:
         engine_temperature_start_c=temperature_start, engine_temperature_end_c=temperature_end,
         cold_engine_extra_fuel_g=t.get("cold_extra_fuel_g", 0.0),
         time_in_mode_s={m: t[f"time_in_mode_s.{m}"] for m in declaration.modes},
+        behaviour=run_behaviour(t, declaration, parameters, gears),
         energy_balance_j=balance,
         energy_balance_residual_j=sum(sources.values()) - sum(t[term] for term in declaration.balance_terms),
         energy_throughput_j=sum(abs(v) for v in balance.values()), powertrain_kind=declaration.kind,
         **per_distance(battery_net if has_battery else nan, distance, "battery_net"),
         wall_energy_j=wall_j, **per_distance(wall_j, distance, "wall"),
         vehicle=road_load(parameters, declaration.P, coast_down))
+
+
+def run_behaviour(t: dict[str, float], declaration, parameters: np.ndarray, gears: int) -> Behaviour:
+    """The Behaviour of one run from its named totals ``t``."""
+    has_battery = "soc" in declaration.state
+    # a constant-efficiency battery's point has a current slot it leaves at zero
+    constant_efficiency = ("internal_resistance_battery" in declaration.parameters
+                           and parameters[declaration.P.INTERNAL_RESISTANCE_BATTERY] <= 0.0)
+    charge = has_battery and "battery_current_a" in declaration.point and not constant_efficiency
+    geared = any(t.get(f"time_in_gear_s.{g}", 0.0) > 0.0 for g in range(1, declaration.gear_slots))
+    nan = float("nan")
+    return behaviour(
+        {m: t[f"time_in_mode_s.{m}"] for m in declaration.modes},
+        {m: t[f"wheel_energy_positive_j.{m}"] for m in declaration.modes},
+        {m: t[f"wheel_energy_braking_j.{m}"] for m in declaration.modes},
+        {str(g): t[f"time_in_gear_s.{g}"] for g in range(1, gears + 1)} if geared else {},
+        t["battery_out_ah"] if charge else nan, t["battery_in_ah"] if charge else nan,
+        t["battery_terminal_out_j"] if has_battery else nan, t["battery_terminal_in_j"] if has_battery else nan,
+        round(t["engine_starts"]))
 
 
 def road_load(parameters: np.ndarray, P, coast_down: bool) -> dict[str, float]:

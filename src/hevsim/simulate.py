@@ -250,7 +250,8 @@ def summary_of(totals: np.ndarray, vehicle: Vehicle, parameters: np.ndarray, cyc
                         cycle_distance_m=prepared.distance_m, soc_start=soc_start,
                         fuel_density_g_per_l=fuel_density(vehicle),
                         recharge_efficiency=topology.recharge_efficiency(parameters),
-                        coast_down=vehicle.spec.chassis.coast_down is not None), strategy=vehicle.strategy)
+                        coast_down=vehicle.spec.chassis.coast_down is not None,
+                        gears=len(getattr(vehicle.maps, "overall_ratios", ()))), strategy=vehicle.strategy)
 
 
 def fuel_density(vehicle: Vehicle) -> float:

@@ -34,11 +34,18 @@ LOOP_COLUMNS = ("time_s", "speed_desired_mps", "speed_mps", "acceleration_mps2",
 SOURCES = ("fuel_w", "battery_chemical_w")  # the fuel's heat of combustion (LHV), the cells' energy
 NOT_IN_BALANCE = ("battery_terminal_w",)  # an internal flow between two of the balance's terms
 
-# Run totals besides the integrated flows: how the trace was followed, and the time in each mode
-# and limit (those two appended per topology).
+# Run totals besides the integrated flows: how the trace was followed, the battery's throughput
+# (its current's two signs in A·h, for a topology with a ``battery_current_a``), the engine's
+# starts (steps at whose end a state ``engine_running`` is on and at whose start it was off); and,
+# appended per topology, the time in each mode and limit, the wheel energy in each mode, the time
+# in each gear.
 EXTRA_TOTALS = ("distance_m", "speed_error_max_mps", "speed_error_squared_m2_s", "time_outside_band_s",
                 "battery_terminal_out_j", "battery_terminal_in_j", "battery_in_braking_j",
-                "wheel_energy_positive_j", "wheel_energy_braking_j")
+                "wheel_energy_positive_j", "wheel_energy_braking_j", "battery_out_ah", "battery_in_ah",
+                "engine_starts")
+# Gears with a time total of their own, for a topology with a ``gear`` point slot (0: none
+# engaged, or a drivetrain without gears); a higher gear is counted in the last.
+MAX_GEARS = 12
 
 
 def slots(name: str, names: tuple[str, ...], module: str | None = None) -> type[IntEnum]:
@@ -111,7 +118,15 @@ class Declaration:
         return (tuple(integrated_name(c) for c in self.flows) + EXTRA_TOTALS
                 + tuple(f"time_in_mode_s.{m}" for m in self.modes)
                 + tuple(f"time_at_limit_s.{m}" for m in self.limits)
+                + tuple(f"wheel_energy_positive_j.{m}" for m in self.modes)
+                + tuple(f"wheel_energy_braking_j.{m}" for m in self.modes)
+                + tuple(f"time_in_gear_s.{g}" for g in range(self.gear_slots))
                 + tuple(f"{s}_{e}" for s in self.state for e in ("min", "max", "end")))
+
+    @property
+    def gear_slots(self) -> int:
+        """Gear time totals: gears 0 to MAX_GEARS for a topology with a gear, else none."""
+        return MAX_GEARS + 1 if "gear" in self.point else 0
 
     @cached_property
     def T(self) -> type[IntEnum]:
@@ -130,6 +145,7 @@ class Declaration:
         """The column numbers the compiled loop needs, as plain ints (numba freezes them)."""
         col = {c: i for i, c in enumerate(self.columns)}
         point_at = col[COMMON_POINT[0]]
+        total_at = {name: i for i, name in enumerate(self.totals)}
         return Layout(
             n_columns=len(self.columns), n_totals=len(self.totals), n_flows=len(self.flows),
             point_at=point_at, n_point=len(COMMON_POINT) + len(self.point), state_at=point_at + len(self.Pt),
@@ -137,7 +153,10 @@ class Declaration:
             n_controls=len(self.controls), flow_columns=tuple(col[c] for c in self.flows),
             extra_at=len(self.flows), mode_at=len(self.flows) + len(EXTRA_TOTALS),
             limit_at=len(self.flows) + len(EXTRA_TOTALS) + len(self.modes),
-            state_totals_at=len(self.flows) + len(EXTRA_TOTALS) + len(self.modes) + len(self.limits))
+            wheel_positive_at=total_at[f"wheel_energy_positive_j.{self.modes[0]}"],
+            wheel_braking_at=total_at[f"wheel_energy_braking_j.{self.modes[0]}"],
+            gear_at=total_at.get("time_in_gear_s.0", -1), n_gear_slots=self.gear_slots,
+            state_totals_at=len(self.totals) - 3 * len(self.state))
 
 
 @dataclass(frozen=True)
@@ -155,4 +174,8 @@ class Layout:
     extra_at: int          # first of EXTRA_TOTALS in the totals
     mode_at: int
     limit_at: int
+    wheel_positive_at: int  # positive wheel energy in each mode
+    wheel_braking_at: int   # braking energy at the wheels in each mode
+    gear_at: int            # time in gear 0, then each gear; -1 without a gear
+    n_gear_slots: int
     state_totals_at: int   # min, max, end of each state slot

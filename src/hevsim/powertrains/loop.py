@@ -58,15 +58,22 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
         c_kinetic = (col[c] for c in LOOP_COLUMNS)
     c_wheel, c_mode, c_limit = (col[c] for c in COMMON_POINT[:3])
     c_terminal = col["battery_terminal_w"]
+    # what a topology has or not is a constant of its compiled code (slot 0 stands in where it has not)
+    has_current, c_current = "battery_current_a" in col, col.get("battery_current_a", 0)
+    has_gear, c_gear = lay.gear_at >= 0, col.get("gear", 0)
+    gear_at, last_gear = max(lay.gear_at, 0), lay.n_gear_slots - 1
+    has_running = "engine_running" in declaration.state
+    s_running = declaration.state.index("engine_running") if has_running else 0
     point_at, point_end, state_at, n_state = lay.point_at, lay.point_at + lay.n_point, lay.state_at, lay.n_state
     control_at, control_end = lay.control_at, lay.control_at + lay.n_controls
     flow_columns = lay.flow_columns
     state_columns = tuple(range(lay.state_at, lay.state_at + lay.n_state))
     other_columns = tuple(c for c in range(lay.n_columns) if c not in flow_columns and c not in state_columns)
     extra = {name: lay.extra_at + i for i, name in enumerate(EXTRA_TOTALS)}
-    t_distance, t_error_max, t_error_sq, t_outside, t_out, t_in, t_in_braking, t_wheel_pos, t_wheel_brake = (
-        extra[name] for name in EXTRA_TOTALS)
+    t_distance, t_error_max, t_error_sq, t_outside, t_out, t_in, t_in_braking, t_wheel_pos, t_wheel_brake, \
+        t_out_ah, t_in_ah, t_starts = (extra[name] for name in EXTRA_TOTALS)
     mode_at, limit_at, state_totals_at = lay.mode_at, lay.limit_at, lay.state_totals_at
+    wheel_positive_at, wheel_braking_at = lay.wheel_positive_at, lay.wheel_braking_at
 
     @compiled
     def attempt(p, maps, v, v_next, distance, dt_s, state, u, point, cells, grade_distance_m, grade, grade_cell):
@@ -146,7 +153,7 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
 
     @compiled
     def account(totals, row, dt_s):
-        """Add one piece's energies, times and extremes to the run totals."""
+        """Add one piece's energies, times, charge and extremes to the run totals."""
         for i, c in enumerate(flow_columns):
             totals[i] += row[c] * dt_s
         terminal_w = row[c_terminal]
@@ -156,13 +163,24 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
             totals[t_in] -= terminal_w * dt_s
             if row[c_asked] < 0.0:
                 totals[t_in_braking] -= terminal_w * dt_s
+        mode = int(row[c_mode])
         wheel_w = row[c_kinetic] + row[c_roll] + row[c_aero] + row[c_grade_w]  # = (F_pt − F_friction)·v_mid
         if wheel_w > 0.0:
             totals[t_wheel_pos] += wheel_w * dt_s
+            totals[wheel_positive_at + mode] += wheel_w * dt_s
         else:
             totals[t_wheel_brake] -= wheel_w * dt_s
-        totals[mode_at + int(row[c_mode])] += dt_s
+            totals[wheel_braking_at + mode] -= wheel_w * dt_s
+        totals[mode_at + mode] += dt_s
         totals[limit_at + int(row[c_limit])] += dt_s
+        if has_current:
+            charge_ah = row[c_current] * dt_s / 3600.0
+            if charge_ah > 0.0:
+                totals[t_out_ah] += charge_ah
+            else:
+                totals[t_in_ah] -= charge_ah
+        if has_gear:  # (numba does not check bounds: a gear beyond the last slot counts in it)
+            totals[gear_at + min(max(int(row[c_gear]), 0), last_gear)] += dt_s
 
     @compiled
     def drive(p, maps, speed_desired_mps, grade_distance_m, grade, band_low_mps, band_high_mps, dt_s, state,
@@ -186,6 +204,7 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
             gap = speed_desired_mps[k] - v
             target = max(speed_desired_mps[k + 1] - gap * max(1.0 - dt_s / CATCH_UP_S, 0.0), 0.0)
             v_start, distance_start = v, distance
+            running_before = state[s_running] if has_running else 0.0
             if record:
                 row = trace[k]
                 row[:] = 0.0
@@ -222,6 +241,8 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
                 remaining -= h
                 if remaining <= 1e-12 * dt_s:
                     break
+            if has_running and state[s_running] > 0.5 and running_before <= 0.5:
+                totals[t_starts] += 1.0
             for s in range(n_state):
                 at = state_totals_at + 3 * s
                 totals[at] = min(totals[at], state[s])
