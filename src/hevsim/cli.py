@@ -256,7 +256,8 @@ def summary_table(s: Summary) -> str:
                                         f"{s.energy_accessory_j / J_PER_KWH:.4f})"),
             ("battery energy per distance", f"{number(s.battery_net_kwh_per_100km)} kWh/100 km, "
                                             f"{number(s.battery_net_wh_per_mile)} Wh/mi (net, at its terminals)"),
-            ("state of charge", f"{s.soc_start:.3f} -> {s.soc_end:.3f} (min {s.soc_min:.3f}, max {s.soc_max:.3f})")]
+            ("state of charge", f"{s.soc_start:.3f} -> {s.soc_end:.3f} (min {s.soc_min:.3f}, max {s.soc_max:.3f})"),
+            ("battery throughput", battery_throughput(s.behaviour))]
     if not math.isnan(s.wall_energy_j):
         rows.append(("energy from the wall", f"{s.wall_energy_j / J_PER_KWH:.4f} kWh, {number(s.wall_kwh_per_100km)} "
                                              f"kWh/100 km, {number(s.wall_wh_per_mile)} Wh/mi (AC, to recharge)"))
@@ -266,13 +267,35 @@ def summary_table(s: Summary) -> str:
         ("speed error", f"max {s.speed_error_max_mps:.2f} m/s, RMS {s.speed_error_rms_mps:.3f} m/s, "
                         f"{100 * s.share_outside_epa_band:.1f} % of the time outside the EPA band"),
         ("trace followed", "yes" if s.trace_followed else "NO: the vehicle could not follow this cycle"),
-        ("time in each mode", ", ".join(f"{k} {v:.0f} s" for k, v in s.time_in_mode_s.items() if v > 0)),
+        ("time in each mode", ", ".join(f"{k} {v:.0f} s ({100 * s.behaviour.time_share[k]:.1f} %)"
+                                        for k, v in s.time_in_mode_s.items() if v > 0)),
+        ("wheel energy out, by mode", percentages(s.behaviour.traction_share)),
+        ("wheel braking energy, by mode", percentages(s.behaviour.braking_share)),
+    ]
+    if s.behaviour.gear_share:
+        rows.append(("time in each gear", percentages(s.behaviour.gear_share)))
+    if has_engine:
+        rows.append(("engine starts", f"{s.behaviour.engine_starts}"))
+    rows += [
         ("energy balance residual", f"{s.energy_balance_residual_j:.3g} J "
                                     f"({s.energy_balance_residual_j / max(s.energy_throughput_j, 1.0):.2g} of the "
                                     "energy throughput)"),
     ]
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+def percentages(shares: dict[str, float]) -> str:
+    """``name 12.3 %, …`` of the shares of at least 0.05 %; '–' if there are none (no whole)."""
+    return ", ".join(f"{k} {100 * v:.1f} %" for k, v in shares.items() if v >= 5e-4) or "–"
+
+
+def battery_throughput(b) -> str:
+    """The battery's energy out and in at its terminals, and its charge where it has a current."""
+    energy = f"{b.battery_out_kwh:.4f} kWh out, {b.battery_in_kwh:.4f} kWh in (terminals)"
+    if math.isnan(b.battery_out_ah):
+        return energy + "; no A·h: a constant-efficiency battery has no current"
+    return f"{energy}; {b.battery_out_ah:.3f} A·h out, {b.battery_in_ah:.3f} A·h in"
 
 
 def command_cycles(args: argparse.Namespace) -> None:

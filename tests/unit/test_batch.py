@@ -34,12 +34,12 @@ FIGURES = ("fuel_g", "distance_m", "soc_end", "soc_min", "fuel_energy_j", "energ
            "engine_on_s", "time_outside_epa_band_s")
 
 
-def flat(summary: hevsim.Summary) -> dict:
+def flat(summary: hevsim.Summary | dict) -> dict:
     """A summary's fields as the batch's columns: nested dicts flattened with a dotted prefix."""
     out = {}
-    for name, value in summary.to_dict().items():
+    for name, value in (summary if isinstance(summary, dict) else summary.to_dict()).items():
         if isinstance(value, dict):
-            out.update({f"{name}.{key}": inner for key, inner in value.items()})
+            out.update({f"{name}.{key}": inner for key, inner in flat(value).items()})
         else:
             out[name] = value
     return out
