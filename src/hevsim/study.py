@@ -13,6 +13,7 @@ from tqdm import tqdm
 from . import batch, calibration, procedures
 from .optimality import compare, gap_row, optimisable_hybrids
 from .performance import Performance, performance, published_comparison
+from .results import combined_behaviour
 from .units import J_PER_KWH
 from .vehicles import list_vehicles, load_vehicle
 
@@ -42,6 +43,7 @@ class Study:
     performance_table: pd.DataFrame
     published_performance_table: pd.DataFrame
     optimality_table: pd.DataFrame
+    behaviour_table: pd.DataFrame
     tests: dict          # name -> procedures.Test, for the plots
 
 
@@ -72,7 +74,7 @@ def run_study(dt: float | None = None, progress: bool | None = None) -> Study:
     return Study(pd.DataFrame(rows), pd.DataFrame(validation), pd.DataFrame(knobs), pd.DataFrame(fleet),
                  pd.DataFrame([performance_row(f) for f in figures]),
                  pd.DataFrame([row for f in figures for row in published_comparison(f)]), pd.DataFrame(optimality),
-                 tests)
+                 behaviour_table({test: tests[f"insight2000_{test}"] for test in BEHAVIOUR_TESTS}), tests)
 
 
 def fleet_row(vehicle: str, test: procedures.Test) -> dict:
@@ -243,7 +245,121 @@ def markdown(study: Study) -> str:
         "those steps on the trace and its replay falls behind: such a row compares runs that did not all drive the "
         "trace (`every trace followed`).",
         table(study.optimality_table),
+        "## How the Insight drives",
+        behaviour_text(study.behaviour_table),
+        table(study.behaviour_table),
     ]) + "\n"
+
+
+# What the published descriptions of the 2000 Insight lead one to expect of its behaviour, and
+# where each says so; qualitative where the source is.
+PRESS_KIT = "Honda press kit, IMA System Operation (insightman.com/pk_art/pk_art-09.htm)"
+PRESS_KIT_IDLE_STOP = "Honda press kit, Idle-Stop Feature (insightman.com/pk_ima/pk_ima-09.htm)"
+OWNERS_MANUAL = "Honda Insight owner's manual, Acceleration / Assist Mode"
+ADVISOR_HELP = "ADVISOR's Honda Insight help (advisor_docs/honda_insight.md)"
+BEHAVIOUR_TESTS = ("hwfet_epa", "ftp75")
+BEHAVIOUR_EXPECTED = {
+    "assist, % of time": ("under acceleration and heavy load only: a small share, least on the highway",
+                          f"{PRESS_KIT}; {OWNERS_MANUAL}"),
+    "engine alone (drive, charge), % of time": ("most of the highway time: steady cruising is the engine's alone",
+                                                PRESS_KIT),
+    "charging by the engine, % of time": ("a part of the engine-alone time: the machine is also the alternator",
+                                          ADVISOR_HELP),
+    "regen, % of time": ("on deceleration and braking", PRESS_KIT),
+    "engine stopped, % of time at rest": ("most of it, once the engine is warm and the battery charged enough",
+                                          f"{PRESS_KIT_IDLE_STOP}; {ADVISOR_HELP}"),
+    "engine off while moving, % of time": ("decelerating below 10 mph only", ADVISOR_HELP),
+    "wheel energy in assist, %": ("a minority: cruising's is the engine's alone", PRESS_KIT),
+    "mean assist torque, N·m": ("around 10 N·m", ADVISOR_HELP),
+    "regen, % of braking energy at the wheels": ("most of it above 10 mph; friction brakes alone below",
+                                                 ADVISOR_HELP),
+    "battery charging from braking, %": ("most: electricity is generated primarily by regenerative braking",
+                                             "Honda press kit, IMA (insightman.com/pk_intro/pk_intro-03.htm)"),
+    "battery kWh out": ("small, about what comes in: the pack sustains its own charge", PRESS_KIT),
+    "battery kWh in": ("small, about what goes out", PRESS_KIT),
+    "engine starts": ("at most one per stop (the restart to drive away), none before the engine is warm",
+                      f"{PRESS_KIT_IDLE_STOP}; {ADVISOR_HELP}"),
+    "stops in the cycle": ("(the cycle's)", "the trace"),
+}
+BEHAVIOUR_GEARS = {"gear 1, % of time": ("(time at rest included: first gear, clutch open); no assist in it",
+                                         ADVISOR_HELP),
+                   "gear 5, % of time": ("most of the highway time: the EPA's speed-based shift schedule",
+                                         ADVISOR_HELP)}
+
+
+def behaviour_figures(test: procedures.Test) -> dict[str, float]:
+    """The behaviour table's figures of one test, its raw phases taken as one: shares in %,
+    energies in kWh; those read from the traces (time at rest, assist torque, stops) NaN without one."""
+    summaries = [r.summary for r in test.raw]
+    b = combined_behaviour(summaries)
+    t, nan = b.time_share, float("nan")
+    traces = [r.trace for r in test.raw if r.trace is not None]
+    frame = pd.concat(traces) if len(traces) == len(test.raw) else None
+    figures = {
+        "assist, % of time": 100 * t["assist"], "engine alone (drive, charge), % of time": 100 * (t["drive"] + t["charge"]),
+        "charging by the engine, % of time": 100 * t["charge"], "regen, % of time": 100 * t["regen"],
+        "engine stopped, % of time at rest": nan if frame is None else 100 * rest_with_engine_stopped(frame),
+        "engine off while moving, % of time": 100 * t["engine_off"],
+        "wheel energy in assist, %": 100 * b.traction_share["assist"],
+        "mean assist torque, N·m": nan if frame is None else mean_in_mode(frame, "motor_torque_nm", "assist"),
+        "regen, % of braking energy at the wheels": 100 * b.braking_share["regen"],
+        "battery charging from braking, %": 100 * sum(s.energy_regen_braking_j for s in summaries)
+        / (b.battery_in_kwh * J_PER_KWH),
+        "battery kWh out": b.battery_out_kwh, "battery kWh in": b.battery_in_kwh, "engine starts": b.engine_starts,
+        "stops in the cycle": nan if frame is None else stops(frame)}
+    figures.update({f"gear {g}, % of time": 100 * share for g, share in b.gear_share.items()})
+    return figures
+
+
+def rest_with_engine_stopped(trace: pd.DataFrame) -> float:
+    """The share of the steps spent at rest (the car and the trace standing) in idle stop."""
+    rest = (trace["speed_mps"] == 0.0) & (trace["speed_desired_mps"] == 0.0)
+    return float((trace["mode"][rest] == "idle_stop").mean())
+
+
+def mean_in_mode(trace: pd.DataFrame, column: str, mode: str) -> float:
+    """A column's mean over the steps in ``mode`` (steps are of equal length)."""
+    return float(trace[column][trace["mode"] == mode].mean())
+
+
+def stops(trace: pd.DataFrame) -> int:
+    """How often the trace comes to rest from moving."""
+    moving = trace["speed_desired_mps"].to_numpy() > 0.0
+    return int((moving[:-1] & ~moving[1:]).sum())
+
+
+def behaviour_table(tests: dict[str, procedures.Test]) -> pd.DataFrame:
+    """insight2000's behaviour on each test beside what the published descriptions lead one to
+    expect, and their sources."""
+    measured = {name: behaviour_figures(test) for name, test in tests.items()}
+    expected = {**BEHAVIOUR_EXPECTED, **{k: BEHAVIOUR_GEARS.get(k, ("", "")) for k in measured[BEHAVIOUR_TESTS[0]]
+                                         if k.startswith("gear ")}}
+    return pd.DataFrame([{"figure": figure, **{name: m[figure] for name, m in measured.items()},
+                          "expected": what, "source": source} for figure, (what, source) in expected.items()])
+
+
+def behaviour_text(behaviour: pd.DataFrame) -> str:
+    """What the behaviour table says, and where the model departs from the descriptions."""
+    row = behaviour.set_index("figure")
+
+    def figure(name: str, test: str = "hwfet_epa") -> float:
+        return float(row.loc[name, test])
+
+    return (
+        "insight2000 on the raw EPA tests (FTP-75: its three phases taken as one), in the model's own modes "
+        "(`Summary.behaviour`, printed by `hevsim run` for every vehicle). Time at rest counts in first gear, the "
+        "clutch open. Where the model departs from the descriptions: on the highway test it assists "
+        f"{figure('assist, % of time'):.0f} % of the time and drives on the engine alone "
+        f"{figure('engine alone (drive, charge), % of time'):.0f} %, and {figure('wheel energy in assist, %'):.0f} % "
+        "of its wheel energy goes out in assist, where Honda describes steady cruising as the engine's alone. ADVISOR's fitted torque split assists whenever the torque asked at the crankshaft exceeds "
+        "25 N·m, which a highway cruise in fifth gear does, and the engine then charges back what was spent: "
+        f"braking gives only {figure('battery charging from braking, %'):.0f} % of the battery's charge there "
+        f"({figure('battery charging from braking, %', 'ftp75'):.0f} % on FTP-75, as described). That is a known shortfall, tracked (docs/departures.md, known limitations). "
+        f"Its assist averages {figure('mean assist torque, N·m'):.1f} N·m on the highway and "
+        f"{figure('mean assist torque, N·m', 'ftp75'):.1f} N·m on FTP-75, below ADVISOR's \"around 10 N·m\"; there is none in first gear, by rule. "
+        f"The engine stops for {figure('engine stopped, % of time at rest', 'ftp75'):.0f} % of FTP-75's time at "
+        "rest, never before it is warm; regeneration takes most of the braking energy, the friction brakes "
+        "alone below 10 mph (`engine off while moving`).")
 
 
 def knob_text(knobs: pd.DataFrame) -> str:
@@ -266,7 +382,7 @@ def write_report(study: Study, out: Path, plot) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     (out / "plots").mkdir(exist_ok=True)
     files = [out / "study.md", out / "thesis_study.csv", out / "validation.csv", out / "knob_spread.csv",
-             out / "performance.csv", out / "fleet.csv", out / "optimality.csv"]
+             out / "performance.csv", out / "fleet.csv", out / "optimality.csv", out / "behaviour.csv"]
     files[0].write_text(markdown(study), encoding="utf-8")
     study.thesis_table.to_csv(files[1], index=False)
     study.validation_table.to_csv(files[2], index=False)
@@ -274,6 +390,7 @@ def write_report(study: Study, out: Path, plot) -> list[Path]:
     study.performance_table.to_csv(files[4], index=False)
     study.fleet_table.to_csv(files[5], index=False)
     study.optimality_table.to_csv(files[6], index=False)
+    study.behaviour_table.to_csv(files[7], index=False)
     for name, test in study.tests.items():
         vehicle = load_vehicle(test.summary.vehicle_name)
         for result in test.raw:
