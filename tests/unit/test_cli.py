@@ -135,6 +135,20 @@ def test_run_default_table_output(capsys, short_cycle: Path) -> None:
     assert rows == {"vehicle": "thesis (ima_parallel)", "cycle": "short"}
 
 
+def test_run_shows_the_behaviour(capsys) -> None:
+    """The table shows the shares, the gears, the starts and the battery's throughput; the JSON
+    summary has them in its ``behaviour`` block."""
+    code, out, _ = in_process(["run", "--vehicle", "insight2000", "--cycle", "nycc", "--dt", "0.5"], capsys)
+    assert code == 0
+    rows = dict(line.split("  ", 1) for line in out.splitlines() if "  " in line)
+    for name in ("wheel energy out, by mode", "time in each gear", "engine starts", "battery throughput"):
+        assert name in {row.strip() for row in rows}, name
+    code, out, _ = in_process(["run", "--vehicle", "leaf2016", "--cycle", "nycc", "--dt", "0.5", "--format", "json"],
+                              capsys)
+    behaviour = json.loads(out)["behaviour"]
+    assert behaviour["engine_starts"] == 0 and behaviour["gear_share"] == {} and behaviour["battery_out_ah"] is None
+
+
 def test_trace_csv_columns_and_rows(tmp_path: Path, capsys, short_cycle: Path) -> None:
     """--trace: one row per step (duration/dt), every numeric column named with its SI unit or dimensionless."""
     trace = tmp_path / "trace.csv"
