@@ -170,9 +170,10 @@ def road_load(parameters: np.ndarray, P, coast_down: bool) -> dict[str, float]:
 
 
 def trace_frame(rows: np.ndarray, declaration) -> pd.DataFrame:
-    """The per-step trace of a run on the shared loop; modes and limits as named categories."""
+    """The per-step trace of a run on the shared loop; modes, limits and the declaration's other
+    codes as named categories."""
     frame = pd.DataFrame(rows, columns=list(declaration.columns))
-    for column, names in (("mode", declaration.modes), ("limit", declaration.limits)):
+    for column, names in (("mode", declaration.modes), ("limit", declaration.limits), *declaration.codes):
         frame[column] = pd.Categorical.from_codes(frame[column].to_numpy().astype(np.int64), categories=list(names))
     if "gear" in frame:
         frame["gear"] = frame["gear"].astype(np.int8)

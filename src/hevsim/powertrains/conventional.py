@@ -95,8 +95,18 @@ def shift_schedule(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, st
                    point: np.ndarray, cells: np.ndarray) -> None:
     """The gear of the speed schedule (``crank.scheduled_gear``). If the engine cannot deliver
     the torque asked there, the driver kicks down to the highest lower gear that can, or else to
-    the one that gives the most. Leaves the gear in ``u`` and its operating point in ``point``."""
-    gear, settled = crank.scheduled_gear(p, maps, wheel_speed_rad_s, wheel_torque_nm, state)
+    the one that gives the most. Leaves the gear in ``u`` and its operating point, with why the
+    gear changed (``crank.record_shift``), in ``point``."""
+    gear, settled, reason = crank.scheduled_gear(p, maps, wheel_speed_rad_s, wheel_torque_nm, state)
+    kick_down(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, settled, state, dt_s, u, point, cells)
+    crank.record_shift(state, gear, reason, point)
+
+
+@compiled
+def kick_down(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, settled: bool, state,
+              dt_s: float, u: np.ndarray, point: np.ndarray, cells: np.ndarray) -> None:
+    """``gear`` (0-based) if the engine delivers there or the driver may not shift now; else the
+    highest lower gear that delivers, or the one that gives the most, its point in ``point``."""
     u[U.GEAR] = gear + 1
     if evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells) or gear == 0 \
             or not settled:

@@ -14,12 +14,14 @@ the machine's torque, the engine filling the rest up to its limits, and writes t
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
 
 from ..components import engine, transmission, vehicle
 from ..jit import compiled
+from ..units import MPS_PER_KMH
 from .declaration import CHASSIS, COMMON_POINT, Declaration, slots
 
 CRANK_PARAMETERS = ("engine_idle_speed_rad_s", "engine_launch_speed_rad_s", "engine_max_speed_rad_s",
@@ -27,11 +29,18 @@ CRANK_PARAMETERS = ("engine_idle_speed_rad_s", "engine_launch_speed_rad_s", "eng
                     "min_time_in_gear_s", "accessory_mechanical_w")
 CRANK_POINT = ("gear", "clutch", "engine_speed_rad_s", "engine_torque_nm", "gearbox_input_torque_nm",
                "engine_loss_w", "gearbox_loss_w", "clutch_loss_w", "crank_inertia_w", "engine_speed_end_rad_s",
-               "wheel_speed_end_rad_s")
+               "wheel_speed_end_rad_s", "shift_reason")
 CLUTCH_OPEN, CLUTCH_SLIPPING, CLUTCH_ENGAGED = 0, 1, 2  # the trace's clutch column
+# Why the gear differs from the last step's (the trace's shift_reason column): the speed schedule
+# up or down; a kick-down (the scheduled gear cannot deliver); a shift within the minimum time in
+# gear because the engaged gear would over-rev; the gear for the speed chosen with the clutch out
+# (stopping, coasting with the engine stopped, moving off; the run's first gear from neutral).
+SHIFT_REASONS = ("none", "upshift_schedule", "downshift_schedule", "kickdown", "over_rev", "declutched")
+NO_SHIFT, UPSHIFT, DOWNSHIFT, KICKDOWN, OVER_REV, DECLUTCHED = range(6)
 # the crank and wheel speeds at the end of the last step; the gear engaged, from 1 (0: clutch not
-# engaged), and for how long
-CRANK_STATE = ("engine_speed_before_rad_s", "wheel_speed_before_rad_s", "engaged_gear", "time_in_gear_s")
+# engaged), and for how long; the last step's gear, engaged or not (0: neutral, at the start)
+CRANK_STATE = ("engine_speed_before_rad_s", "wheel_speed_before_rad_s", "engaged_gear", "time_in_gear_s",
+               "gear_before")
 CRANK_MODES = ("idle", "launch", "drive", "fuel_cut", "engine_off")
 CRANK_LIMITS = ("none", "engine_torque", "engine_speed", "engine_stopped")
 P = slots("P", CHASSIS + CRANK_PARAMETERS, __name__)
@@ -41,6 +50,10 @@ IDLE, LAUNCH, DRIVE, FUEL_CUT, ENGINE_OFF = range(5)
 NO_LIMIT, ENGINE_TORQUE, ENGINE_SPEED, ENGINE_STOPPED = range(4)
 # Warm-start cells of the crank's look-ups: torque curves, fuel map (2), gearbox map (2).
 CURVE_CELL, FUEL_CELLS, GEARBOX_CELLS = 0, (1, 2), (3, 4)
+# Without downshift speeds in the vehicle file, a gear is shifted down this far below the speed it
+# was shifted up at (hevsim choice, 5 km/h): wide enough that a car holding a speed near a shift
+# point keeps its gear, narrow enough to keep to the recommended upshift points' engine speeds.
+DOWNSHIFT_HYSTERESIS_MPS = 5.0 * MPS_PER_KMH
 GEARBOX_ITERATIONS = 4  # T_w = N·T_in − T_loss(T_w): the loss map's slope is far below 1, a few suffice
 
 
@@ -54,7 +67,8 @@ class CrankMaps(NamedTuple):
     fuel_torque_nm: np.ndarray           # grid
     fuel_rate_g_s: np.ndarray            # [speed, torque]
     overall_ratios: np.ndarray           # gear × final drive
-    upshift_speeds_mps: np.ndarray       # len(overall_ratios) − 1
+    upshift_speeds_mps: np.ndarray       # len(overall_ratios) − 1: gear k → k+1 (0-based) from this speed
+    downshift_speeds_mps: np.ndarray     # the same length: gear k+1 → k below this speed; NaN: ``downshift_speed``
     gearbox_speed_rad_s: np.ndarray      # grid, wheel side
     gearbox_torque_nm: np.ndarray        # grid, wheel side
     gearbox_loss_nm: np.ndarray          # [gear, speed, torque], wheel side
@@ -71,7 +85,8 @@ def crank_maps(module: str, *fields: str) -> type:
 
 
 def extends_crank(declaration: Declaration, maps_type: type) -> Declaration:
-    """``declaration``, checked to open with the crank's slots, and its Maps with the crank's."""
+    """``declaration``, checked to open with the crank's slots, and its Maps with the crank's,
+    with the crank's coded column (``shift_reason``, an event: a gear change)."""
     ok = (declaration.parameters[:len(CRANK_PARAMETERS)] == CRANK_PARAMETERS
           and declaration.point[:len(CRANK_POINT)] == CRANK_POINT and declaration.state[:len(CRANK_STATE)] == CRANK_STATE
           and declaration.modes[:len(CRANK_MODES)] == CRANK_MODES
@@ -79,7 +94,7 @@ def extends_crank(declaration: Declaration, maps_type: type) -> Declaration:
           and maps_type._fields[:len(CrankMaps._fields)] == CrankMaps._fields)
     if not ok:
         raise ValueError(f"{declaration.kind}: a crank topology must open with the crank's slots and maps")
-    return declaration
+    return replace(declaration, codes=(*declaration.codes, ("shift_reason", SHIFT_REASONS)), event="shift_reason")
 
 
 class Motion(NamedTuple):
@@ -350,23 +365,69 @@ def blip_fuel_rate(p, maps, speed_rad_s: float, blip_w: float, cells: np.ndarray
 
 
 @compiled
-def scheduled_gear(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state) -> tuple[int, bool]:
-    """(the gear, 0-based; whether the driver may shift now). The speed schedule's gear (gear
-    k+1 from upshift_speeds[k]), except that a driver braking does not shift down: the gear is
-    held until the clutch opens at idle. A gear, once engaged, is kept for at least
-    ``min_time_in_gear_s`` unless it would over-rev the engine (a driver does not shift twice in
-    a second: without it, a car at the edge of a gear's reach would hunt between two gears)."""
-    gear = transmission.gear_for_speed(wheel_speed_rad_s * p[P.WHEEL_RADIUS_M], maps.upshift_speeds_mps)
+def downshift_speed(p, maps, k: int) -> float:
+    """The speed, m/s, below which the driver shifts from gear k+1 down to gear k (0-based): the
+    vehicle file's, or else (hevsim choice) ``DOWNSHIFT_HYSTERESIS_MPS`` below the upshift speed,
+    but not below where the engine in gear k+1 falls to its launch speed, the slowest it drives
+    the car at without slipping the clutch (``launch_target``)."""
+    given = maps.downshift_speeds_mps[k]
+    if given == given:  # (not NaN)
+        return given
+    up = maps.upshift_speeds_mps[k]
+    lugging = p[P.ENGINE_LAUNCH_SPEED_RAD_S] * p[P.WHEEL_RADIUS_M] / (maps.overall_ratios[k + 1] * p[P.FINAL_DRIVE_SCALE])
+    return min(up, max(up - DOWNSHIFT_HYSTERESIS_MPS, lugging))
+
+
+@compiled
+def schedule_gear(p, maps, speed_mps: float, engaged: int) -> int:
+    """The speed schedule's gear (0-based) at ``speed_mps`` from the gear engaged (−1: none): up
+    from a gear's upshift speed, down below its downshift speed, kept in between (so a car at a
+    steady speed does not hunt between two gears); with no gear engaged, the gear for the speed
+    by the upshift speeds (1st from rest)."""
+    up = maps.upshift_speeds_mps
+    if engaged < 0:
+        return transmission.gear_for_speed(speed_mps, up)
+    gear = engaged
+    while gear < up.shape[0] and speed_mps >= up[gear]:
+        gear += 1
+    while gear > 0 and speed_mps < downshift_speed(p, maps, gear - 1):
+        gear -= 1
+    return gear
+
+
+@compiled
+def scheduled_gear(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state) -> tuple[int, bool, int]:
+    """(the gear, 0-based; whether the driver may shift now; why it is not the last step's, a
+    ``SHIFT_REASONS`` code). The schedule's gear (``schedule_gear``), except that a driver braking
+    does not shift down: the gear is held until the clutch opens at idle. A gear, once engaged,
+    is kept for at least ``min_time_in_gear_s`` unless it would over-rev the engine (a driver does
+    not shift twice in a second)."""
     engaged = int(state[S.ENGAGED_GEAR]) - 1
+    gear = schedule_gear(p, maps, wheel_speed_rad_s * p[P.WHEEL_RADIUS_M], engaged)
     if wheel_torque_nm < 0.0:
         gear = max(gear, engaged)
+    reason = DECLUTCHED if engaged < 0 else UPSHIFT if gear > engaged else DOWNSHIFT
     settled = engaged < 0 or state[S.TIME_IN_GEAR_S] >= p[P.MIN_TIME_IN_GEAR_S] - 1e-9
     if not settled:
-        over_revving = wheel_speed_rad_s * maps.overall_ratios[engaged] * p[P.FINAL_DRIVE_SCALE] \
-            >= p[P.ENGINE_MAX_SPEED_RAD_S]
-        if not over_revving:
+        if wheel_speed_rad_s * maps.overall_ratios[engaged] * p[P.FINAL_DRIVE_SCALE] >= p[P.ENGINE_MAX_SPEED_RAD_S]:
+            reason = OVER_REV
+        else:
             gear = engaged
-    return gear, settled
+    if gear + 1 == state[S.GEAR_BEFORE]:
+        reason = NO_SHIFT
+    return gear, settled, reason
+
+
+@compiled
+def record_shift(state, scheduled: int, reason: int, point: np.ndarray) -> None:
+    """The shift reason of the gear a strategy left in ``point``: none if it is the last step's,
+    a kick-down if it is below the scheduled gear (0-based), else the schedule's ``reason``."""
+    gear = point[Pt.GEAR]
+    if gear == state[S.GEAR_BEFORE]:
+        reason = NO_SHIFT
+    elif gear < scheduled + 1:
+        reason = KICKDOWN
+    point[Pt.SHIFT_REASON] = reason
 
 
 @compiled
@@ -381,15 +442,17 @@ def crossing(v: float, v_next: float, candidate: float, best: float) -> float:
 
 @compiled
 def gear_boundary(p, maps, state, v: float, v_next: float) -> float:
-    """The first speed between ``v`` and ``v_next`` where the schedule changes gear or the
-    clutch changes state (the input shaft at the engine's idle or launch speed), NaN if none."""
+    """The first speed between ``v`` and ``v_next`` where the schedule changes gear (an upshift
+    or a downshift speed) or the clutch changes state (the input shaft at the engine's idle or
+    launch speed), NaN if none."""
     edge = np.nan
     for k in range(maps.upshift_speeds_mps.shape[0]):
         edge = crossing(v, v_next, maps.upshift_speeds_mps[k], edge)
+        edge = crossing(v, v_next, downshift_speed(p, maps, k), edge)
     r = p[P.WHEEL_RADIUS_M]
     engaged = int(state[S.ENGAGED_GEAR]) - 1
     for speed in (v, v_next):
-        for gear in (transmission.gear_for_speed(speed, maps.upshift_speeds_mps), engaged):
+        for gear in (schedule_gear(p, maps, speed, engaged), engaged):
             if gear >= 0:
                 ratio = maps.overall_ratios[gear] * p[P.FINAL_DRIVE_SCALE]
                 edge = crossing(v, v_next, p[P.ENGINE_IDLE_SPEED_RAD_S] * r / ratio, edge)
@@ -418,16 +481,18 @@ def crank_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> floa
 
 @compiled
 def advance(state, point: np.ndarray, dt_s: float) -> None:
-    """The crank's speed (its kinetic energy carries over to the next step), the wheels', and
-    the gear engaged (a change of gear is a clutch event, ``synchronise``) and for how long."""
+    """The crank's speed (its kinetic energy carries over to the next step), the wheels', the
+    gear engaged (a change of gear is a clutch event, ``synchronise``) and for how long, and the
+    gear chosen, engaged or not."""
     state[S.ENGINE_SPEED_BEFORE_RAD_S] = point[Pt.ENGINE_SPEED_END_RAD_S]
     state[S.WHEEL_SPEED_BEFORE_RAD_S] = point[Pt.WHEEL_SPEED_END_RAD_S]
     gear = point[Pt.GEAR] if point[Pt.CLUTCH] == CLUTCH_ENGAGED else 0.0
     state[S.TIME_IN_GEAR_S] = state[S.TIME_IN_GEAR_S] + dt_s if gear == state[S.ENGAGED_GEAR] else 0.0
     state[S.ENGAGED_GEAR] = gear
+    state[S.GEAR_BEFORE] = point[Pt.GEAR]
 
 
 def initial_state(idle_speed_rad_s: float, speed_mps: float, wheel_radius_m: float) -> list[float]:
     """The crank's state at the start of a run: the engine idling (warm and turning),
-    declutched, the car at the cycle's first speed."""
-    return [idle_speed_rad_s, speed_mps / wheel_radius_m, 0.0, 0.0]
+    declutched, in neutral, the car at the cycle's first speed."""
+    return [idle_speed_rad_s, speed_mps / wheel_radius_m, 0.0, 0.0, 0.0]

@@ -71,6 +71,8 @@ class Declaration:
     controls: tuple[str, ...] = ()       # what a strategy chooses each step (the control vector u)
     engine_on_modes: tuple[str, ...] = ()
     internal_flows: tuple[str, ...] = ()  # powers between two components, each side already in the balance
+    codes: tuple[tuple[str, tuple[str, ...]], ...] = ()  # point columns of codes besides mode and limit, named
+    event: str | None = None  # a point column of codes, non-zero where a piece of a step makes a discrete change
     module: str | None = None             # the topology's module, which binds P, Pt, S and U
 
     def __post_init__(self) -> None:
@@ -135,6 +137,7 @@ class Declaration:
             point_at=point_at, n_point=len(COMMON_POINT) + len(self.point), state_at=point_at + len(self.Pt),
             n_state=len(self.state), control_at=point_at + len(self.Pt) + len(self.state),
             n_controls=len(self.controls), flow_columns=tuple(col[c] for c in self.flows),
+            event_column=col[self.event] if self.event else -1,
             extra_at=len(self.flows), mode_at=len(self.flows) + len(EXTRA_TOTALS),
             limit_at=len(self.flows) + len(EXTRA_TOTALS) + len(self.modes),
             state_totals_at=len(self.flows) + len(EXTRA_TOTALS) + len(self.modes) + len(self.limits))
@@ -152,6 +155,7 @@ class Layout:
     control_at: int        # first control column of the trace
     n_controls: int
     flow_columns: tuple[int, ...]
+    event_column: int      # the trace column of the declaration's event, −1 if none
     extra_at: int          # first of EXTRA_TOTALS in the totals
     mode_at: int
     limit_at: int

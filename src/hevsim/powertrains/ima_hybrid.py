@@ -253,7 +253,8 @@ def restart_soc(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> float:
 def strategy_of(rule):
     """The strategy that uses ``rule`` (engine on?, machine torque, the most torque the rule lets
     the machine give where the engine cannot deliver the rest) with the gear of the schedule
-    (``crank.scheduled_gear``; down a gear or more if the powertrain cannot deliver there), the
+    (``crank.scheduled_gear``; down a gear or more if the powertrain cannot deliver there; why
+    the gear changed in the point, ``crank.record_shift``), the
     minimum on and off times, a stopped engine left stopped while the car brakes or coasts, and
     at the SOC floor the engine on, carrying the accessories. ``rule`` is a constant of the
     compiled strategy (numba freezes a closure's variables), so each rule compiles and caches a
@@ -287,10 +288,10 @@ def strategy_of(rule):
         return evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
 
     @compiled
-    def strategy(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
-                 point: np.ndarray, cells: np.ndarray) -> None:
-        gear, settled = crank.scheduled_gear(p, maps, wheel_speed_rad_s, wheel_torque_nm, state)
-        floor = state[S.SOC] <= p[P.SOC_LOW] + restart_soc(p, maps, state[S.SOC], dt_s, cells)  # none beyond it
+    def kick_down(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, settled, floor, state, dt_s, u, point,
+                  cells) -> None:
+        """``gear`` if the powertrain delivers there or the driver may not shift now; else the
+        highest lower gear that delivers, or the one that gives the most."""
         best, most = gear, -np.inf
         for candidate in range(gear, -1, -1):
             if deliver(p, maps, wheel_speed_rad_s, wheel_torque_nm, candidate, floor, state, dt_s, u, point, cells) \
@@ -299,6 +300,14 @@ def strategy_of(rule):
             if point[Pt.WHEEL_TORQUE_NM] > most:
                 best, most = candidate, point[Pt.WHEEL_TORQUE_NM]
         deliver(p, maps, wheel_speed_rad_s, wheel_torque_nm, best, floor, state, dt_s, u, point, cells)
+
+    @compiled
+    def strategy(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
+                 point: np.ndarray, cells: np.ndarray) -> None:
+        gear, settled, reason = crank.scheduled_gear(p, maps, wheel_speed_rad_s, wheel_torque_nm, state)
+        floor = state[S.SOC] <= p[P.SOC_LOW] + restart_soc(p, maps, state[S.SOC], dt_s, cells)  # none beyond it
+        kick_down(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, settled, floor, state, dt_s, u, point, cells)
+        crank.record_shift(state, gear, reason, point)
 
     return strategy
 
@@ -462,6 +471,7 @@ def stage_state(p, maps, wheel_start_rad_s: float, previous_gear: int, running: 
     state[S.WHEEL_SPEED_BEFORE_RAD_S] = wheel_start_rad_s
     state[S.ENGAGED_GEAR] = previous_gear if engaged else 0.0
     state[S.TIME_IN_GEAR_S] = np.inf
+    state[S.GEAR_BEFORE] = previous_gear
     state[S.SOC] = p[P.SOC_INITIAL]
     state[S.ENGINE_TEMPERATURE_C] = p[P.ENGINE_TEMPERATURE_INITIAL_C] if p[P.THERMAL_MODEL] > 0.0 else p[P.THERMOSTAT_C]
     state[S.ENGINE_RUNNING] = 1.0 if running else 0.0

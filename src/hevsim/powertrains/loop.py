@@ -67,6 +67,7 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
     t_distance, t_error_max, t_error_sq, t_outside, t_out, t_in, t_in_braking, t_wheel_pos, t_wheel_brake = (
         extra[name] for name in EXTRA_TOTALS)
     mode_at, limit_at, state_totals_at = lay.mode_at, lay.limit_at, lay.state_totals_at
+    event_column = lay.event_column
 
     @compiled
     def attempt(p, maps, v, v_next, distance, dt_s, state, u, point, cells, grade_distance_m, grade, grade_cell):
@@ -169,8 +170,9 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
               totals, trace, scratch, cells):
         """Drive the cycle sampled every ``dt_s``; ``state`` holds the initial state and is left
         at the final one; ``totals`` is filled; ``trace`` gets a row per step if ``record``
-        (flows as the step's means, the rest from its longest piece). ``scratch`` (one row) is
-        each piece's working row. Nothing is allocated."""
+        (flows as the step's means, the rest from its longest piece, or from the last piece that
+        records the declaration's event, so that a row shows the gear the step ends in and why
+        it changed). ``scratch`` (one row) is each piece's working row. Nothing is allocated."""
         totals[:] = 0.0
         for s in range(n_state):
             totals[state_totals_at + 3 * s] = state[s]
@@ -190,6 +192,7 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
                 row = trace[k]
                 row[:] = 0.0
                 longest = 0.0
+                evented = False
                 for s in range(n_state):
                     row[state_at + s] = state[s]
             remaining = dt_s
@@ -212,8 +215,9 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
                 if record:
                     for c in flow_columns:
                         row[c] += sub[c] * (h / dt_s)
-                    if h > longest:
-                        longest = h
+                    event = event_column >= 0 and sub[event_column] != 0.0
+                    if event or (h > longest and not evented):
+                        longest, evented = h, evented or event
                         for c in other_columns:
                             row[c] = sub[c]
                 advance(p, maps, state, sub[point_at:point_end], h)

@@ -190,7 +190,7 @@ def gearbox(spec: ConventionalSpec, table: Table) -> tuple[np.ndarray, ...]:
     t = spec.transmission
     if isinstance(t, LumpedTransmission):
         speed, torque, loss = tables.constant_gearbox_loss(1.0, 1)
-        return np.ones(1), np.zeros(0), grid(speed), grid(torque), loss
+        return np.ones(1), np.zeros(0), np.zeros(0), grid(speed), grid(torque), loss
     if t.efficiency is not None:
         speed, torque, loss = tables.constant_gearbox_loss(t.efficiency, len(t.gear_ratios))
     else:
@@ -202,12 +202,16 @@ def gearbox(spec: ConventionalSpec, table: Table) -> tuple[np.ndarray, ...]:
             raise InputError(path, "gear", f"one page per gear ({len(t.gear_ratios)})", efficiency.shape[0])
         loss = tables.gearbox_loss_from_efficiency(torque, efficiency, path)
     ratios = np.asarray(t.gear_ratios) * t.final_drive_ratio
-    return ratios, np.asarray(t.upshift_speeds_kmh) * MPS_PER_KMH, grid(speed), grid(torque), loss
+    upshift = np.asarray(t.upshift_speeds_kmh) * MPS_PER_KMH
+    # NaN: no downshift speeds in the file, crank.downshift_speed's rule
+    downshift = np.full(upshift.shape, np.nan) if t.downshift_speeds_kmh is None \
+        else np.asarray(t.downshift_speeds_kmh) * MPS_PER_KMH
+    return ratios, upshift, downshift, grid(speed), grid(torque), loss
 
 
 def build_conventional(spec: ConventionalSpec, table: Table) -> tuple[np.ndarray, conventional.Maps]:
     e = spec.engine
-    ratios, upshift, gear_speed, gear_torque, gear_loss = gearbox(spec, table)
+    ratios, upshift, downshift, gear_speed, gear_torque, gear_loss = gearbox(spec, table)
     if isinstance(e, EfficiencyCurveEngine):
         fraction, efficiency = efficiency_curve(table("engine.efficiency_file", e.efficiency_file))
         engine_maps = (UNUSED_GRID, UNUSED_CURVE, -UNUSED_CURVE, UNUSED_GRID, UNUSED_GRID, UNUSED_MAP)
@@ -217,7 +221,7 @@ def build_conventional(spec: ConventionalSpec, table: Table) -> tuple[np.ndarray
         engine_maps = engine_tables(e, table)
         flags = {"drivetrain_efficiency": 1.0}
     p = record("conventional", conventional.P, spec, flags)
-    maps = conventional.Maps(*engine_maps, ratios, upshift, gear_speed, gear_torque, gear_loss, fraction, efficiency)
+    maps = conventional.Maps(*engine_maps, ratios, upshift, downshift, gear_speed, gear_torque, gear_loss, fraction, efficiency)
     return p, maps
 
 
@@ -252,14 +256,14 @@ def build_bev(spec: BevSpec, table: Table) -> tuple[np.ndarray, bev.Maps]:
 def build_ima_parallel(spec: VehicleSpec, table: Table) -> tuple[np.ndarray, ima_hybrid.Maps]:
     """The IMA hybrid: the crank's tables, the motor's, the battery's (the thesis's constant
     144 V battery is one with a flat Voc, no resistance, no losses and no voltage window)."""
-    ratios, upshift, gear_speed, gear_torque, gear_loss = gearbox(spec, table)
+    ratios, upshift, downshift, gear_speed, gear_torque, gear_loss = gearbox(spec, table)
     flags = {"crank_inertia_kg_m2": spec.engine.inertia_kg_m2 + spec.motor.rotor_inertia_kg_m2,
              "thermal_model": float(spec.engine.thermal is not None), "ambient_c": DEFAULT_AMBIENT_C}
     if isinstance(spec.battery, ConstantVoltageBattery):
         flags.update(battery_coulombic_efficiency=1.0, battery_min_voltage_v=0.0, battery_max_voltage_v=np.inf)
     p = record("ima_parallel", ima_hybrid.P, spec, flags)
-    maps = ima_hybrid.Maps(*engine_tables(spec.engine, table), ratios, upshift, gear_speed, gear_torque, gear_loss,
-                           *machine_tables(spec.motor, table, "motor"), *battery_curves(spec, table))
+    maps = ima_hybrid.Maps(*engine_tables(spec.engine, table), ratios, upshift, downshift, gear_speed, gear_torque,
+                           gear_loss, *machine_tables(spec.motor, table, "motor"), *battery_curves(spec, table))
     return p, maps
 
 

@@ -205,6 +205,9 @@ class Transmission(Strict):
     gear_ratios: Annotated[list[Annotated[float, Field(gt=0.1, le=30.0)]], Field(min_length=1, max_length=12)]
     final_drive_ratio: Annotated[float, Field(gt=0.5, le=10.0)]
     upshift_speeds_kmh: list[Annotated[float, Field(ge=1.0, le=300.0)]]  # below 1 km/h: a wrong unit
+    # Gear k+1 → k below the k-th speed, each at most the upshift speed (the gap: the schedule's
+    # hysteresis); absent, where the engine in the higher gear falls to its launch speed.
+    downshift_speeds_kmh: list[Annotated[float, Field(ge=1.0, le=300.0)]] | None = None
     efficiency: Annotated[float, Field(gt=0.5, le=1.0)] | None = None
     efficiency_map_file: str | None = None
     # The shortest time a driver stays in a gear before shifting again (a hevsim choice).
@@ -216,6 +219,13 @@ class Transmission(Strict):
             raise ValueError("upshift_speeds_kmh needs one speed per gear change (len(gear_ratios) - 1)")
         if any(b <= a for a, b in pairwise(self.upshift_speeds_kmh)):
             raise ValueError("upshift_speeds_kmh must increase")
+        down = self.downshift_speeds_kmh
+        if down is not None and len(down) != len(self.upshift_speeds_kmh):
+            raise ValueError("downshift_speeds_kmh needs one speed per gear change, as upshift_speeds_kmh")
+        if down is not None and any(d > u for d, u in zip(down, self.upshift_speeds_kmh)):
+            raise ValueError("downshift_speeds_kmh must not exceed the upshift speeds")
+        if down is not None and any(b <= a for a, b in pairwise(down)):
+            raise ValueError("downshift_speeds_kmh must increase")
         if (self.efficiency is None) == (self.efficiency_map_file is None):
             raise ValueError("give exactly one of efficiency and efficiency_map_file")
         return self
