@@ -10,15 +10,32 @@ from __future__ import annotations
 import numpy as np
 
 from ..jit import compiled
+from ..units import MPS_PER_KMH
 from .interpolation import interp2_page
+
+
+# Without downshift speeds in the vehicle file, a gear is shifted down this far below the speed it
+# was shifted up at (hevsim choice, 5 km/h): wide enough that a car holding a speed near a shift
+# point keeps its gear, narrow enough to keep the engine near the speeds the recommended upshift
+# points leave it at.
+DOWNSHIFT_HYSTERESIS_MPS = 5.0 * MPS_PER_KMH
+
+
+def default_downshift_speeds(upshift_speeds_mps: np.ndarray, overall_ratios: np.ndarray, launch_speed_rad_s: float,
+                             wheel_radius_m: float) -> np.ndarray:
+    """Speeds, m/s, below which gear k+1 is shifted down to gear k (hevsim choice): the upshift
+    speed less ``DOWNSHIFT_HYSTERESIS_MPS``, but not below where the engine in gear k+1 would
+    fall to its launch speed (the slowest it drives the car at without slipping the clutch), and
+    never above the upshift speed."""
+    lugging = launch_speed_rad_s * wheel_radius_m / overall_ratios[1:]
+    return np.minimum(upshift_speeds_mps, np.maximum(upshift_speeds_mps - DOWNSHIFT_HYSTERESIS_MPS, lugging))
 
 
 @compiled
 def gear_for_speed(speed_mps: float, upshift_speeds_mps: np.ndarray) -> int:
-    """Gear (0-based index) by vehicle speed: gear k+1 once v ≥ upshift_speeds[k].
-
-    The thesis and the Insight's speed-dependent schedule (ADVISOR PTC_INSIGHT: 24, 40, 64 and
-    75 km/h) use the same speeds up and down.
+    """Gear (0-based index) by vehicle speed: gear k+1 once v ≥ upshift_speeds[k] (ADVISOR
+    PTC_INSIGHT's speed schedule: 24, 40, 64 and 75 km/h): the gear a driver picks for the speed
+    with the clutch out; engaged, the gear shifts down at lower speeds (``crank.schedule_gear``).
     """
     gear = 0
     for k in range(upshift_speeds_mps.shape[0]):

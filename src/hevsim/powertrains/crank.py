@@ -21,7 +21,6 @@ import numpy as np
 
 from ..components import engine, transmission, vehicle
 from ..jit import compiled
-from ..units import MPS_PER_KMH
 from .declaration import CHASSIS, COMMON_POINT, Declaration, slots
 
 CRANK_PARAMETERS = ("engine_idle_speed_rad_s", "engine_launch_speed_rad_s", "engine_max_speed_rad_s",
@@ -50,10 +49,6 @@ IDLE, LAUNCH, DRIVE, FUEL_CUT, ENGINE_OFF = range(5)
 NO_LIMIT, ENGINE_TORQUE, ENGINE_SPEED, ENGINE_STOPPED = range(4)
 # Warm-start cells of the crank's look-ups: torque curves, fuel map (2), gearbox map (2).
 CURVE_CELL, FUEL_CELLS, GEARBOX_CELLS = 0, (1, 2), (3, 4)
-# Without downshift speeds in the vehicle file, a gear is shifted down this far below the speed it
-# was shifted up at (hevsim choice, 5 km/h): wide enough that a car holding a speed near a shift
-# point keeps its gear, narrow enough to keep to the recommended upshift points' engine speeds.
-DOWNSHIFT_HYSTERESIS_MPS = 5.0 * MPS_PER_KMH
 GEARBOX_ITERATIONS = 4  # T_w = N·T_in − T_loss(T_w): the loss map's slope is far below 1, a few suffice
 
 
@@ -68,7 +63,7 @@ class CrankMaps(NamedTuple):
     fuel_rate_g_s: np.ndarray            # [speed, torque]
     overall_ratios: np.ndarray           # gear × final drive
     upshift_speeds_mps: np.ndarray       # len(overall_ratios) − 1: gear k → k+1 (0-based) from this speed
-    downshift_speeds_mps: np.ndarray     # the same length: gear k+1 → k below this speed; NaN: ``downshift_speed``
+    downshift_speeds_mps: np.ndarray     # the same length: gear k+1 → k below this speed
     gearbox_speed_rad_s: np.ndarray      # grid, wheel side
     gearbox_torque_nm: np.ndarray        # grid, wheel side
     gearbox_loss_nm: np.ndarray          # [gear, speed, torque], wheel side
@@ -365,20 +360,6 @@ def blip_fuel_rate(p, maps, speed_rad_s: float, blip_w: float, cells: np.ndarray
 
 
 @compiled
-def downshift_speed(p, maps, k: int) -> float:
-    """The speed, m/s, below which the driver shifts from gear k+1 down to gear k (0-based): the
-    vehicle file's, or else (hevsim choice) ``DOWNSHIFT_HYSTERESIS_MPS`` below the upshift speed,
-    but not below where the engine in gear k+1 falls to its launch speed, the slowest it drives
-    the car at without slipping the clutch (``launch_target``)."""
-    given = maps.downshift_speeds_mps[k]
-    if given == given:  # (not NaN)
-        return given
-    up = maps.upshift_speeds_mps[k]
-    lugging = p[P.ENGINE_LAUNCH_SPEED_RAD_S] * p[P.WHEEL_RADIUS_M] / (maps.overall_ratios[k + 1] * p[P.FINAL_DRIVE_SCALE])
-    return min(up, max(up - DOWNSHIFT_HYSTERESIS_MPS, lugging))
-
-
-@compiled
 def schedule_gear(p, maps, speed_mps: float, engaged: int) -> int:
     """The speed schedule's gear (0-based) at ``speed_mps`` from the gear engaged (−1: none): up
     from a gear's upshift speed, down below its downshift speed, kept in between (so a car at a
@@ -390,7 +371,7 @@ def schedule_gear(p, maps, speed_mps: float, engaged: int) -> int:
     gear = engaged
     while gear < up.shape[0] and speed_mps >= up[gear]:
         gear += 1
-    while gear > 0 and speed_mps < downshift_speed(p, maps, gear - 1):
+    while gear > 0 and speed_mps < maps.downshift_speeds_mps[gear - 1]:
         gear -= 1
     return gear
 
@@ -448,7 +429,7 @@ def gear_boundary(p, maps, state, v: float, v_next: float) -> float:
     edge = np.nan
     for k in range(maps.upshift_speeds_mps.shape[0]):
         edge = crossing(v, v_next, maps.upshift_speeds_mps[k], edge)
-        edge = crossing(v, v_next, downshift_speed(p, maps, k), edge)
+        edge = crossing(v, v_next, maps.downshift_speeds_mps[k], edge)
     r = p[P.WHEEL_RADIUS_M]
     engaged = int(state[S.ENGAGED_GEAR]) - 1
     for speed in (v, v_next):

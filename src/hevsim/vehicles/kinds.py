@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..components import vehicle
+from ..components import transmission, vehicle
 from ..components.interpolation import grid
 from ..errors import InputError
 from ..components.engine import best_efficiency_line
@@ -203,9 +203,9 @@ def gearbox(spec: ConventionalSpec, table: Table) -> tuple[np.ndarray, ...]:
         loss = tables.gearbox_loss_from_efficiency(torque, efficiency, path)
     ratios = np.asarray(t.gear_ratios) * t.final_drive_ratio
     upshift = np.asarray(t.upshift_speeds_kmh) * MPS_PER_KMH
-    # NaN: no downshift speeds in the file, crank.downshift_speed's rule
-    downshift = np.full(upshift.shape, np.nan) if t.downshift_speeds_kmh is None \
-        else np.asarray(t.downshift_speeds_kmh) * MPS_PER_KMH
+    downshift = np.asarray(t.downshift_speeds_kmh) * MPS_PER_KMH if t.downshift_speeds_kmh is not None else \
+        transmission.default_downshift_speeds(upshift, ratios, spec.engine.launch_speed_rad_s,
+                                              spec.chassis.wheel_radius_m)
     return ratios, upshift, downshift, grid(speed), grid(torque), loss
 
 
