@@ -30,7 +30,7 @@ VEHICLE_KEYS = {"mass_kg": "mass_kg", "rolling_resistance_coefficient": "rolling
 SI_SUFFIXES = ("_s", "_m", "_mps", "_mps2", "_rad_s", "_nm", "_g_s", "_w", "_a", "_v", "_n", "_j", "_k", "_c")
 # Dimensionless columns: a count (gears, from 1), a 0/1 flag (the engine running, the strategy's
 # engine-on choice), a label, a ratio.
-DIMENSIONLESS = {"grade", "gear", "clutch", "engaged_gear", "u_gear", "engine_running", "u_engine_on", "mode", "limit", "soc"}
+DIMENSIONLESS = {"grade", "gear", "clutch", "engaged_gear", "gear_before", "u_gear", "engine_running", "u_engine_on", "mode", "limit", "soc"}
 
 
 def as_process(args: list[str], capsys=None) -> tuple[int, str, str]:
