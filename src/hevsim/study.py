@@ -373,8 +373,8 @@ def knob_text(knobs: pd.DataFrame) -> str:
             f"{below:+.1f} % to {above:+.1f} %, "
             "is the model's honest uncertainty on the city test once the highway test is matched by one knob: which "
             "knob is wrong, the data cannot tell. Where a SOC-corrected figure at a range's end is far from the raw "
-            "one (`hwfet_raw_at_…`), the charge balancing took more than two repetitions and SAE J1711's linear "
-            "correction through the last two is stretched: read that end with care.")
+            "one (`hwfet_raw_at_…`), the car drew net energy from its battery at any SOC there, and SAE J1711's "
+            "correction, its slope held to 5 J of fuel per J of battery energy, priced that energy as fuel.")
 
 
 def write_report(study: Study, out: Path, plot) -> list[Path]:

@@ -40,14 +40,14 @@ def test_adaptive_ecms_within_5_percent_of_the_optimum(table):
 def test_tuned_ecms_within_3_percent_of_the_optimum(table, request):
     cycle, t = table
     if cycle == "nycc":
-        request.applymarker(pytest.mark.xfail(strict=True, reason="tuned ECMS is 3.09 % above the DP on NYCC: "
+        request.applymarker(pytest.mark.xfail(strict=True, reason="tuned ECMS is 3.16 % above the DP on NYCC: "
                                               "it prices restarts only when they happen"))
     assert t.loc["ecms_tuned", "gap_to_dp_percent"] <= 3.0, cycle
 
 
 @pytest.mark.parametrize("cycle", [*CYCLES[:3], pytest.param("us06", marks=pytest.mark.xfail(
-    strict=True, reason="9 US06 steps are beyond the Insight: the DP plans them on the trace, the replay falls "
-                        "behind and burns 6.7 % more"))])
+    strict=True, reason="7 US06 steps are beyond the Insight: the DP plans them on the trace, the replay falls "
+                        "behind and burns 6.3 % more"))])
 def test_the_replayed_optimum_is_the_dps_and_keeps_its_window(cycle):
     result = hevsim.simulate("insight2000", cycle, DT, strategy="dp", trace=False)
     s = result.summary
