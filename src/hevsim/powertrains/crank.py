@@ -173,11 +173,11 @@ def launch_target(p, maps, input_speed: float, engine_share_nm: float, previous:
     """The engine speed, rad/s, at which the clutch slips for the engine to give
     ``engine_share_nm`` of the gearbox input's torque, or 0 where it is let in (engaged). Below
     the launch speed a launch slips at that speed, raised as the torque asks
-    (``engine.launch_speed``: at full throttle, to the speed of peak torque). Above it, a clutch not engaged last step (``declutched``) is let in
-    once the engine, turning with the gearbox input, gives what is asked and accelerates its own
-    inertia with the car's (``input_acceleration``, rad/s²). Until the clutch is in, the engine
-    is kept no slower than it turns: a driver does not let a raised engine fall back and rev it
-    again within one launch."""
+    (``engine.launch_speed``: at full throttle, to the speed of peak torque). Above it, a clutch
+    not engaged last step (``declutched``) is let in once the engine, turning with the gearbox
+    input, gives what is asked and accelerates its own inertia with the car's
+    (``input_acceleration``, rad/s²). Until the clutch is in, the engine is kept no slower than
+    it turns: a driver does not let a raised engine fall back and rev it again within one launch."""
     launch = p[P.ENGINE_LAUNCH_SPEED_RAD_S]
     speed_grid, full_load, governed = maps.engine_speed_rad_s, maps.engine_full_load_nm, p[P.ENGINE_MAX_SPEED_RAD_S]
     if input_speed < launch:

@@ -164,8 +164,8 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     if they cannot deliver a traction request (``point`` then holds the most they can)."""
     clear(point)
     gear = int(u[U.GEAR]) - 1
-    m = crank.motion(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, u[U.ENGINE_ON] > 0.5, u[U.MOTOR_TORQUE_NM], state,
-                     dt_s, cells)
+    m = crank.motion(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, u[U.ENGINE_ON] > 0.5, u[U.MOTOR_TORQUE_NM],
+                     state, dt_s, cells)
     crank_speed = 0.5 * (m.start_rad_s + m.end_rad_s)
     soc = state[S.SOC]
     voc, r_dis, r_chg = battery_state(p, maps, soc, cells)

@@ -170,17 +170,24 @@ def battery_window(p, maps, soc: float, dt_s: float, reserved_a: float,
 def motor_torque_within(maps, torque_nm: float, speed_rad_s: float, other_w: float, discharge_w: float,
                         charge_w: float, cells: np.ndarray) -> float:
     """MG2's torque cut back towards zero until the battery's terminal power (MG2's plus
-    ``other_w``) is within [−charge_w, discharge_w]; zero if even that is not (bisection: the
-    electrical power is monotonic in the torque)."""
-    low, high = 0.0, torque_nm  # the terminal power at ``low`` keeps the limit ``high`` breaks
+    ``other_w``) is within [−charge_w, discharge_w]; zero if even that is not."""
+    return edge_within(maps, 0.0, torque_nm, speed_rad_s, other_w, discharge_w, charge_w, cells)
+
+
+@compiled
+def edge_within(maps, keeps_nm: float, breaks_nm: float, speed_rad_s: float, other_w: float, discharge_w: float,
+                charge_w: float, cells: np.ndarray) -> float:
+    """MG2's torque between ``keeps_nm``, at which the battery's terminal power (MG2's plus
+    ``other_w``) is within [−charge_w, discharge_w], and ``breaks_nm``, at which it is not,
+    nearest the second that still keeps it (bisection: the power is monotonic in the torque)."""
     for _ in range(BISECTIONS):
-        middle = 0.5 * (low + high)
+        middle = 0.5 * (keeps_nm + breaks_nm)
         w = motor_electrical_w(maps, speed_rad_s, middle, cells) + other_w
         if -charge_w <= w <= discharge_w:
-            low = middle
+            keeps_nm = middle
         else:
-            high = middle
-    return low
+            breaks_nm = middle
+    return keeps_nm
 
 
 @compiled
@@ -191,19 +198,12 @@ def motor_torque_beyond(maps, most_nm: float, least_nm: float, speed_rad_s: floa
     discharge_w]: generating, braking the car, if too much is drawn, but never below
     ``least_nm`` (braking more than the driver asks, which a stop could not deliver); motoring,
     the friction brakes taking its push, if too much is given; as far as it may go, ``most_nm``
-    or ``least_nm``, if even that does not (bisection: the power is monotonic in the torque)."""
+    or ``least_nm``, if even that does not."""
     inner, outer = 0.0, max(-most_nm, min(least_nm, 0.0)) if other_w > discharge_w else most_nm  # ``inner`` breaks
     w = motor_electrical_w(maps, speed_rad_s, outer, cells) + other_w
     if not -charge_w <= w <= discharge_w:
         return outer
-    for _ in range(BISECTIONS):
-        middle = 0.5 * (inner + outer)
-        w = motor_electrical_w(maps, speed_rad_s, middle, cells) + other_w
-        if -charge_w <= w <= discharge_w:
-            outer = middle
-        else:
-            inner = middle
-    return outer
+    return edge_within(maps, outer, inner, speed_rad_s, other_w, discharge_w, charge_w, cells)
 
 
 # --- evaluate ----------------------------------------------------------------------------------
