@@ -11,17 +11,23 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ..jit import compiled
 from .interpolation import cell_near, lerp
 
 
 @compiled
-def rint_state(soc_grid, open_circuit_v, r_discharge_ohm, r_charge_ohm, soc: float,
-               cell: int) -> tuple[float, float, float, int]:
-    """(Voc V, R discharging Ω, R charging Ω) at this SOC from the tables on ``soc_grid`` (a
-    ``components.interpolation.grid`` row), and the SOC's cell, searched from ``cell``."""
-    cell, t = cell_near(soc_grid, soc, cell)
-    return (lerp(open_circuit_v, cell, t), lerp(r_discharge_ohm, cell, t), lerp(r_charge_ohm, cell, t), cell)
+def rint_state(tables, soc: float, cells: np.ndarray, cell: int) -> tuple[float, float, float]:
+    """(Voc V, R discharging Ω, R charging Ω) at this SOC from a topology's tables (``tables``:
+    any record with ``battery_soc``, a ``components.interpolation.grid`` row, and
+    ``battery_open_circuit_v``, ``battery_discharge_resistance_ohm``,
+    ``battery_charge_resistance_ohm`` on it); the SOC's cell is searched from ``cells[cell]``
+    and left there."""
+    i, t = cell_near(tables.battery_soc, soc, cells[cell])
+    cells[cell] = i
+    return (lerp(tables.battery_open_circuit_v, i, t), lerp(tables.battery_discharge_resistance_ohm, i, t),
+            lerp(tables.battery_charge_resistance_ohm, i, t))
 
 
 @compiled

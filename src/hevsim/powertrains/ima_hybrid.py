@@ -85,10 +85,7 @@ def motor_efficiency(p, maps, speed_rad_s: float, torque_nm: float, cells: np.nd
 @compiled
 def battery_state(p, maps, soc: float, cells: np.ndarray) -> tuple[float, float, float]:
     """(open-circuit voltage V, discharge and charge resistance Ω) at this SOC."""
-    voc, r_discharge, r_charge, cells[SOC_CELL] = battery.rint_state(
-        maps.battery_soc, maps.battery_open_circuit_v, maps.battery_discharge_resistance_ohm,
-        maps.battery_charge_resistance_ohm, soc, cells[SOC_CELL])
-    return voc, r_discharge, r_charge
+    return battery.rint_state(maps, soc, cells, SOC_CELL)
 
 
 @compiled
