@@ -32,19 +32,28 @@ def fitted(truth: dict[str, float], bounds: dict[str, tuple[float, float]]) -> c
     return fit
 
 
-def test_joint_fit_recovers_rolling_resistance_and_accessory_load():
-    """The two tests tell these two apart, as the mass below they do not."""
+def correlation(fit: calibration.Fit) -> float:
+    """ρ of the fit's two parameters, from its covariance."""
+    deviation = np.sqrt(np.diag(fit.covariance))
+    return fit.covariance[0, 1] / (deviation[0] * deviation[1])
+
+
+@pytest.fixture(scope="module")
+def crr_and_mass() -> calibration.Fit:
+    return fitted({CRR: 0.007, "chassis.mass_kg": 1050.0}, {CRR: (0.003, 0.015), "chassis.mass_kg": (900.0, 1200.0)})
+
+
+def test_joint_fit_recovers_rolling_resistance_and_accessory_load(crr_and_mass):
+    """The two tests tell these two apart better than they tell rolling resistance from mass: the
+    accessories draw by the hour, the city test's longer, slower share of it."""
     fit = fitted({CRR: 0.007, "accessory.electrical_load_w": 300.0},
                  {CRR: (0.003, 0.015), "accessory.electrical_load_w": (0.0, 1000.0)})
-    deviation = np.sqrt(np.diag(fit.covariance))
-    assert abs(fit.covariance[0, 1] / (deviation[0] * deviation[1])) < 0.9
+    assert abs(correlation(fit)) < abs(correlation(crr_and_mass))
 
 
-def test_joint_fit_of_rolling_resistance_and_mass_says_they_are_nearly_one():
+def test_joint_fit_of_rolling_resistance_and_mass_says_they_are_nearly_one(crr_and_mass):
     """On the highway and city tests the two trade off almost exactly: the fit's covariance says so."""
-    fit = fitted({CRR: 0.007, "chassis.mass_kg": 1050.0}, {CRR: (0.003, 0.015), "chassis.mass_kg": (900.0, 1200.0)})
-    deviation = np.sqrt(np.diag(fit.covariance))
-    assert fit.covariance[0, 1] / (deviation[0] * deviation[1]) < -0.9
+    assert correlation(crr_and_mass) < -0.9
 
 
 def test_uncertainty_shrinks_with_the_targets():

@@ -568,6 +568,50 @@ def test_honda_assist_is_one_eleventh_clipped_then_full(driveline: float, assist
     assert t_m == pytest.approx(assist, rel=1e-5)  # slope in the file: 0.090909 ≈ 1/11
 
 
+def steady_wheel_torque(speed_mps: float, acceleration_mps2: float = 0.0) -> float:
+    """T_w = r·(f_r·M·g + ½ρC_dA·v² + M·a), N·m: the flat road's steady load plus M·a, from the
+    vehicle file's chassis, written out here apart from the model's ``vehicle`` functions."""
+    c = INSIGHT.spec.chassis
+    force = (c.rolling_resistance_coefficient * c.mass_kg * c.gravity_m_s2
+             + 0.5 * c.air_density_kg_m3 * c.drag_coefficient * c.frontal_area_m2 * speed_mps ** 2
+             + c.mass_kg * acceleration_mps2)
+    return c.wheel_radius_m * force
+
+
+@pytest.mark.parametrize("acceleration", [0.0, 0.1, 0.25, -0.5])
+def test_acceleration_asked_is_the_force_beyond_the_steady_load_per_kg(acceleration: float) -> None:
+    torque = steady_wheel_torque(25.0, acceleration)
+    assert ima_hybrid.acceleration_asked(PH, 25.0, torque) == pytest.approx(acceleration, abs=1e-12)
+
+
+@pytest.mark.parametrize("acceleration, assists", [(0.0, False), (0.09, False), (0.11, True), (0.3, True)])
+def test_honda_light_assist_only_while_accelerating(acceleration: float, assists: bool) -> None:
+    """At a steady 90 km/h in fifth the crank is asked for more than the 25 N·m threshold, yet the
+    engine drives alone (ADVISOR's account of the test data: the machine assists "when
+    accelerating"; Honda: the engine alone at cruise); asked for more than 0.1 m/s² beyond the
+    steady load, the machine assists."""
+    speed, fifth = 25.0, 4
+    torque = steady_wheel_torque(speed, acceleration)
+    assert torque / N_I[fifth] > PH[P.ASSIST_TORQUE_THRESHOLD_NM]
+    state = ima_hybrid.initial_state(PH, speed)
+    state[S.SOC] = 0.7  # above the charge rule's threshold: neither assist nor charge at cruise
+    t_m = honda_ima(PH, INSIGHT.maps, speed / R_I, torque, fifth, N_I[fifth], state, cells())[2]
+    assert (t_m > 0.0) == assists and t_m >= 0.0
+
+
+def test_honda_engine_alone_at_a_steady_90_kmh_assists_on_a_grade() -> None:
+    """Driven: five minutes at 90 km/h in fifth on the flat, no assist; the same up a 3 % grade
+    (the load of 0.29 m/s² of acceleration), assist on every step."""
+    time = np.arange(0.0, 301.0)
+    speed = np.minimum(time / 25.0, 1.0) * 25.0
+    for grade, assist in ((0.0, False), (0.03, True)):
+        cycle = hevsim.DriveCycle("steady_90", time, speed, np.full(time.size, grade))
+        trace = hevsim.simulate(INSIGHT, cycle).trace
+        cruise = trace[trace.time_s > 120.0]
+        assert (cruise.gear == 5).all()
+        assert ((cruise["mode"] == "assist") == assist).all()
+
+
 def test_full_assist_is_never_in_first_gear() -> None:
     assert ima(driveline_nm=300.0, gear=0)[2] == 0.0
 

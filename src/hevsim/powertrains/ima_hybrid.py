@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..components import battery, engine, engine_thermal, motor
+from ..components import battery, engine, engine_thermal, motor, vehicle
 from ..components.interpolation import KNOTS
 from ..jit import compiled
 from . import crank
@@ -35,7 +35,7 @@ THESIS_RULES = ("engine_rated_power_w", "motor_rated_power_w", "assist_min_throt
 HONDA_IMA = ("assist_torque_threshold_nm", "assist_min_fraction", "assist_slope", "assist_max_fraction",
              "regen_torque_threshold_nm", "regen_slope", "regen_max_fraction", "engine_off_below_speed_mps",
              "charge_below_soc", "charge_torque_per_soc_nm", "warm_fraction_of_thermostat",
-             "full_assist_above_engine_load")
+             "full_assist_above_engine_load", "assist_min_acceleration_mps2")
 THERMAL = ("thermal_model", "engine_heat_capacity_j_per_k", "engine_conductance_w_per_k",
            "exhaust_fraction_at_low_speed", "exhaust_fraction_at_high_speed", "thermostat_c",
            "cold_efficiency_offset_c", "cold_efficiency_lag_k", "cold_efficiency_minimum", "ambient_c",
@@ -338,13 +338,28 @@ def thesis_rules(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear
 
 
 @compiled
+def acceleration_asked(p, speed_mps: float, wheel_torque_nm: float) -> float:
+    """(T_w/r − R_x − B·v − D_a)/M, m/s²: the wheel force asked beyond the flat road's steady load,
+    per kg of the car: its acceleration (its rotating parts' share aside) plus g·sin θ on a grade.
+    Zero at a steady speed on the flat."""
+    steady_n = (vehicle.rolling_resistance(p[P.MASS_KG], p[P.GRAVITY_M_S2], p[P.ROLLING_RESISTANCE_COEFFICIENT], 0.0)
+                + vehicle.linear_road_load(speed_mps, p[P.ROAD_LOAD_LINEAR_N_PER_MPS])
+                + vehicle.aerodynamic_drag(speed_mps, p[P.AIR_DENSITY_KG_M3], p[P.DRAG_COEFFICIENT],
+                                           p[P.FRONTAL_AREA_M2]))
+    return (wheel_torque_nm / p[P.WHEEL_RADIUS_M] - steady_n) / p[P.MASS_KG]
+
+
+@compiled
 def honda_ima(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, ratio: float, state,
               cells: np.ndarray) -> tuple[bool, bool, float, float]:
     """Honda's IMA torque split as ADVISOR fitted it to NREL/ANL tests (PTC_INSIGHT), on the
     torque asked at the crankshaft, T_dl = T_w/N (negative to brake).
 
-    Assist above 25 N·m of T_dl, except in first gear: T_m = T_dl/11, kept between 0.129 and
-    0.32 of the machine's maximum; under heavy acceleration, where T_dl exceeds
+    Assist above 25 N·m of T_dl, except in first gear and while the car is not accelerating or
+    climbing (``acceleration_asked`` at most ``assist_min_acceleration_mps2``: ADVISOR's account
+    of the test data, "when accelerating, based on the torque and rate of acceleration, the
+    electric motor assists"; Honda: the engine alone at cruise): T_m = T_dl/11, kept between
+    0.129 and 0.32 of the machine's maximum; under heavy acceleration, where T_dl exceeds
     ``full_assist_above_engine_load`` of the engine's full-load torque, the machine's maximum
     (Honda's Insight owner's manual, "Acceleration / Assist Mode": partial assist under light
     acceleration, full capacity under heavy acceleration); the machine's maximum too wherever
@@ -375,7 +390,8 @@ def honda_ima(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: i
     motor_nm = 0.0
     if driveline_nm > p[P.FULL_ASSIST_ABOVE_ENGINE_LOAD] * full_load and gear > 0:
         motor_nm = motor_max  # heavy acceleration: the machine at its full capacity
-    elif driveline_nm > p[P.ASSIST_TORQUE_THRESHOLD_NM] and gear > 0:
+    elif (driveline_nm > p[P.ASSIST_TORQUE_THRESHOLD_NM] and gear > 0
+          and acceleration_asked(p, v, wheel_torque_nm) > p[P.ASSIST_MIN_ACCELERATION_MPS2]):
         motor_nm = min(max(p[P.ASSIST_SLOPE] * driveline_nm, p[P.ASSIST_MIN_FRACTION] * motor_max),
                        p[P.ASSIST_MAX_FRACTION] * motor_max, driveline_nm)
     elif driveline_nm < p[P.REGEN_TORQUE_THRESHOLD_NM] and v >= p[P.REGEN_MIN_SPEED_MPS]:

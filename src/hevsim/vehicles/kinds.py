@@ -83,6 +83,7 @@ SLOTS = {
         "control.charge_below_soc": "charge_below_soc", "control.charge_torque_per_soc_nm": "charge_torque_per_soc_nm",
         "control.engine_warm_fraction_of_thermostat": "warm_fraction_of_thermostat",
         "control.full_assist_above_engine_load": "full_assist_above_engine_load",
+        "control.assist_min_acceleration_mps2": "assist_min_acceleration_mps2",
         "engine.thermal.heat_capacity_j_per_k": "engine_heat_capacity_j_per_k",
         "engine.thermal.conductance_to_ambient_w_per_k": "engine_conductance_w_per_k",
         "engine.thermal.exhaust_fraction_of_waste_heat_at_low_speed": "exhaust_fraction_at_low_speed",

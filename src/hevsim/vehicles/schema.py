@@ -278,6 +278,9 @@ class HondaIMA(SocWindow):
     engine_warm_fraction_of_thermostat: Fraction = 0.0
     # Full assist where the driveline asks more than this share of the engine's full-load torque.
     full_assist_above_engine_load: Fraction = 1.0
+    # Light assist only while the wheels ask this much more than the flat road's steady load, per
+    # kg (accelerating or climbing); a large negative value gives ADVISOR's torque-only rule.
+    assist_min_acceleration_mps2: Annotated[float, Field(ge=-1e3, le=10.0)] = 0.1
 
 
 Control = Annotated[ThesisRules | HondaIMA, Field(discriminator="strategy")]
