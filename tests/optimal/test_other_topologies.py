@@ -52,18 +52,11 @@ def test_the_replayed_optimum_is_the_dps_and_keeps_its_window(vehicle, cycle):
     assert s.fuel_g == pytest.approx(s.optimum["dp_fuel_g"], rel=0.01)
 
 
-# s₀ = 2.5 prices a stored joule below what these cars pay to make one: all of a series hybrid's
-# charge comes through its engine and generator, 1/(η_engine·η_generator) ≈ 1/(0.30·0.95) = 3.5.
-CHEAP_BATTERY = "adaptive ECMS's s₀ = 2.5 is below the factor that balances these cars (3.0–3.5): it ends "
-
-
-@pytest.mark.parametrize(("vehicle", "strategy"), [
-    pytest.param("advisor_small_series", "ecms", marks=pytest.mark.xfail(
-        strict=True, reason=CHEAP_BATTERY + "UDDS 0.044 below its initial SOC")),
-    ("advisor_small_series", "ecms_tuned"),
-    pytest.param("prius_jpn", "ecms", marks=pytest.mark.xfail(
-        strict=True, reason=CHEAP_BATTERY + "UDDS 0.022 below its initial SOC")),
-    ("prius_jpn", "ecms_tuned")])
+# Adaptive ECMS's s₀ = 2.5 prices a stored joule below what these cars pay to make one (a series
+# hybrid's charge all comes through its engine and generator, 1/(η_engine·η_generator) ≈ 3.5): its
+# integral term, not a factor tuned to the car, brings it back to charge balance.
+@pytest.mark.parametrize("vehicle", ["advisor_small_series", "prius_jpn"])
+@pytest.mark.parametrize("strategy", ["ecms", "ecms_tuned"])
 def test_ecms_is_charge_sustaining_and_keeps_its_window(vehicle, strategy):
     s = hevsim.simulate(vehicle, "udds", DT, strategy=strategy, trace=False).summary
     low, high = WINDOW[vehicle]

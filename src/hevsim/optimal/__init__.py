@@ -28,9 +28,12 @@ DP_SPLITS = 21
 # Adaptive ECMS: s₀ prices a joule of the battery's chemical energy at the fuel energy it stands
 # for, about the reciprocal of the engine's brake efficiency where it makes that charge (0.3–0.4
 # on the Insight's map: s₀ = 2.5–3.3); 2.5, a hevsim choice tuned to no cycle. k_p moves s by 1
-# for 0.05 of SOC away from the target.
+# for 0.05 of SOC away from the target; k_i as much again for each ECMS_INTEGRAL_TIME_S that
+# distance lasts, so the offset left where s₀ is not the car's balancing factor is worked off
+# within a few minutes of driving.
 ECMS_EQUIVALENCE = 2.5
 ECMS_SOC_GAIN = 20.0
+ECMS_INTEGRAL_TIME_S = 300.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -202,15 +205,17 @@ def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_
         return guided_loops(topology, "dp"), maps, found(solution)
     loops = guided_loops(topology, "ecms")
 
-    def ecms_guide(s0: float, gain: float) -> Guide:
-        return guide(vehicle.maps, gears, dt_s, splits, equivalence=(s0, gain, soc_target))
+    def ecms_guide(s0: float, gain: float = 0.0, integral_gain: float = 0.0) -> Guide:
+        return guide(vehicle.maps, gears, dt_s, splits, equivalence=(s0, gain, soc_target, integral_gain))
 
     if strategy == "ecms":
         s0, gain = options.get("equivalence", ECMS_EQUIVALENCE), options.get("soc_gain", ECMS_SOC_GAIN)
-        return loops, ecms_guide(s0, gain), {"equivalence_factor": s0, "soc_gain": gain}
+        integral_gain = options.get("soc_integral_gain", gain / ECMS_INTEGRAL_TIME_S)
+        return loops, ecms_guide(s0, gain, integral_gain), {"equivalence_factor": s0, "soc_gain": gain,
+                                                            "soc_integral_gain": integral_gain}
     soc_end = declaration.totals.index("soc_end")
-    s0 = tuned_equivalence(lambda s: trial(loops, ecms_guide(s, 0.0), False)[0][soc_end] - soc_target)
-    return loops, ecms_guide(s0, 0.0), {"equivalence_factor": s0}
+    s0 = tuned_equivalence(lambda s: trial(loops, ecms_guide(s), False)[0][soc_end] - soc_target)
+    return loops, ecms_guide(s0), {"equivalence_factor": s0}
 
 
 def found(solution: Solution) -> dict[str, float]:

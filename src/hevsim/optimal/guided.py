@@ -5,9 +5,11 @@ cost: the fuel of the step plus a price on what it does to the battery.
   minimization strategy for parallel hybrid powertrains", IEEE VTC 2002): the battery's
   chemical power (its losses included, so a charge costs what it really stores) priced at
   ``s`` times the fuel it stands for, P_fuel + s·P_chem. Adaptive ECMS moves ``s`` with the
-  SOC's distance from its target, s = s₀ + k_p·(SOC_target − SOC) (Onori, Serrao & Rizzoni,
-  "Hybrid Electric Vehicles: Energy Management Strategies", Springer 2016, §5.4), so it
-  sustains charge on any cycle without tuning per cycle.
+  SOC's distance from its target and that distance's integral,
+  s = s₀ + k_p·e + k_i·∫e dt with e = SOC_target − SOC (Onori, Serrao & Rizzoni, "Hybrid
+  Electric Vehicles: Energy Management Strategies", Springer 2016, §5.4), so it sustains charge
+  on any cycle without tuning per cycle: the integral removes the offset a proportional term
+  alone leaves where s₀ is not the car's balancing factor.
 - **DP replay**: the price is the dynamic programme's cost to go at the end of the step,
   J_{k+1}(SOC', engine running after) (``dp.py``), the optimal control re-derived at the SOC the
   forward model really reaches: the DP's optimum, replayed through the forward model.
@@ -42,17 +44,17 @@ class Guide(NamedTuple):
     cost_to_go: np.ndarray       # DP: [step boundary, engine running, SOC node], g
     grid: np.ndarray             # [lowest SOC node, SOC step, step s, torque splits]
     gears: np.ndarray            # the driver's gear at every step, 0-based
-    equivalence: np.ndarray      # ECMS: [s₀, k_p per unit SOC, SOC target]
-    clock: np.ndarray            # [time since the run began, s]
+    equivalence: np.ndarray      # ECMS: [s₀, k_p per unit SOC, SOC target, k_i per unit SOC per s]
+    clock: np.ndarray            # [time since the run began, s; ∫(SOC target − SOC) dt, s]
 
 
 def guide(maps, gears: np.ndarray, dt_s: float, splits: int, *, cost_to_go: np.ndarray | None = None,
-          soc_low: float = 0.0, soc_step: float = 1.0, equivalence: tuple[float, float, float] = (0.0, 0.0, 0.0)
-          ) -> Guide:
-    """A ``Guide`` for one run, its clock at zero."""
+          soc_low: float = 0.0, soc_step: float = 1.0,
+          equivalence: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)) -> Guide:
+    """A ``Guide`` for one run, its clock and integral at zero."""
     table = np.zeros((1, 2, 1)) if cost_to_go is None else cost_to_go
     return Guide(maps, table, np.array([soc_low, soc_step, dt_s, float(splits)]),
-                 np.ascontiguousarray(gears, dtype=np.int64), np.array(equivalence, dtype=float), np.zeros(1))
+                 np.ascontiguousarray(gears, dtype=np.int64), np.array(equivalence, dtype=float), np.zeros(2))
 
 
 def guided_strategy(topology, price):
@@ -106,7 +108,7 @@ def untracked_store(topology):
 
 def ecms_price(topology):
     """s·(chemical energy − energy into an untracked store)/LHV, g, with
-    s = s₀ + k_p·(SOC_target − SOC)."""
+    s = s₀ + k_p·e + k_i·∫e dt, e = SOC_target − SOC."""
     P, Pt = topology.DECLARATION.P, topology.DECLARATION.Pt
     chemical_slot, lhv_slot, soc_slot = int(Pt.BATTERY_CHEMICAL_W), int(P.FUEL_LHV_J_PER_G), \
         int(topology.DECLARATION.S.SOC)
@@ -114,9 +116,10 @@ def ecms_price(topology):
 
     @compiled
     def price(p, g, state, point, dt_s: float) -> float:
-        s0, gain, target = g.equivalence[0], g.equivalence[1], g.equivalence[2]
+        s0, gain, target, integral_gain = g.equivalence[0], g.equivalence[1], g.equivalence[2], g.equivalence[3]
         battery_w = point[chemical_slot] - stored_w(p, state, point)
-        return (s0 + gain * (target - state[soc_slot])) * battery_w * dt_s / p[lhv_slot]
+        s = s0 + gain * (target - state[soc_slot]) + integral_gain * g.clock[1]
+        return s * battery_w * dt_s / p[lhv_slot]
 
     return price
 
@@ -159,8 +162,10 @@ def nearest_reachable(row: np.ndarray, x: float) -> float:
 
 
 def clocked(topology):
-    """The topology's ``boundary`` and ``advance`` on a ``Guide``; ``advance`` also moves its clock."""
+    """The topology's ``boundary`` and ``advance`` on a ``Guide``; ``advance`` also moves its clock
+    and the integral of the SOC's distance from the ECMS target."""
     boundary_of, advance_of = topology.boundary, topology.advance
+    soc_slot = int(topology.DECLARATION.S.SOC)
 
     @compiled
     def boundary(p, g, state, v: float, v_next: float, dt_s: float) -> float:
@@ -170,6 +175,7 @@ def clocked(topology):
     def advance(p, g, state, point: np.ndarray, dt_s: float) -> None:
         advance_of(p, g.vehicle, state, point, dt_s)
         g.clock[0] += dt_s
+        g.clock[1] += (g.equivalence[2] - state[soc_slot]) * dt_s
 
     return boundary, advance
 
