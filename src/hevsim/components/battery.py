@@ -100,6 +100,21 @@ def soc_after(soc: float, change: float, soc_min: float, soc_max: float) -> floa
 
 
 @compiled
+def event_draw(electrical_w: float, open_circuit_v: float, resistance_ohm: float, dt_s: float,
+               event_s: float) -> tuple[float, float]:
+    """(chemical power W, stored current A), averaged over a step of ``dt_s``, of an event's
+    electrical power ``electrical_w`` (an engine start's cranking: its energy over the step),
+    drawn over the event's own time ``event_s`` whatever the step, so that its I²R loss does not
+    depend on the step: I = P·dt/(t·Voc) while it lasts, P_chem = P·(1 + R·I/Voc) (the loss
+    to first order in R·I/Voc; its cross term with the step's other current is neglected)."""
+    if electrical_w <= 0.0:
+        return 0.0, 0.0
+    current_a = electrical_w * dt_s / event_s / open_circuit_v
+    chemical_w = electrical_w * (1.0 + resistance_ohm * current_a / open_circuit_v)
+    return chemical_w, chemical_w / open_circuit_v
+
+
+@compiled
 def soc_rate(current_a: float, capacity_ah: float, coulombic_efficiency: float) -> float:
     """dSOC/dt, 1/s. Charge current is stored with the coulombic efficiency (0.905 for the
     Insight's NiMH, ADVISOR ESS_NIMH6); discharge current leaves in full."""

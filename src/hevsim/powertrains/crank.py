@@ -202,6 +202,12 @@ def restart_friction_j(p, maps, cells: np.ndarray) -> float:
 
 
 @compiled
+def run_up_s(p) -> float:
+    """How long a restart takes to bring the crank to idle at the engine's rev rate, s: ω_idle/ω̇."""
+    return p[P.ENGINE_IDLE_SPEED_RAD_S] / p[P.ENGINE_REV_RATE_RAD_S2]
+
+
+@compiled
 def restart_energy_j(p, maps, cells: np.ndarray) -> float:
     """A restart's mechanical energy, J: the crank's ½·J·ω_idle² and its drag on the way."""
     idle = p[P.ENGINE_IDLE_SPEED_RAD_S]

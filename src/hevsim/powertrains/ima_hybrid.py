@@ -181,12 +181,19 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     feasible, motor_nm = crank.operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, m, motor_nm,
                                                cold_multiplier(p, state), state, dt_s, point, cells)
     eta = motor_efficiency(p, maps, crank_speed, motor_nm, cells) if motor_nm != 0.0 else 1.0
-    motor_w = motor.electrical_power(motor_nm, crank_speed, eta) + m.cranking_w / cranking_eta
+    cranking_electrical_w = m.cranking_w / cranking_eta
+    motor_w = motor.electrical_power(motor_nm, crank_speed, eta) + cranking_electrical_w
     # a battery at its floor cannot carry the accessories either: they get what the window leaves
     accessory_w = min(p[P.ACCESSORY_ELECTRICAL_W], max(window_discharge - motor_w, 0.0))
     terminal_w = motor_w + accessory_w
-    current = battery.current(terminal_w, voc, r_dis if terminal_w > 0.0 else r_chg)
+    # a restart's draw lasts the crank's run-up to idle, not the step (battery.event_draw)
+    steady_w = terminal_w - cranking_electrical_w
+    current = battery.current(steady_w, voc, r_dis if steady_w > 0.0 else r_chg)
     stored = current if current > 0.0 else p[P.BATTERY_COULOMBIC_EFFICIENCY] * current
+    _, cranking_stored = battery.event_draw(cranking_electrical_w, voc, r_dis, dt_s, crank.run_up_s(p))
+    voltage = voc - (r_dis if steady_w > 0.0 else r_chg) * current
+    stored += cranking_stored
+    current = stored if stored > 0.0 else stored / p[P.BATTERY_COULOMBIC_EFFICIENCY]  # what the cells store
     chemical_w = voc * stored
 
     mode = int(point[Pt.MODE])
@@ -206,7 +213,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     point[Pt.MOTOR_TORQUE_NM] = motor_nm
     point[Pt.MOTOR_ELECTRICAL_W] = motor_w
     point[Pt.BATTERY_CURRENT_A] = current
-    point[Pt.BATTERY_VOLTAGE_V] = voc - (r_dis if terminal_w > 0.0 else r_chg) * current
+    point[Pt.BATTERY_VOLTAGE_V] = voltage
     point[Pt.MOTOR_LOSS_W] = motor_w - motor_nm * crank_speed - m.cranking_w
     point[Pt.BATTERY_LOSS_W] = chemical_w - terminal_w
     point[Pt.CRANKING_W] = m.cranking_w
@@ -237,14 +244,16 @@ def carry_accessories(p, maps, motor_nm: float, speed_rad_s: float, cells: np.nd
 def restart_soc(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> float:
     """The SOC a restart within a step of ``dt_s`` draws, with the accessories' over that step
     and the one before (a stopped engine is restarted a step after SOC comes this near): the
-    cranking through the machine at half idle speed, and the battery's current for that power
-    (``battery.current``). Within this of its floor the engine is kept running, since it could
-    not be started again."""
+    cranking through the machine at half idle speed, drawn as ``evaluate`` draws it
+    (``battery.event_draw``). Within this of its floor the engine is kept running, since it
+    could not be started again."""
     speed = 0.5 * p[P.ENGINE_IDLE_SPEED_RAD_S]
     eta = motor_efficiency(p, maps, speed, motor_torque_limit(p, maps, speed, cells), cells)
     voc, r_discharge, _ = battery_state(p, maps, soc, cells)
-    terminal_w = crank.restart_energy_j(p, maps, cells) / eta / dt_s + 2.0 * p[P.ACCESSORY_ELECTRICAL_W]
-    return battery.current(terminal_w, voc, r_discharge) * dt_s / (3600.0 * p[P.BATTERY_CAPACITY_AH])
+    _, cranking_a = battery.event_draw(crank.restart_energy_j(p, maps, cells) / eta / dt_s, voc, r_discharge, dt_s,
+                                       crank.run_up_s(p))
+    accessories_a = battery.current(2.0 * p[P.ACCESSORY_ELECTRICAL_W], voc, r_discharge)
+    return (cranking_a + accessories_a) * dt_s / (3600.0 * p[P.BATTERY_CAPACITY_AH])
 
 
 def strategy_of(rule):

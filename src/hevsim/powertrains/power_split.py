@@ -268,15 +268,10 @@ def spinning(p, carrier_rad_s: float, sun_rad_s: float, state, dt_s: float,
 
 @compiled
 def event_battery(p, electrical_w: float, voc: float, r_discharge: float, dt_s: float) -> tuple[float, float]:
-    """(chemical power W, stored current A) of a start's or stop's electrical energy: drawn over
-    the time the engine takes to reach idle at its rev rate, t = ω_idle/ω̇, whatever the step, so
-    its I²R loss does not depend on the step: P_chem = P·(1 + R·I/Voc), I = P·dt/(t·Voc)."""
-    if electrical_w <= 0.0:
-        return 0.0, 0.0
-    seconds = p[P.ENGINE_IDLE_SPEED_RAD_S] / p[P.ENGINE_REV_RATE_RAD_S2]
-    current = electrical_w * dt_s / seconds / voc
-    chemical_w = electrical_w * (1.0 + r_discharge * current / voc)
-    return chemical_w, chemical_w / voc
+    """(chemical power W, stored current A) of a start's or stop's electrical energy, drawn over
+    the time the engine takes to reach idle at its rev rate, t = ω_idle/ω̇ (``battery.event_draw``)."""
+    run_up_s = p[P.ENGINE_IDLE_SPEED_RAD_S] / p[P.ENGINE_REV_RATE_RAD_S2]
+    return battery.event_draw(electrical_w, voc, r_discharge, dt_s, run_up_s)
 
 
 @compiled
