@@ -19,6 +19,7 @@ from hevsim.components.interpolation import KNOTS, cell, cell_near, grid, interp
 from hevsim.powertrains import ima_hybrid
 from hevsim.powertrains.ima_hybrid import P, S, U, honda_ima, thesis_rules
 from hevsim.units import MPS_PER_KMH, MPS_PER_MPH, RAD_S_PER_RPM
+from ..helpers import edit, spec, write_vehicle
 
 INSIGHT = hevsim.load_vehicle("insight2000")
 THESIS = hevsim.load_vehicle("thesis")
@@ -610,6 +611,31 @@ def test_honda_engine_alone_at_a_steady_90_kmh_assists_on_a_grade() -> None:
         cruise = trace[trace.time_s > 120.0]
         assert (cruise.gear == 5).all()
         assert ((cruise["mode"] == "assist") == assist).all()
+
+
+def climate(tmp_path, mode: str, belt_w: float = 0.0) -> hevsim.Summary:
+    """insight2000 on UDDS with its climate control in ``mode`` and ``belt_w`` on its belt."""
+    raw = edit(edit(spec("insight2000"), "control.climate_control", mode), "accessory.mechanical_load_w", belt_w)
+    return hevsim.simulate(write_vehicle(tmp_path, raw, f"{mode}_{belt_w:g}.json"), "udds", trace=False).summary
+
+
+def test_climate_control_in_auto_keeps_the_engine_running(tmp_path) -> None:
+    """insightcentral.net, "Climate Control System": in full-auto mode idle stop does not take
+    place while the system wishes to run the A/C compressor; in "Econ" mode it does."""
+    off, econ, auto = (climate(tmp_path, mode) for mode in ("off", "econ", "auto"))
+    assert econ.fuel_g == off.fuel_g and econ.time_in_mode_s["idle_stop"] == off.time_in_mode_s["idle_stop"] > 0.0
+    assert auto.time_in_mode_s["idle_stop"] == auto.time_in_mode_s["engine_off"] == 0.0
+    assert auto.behaviour.engine_starts == 0 and auto.fuel_g > off.fuel_g
+
+
+def test_a_belt_load_is_carried_by_the_engine_and_balanced(tmp_path) -> None:
+    """1.5 kW on the belt while the engine turns: it burns at least that much more fuel energy
+    (no engine is better than lossless), and the balance closes with the load among the sinks."""
+    without, loaded = climate(tmp_path, "econ"), climate(tmp_path, "econ", 1500.0)
+    engine_on_s = sum(loaded.time_in_mode_s[m] for m in ima_hybrid.DECLARATION.engine_on_modes)
+    lhv = PH[P.FUEL_LHV_J_PER_G]
+    assert (loaded.fuel_g - without.fuel_g) * lhv >= 1500.0 * engine_on_s
+    assert abs(loaded.energy_balance_residual_j) <= 1e-9 * loaded.energy_throughput_j
 
 
 def test_full_assist_is_never_in_first_gear() -> None:

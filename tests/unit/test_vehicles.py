@@ -78,6 +78,7 @@ INSIGHT_ONLY = {
     P.WARM_FRACTION_OF_THERMOSTAT: "control.engine_warm_fraction_of_thermostat",
     P.FULL_ASSIST_ABOVE_ENGINE_LOAD: "control.full_assist_above_engine_load",
     P.ASSIST_MIN_ACCELERATION_MPS2: "control.assist_min_acceleration_mps2",
+    P.ACCESSORY_MECHANICAL_W: "accessory.mechanical_load_w",
     P.ENGINE_HEAT_CAPACITY_J_PER_K: "engine.thermal.heat_capacity_j_per_k",
     P.ENGINE_CONDUCTANCE_W_PER_K: "engine.thermal.conductance_to_ambient_w_per_k",
     P.EXHAUST_FRACTION_AT_LOW_SPEED: "engine.thermal.exhaust_fraction_of_waste_heat_at_low_speed",

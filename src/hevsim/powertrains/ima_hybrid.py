@@ -35,7 +35,7 @@ THESIS_RULES = ("engine_rated_power_w", "motor_rated_power_w", "assist_min_throt
 HONDA_IMA = ("assist_torque_threshold_nm", "assist_min_fraction", "assist_slope", "assist_max_fraction",
              "regen_torque_threshold_nm", "regen_slope", "regen_max_fraction", "engine_off_below_speed_mps",
              "charge_below_soc", "charge_torque_per_soc_nm", "warm_fraction_of_thermostat",
-             "full_assist_above_engine_load", "assist_min_acceleration_mps2")
+             "full_assist_above_engine_load", "assist_min_acceleration_mps2", "idle_stop_allowed")
 THERMAL = ("thermal_model", "engine_heat_capacity_j_per_k", "engine_conductance_w_per_k",
            "exhaust_fraction_at_low_speed", "exhaust_fraction_at_high_speed", "thermostat_c",
            "cold_efficiency_offset_c", "cold_efficiency_lag_k", "cold_efficiency_minimum", "ambient_c",
@@ -207,7 +207,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
         point[Pt.LIMIT] = motor_limit if accessory_w == p[P.ACCESSORY_ELECTRICAL_W] else SOC_LOW
     multiplier = cold_multiplier(p, state)
     point[Pt.MODE] = mode
-    point[Pt.ACCESSORY_W] = accessory_w
+    point[Pt.ACCESSORY_W] += accessory_w  # the electrical loads beside the belt's (crank.operating_point)
     point[Pt.BATTERY_TERMINAL_W] = terminal_w
     point[Pt.BATTERY_CHEMICAL_W] = chemical_w
     point[Pt.MOTOR_TORQUE_NM] = motor_nm
@@ -379,15 +379,18 @@ def honda_ima(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: i
     the engine also drives the machine as a generator with a torque proportional to the SOC
     deficit (ADVISOR's parallel charge rule, PTC_PAR ``cs_charge_trq``), out of the torque the
     engine has to spare. The engine stops with the car, and declutches and stops when
-    decelerating below 4.5 m/s, once warm; it runs while cold or at the SOC floor. Returns (engine
-    wanted, engine required, machine torque N·m, the most machine torque where short, N·m)."""
+    decelerating below 4.5 m/s, once warm; it runs while cold, at the SOC floor, or with the
+    climate control in its full-auto mode (insightcentral.net's Insight encyclopedia, "Climate
+    Control System": idle stop does not take place when the system wishes to run the A/C
+    compressor; in "Econ" mode it does). Returns (engine wanted, engine required, machine
+    torque N·m, the most machine torque where short, N·m)."""
     v = wheel_speed_rad_s * p[P.WHEEL_RADIUS_M]
     crank_speed = max(wheel_speed_rad_s * ratio, p[P.ENGINE_IDLE_SPEED_RAD_S])
     motor_max = motor_torque_limit(p, maps, crank_speed, cells)
     driveline_nm = wheel_torque_nm / ratio
     soc = state[S.SOC]
     warm = state[S.ENGINE_TEMPERATURE_C] >= p[P.WARM_FRACTION_OF_THERMOSTAT] * p[P.THERMOSTAT_C]
-    must = not warm
+    must = not warm or p[P.IDLE_STOP_ALLOWED] <= 0.0  # cold, or the climate control wants its compressor
     decelerating = wheel_torque_nm <= 0.0
     wanted = wheel_torque_nm > 0.0 or (v > 0.0 and not (decelerating and v < p[P.ENGINE_OFF_BELOW_SPEED_MPS]))
     if wanted and decelerating and wheel_speed_rad_s * ratio < p[P.ENGINE_IDLE_SPEED_RAD_S] and soc > p[P.SOC_LOW]:

@@ -84,6 +84,7 @@ SLOTS = {
         "control.engine_warm_fraction_of_thermostat": "warm_fraction_of_thermostat",
         "control.full_assist_above_engine_load": "full_assist_above_engine_load",
         "control.assist_min_acceleration_mps2": "assist_min_acceleration_mps2",
+        "accessory.mechanical_load_w": "accessory_mechanical_w",
         "engine.thermal.heat_capacity_j_per_k": "engine_heat_capacity_j_per_k",
         "engine.thermal.conductance_to_ambient_w_per_k": "engine_conductance_w_per_k",
         "engine.thermal.exhaust_fraction_of_waste_heat_at_low_speed": "exhaust_fraction_at_low_speed",
@@ -259,7 +260,8 @@ def build_ima_parallel(spec: VehicleSpec, table: Table) -> tuple[np.ndarray, ima
     144 V battery is one with a flat Voc, no resistance, no losses and no voltage window)."""
     ratios, upshift, downshift, gear_speed, gear_torque, gear_loss = gearbox(spec, table)
     flags = {"crank_inertia_kg_m2": spec.engine.inertia_kg_m2 + spec.motor.rotor_inertia_kg_m2,
-             "thermal_model": float(spec.engine.thermal is not None), "ambient_c": DEFAULT_AMBIENT_C}
+             "thermal_model": float(spec.engine.thermal is not None), "ambient_c": DEFAULT_AMBIENT_C,
+             "idle_stop_allowed": float(getattr(spec.control, "climate_control", "off") != "auto")}
     if isinstance(spec.battery, ConstantVoltageBattery):
         flags.update(battery_coulombic_efficiency=1.0, battery_min_voltage_v=0.0, battery_max_voltage_v=np.inf)
     p = record("ima_parallel", ima_hybrid.P, spec, flags)

@@ -233,6 +233,8 @@ class Transmission(Strict):
 
 class Accessory(Strict):
     electrical_load_w: Annotated[float, Field(ge=0.0, le=20_000.0)]
+    # Driven by the engine's belt (the air conditioning's compressor): on the crank while it turns.
+    mechanical_load_w: Annotated[float, Field(ge=0.0, le=20_000.0)] = 0.0
 
 
 class SocWindow(Strict):
@@ -281,6 +283,9 @@ class HondaIMA(SocWindow):
     # Light assist only while the wheels ask this much more than the flat road's steady load, per
     # kg (accelerating or climbing); a large negative value gives ADVISOR's torque-only rule.
     assist_min_acceleration_mps2: Annotated[float, Field(ge=-1e3, le=10.0)] = 0.1
+    # The climate control's mode: in "auto" it keeps the engine running for its compressor (no
+    # idle stop); "econ" or "off" let the engine stop.
+    climate_control: Literal["off", "econ", "auto"] = "off"
 
 
 Control = Annotated[ThesisRules | HondaIMA, Field(discriminator="strategy")]
