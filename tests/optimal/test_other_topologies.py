@@ -18,12 +18,8 @@ WINDOW = {"advisor_small_series": (0.4, 0.8), "prius_jpn": (0.45, 0.75)}
 # The power split's engine and MG1 spin up and down at a bounded rate, their rotating energy drawn from
 # and given back to the battery; the DP tracks only whether the engine runs, so it prices none of that.
 SPINNING = "the DP does not track the engine's speed: its replay pays the engine's and MG1's rotating energy"
-BEATS_THE_REPLAY = {
-    ("prius_jpn", "nycc"): f"Toyota's rules are 1.3 % below the DP's replay on NYCC (the replay 9.1 % above the "
-                           f"DP): {SPINNING}",
-}
-REPLAY_ABOVE_THE_DP = {("prius_jpn", "nycc"): f"the replay burns 9.1 % more than the DP planned: {SPINNING}",
-                       ("prius_jpn", "udds"): f"the replay burns 2.1 % more than the DP planned: {SPINNING}"}
+REPLAY_ABOVE_THE_DP = {("prius_jpn", "nycc"): f"the replay burns 6.7 % more than the DP planned: {SPINNING}",
+                       ("prius_jpn", "udds"): f"the replay burns 1.7 % more than the DP planned: {SPINNING}"}
 
 
 def cases(misses: dict) -> list:
@@ -33,7 +29,7 @@ def cases(misses: dict) -> list:
             for vehicle in WINDOW for cycle in CYCLES]
 
 
-@pytest.mark.parametrize(("vehicle", "cycle"), cases(BEATS_THE_REPLAY))
+@pytest.mark.parametrize(("vehicle", "cycle"), cases({}))
 def test_the_optimum_is_at_most_every_strategy(vehicle, cycle):
     t = compare(vehicle, cycle, DT)
     optimum = t.loc["dp", "fuel_l_per_100km"]

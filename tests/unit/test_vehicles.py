@@ -100,7 +100,8 @@ RELATIVE = {"transmission.final_drive_ratio": P.FINAL_DRIVE_SCALE}
 DEFAULTS = {"chassis.wheel_inertia_kg_m2": 0.0, "chassis.mass_factor_constant": 0.0,
             "chassis.mass_factor_per_ratio_squared": 0.0, "chassis.air_density_kg_m3": 1.2,
             "chassis.gravity_m_s2": 9.81, "engine.fuel_lhv_j_per_g": 42_600.0, "engine.rev_rate_rad_s2": 500.0,
-            "transmission.min_time_in_gear_s": 1.0, "motor.torque_scale": 1.0}
+            "transmission.min_time_in_gear_s": 1.0, "motor.torque_scale": 1.0,
+            "accessory.mechanical_load_w": 0.0}
 
 
 def file_value(raw: dict, dotted: str) -> float:

@@ -11,7 +11,9 @@ driver on the trace, ``loop.road_demand``), so the stage costs are known in adva
    start where that control holds it): the fuel it burns, g, the battery terminal power it
    asks, W, whether the engine runs after, and whether it delivers the wheels' torque at all
    (infeasible: fuel = inf). Whether the engine ran before matters: a restart's cranking is
-   drawn from the battery.
+   drawn from the battery. The terminal power kept is the steady one that gives the cells the
+   charge ``evaluate``'s step gives them (``steady_terminal_w``): a start's draw is priced over
+   the engine's run-up, not the step.
 2. ``backward``: J_N(SOC) = 0 where SOC ≥ the initial SOC (charge-sustaining), a penalty far
    above any fuel's price per unit of SOC short of it below (``terminal_cost``);
    J_k(SOC, e) = min over candidates of fuel + J_{k+1}(SOC', e'), with SOC' from the battery's
@@ -234,10 +236,23 @@ def compile_stage_tables(topology):
     (the DP then assumes the car keeps to the trace, which it does not: the replay shows where
     it falls behind). ``states``, ``us``, ``points`` and ``cells`` are a row of working space
     per step."""
-    Pt = topology.DECLARATION.Pt
-    wheel_slot, fuel_slot, terminal_slot = int(Pt.WHEEL_TORQUE_NM), int(Pt.FUEL_RATE_G_S), int(Pt.BATTERY_TERMINAL_W)
+    P, Pt = topology.DECLARATION.P, topology.DECLARATION.Pt
+    wheel_slot, fuel_slot = int(Pt.WHEEL_TORQUE_NM), int(Pt.FUEL_RATE_G_S)
+    soc_slot, coulombic_slot = int(P.SOC_INITIAL), int(P.BATTERY_COULOMBIC_EFFICIENCY)
     evaluate, candidate, stage_state, engine_runs = (topology.evaluate, topology.candidate, topology.stage_state,
                                                      topology.engine_runs)
+    stored_current, battery_state = topology.stored_current, topology.battery_state
+
+    @compiled
+    def steady_terminal_w(p, maps, point, cell) -> float:
+        """The terminal power that, drawn steadily over the step from the SOC the stage starts
+        at, gives the cells the charge this point's step gives them, W: its terminal power but
+        for an event (a start's cranking), whose loss ``evaluate`` prices over the event's own
+        time, not the step's. The DP works out that power's battery at every SOC."""
+        voc, r_discharge, r_charge = battery_state(p, maps, p[soc_slot], cell)
+        stored = stored_current(p, point)
+        current = stored if stored > 0.0 else stored / p[coulombic_slot]
+        return voc * current - (r_discharge if current > 0.0 else r_charge) * current * current
 
     @compiled
     def fill(p, maps, k, running, gear, wheel_start_rad_s, wheel_speed_rad_s, asked, previous_gear, dt_s, splits,
@@ -252,7 +267,7 @@ def compile_stage_tables(topology):
             delivered = feasible and point[wheel_slot] >= asked - 1e-9 * (1.0 + abs(asked))
             any_delivered = any_delivered or delivered
             fuel_g[k, running, c] = point[fuel_slot] * dt_s if delivered or not must_deliver else math.inf
-            terminal_w[k, running, c] = point[terminal_slot]
+            terminal_w[k, running, c] = steady_terminal_w(p, maps, point, cell)
             runs_after[k, running, c] = 1 if engine_runs(point) else 0
         return any_delivered
 

@@ -454,6 +454,14 @@ def engine_runs(point: np.ndarray) -> bool:
     return point[Pt.MODE] != crank.ENGINE_OFF and point[Pt.MODE] != IDLE_STOP
 
 
+@compiled
+def stored_current(p, point: np.ndarray) -> float:
+    """The current the cells give (> 0) or store (< 0) over the point's step, A: what ``advance``
+    integrates into the SOC."""
+    current = point[Pt.BATTERY_CURRENT_A]
+    return current if current > 0.0 else p[P.BATTERY_COULOMBIC_EFFICIENCY] * current
+
+
 # --- the controls an optimiser chooses among (``optimal/``) ------------------------------------
 
 @compiled

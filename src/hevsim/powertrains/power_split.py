@@ -666,6 +666,13 @@ def engine_runs(point: np.ndarray) -> bool:
 
 
 @compiled
+def stored_current(p, point: np.ndarray) -> float:
+    """The current the cells give (> 0) or store (< 0) over the point's step, an event's draw
+    included, A: what ``advance`` integrates into the SOC."""
+    return point[Pt.BATTERY_STORED_CURRENT_A]
+
+
+@compiled
 def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     """SOC from the charge the cells gave or stored; the rotating parts' speeds, for their
     kinetic energy; whether the engine runs and how long since it switched."""

@@ -402,6 +402,14 @@ def engine_runs(point: np.ndarray) -> bool:
 
 
 @compiled
+def stored_current(p, point: np.ndarray) -> float:
+    """The current the cells give (> 0) or store (< 0) over the point's step, A: what ``advance``
+    integrates into an Rint battery's SOC."""
+    current = point[Pt.BATTERY_CURRENT_A]
+    return current if current > 0.0 else p[P.BATTERY_COULOMBIC_EFFICIENCY] * current
+
+
+@compiled
 def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     """The SOC from the cells' current (an Rint battery) or energy (a constant-efficiency one);
     the machine's speed (its kinetic energy carries over);
