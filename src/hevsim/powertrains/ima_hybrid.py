@@ -166,9 +166,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     crank_speed = 0.5 * (m.start_rad_s + m.end_rad_s)
     soc = state[S.SOC]
     voc, r_dis, r_chg = battery_state(p, maps, soc, cells)
-    cranking_eta = motor_efficiency(p, maps, 0.5 * p[P.ENGINE_IDLE_SPEED_RAD_S],
-                                    motor_torque_limit(p, maps, 0.5 * p[P.ENGINE_IDLE_SPEED_RAD_S], cells), cells) \
-        if m.cranking_w > 0.0 else 1.0
+    cranking_eta = cranking_efficiency(p, maps, cells) if m.cranking_w > 0.0 else 1.0
     other_w = p[P.ACCESSORY_ELECTRICAL_W] + m.cranking_w / cranking_eta
     request = u[U.MOTOR_TORQUE_NM]
     if m.mode == crank.IDLE:
@@ -241,19 +239,24 @@ def carry_accessories(p, maps, motor_nm: float, speed_rad_s: float, cells: np.nd
 
 
 @compiled
+def cranking_efficiency(p, maps, cells: np.ndarray) -> float:
+    """The machine's efficiency as it cranks the engine: at its full torque at half idle speed."""
+    speed = 0.5 * p[P.ENGINE_IDLE_SPEED_RAD_S]
+    return motor_efficiency(p, maps, speed, motor_torque_limit(p, maps, speed, cells), cells)
+
+
+@compiled
 def restart_soc(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> float:
     """The SOC a restart within a step of ``dt_s`` draws, with the accessories' over that step
     and the one before (a stopped engine is restarted a step after SOC comes this near): the
-    cranking through the machine at half idle speed, drawn as ``evaluate`` draws it
-    (``battery.event_draw``). Within this of its floor the engine is kept running, since it
-    could not be started again."""
-    speed = 0.5 * p[P.ENGINE_IDLE_SPEED_RAD_S]
-    eta = motor_efficiency(p, maps, speed, motor_torque_limit(p, maps, speed, cells), cells)
+    cranking through the machine, drawn as ``evaluate`` draws it (``battery.event_draw``).
+    Within this of its floor the engine is kept running, since it could not be started again."""
     voc, r_discharge, _ = battery_state(p, maps, soc, cells)
-    _, cranking_a = battery.event_draw(crank.restart_energy_j(p, maps, cells) / eta / dt_s, voc, r_discharge, dt_s,
-                                       crank.run_up_s(p))
+    cranking_w = crank.restart_energy_j(p, maps, cells) / cranking_efficiency(p, maps, cells) / dt_s
+    _, cranking_a = battery.event_draw(cranking_w, voc, r_discharge, dt_s, crank.run_up_s(p))
     accessories_a = battery.current(2.0 * p[P.ACCESSORY_ELECTRICAL_W], voc, r_discharge)
     return (cranking_a + accessories_a) * dt_s / (3600.0 * p[P.BATTERY_CAPACITY_AH])
+
 
 
 def strategy_of(rule):
