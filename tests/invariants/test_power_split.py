@@ -133,12 +133,19 @@ def test_soc_window_holds_from_its_edges(vehicle: str, edge: str, cycle: str) ->
 def test_the_smallest_pack_loses_nothing_and_balances(cycle: str, rotor_kg_m2: float | None) -> None:
     """The smallest pack the schema allows (0.05 A·h), with the shipped and the heaviest rotors:
     where the battery cannot carry what MG1 would spin, the engine's speed change is slowed or
-    its start or stop put off, and every step still closes with no loss below zero."""
+    its start or stop put off, and every step still closes with no loss below zero. The SOC
+    keeps to the strategy's window: the starts, stops and speed changes spinning MG1 from the
+    battery once took it to 0.31-0.83 on US06 (below 0 with the heaviest rotors), against
+    0.45-0.75."""
+    from hevsim.plots import soc_window
+
     from .test_every_step import negative_losses, step_balance_residual
 
     overrides = {"battery.capacity_ah": [0.05]}
     if rotor_kg_m2:
         overrides |= {"generator.rotor_inertia_kg_m2": [rotor_kg_m2], "motor.rotor_inertia_kg_m2": [rotor_kg_m2]}
-    trace = hevsim.simulate(hevsim.variant("prius_jpn", overrides, 0), cycle, 0.1).trace
-    assert negative_losses(trace) == []
-    assert step_balance_residual(trace) == []
+    result = hevsim.simulate(hevsim.variant("prius_jpn", overrides, 0), cycle, 0.1)
+    assert negative_losses(result.trace) == []
+    assert step_balance_residual(result.trace) == []
+    low, high = soc_window(hevsim.load_vehicle("prius_jpn").spec)
+    assert low - 1e-9 <= result.summary.soc_min and result.summary.soc_max <= high + 1e-9

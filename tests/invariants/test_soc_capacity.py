@@ -60,19 +60,3 @@ def test_a_bev_at_its_floor_stays_there() -> None:
     frame = hevsim.simulate_batch("leaf2016", "nycc", {"battery.soc_min": 0.0, "battery.soc_initial": 0.0},
                                   progress=False)
     assert frame["soc_min"].iloc[0] >= 0.0, frame["soc_min"].iloc[0]
-
-
-ROTORS = ("generator.rotor_inertia_kg_m2", "motor.rotor_inertia_kg_m2")
-
-
-@pytest.mark.parametrize("rotor_kg_m2", [None, 0.1])  # shipped, and the schema's heaviest rotors
-@pytest.mark.parametrize("cycle", CYCLES)
-def test_the_power_split_keeps_its_window_on_the_smallest_pack(cycle: str, rotor_kg_m2: float | None) -> None:
-    """Its starts, stops and engine-speed changes spin MG1 from the battery: on the smallest pack
-    they once took its SOC to 0.31-0.83 on US06 (below 0 with 0.1 kg·m² rotors), against a
-    window of 0.45-0.75."""
-    low, high = soc_window(hevsim.load_vehicle("prius_jpn").spec)
-    overrides = {"battery.capacity_ah": [0.05]} | ({path: [rotor_kg_m2] for path in ROTORS} if rotor_kg_m2 else {})
-    frame = hevsim.simulate_batch("prius_jpn", cycle, overrides, progress=False)
-    assert frame["soc_min"].iloc[0] >= low - 1e-9 and frame["soc_max"].iloc[0] <= high + 1e-9, (
-        frame["soc_min"].iloc[0], frame["soc_max"].iloc[0])
