@@ -31,3 +31,14 @@ def test_default_step_gives_the_fine_step_answer(vehicle: str, cycle: str) -> No
     assert coarse.dt_s == CONVERGED_STEP_S
     assert figure(coarse) == pytest.approx(figure(fine), rel=TOLERANCE)
     assert coarse.trace_followed == fine.trace_followed
+
+
+# Where the step does not matter even at 1 s. A restart's battery draw is priced over the crank's
+# run-up to idle (battery.event_draw), not over the step: drawn within the step it put the
+# Insight's UDDS fuel at 1 s 0.61 % below a 0.01 s step's. (Its US06, where it cannot keep to
+# the trace, moves by 0.74 %; benchmarks/convergence.py prints the whole table.)
+@pytest.mark.parametrize("cycle", ["udds", "hwfet", "nycc"])
+def test_the_insight_at_a_one_second_step(cycle: str) -> None:
+    coarse = hevsim.simulate("insight2000", cycle, 1.0, trace=False).summary
+    fine = hevsim.simulate("insight2000", cycle, 0.01, trace=False).summary
+    assert figure(coarse) == pytest.approx(figure(fine), rel=TOLERANCE)

@@ -250,6 +250,16 @@ def test_current_without_resistance_is_power_over_voltage(power: float) -> None:
     assert battery.current(power, 144.0, 0.0) == pytest.approx(power / 144.0, rel=1e-15, abs=0.0)
 
 
+@pytest.mark.parametrize("dt", [0.01, 0.1, 1.0])
+def test_an_events_draw_does_not_depend_on_the_step(dt: float) -> None:
+    """1 kJ drawn over 0.2 s from 150 V and 0.5 Ω: I = 1000/(0.2·150) = 33.3 A, so the cells give
+    1000·(1 + 0.5·33.3/150) = 1111.1 J, and store that charge, whatever step the event falls in."""
+    chemical_w, stored_a = battery.event_draw(1000.0 / dt, 150.0, 0.5, dt, 0.2)
+    assert chemical_w * dt == pytest.approx(1000.0 * (1.0 + 0.5 * (1000.0 / 0.2 / 150.0) / 150.0), rel=1e-12)
+    assert stored_a * dt == pytest.approx(chemical_w * dt / 150.0, rel=1e-12)
+    assert battery.event_draw(0.0, 150.0, 0.5, dt, 0.2) == (0.0, 0.0)
+
+
 @pytest.mark.parametrize("min_voltage", [120.0, 50.0])
 def test_discharge_limit_puts_terminal_voltage_at_its_floor(min_voltage: float) -> None:
     """At the limit V = Voc − R·I equals max(V_min, Voc/2) (Voc/2: the matched-load maximum)."""
