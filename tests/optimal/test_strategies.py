@@ -39,10 +39,10 @@ def test_adaptive_ecms_within_5_percent_of_the_optimum(table):
 
 def test_tuned_ecms_within_3_percent_of_the_optimum(table, request):
     cycle, t = table
-    if cycle in ("nycc", "udds"):
-        request.applymarker(pytest.mark.xfail(strict=True, reason="tuned ECMS is 3.6 % above the DP on NYCC and UDDS: "
-                                              "it prices a restart only when one happens, and starts the engine 87 "
-                                              "times on UDDS to the DP's 38"))
+    if cycle == "nycc":
+        request.applymarker(pytest.mark.xfail(strict=True, reason="tuned ECMS is 3.4 % above the DP on NYCC: it "
+                                              "prices a restart only when one happens, and starts the engine 43 "
+                                              "times to the DP's 26"))
     assert t.loc["ecms_tuned", "gap_to_dp_percent"] <= 3.0, cycle
 
 

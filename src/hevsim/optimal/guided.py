@@ -57,12 +57,17 @@ def guide(maps, gears: np.ndarray, dt_s: float, splits: int, *, cost_to_go: np.n
                  np.ascontiguousarray(gears, dtype=np.int64), np.array(equivalence, dtype=float), np.zeros(2))
 
 
-def guided_strategy(topology, price):
+def guided_strategy(topology, price, minimum_times: bool):
     """The strategy that picks, of the topology's candidates, the one that delivers the wheels'
-    torque at least ``fuel·dt + price(p, guide, state, point, dt)``, g."""
+    torque at least ``fuel·dt + price(p, guide, state, point, dt)``, g. With ``minimum_times``
+    it keeps, as the car's own strategy does, the engine's minimum on and off times
+    (``engine_may_switch``): a choice made step by step would otherwise stop the engine for one
+    step's saving and pay its restart the next."""
     Pt = topology.DECLARATION.Pt
     wheel_slot, fuel_slot = int(Pt.WHEEL_TORQUE_NM), int(Pt.FUEL_RATE_G_S)
+    running_slot = int(topology.DECLARATION.S.ENGINE_RUNNING)
     evaluate, candidate, candidate_count = topology.evaluate, topology.candidate, topology.candidate_count
+    may_switch, engine_runs = topology.engine_may_switch, topology.engine_runs
 
     @compiled
     def strategy(p, g, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
@@ -76,6 +81,9 @@ def guided_strategy(topology, price):
             for c in range(candidate_count(p, maps, splits)):
                 candidate(p, maps, wheel_speed_rad_s, gear, c, splits, u, cells)
                 feasible = evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
+                runs = engine_runs(point)
+                if minimum_times and runs != (state[running_slot] > 0.5) and may_switch(p, state, runs) != runs:
+                    continue
                 delivered = point[wheel_slot]
                 if feasible and delivered >= wheel_torque_nm - tolerance:
                     cost = point[fuel_slot] * dt_s + price(p, g, state, point, dt_s)
@@ -190,5 +198,5 @@ def guided_loops(topology, kind: str):
     if key not in _LOOPS:
         price = {"ecms": ecms_price, "dp": dp_price}[kind](topology)
         boundary, advance = clocked(topology)
-        _LOOPS[key] = compile_strategy(topology.DECLARATION, guided_strategy(topology, price), boundary, advance)
+        _LOOPS[key] = compile_strategy(topology.DECLARATION, guided_strategy(topology, price, kind == "ecms"), boundary, advance)
     return _LOOPS[key]
