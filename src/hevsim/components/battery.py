@@ -115,11 +115,23 @@ def event_draw(electrical_w: float, open_circuit_v: float, resistance_ohm: float
 
 
 @compiled
+def stored(current_a: float, coulombic_efficiency: float) -> float:
+    """The charge rate the cells give (> 0) or keep (< 0), A, for a terminal current: charge
+    current is stored with the coulombic efficiency (0.905 for the Insight's NiMH, ADVISOR
+    ESS_NIMH6); discharge current leaves in full."""
+    return current_a if current_a > 0.0 else coulombic_efficiency * current_a
+
+
+@compiled
+def terminal_current(stored_a: float, coulombic_efficiency: float) -> float:
+    """The terminal current whose ``stored`` charge rate is ``stored_a``, A."""
+    return stored_a if stored_a > 0.0 else stored_a / coulombic_efficiency
+
+
+@compiled
 def soc_rate(current_a: float, capacity_ah: float, coulombic_efficiency: float) -> float:
-    """dSOC/dt, 1/s. Charge current is stored with the coulombic efficiency (0.905 for the
-    Insight's NiMH, ADVISOR ESS_NIMH6); discharge current leaves in full."""
-    stored_a = current_a if current_a > 0.0 else coulombic_efficiency * current_a
-    return -stored_a / (3600.0 * capacity_ah)
+    """dSOC/dt, 1/s, for a terminal current (``stored``)."""
+    return -stored(current_a, coulombic_efficiency) / (3600.0 * capacity_ah)
 
 
 @compiled

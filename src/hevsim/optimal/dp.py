@@ -250,8 +250,7 @@ def compile_stage_tables(topology):
         for an event (a start's cranking), whose loss ``evaluate`` prices over the event's own
         time, not the step's. The DP works out that power's battery at every SOC."""
         voc, r_discharge, r_charge = battery_state(p, maps, p[soc_slot], cell)
-        stored = stored_current(p, point)
-        current = stored if stored > 0.0 else stored / p[coulombic_slot]
+        current = battery.terminal_current(stored_current(p, point), p[coulombic_slot])
         return voc * current - (r_discharge if current > 0.0 else r_charge) * current * current
 
     @compiled

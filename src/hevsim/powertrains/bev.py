@@ -173,7 +173,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     terminal_w = electrical_w + accessory
     if p[P.INTERNAL_RESISTANCE_BATTERY] > 0.0:
         current = battery.current(terminal_w, voc, r_dis if terminal_w > 0.0 else r_chg)
-        stored = current if current > 0.0 else p[P.BATTERY_COULOMBIC_EFFICIENCY] * current
+        stored = battery.stored(current, p[P.BATTERY_COULOMBIC_EFFICIENCY])
         chemical_w = voc * stored
     else:
         current = 0.0

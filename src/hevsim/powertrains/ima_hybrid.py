@@ -187,11 +187,11 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     # a restart's draw lasts the crank's run-up to idle, not the step (battery.event_draw)
     steady_w = terminal_w - cranking_electrical_w
     current = battery.current(steady_w, voc, r_dis if steady_w > 0.0 else r_chg)
-    stored = current if current > 0.0 else p[P.BATTERY_COULOMBIC_EFFICIENCY] * current
+    stored = battery.stored(current, p[P.BATTERY_COULOMBIC_EFFICIENCY])
     _, cranking_stored = battery.event_draw(cranking_electrical_w, voc, r_dis, dt_s, crank.run_up_s(p))
     voltage = voc - (r_dis if steady_w > 0.0 else r_chg) * current
     stored += cranking_stored
-    current = stored if stored > 0.0 else stored / p[P.BATTERY_COULOMBIC_EFFICIENCY]  # what the cells store
+    current = battery.terminal_current(stored, p[P.BATTERY_COULOMBIC_EFFICIENCY])  # what the cells store
     chemical_w = voc * stored
 
     mode = int(point[Pt.MODE])
@@ -462,7 +462,7 @@ def stored_current(p, point: np.ndarray) -> float:
     """The current the cells give (> 0) or store (< 0) over the point's step, A: what ``advance``
     integrates into the SOC."""
     current = point[Pt.BATTERY_CURRENT_A]
-    return current if current > 0.0 else p[P.BATTERY_COULOMBIC_EFFICIENCY] * current
+    return battery.stored(current, p[P.BATTERY_COULOMBIC_EFFICIENCY])
 
 
 # --- the controls an optimiser chooses among (``optimal/``) ------------------------------------

@@ -378,7 +378,7 @@ def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, c
         drive_w = wheel_w = wheel_nm = 0.0
     rotor_stop_w = -ring_inertia_w if ring <= 0.0 else 0.0  # standing: the ring's rotors are braked to rest
     current = battery.current(terminal_w, voc, r_dis if terminal_w > 0.0 else r_chg)
-    stored = (current if current > 0.0 else p[P.BATTERY_COULOMBIC_EFFICIENCY] * current) + event_stored_a
+    stored = battery.stored(current, p[P.BATTERY_COULOMBIC_EFFICIENCY]) + event_stored_a
     chemical_w = voc * stored
 
     if wheel_speed_rad_s <= 0.0:

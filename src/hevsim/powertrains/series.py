@@ -295,7 +295,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
 
     if p[P.INTERNAL_RESISTANCE_BATTERY] > 0.0:
         current = battery.current(terminal_w, voc, r_dis if terminal_w > 0.0 else r_chg)
-        stored = current if current > 0.0 else p[P.BATTERY_COULOMBIC_EFFICIENCY] * current
+        stored = battery.stored(current, p[P.BATTERY_COULOMBIC_EFFICIENCY])
         chemical_w = voc * stored
     else:
         current = 0.0
@@ -406,7 +406,7 @@ def stored_current(p, point: np.ndarray) -> float:
     """The current the cells give (> 0) or store (< 0) over the point's step, A: what ``advance``
     integrates into an Rint battery's SOC."""
     current = point[Pt.BATTERY_CURRENT_A]
-    return current if current > 0.0 else p[P.BATTERY_COULOMBIC_EFFICIENCY] * current
+    return battery.stored(current, p[P.BATTERY_COULOMBIC_EFFICIENCY])
 
 
 @compiled
