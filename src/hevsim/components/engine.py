@@ -122,3 +122,11 @@ def may_switch(wanted: bool, running: bool, time_since_switch_s: float, min_on_s
         return wanted
     least = min_on_s if running else min_off_s
     return wanted if time_since_switch_s >= least - 1e-9 else running
+
+
+@compiled
+def time_in_state(time_since_switch_s: float, was_running: bool, runs: bool, dt_s: float) -> float:
+    """How long the engine has been running, or stopped, at the end of a piece of ``dt_s`` s:
+    the piece's state holds through all of it (a switch is made at a piece's start), so a
+    switch leaves ``dt_s``, not 0, which would add a step to every minimum on and off time."""
+    return time_since_switch_s + dt_s if runs == was_running else dt_s

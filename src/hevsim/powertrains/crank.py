@@ -158,9 +158,8 @@ def motion(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int,
         end = wheel_end * ratio
     else:
         mode = IDLE
-        end = run_down(p, maps, previous, dt_s, cells)
+        end, fuel_cut = run_down(p, maps, previous, dt_s, cells)
         input_nm = 0.0
-        fuel_cut = end > idle
     if mode == IDLE:
         loss = 0.0
     return Motion(mode, ratio, input_speed, input_nm, loss, start, end, heat_w, blip_w, cranking_w, friction_w,
@@ -180,8 +179,9 @@ def launch_target(p, maps, input_speed: float, engine_share_nm: float, previous:
     it turns: a driver does not let a raised engine fall back and rev it again within one launch."""
     launch = p[P.ENGINE_LAUNCH_SPEED_RAD_S]
     speed_grid, full_load, governed = maps.engine_speed_rad_s, maps.engine_full_load_nm, p[P.ENGINE_MAX_SPEED_RAD_S]
-    if input_speed < launch:
-        return engine.launch_speed(engine_share_nm, max(launch, previous) if declutched else launch, speed_grid,
+    if input_speed < launch:  # the engine carries the belt's accessories as well as the clutch's torque
+        lowest = max(launch, previous) if declutched else launch
+        return engine.launch_speed(engine_share_nm + p[P.ACCESSORY_MECHANICAL_W] / lowest, lowest, speed_grid,
                                    full_load, governed)
     if not declutched or input_speed < p[P.ENGINE_IDLE_SPEED_RAD_S]:
         return 0.0
@@ -320,17 +320,41 @@ def inertia_kg_m2(p) -> float:
 
 
 @compiled
-def run_down(p, maps, previous: float, dt_s: float, cells: np.ndarray) -> float:
+def run_down(p, maps, previous: float, dt_s: float, cells: np.ndarray) -> tuple[float, bool]:
     """Engine speed, rad/s, at the end of a step declutched: above idle it coasts down with the
     fuel cut at the rate its drag and the accessories slow it, J·dω/dt = T_ct(ω) − P_acc/ω, to
-    idle. (Dropping to idle at once would burn no fuel for one step, however short the step.)"""
-    idle, inertia = p[P.ENGINE_IDLE_SPEED_RAD_S], inertia_kg_m2(p)
-    if previous <= idle or inertia <= 0.0:
-        return idle
-    closed = engine.torque_curves(previous, maps.engine_speed_rad_s, maps.engine_full_load_nm,
-                                  maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S], cells[0])[1]
-    deceleration = (p[P.ACCESSORY_MECHANICAL_W] / previous - closed) / inertia
-    return max(idle, previous - deceleration * dt_s)
+    idle. (Dropping to idle at once would burn no fuel for one step, however short the step.)
+    Also whether it coasts all the step, reaching idle at its end at the latest (the fuel cut
+    throughout): ``run_down_share`` ends a piece where it reaches idle."""
+    idle = p[P.ENGINE_IDLE_SPEED_RAD_S]
+    if previous <= idle or inertia_kg_m2(p) <= 0.0:
+        return idle, False
+    reached = previous - run_down_rate(p, maps, previous, cells[CURVE_CELL]) * dt_s
+    return max(idle, reached), reached >= idle * (1.0 - 1e-9)
+
+
+@compiled
+def run_down_rate(p, maps, speed_rad_s: float, cell: int) -> float:
+    """How fast a declutched engine slows with its fuel cut, rad/s²: (P_acc/ω − T_ct(ω))/J."""
+    closed = engine.torque_curves(speed_rad_s, maps.engine_speed_rad_s, maps.engine_full_load_nm,
+                                  maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S], cell)[1]
+    return (p[P.ACCESSORY_MECHANICAL_W] / speed_rad_s - closed) / inertia_kg_m2(p)
+
+
+@compiled
+def run_down_share(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
+    """The share of the step at which an engine running down declutched (above idle, the car
+    slowing or standing with the gearbox input below idle) reaches idle and its fuel comes back
+    on; NaN if it does not within the step. Without the cut a long step would spread the run-down
+    over all of it, the flywheel's energy feeding the idle in place of the fuel cut."""
+    previous, idle = state[S.ENGINE_SPEED_BEFORE_RAD_S], p[P.ENGINE_IDLE_SPEED_RAD_S]
+    if previous <= idle or v_next > v or inertia_kg_m2(p) <= 0.0:
+        return np.nan
+    gear = schedule_gear(p, maps, v, int(state[S.ENGAGED_GEAR]) - 1)
+    if v / p[P.WHEEL_RADIUS_M] * maps.overall_ratios[gear] * p[P.FINAL_DRIVE_SCALE] >= idle:
+        return np.nan
+    share = (previous - idle) / (run_down_rate(p, maps, previous, 0) * dt_s)
+    return share if 0.0 < share < 1.0 else np.nan
 
 
 @compiled
@@ -463,7 +487,8 @@ def earliest(a: float, b: float) -> float:
 def crank_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
     """The first share of the step at which a gear or the clutch changes (``gear_boundary``),
     NaN if none."""
-    return speed_share(v, v_next, gear_boundary(p, maps, state, v, v_next))
+    return earliest(speed_share(v, v_next, gear_boundary(p, maps, state, v, v_next)),
+                    run_down_share(p, maps, state, v, v_next, dt_s))
 
 
 @compiled
@@ -474,7 +499,8 @@ def advance(state, point: np.ndarray, dt_s: float) -> None:
     state[S.ENGINE_SPEED_BEFORE_RAD_S] = point[Pt.ENGINE_SPEED_END_RAD_S]
     state[S.WHEEL_SPEED_BEFORE_RAD_S] = point[Pt.WHEEL_SPEED_END_RAD_S]
     gear = point[Pt.GEAR] if point[Pt.CLUTCH] == CLUTCH_ENGAGED else 0.0
-    state[S.TIME_IN_GEAR_S] = state[S.TIME_IN_GEAR_S] + dt_s if gear == state[S.ENGAGED_GEAR] else 0.0
+    # the piece ran in its gear throughout (chosen at its start): a change leaves dt, not 0
+    state[S.TIME_IN_GEAR_S] = state[S.TIME_IN_GEAR_S] + dt_s if gear == state[S.ENGAGED_GEAR] else dt_s
     state[S.ENGAGED_GEAR] = gear
     state[S.GEAR_BEFORE] = point[Pt.GEAR]
 

@@ -310,15 +310,33 @@ def road_demand(p, v: float, v_next: float, distance: float, dt_s: float, grade_
     grade read where the car is at mid-step. Returns (force, rolling, aerodynamic and grade
     forces N, the grade, its cell). The rolling force carries a coast-down's B·v too: tyre and
     bearing losses that grow with speed, dissipated as rolling resistance is."""
-    mass, g, rho, cd, area, crr, r, j_wheels, c0, b = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[10]
     theta, grade_cell = interp1(grade_distance_m, grade, distance + 0.25 * dt_s * (1.5 * v + 0.5 * v_next),
                                 grade_cell)
-    v_mid = 0.5 * (v + v_next)
-    f_roll = vehicle.rolling_resistance(mass, g, crr, theta) + vehicle.linear_road_load(v_mid, b)
-    f_aero = vehicle.aerodynamic_drag(v_mid, rho, cd, area)
-    f_grade = vehicle.grade_force(mass, g, theta)
-    m_eff = vehicle.effective_mass(mass, 0.0, c0, 0.0, j_wheels, 0.0, r)
-    return m_eff * (v_next - v) / dt_s + f_roll + f_aero + f_grade, f_roll, f_aero, f_grade, theta, grade_cell
+    f_roll, f_aero, f_grade = road_load(p, 0.5 * (v + v_next), theta)
+    return vehicle_effective_mass(p) * (v_next - v) / dt_s + f_roll + f_aero + f_grade, f_roll, f_aero, f_grade, \
+        theta, grade_cell
+
+
+@compiled
+def road_load(p, speed_mps: float, grade: float) -> tuple[float, float, float]:
+    """(rolling, aerodynamic, grade) forces, N, at ``speed_mps`` on ``grade``."""
+    mass, g, rho, cd, area, crr, b = p[0], p[1], p[2], p[3], p[4], p[5], p[10]
+    return (vehicle.rolling_resistance(mass, g, crr, grade) + vehicle.linear_road_load(speed_mps, b),
+            vehicle.aerodynamic_drag(speed_mps, rho, cd, area), vehicle.grade_force(mass, g, grade))
+
+
+@compiled
+def vehicle_effective_mass(p) -> float:
+    """The car's and its wheels' mass, kg, with a mass factor's constant part (the rest of the
+    powertrain's inertia is its topology's)."""
+    return vehicle.effective_mass(p[0], 0.0, p[8], 0.0, p[7], 0.0, p[6])
+
+
+@compiled
+def level_road_force(p, speed_mps: float, accel_mps2: float) -> float:
+    """The tractive force, N, that accelerates the car at ``accel_mps2`` at ``speed_mps`` on a level road."""
+    f_roll, f_aero, _ = road_load(p, speed_mps, 0.0)
+    return vehicle_effective_mass(p) * accel_mps2 + f_roll + f_aero
 
 
 @compiled

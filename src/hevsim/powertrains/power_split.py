@@ -34,7 +34,7 @@ from ..components.interpolation import interp1
 from ..jit import compiled
 from . import crank
 from .declaration import Declaration
-from .loop import clear, compile_strategy
+from .loop import clear, compile_strategy, level_road_force
 
 TOYOTA_RULES = ("soc_low", "soc_high", "soc_target", "electric_launch_speed_mps", "engine_off_below_power_w",
                 "engine_must_run_below_soc", "charge_power_per_soc_w", "engine_min_on_s", "engine_min_off_s",
@@ -70,6 +70,8 @@ CELLS = 12
 ENGINE_CELL, FUEL_CELLS, LINE_CELL, MG1_CELL, MG1_MAP, MG2_CELL, MG2_MAP, SOC_CELL, REGEN_CELL = (
     0, (1, 2), 3, 4, (5, 6), 7, (8, 9), 10, 11)
 BISECTIONS = 40  # a machine torque cut back to a battery limit: 40 halvings leave 1e-12 of it
+REQUEST_SHARE_BISECTIONS = 30  # where the power request crosses its threshold: to 1e-9 of the step
+RAMP_PIECE_S = 0.25  # the longest piece over which the engine's speed ramps (ramp_share)
 
 
 class Maps(NamedTuple):
@@ -574,6 +576,39 @@ def engine_must_spin(p, ring_rad_s: float) -> bool:
 
 
 @compiled
+def power_request(p, soc: float, wheel_w: float) -> float:
+    """The rules' engine power request, W: P = max(P_w, 0) + P_acc + k·(SOC_target − SOC)."""
+    return max(wheel_w, 0.0) + p[P.ACCESSORY_ELECTRICAL_W] + p[P.CHARGE_POWER_PER_SOC_W] * (p[P.SOC_TARGET] - soc)
+
+
+@compiled
+def request_excess(p, soc: float, v: float, v_next: float, accel: float, share: float) -> float:
+    """How far the rules' power request exceeds ``engine_off_below_power_w``, W, at ``share`` of
+    a step from ``v`` to ``v_next`` at ``accel``, on a level road."""
+    speed = v + share * (v_next - v)
+    return power_request(p, soc, level_road_force(p, speed, accel) * speed) - p[P.ENGINE_OFF_BELOW_POWER_W]
+
+
+@compiled
+def request_share(p, state, v: float, v_next: float, dt_s: float) -> float:
+    """The share of the step at which the rules' power request, the wheels' power at that
+    instant, crosses ``engine_off_below_power_w``; NaN if it does not. The road is taken level:
+    the cut only places a piece's end, and each piece's own request then decides."""
+    soc, accel = state[S.SOC], (v_next - v) / dt_s
+    below_at_start = request_excess(p, soc, v, v_next, accel, 0.0) < 0.0
+    if (request_excess(p, soc, v, v_next, accel, 1.0) < 0.0) == below_at_start:
+        return np.nan
+    low, high = 0.0, 1.0
+    for _ in range(REQUEST_SHARE_BISECTIONS):
+        middle = 0.5 * (low + high)
+        if (request_excess(p, soc, v, v_next, accel, middle) < 0.0) == below_at_start:
+            low = middle
+        else:
+            high = middle
+    return 0.5 * (low + high)
+
+
+@compiled
 def toyota_rules(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state) -> tuple[bool, bool, float]:
     """A Toyota-like rule set (ADVISOR PTC_PRIUS_JPN's parameters; its rules live in its Simulink
     model): the engine's power request is the wheels' power plus the accessories plus a SOC
@@ -585,8 +620,7 @@ def toyota_rules(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, stat
     zero power where MG1's speed needs it turning. Returns (wanted, required, power W)."""
     v = wheel_speed_rad_s * p[P.WHEEL_RADIUS_M]
     soc = state[S.SOC]
-    request = (max(wheel_torque_nm * wheel_speed_rad_s, 0.0) + p[P.ACCESSORY_ELECTRICAL_W]
-               + p[P.CHARGE_POWER_PER_SOC_W] * (p[P.SOC_TARGET] - soc))
+    request = power_request(p, soc, wheel_torque_nm * wheel_speed_rad_s)
     required = engine_must_spin(p, wheel_speed_rad_s * p[P.FINAL_DRIVE_RATIO]) or soc < p[P.SOC_LOW]
     if wheel_torque_nm <= 0.0 and v > 0.0:
         return False, required, max(request, 0.0) if soc < p[P.SOC_LOW] else 0.0
@@ -649,14 +683,35 @@ def strategy(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, d
 
 
 @compiled
+def ramp_share(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
+    """A piece of at most ``RAMP_PIECE_S`` where the engine is to move along its line by more
+    than its speed rate allows in that time (or to start): a piece runs at the one speed the
+    rate limit lets the engine reach by its end, so a ramp over a whole long step would put the
+    engine at its new speed for all of it. NaN where it holds its speed, or stays stopped."""
+    if dt_s <= RAMP_PIECE_S:
+        return np.nan
+    before = state[S.ENGINE_SPEED_BEFORE_RAD_S]
+    request = power_request(p, state[S.SOC], level_road_force(p, v, (v_next - v) / dt_s) * v)
+    if before <= 0.0 and request < p[P.ENGINE_OFF_BELOW_POWER_W] and v < p[P.ELECTRIC_LAUNCH_SPEED_MPS]:
+        return np.nan
+    target, _ = interp1(maps.line_power_w, maps.line_speed_rad_s, request, 0)
+    if abs(target - before) <= p[P.ENGINE_SPEED_RATE_RAD_S2] * RAMP_PIECE_S:
+        return np.nan
+    return RAMP_PIECE_S / dt_s
+
+
+@compiled
 def boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
     """The first share of the step at which the electric-launch speed, or the speed above which
-    MG1 needs the engine turning, is crossed; NaN if none."""
+    MG1 needs the engine turning, is crossed, or the rules' power request crosses the engine's
+    threshold (``request_share``), or a ramp of the engine's speed ends its piece
+    (``ramp_share``); NaN if none."""
     spin_mps = (p[P.GENERATOR_MAX_SPEED_RAD_S] * p[P.SUN_TEETH] / p[P.RING_TEETH] / p[P.FINAL_DRIVE_RATIO]
                 * p[P.WHEEL_RADIUS_M])
     edge = crank.crossing(v, v_next, p[P.ELECTRIC_LAUNCH_SPEED_MPS], np.nan)
     edge = crank.crossing(v, v_next, spin_mps, edge)
-    return crank.speed_share(v, v_next, edge)
+    share = crank.earliest(crank.speed_share(v, v_next, edge), request_share(p, state, v, v_next, dt_s))
+    return crank.earliest(share, ramp_share(p, maps, state, v, v_next, dt_s))
 
 
 @compiled
@@ -682,7 +737,8 @@ def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     state[S.GENERATOR_SPEED_BEFORE_RAD_S] = point[Pt.GENERATOR_SPEED_RAD_S]
     state[S.MOTOR_SPEED_BEFORE_RAD_S] = point[Pt.MOTOR_SPEED_RAD_S]
     running = 1.0 if engine_runs(point) else 0.0
-    state[S.TIME_SINCE_SWITCH_S] = state[S.TIME_SINCE_SWITCH_S] + dt_s if running == state[S.ENGINE_RUNNING] else 0.0
+    state[S.TIME_SINCE_SWITCH_S] = engine.time_in_state(state[S.TIME_SINCE_SWITCH_S], state[S.ENGINE_RUNNING] > 0.5,
+                                                        running > 0.5, dt_s)
     state[S.ENGINE_RUNNING] = running
 
 

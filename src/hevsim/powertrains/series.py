@@ -422,7 +422,8 @@ def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     state[S.SOC] = battery.soc_after(state[S.SOC], change, p[P.SOC_MIN], p[P.SOC_MAX])
     state[S.MACHINE_SPEED_BEFORE_RAD_S] = point[Pt.MACHINE_SPEED_RAD_S]
     running = 1.0 if engine_runs(point) else 0.0
-    state[S.TIME_SINCE_SWITCH_S] = state[S.TIME_SINCE_SWITCH_S] + dt_s if running == state[S.ENGINE_RUNNING] else 0.0
+    state[S.TIME_SINCE_SWITCH_S] = engine.time_in_state(state[S.TIME_SINCE_SWITCH_S], state[S.ENGINE_RUNNING] > 0.5,
+                                                        running > 0.5, dt_s)
     state[S.ENGINE_RUNNING] = running
 
 
