@@ -23,7 +23,7 @@ import pytest
 import hevsim
 from hevsim.powertrains import TOPOLOGIES
 from hevsim.powertrains.declaration import NOT_IN_BALANCE
-from hevsim.powertrains.loop import CATCH_UP_S
+from hevsim.powertrains.loop import gap_left
 
 LOOP_VEHICLES = tuple(n for n in hevsim.list_vehicles() if hevsim.load_vehicle(n).kind in TOPOLOGIES)
 CYCLES = tuple(hevsim.list_cycles())
@@ -200,10 +200,9 @@ def shortfall_without_limit(trace: pd.DataFrame) -> list[str]:
 def behind_without_limit(trace: pd.DataFrame, dt: float) -> list[str]:
     """A step ends below the speed the driver aimed at only if a named limit binds in it. The
     aim is the trace's next speed, less what is left of the gap the car started the step with
-    (the driver closes a gap over CATCH_UP_S); the last step, whose next trace speed is not in
-    the trace, is left out."""
+    (``loop.gap_left``); the last step, whose next trace speed is not in the trace, is left out."""
     desired, speed = trace.speed_desired_mps.to_numpy(), trace.speed_mps.to_numpy()
-    aim = np.maximum(desired[1:] - (desired[:-1] - speed[:-1]) * max(1.0 - dt / CATCH_UP_S, 0.0), 0.0)
+    aim = np.maximum(desired[1:] - (desired[:-1] - speed[:-1]) * gap_left(dt), 0.0)
     behind = speed[1:] < aim - SHORTFALL * (1.0 + aim)
     bad = np.flatnonzero(behind & (trace.limit.astype(str).to_numpy()[:-1] == "none"))
     return [f"ends at {speed[k + 1]:.9g} m/s, aimed at {aim[k]:.9g} m/s, with no limit at {at(trace, k)} "

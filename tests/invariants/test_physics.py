@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import hevsim
-from hevsim.powertrains.loop import CATCH_UP_S
+from hevsim.powertrains.loop import gap_left
 from hevsim.units import J_PER_KWH
 
 from ..conftest import CYCLES, VEHICLES, summary
@@ -93,8 +93,8 @@ def test_car_leaves_the_band_only_where_a_named_limit_binds(vehicle, cycle):
     the EPA ±2 mph / ±1 s band begins at a step where a named limit binds, or while the driver
     closes a gap that a limit opened (every step since the last limit closing it, as below: the
     band's ±1 s can move past a car catching up); and at each step of it where none binds the
-    driver closes the gap to the trace (by the share dt/CATCH_UP_S of it the loop's driver closes
-    each step) instead of letting it grow."""
+    driver closes the gap to the trace (by the share 1 − ``loop.gap_left(dt)`` of it, as the
+    loop's driver does each step) instead of letting it grow."""
     from hevsim.simulate import prepared_cycle
 
     dt = 0.1
@@ -109,7 +109,7 @@ def test_car_leaves_the_band_only_where_a_named_limit_binds(vehicle, cycle):
     desired = trace.speed_desired_mps.to_numpy()
     gap_before = desired - speed
     gap_after = np.append(desired[1:], prepared.uniform.speed_mps[-1]) - end
-    shrunk = np.abs(gap_after) <= np.abs(gap_before) * max(1.0 - dt / CATCH_UP_S, 0.0) + 1e-6 * (1.0 + end)
+    shrunk = np.abs(gap_after) <= np.abs(gap_before) * gap_left(dt) + 1e-6 * (1.0 + end)
 
     def opened_by_a_limit(k: int) -> bool:
         while k >= 0 and not limited[k]:

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import hevsim
-from hevsim.powertrains.loop import CATCH_UP_S
+from hevsim.powertrains.loop import gap_left
 from hevsim.procedures import parameter
 
 DT = 0.1
@@ -38,7 +38,7 @@ def one_piece(trace, vehicle) -> np.ndarray:
                              parameter(vehicle, "engine_off_below_speed_mps")]])
     desired, speed = trace.speed_desired_mps.to_numpy(), trace.speed_mps.to_numpy()
     desired_next = np.append(desired[1:], desired[-1])
-    aim = np.maximum(desired_next - (desired - speed) * max(1.0 - DT / CATCH_UP_S, 0.0), 0.0)
+    aim = np.maximum(desired_next - (desired - speed) * gap_left(DT), 0.0)
     low, high = np.minimum(speed, aim), np.maximum(speed, aim)
     crossed = ((edges[None, :] >= low[:, None]) & (edges[None, :] <= high[:, None])).any(axis=1)
     crossed[-1] = True  # the last step's aim is not in the trace

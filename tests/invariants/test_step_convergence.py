@@ -4,6 +4,8 @@ New York and aggressive cycles. benchmarks/convergence.py prints the whole table
 
 from __future__ import annotations
 
+import functools
+
 import pytest
 
 import hevsim
@@ -17,28 +19,36 @@ def figure(summary: hevsim.Summary) -> float:
     return summary.fuel_g if summary.fuel_g > 0.0 else summary.battery_net_energy_j
 
 
-THESIS_US06 = ("the 1500 kg thesis car cannot follow US06 (at full throttle, its battery at the floor of its "
-               "window): its fuel moves by 0.54 % between 0.1 s and 0.01 s steps")
-CASES = [pytest.param(vehicle, cycle, marks=pytest.mark.xfail(strict=True, reason=THESIS_US06))
-         if (vehicle, cycle) == ("thesis", "us06") else (vehicle, cycle)
-         for vehicle in hevsim.list_vehicles() for cycle in ("udds", "hwfet", "nycc", "us06")]
+CYCLES = ("udds", "hwfet", "nycc", "us06")
+CASES = [(vehicle, cycle) for vehicle in hevsim.list_vehicles() for cycle in CYCLES]
+
+
+@functools.cache
+def fine_step(vehicle: str, cycle: str) -> hevsim.Summary:
+    return hevsim.simulate(vehicle, cycle, 0.01, trace=False).summary
 
 
 @pytest.mark.parametrize(("vehicle", "cycle"), CASES)
 def test_default_step_gives_the_fine_step_answer(vehicle: str, cycle: str) -> None:
     coarse = hevsim.simulate(vehicle, cycle, trace=False).summary
-    fine = hevsim.simulate(vehicle, cycle, 0.01, trace=False).summary
+    fine = fine_step(vehicle, cycle)
     assert coarse.dt_s == CONVERGED_STEP_S
     assert figure(coarse) == pytest.approx(figure(fine), rel=TOLERANCE)
     assert coarse.trace_followed == fine.trace_followed
 
 
-# Where the step does not matter even at 1 s. A restart's battery draw is priced over the crank's
-# run-up to idle (battery.event_draw), not over the step: drawn within the step it put the
-# Insight's UDDS fuel at 1 s 0.61 % below a 0.01 s step's. (Its US06, where it cannot keep to
-# the trace, moves by 0.74 %; benchmarks/convergence.py prints the whole table.)
-@pytest.mark.parametrize("cycle", ["udds", "hwfet", "nycc"])
-def test_the_insight_at_a_one_second_step(cycle: str) -> None:
-    coarse = hevsim.simulate("insight2000", cycle, 1.0, trace=False).summary
-    fine = hevsim.simulate("insight2000", cycle, 0.01, trace=False).summary
-    assert figure(coarse) == pytest.approx(figure(fine), rel=TOLERANCE)
+# At 1 s most vehicles are within the bound too. The misses, measured (benchmarks/convergence.py):
+ONE_SECOND_MISSES = {
+    ("prius_jpn", "udds"): "the power split's engine and MG1 spin up and down through MG1 at a bounded rate: a 1 s "
+                           "step cycles less of their rotating energy, −0.86 %",
+    ("prius_jpn", "nycc"): "the power split starts its engine for runs of its 2 s minimum on time; at 1 s their "
+                           "timing and the SOC feedback's response to them drift, −2.1 %",
+}
+
+
+@pytest.mark.parametrize(("vehicle", "cycle"), [
+    pytest.param(*case, marks=pytest.mark.xfail(strict=True, reason=ONE_SECOND_MISSES[case]))
+    if case in ONE_SECOND_MISSES else case for case in CASES])
+def test_a_one_second_step_gives_the_fine_step_answer(vehicle: str, cycle: str) -> None:
+    coarse = hevsim.simulate(vehicle, cycle, 1.0, trace=False).summary
+    assert figure(coarse) == pytest.approx(figure(fine_step(vehicle, cycle)), rel=TOLERANCE)

@@ -33,9 +33,10 @@ MAX_BISECTIONS = 60
 SPEED_TOLERANCE_MPS = 1e-11
 STANDSTILL_MPS = 1e-9
 MAX_PIECES = 4  # a step crosses at most this many of its choices' boundaries in pieces of its own
-# How long the driver takes to close a gap to the trace after falling behind. Closing it within
-# one step, whatever the step, would make a 0.01 s step ask for a hundred times the acceleration
-# a 1 s step asks for, and a driver does neither: a second, the trace's own resolution.
+# The time constant, s, with which the driver closes a gap to the trace after falling behind.
+# Closing it within one step, whatever the step, would make a 0.01 s step ask for a hundred times
+# the acceleration a 1 s step asks for, and a driver does neither: a second, the trace's own
+# resolution.
 CATCH_UP_S = 1.0
 
 
@@ -201,10 +202,9 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
         sub = scratch[0]
 
         for k in range(speed_desired_mps.shape[0] - 1):
-            # The trace's next speed; a car behind (or ahead of) the trace closes the gap over
-            # CATCH_UP_S, at once on a step that long or longer.
+            # The trace's next speed, less what is left of a gap to it (``gap_left``).
             gap = speed_desired_mps[k] - v
-            target = max(speed_desired_mps[k + 1] - gap * max(1.0 - dt_s / CATCH_UP_S, 0.0), 0.0)
+            target = max(speed_desired_mps[k + 1] - gap * gap_left(dt_s), 0.0)
             v_start, distance_start = v, distance
             running_before = state[s_running] if has_running else 0.0
             if record:
@@ -300,6 +300,14 @@ def compile_variants(run):
                 states[i], totals[i], scratch[i], scratch[i], cells[i])
 
     return run_variants
+
+
+@compiled
+def gap_left(dt_s: float) -> float:
+    """The share of a gap to the trace that a step of ``dt_s`` leaves: the driver closes it with
+    the time constant CATCH_UP_S, dgap/dt = −gap/τ, whose exact step is exp(−dt/τ) at any step
+    (closing it at once on a long step would ask a 1 s step for more than a fine one)."""
+    return np.exp(-dt_s / CATCH_UP_S)
 
 
 @compiled

@@ -703,14 +703,21 @@ def ramp_share(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
 @compiled
 def boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
     """The first share of the step at which the electric-launch speed, or the speed above which
-    MG1 needs the engine turning, is crossed, or the rules' power request crosses the engine's
-    threshold (``request_share``), or a ramp of the engine's speed ends its piece
-    (``ramp_share``); NaN if none."""
+    MG1 needs the engine turning, is crossed; NaN if none."""
     spin_mps = (p[P.GENERATOR_MAX_SPEED_RAD_S] * p[P.SUN_TEETH] / p[P.RING_TEETH] / p[P.FINAL_DRIVE_RATIO]
                 * p[P.WHEEL_RADIUS_M])
     edge = crank.crossing(v, v_next, p[P.ELECTRIC_LAUNCH_SPEED_MPS], np.nan)
     edge = crank.crossing(v, v_next, spin_mps, edge)
-    share = crank.earliest(crank.speed_share(v, v_next, edge), request_share(p, state, v, v_next, dt_s))
+    return crank.speed_share(v, v_next, edge)
+
+
+@compiled
+def rules_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
+    """``boundary``, or where the rules' power request crosses the engine's threshold
+    (``request_share``), or where a ramp of the engine's speed ends its piece (``ramp_share``):
+    the rules' own choices. (An optimiser prices each step's end on its stage's cost to go, so
+    it keeps ``boundary``.)"""
+    share = crank.earliest(boundary(p, maps, state, v, v_next, dt_s), request_share(p, state, v, v_next, dt_s))
     return crank.earliest(share, ramp_share(p, maps, state, v, v_next, dt_s))
 
 
@@ -818,4 +825,4 @@ def stored_w(p, state, point: np.ndarray) -> float:
 
 # Does a fuel figure need its battery brought back to where it began (SOC correction)?
 CHARGE_SUSTAINING = True
-STRATEGIES = {"toyota_rules": compile_strategy(DECLARATION, strategy, boundary, advance)}
+STRATEGIES = {"toyota_rules": compile_strategy(DECLARATION, strategy, rules_boundary, advance)}

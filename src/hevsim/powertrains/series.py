@@ -43,7 +43,7 @@ DECLARATION = Declaration(
            "engine_torque_nm", "generator_electrical_w", "battery_current_a", "battery_voltage_v", "regen_share",
            "regen_to_battery_w", "engine_loss_w", "generator_loss_w", "cranking_loss_w", "machine_loss_w", "reduction_loss_w",
            "battery_loss_w", "machine_inertia_w"),
-    state=("soc", "machine_speed_before_rad_s", "engine_running", "time_since_switch_s"),
+    state=("soc", "machine_speed_before_rad_s", "engine_running", "time_since_switch_s", "soc_rate_per_s"),
     modes=("stopped", "electric", "regen", "genset_stopped", "genset_drive", "genset_regen"),
     limits=("none", "machine_torque", "battery_power", "soc_low", "soc_high", "engine_torque"),
     controls=("engine_power_watts",),
@@ -420,6 +420,7 @@ def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     else:
         change = -point[Pt.BATTERY_CHEMICAL_W] * dt_s / p[P.BATTERY_CAPACITY_J]
     state[S.SOC] = battery.soc_after(state[S.SOC], change, p[P.SOC_MIN], p[P.SOC_MAX])
+    state[S.SOC_RATE_PER_S] = change / dt_s
     state[S.MACHINE_SPEED_BEFORE_RAD_S] = point[Pt.MACHINE_SPEED_RAD_S]
     running = 1.0 if engine_runs(point) else 0.0
     state[S.TIME_SINCE_SWITCH_S] = engine.time_in_state(state[S.TIME_SINCE_SWITCH_S], state[S.ENGINE_RUNNING] > 0.5,
@@ -431,7 +432,7 @@ def initial_state(parameters: np.ndarray, speed_mps: float) -> np.ndarray:
     """The battery at its initial SOC, the machine turning with the car, the engine stopped
     (ADVISOR PTC_SER: cs_fc_init_state = 0) as long as it may be."""
     machine_speed = speed_mps / parameters[P.WHEEL_RADIUS_M] * parameters[P.REDUCTION_RATIO]
-    return np.array([parameters[P.SOC_INITIAL], machine_speed, 0.0, parameters[P.ENGINE_MIN_OFF_S]])
+    return np.array([parameters[P.SOC_INITIAL], machine_speed, 0.0, parameters[P.ENGINE_MIN_OFF_S], 0.0])
 
 
 def recharge_efficiency(parameters: np.ndarray) -> float:
@@ -500,9 +501,22 @@ def stage_state(p, maps, wheel_start_rad_s: float, previous_gear: int, running: 
     state[S.MACHINE_SPEED_BEFORE_RAD_S] = wheel_start_rad_s * p[P.REDUCTION_RATIO]
     state[S.ENGINE_RUNNING] = 1.0 if running else 0.0
     state[S.TIME_SINCE_SWITCH_S] = np.inf
+    state[S.SOC_RATE_PER_S] = 0.0
+
+
+@compiled
+def threshold_share(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
+    """The share of the step at which the SOC, moving at the rate of the piece before, reaches
+    the threshold that switches the genset (down to ``soc_low`` with it stopped, up to
+    ``soc_high`` with it running); NaN if it does not within the step. A switch is decided at a
+    piece's start, so without the cut it would come up to a step late."""
+    soc, change = state[S.SOC], state[S.SOC_RATE_PER_S] * dt_s
+    threshold = p[P.SOC_HIGH] if state[S.ENGINE_RUNNING] > 0.5 else p[P.SOC_LOW]
+    share = (threshold - soc) / change if change != 0.0 else np.nan
+    return share if 0.0 < share < 1.0 else np.nan
 
 
 # Does a fuel figure need its battery brought back to where it began (SOC correction)?
 CHARGE_SUSTAINING = True
-STRATEGIES = {name: compile_strategy(DECLARATION, strategy_of(follows), no_boundary, advance)
+STRATEGIES = {name: compile_strategy(DECLARATION, strategy_of(follows), threshold_share, advance)
               for name, follows in (("thermostat", False), ("power_follower", True))}
