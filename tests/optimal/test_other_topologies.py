@@ -18,7 +18,7 @@ WINDOW = {"advisor_small_series": (0.4, 0.8), "prius_jpn": (0.45, 0.75)}
 # The power split's engine and MG1 spin up and down at a bounded rate, their rotating energy drawn from
 # and given back to the battery; the DP tracks only whether the engine runs, so it prices none of that.
 SPINNING = "the DP does not track the engine's speed: its replay pays the engine's and MG1's rotating energy"
-REPLAY_ABOVE_THE_DP = {("prius_jpn", "nycc"): f"the replay burns 6.7 % more than the DP planned: {SPINNING}",
+REPLAY_ABOVE_THE_DP = {("prius_jpn", "nycc"): f"the replay burns 6.0 % more than the DP planned: {SPINNING}",
                        ("prius_jpn", "udds"): f"the replay burns 1.7 % more than the DP planned: {SPINNING}"}
 
 

@@ -39,7 +39,7 @@ def test_adaptive_ecms_within_5_percent_of_the_optimum(table):
 
 # ECMS prices a restart only when one happens: it stops the engine for a step's saving and pays
 # the restart later, within the car's minimum on and off times (2 s and 1 s).
-MYOPIC_RESTARTS = {"nycc": "tuned ECMS is 3.1 % above the DP on NYCC: 46 engine starts to the DP's 26",
+MYOPIC_RESTARTS = {"nycc": "tuned ECMS is 3.3 % above the DP on NYCC: 46 engine starts to the DP's 26",
                    "udds": "tuned ECMS is 3.4 % above the DP on UDDS: 83 engine starts to the DP's 38"}
 
 

@@ -35,7 +35,7 @@ def launch(vehicle: str) -> pd.DataFrame:
     return perf.full_throttle(hevsim.load_vehicle(vehicle), 0.0, perf.REST_S, perf.SPRINT_S, perf.PERFORMANCE_STEP_S)
 
 
-@pytest.mark.xfail(strict=True, reason="12.27 s, +13 %: at the EPA test mass (1,000 kg, with the EPA's 136 kg "
+@pytest.mark.xfail(strict=True, reason="12.26 s, +12.5 %: at the EPA test mass (1,000 kg, with the EPA's 136 kg "
                                        "load); at the curb mass plus a 80 kg driver (936 kg) 11.5 s, +5.8 %, but the "
                                        "road test's mass is not published. No assist in 1st gear (to 56 km/h) and "
                                        "the pack's 120 V floor (7.5 kW of the machine's 10 kW) bound the rest")
