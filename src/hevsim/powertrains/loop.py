@@ -93,10 +93,8 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
     def piece(p, maps, v, aim, distance, dt_s, state, row, cells, grade_distance_m, grade, grade_cell):
         """Drive from ``v`` towards ``aim`` for ``dt_s``; the piece's signals go into ``row``.
         Returns (the speed reached, the grade cell)."""
-        mass, g, r, j_wheels, c0 = p[0], p[1], p[6], p[7], p[8]
-        # The car and its wheels; a mass factor's constant part too (the gear-dependent part is
-        # the topology's: an inertia on its shaft, crank.inertia_kg_m2).
-        m_eff = vehicle.effective_mass(mass, 0.0, c0, 0.0, j_wheels, 0.0, r)
+        mass, g, r = p[0], p[1], p[6]
+        m_eff = vehicle_effective_mass(p)
         point, u = row[point_at:point_end], row[control_at:control_end]
         if v <= 0.0 and aim <= 0.0:  # parked: the brakes hold the car, no force does work
             strategy(p, maps, 0.0, 0.0, state, dt_s, u, point, cells)
@@ -335,8 +333,8 @@ def road_load(p, speed_mps: float, grade: float) -> tuple[float, float, float]:
 
 @compiled
 def vehicle_effective_mass(p) -> float:
-    """The car's and its wheels' mass, kg, with a mass factor's constant part (the rest of the
-    powertrain's inertia is its topology's)."""
+    """The car's and its wheels' mass, kg, with a mass factor's constant part (the gear-dependent
+    part is the topology's: an inertia on its shaft, crank.inertia_kg_m2)."""
     return vehicle.effective_mass(p[0], 0.0, p[8], 0.0, p[7], 0.0, p[6])
 
 
