@@ -8,7 +8,7 @@ import difflib
 import json
 import os
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, cached_property
 from importlib import resources
 from pathlib import Path
 
@@ -35,10 +35,11 @@ class Vehicle:
     maps: tuple                 # its topology's Maps
     source: str
 
-    @property
+    @cached_property
     def name(self) -> str:
         """The file's ``name``; but a copy of a shipped vehicle, edited or not, is named by its
-        own file (``my_insight``): results must never pass it off as the shipped car."""
+        own file (``my_insight``): results must never pass it off as the shipped car. (Found
+        once: it resolves paths, which would cost every run a quarter of a millisecond.)"""
         if self.spec.name in list_vehicles() and not is_shipped(self.source):
             return Path(self.source).stem
         return self.spec.name
