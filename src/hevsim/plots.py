@@ -29,6 +29,10 @@ MODE_STYLE = {
     "drive": ("drive", "#0072B2"), "assist": ("assist", "#D55E00"),
     "charge": ("charge", "#CC79A7"), "regen": ("regen", "#009E73"),
     "fuel_cut": ("fuel cut", "#E69F00"),
+    "electric": ("electric", "#56B4E9"), "hybrid": ("hybrid", "#0072B2"),
+    "hybrid_braking": ("hybrid, braking", "#E69F00"), "standstill_charge": ("charging at rest", "#CC79A7"),
+    "genset_stopped": ("genset, at rest", "#F0E442"), "genset_drive": ("genset, driving", "#0072B2"),
+    "genset_regen": ("genset, braking", "#E69F00"),
 }
 BLUE, ORANGE, GREEN, VERMILLION, PURPLE = "#0072B2", "#E69F00", "#009E73", "#D55E00", "#CC79A7"
 SIDE_LEGEND = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "fontsize": 9, "frameon": False}
@@ -79,6 +83,9 @@ def brake_efficiency_map(maps, lhv_j_per_g: float, subdivisions: int = 8):
 def default_title(summary) -> str:
     if summary.fuel_g > 0.0:
         economy = f"{summary.mpg_us:.1f} mpg (US), {summary.fuel_l_per_100km:.2f} L/100 km"
+        net_kwh = summary.battery_net_energy_j / J_PER_KWH
+        if abs(net_kwh) >= 0.0005:  # a raw figure: the battery did not end where it began
+            economy += f" raw, battery {abs(net_kwh):.3f} kWh {'out' if net_kwh > 0.0 else 'in'}"
     else:
         economy = f"{summary.battery_net_kwh_per_100km:.2f} kWh/100 km at the battery"
     driven = f" driven by {summary.strategy}" if summary.optimum else ""  # an optimiser, not the car's own rules

@@ -10,6 +10,8 @@ import pandas as pd
 import pytest
 
 import hevsim
+from hevsim import plots
+from hevsim.powertrains import TOPOLOGIES
 from hevsim.components.interpolation import KNOTS, grid
 from hevsim.plots import (brake_efficiency_map, cumulative, cumulative_battery_kwh, machines_on_maps, panels_of,
                           plot_run, trace_dt)
@@ -137,3 +139,18 @@ def test_battery_panel_sums_what_the_summary_reports(name: str, cycle: str) -> N
                          ("charge", s.energy_charge_engine_j)):
         assert flows[key][-1] == pytest.approx(total_j / J_PER_KWH, rel=5e-3, abs=1e-5), key
     assert flows["regen"][-1] > 0.0
+
+
+@pytest.mark.parametrize("kind", sorted(TOPOLOGIES))
+def test_every_mode_has_a_colour_of_its_own(kind: str) -> None:
+    """The mode band tells each of a topology's modes apart (a mode without a style is grey)."""
+    modes = TOPOLOGIES[kind].DECLARATION.modes
+    assert set(modes) <= set(plots.MODE_STYLE)
+    colours = [plots.MODE_STYLE[m][1] for m in modes]
+    assert len(set(colours)) == len(colours), kind
+
+
+def test_a_raw_hybrid_figure_says_what_its_battery_gave() -> None:
+    summary = hevsim.simulate("advisor_small_series", "us06", 1.0, trace=False).summary
+    assert summary.battery_net_energy_j > 0.0
+    assert f"raw, battery {summary.battery_net_energy_j / 3.6e6:.3f} kWh out" in plots.default_title(summary)
