@@ -125,6 +125,12 @@ def may_switch(wanted: bool, running: bool, time_since_switch_s: float, min_on_s
 
 
 @compiled
+def run_up_s(idle_speed_rad_s: float, rev_rate_rad_s2: float) -> float:
+    """How long a start takes to bring the engine to idle at its rev rate, s: ω_idle/ω̇."""
+    return idle_speed_rad_s / rev_rate_rad_s2
+
+
+@compiled
 def time_in_state(time_since_switch_s: float, was_running: bool, runs: bool, dt_s: float) -> float:
     """How long the engine has been running, or stopped, at the end of a piece of ``dt_s`` s:
     the piece's state holds through all of it (a switch is made at a piece's start), so a

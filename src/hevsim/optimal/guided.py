@@ -198,5 +198,6 @@ def guided_loops(topology, kind: str):
     if key not in _LOOPS:
         price = {"ecms": ecms_price, "dp": dp_price}[kind](topology)
         boundary, advance = clocked(topology)
-        _LOOPS[key] = compile_strategy(topology.DECLARATION, guided_strategy(topology, price, kind == "ecms"), boundary, advance)
+        strategy = guided_strategy(topology, price, minimum_times=kind == "ecms")
+        _LOOPS[key] = compile_strategy(topology.DECLARATION, strategy, boundary, advance)
     return _LOOPS[key]

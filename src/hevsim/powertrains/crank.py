@@ -203,8 +203,8 @@ def restart_friction_j(p, maps, cells: np.ndarray) -> float:
 
 @compiled
 def run_up_s(p) -> float:
-    """How long a restart takes to bring the crank to idle at the engine's rev rate, s: ω_idle/ω̇."""
-    return p[P.ENGINE_IDLE_SPEED_RAD_S] / p[P.ENGINE_REV_RATE_RAD_S2]
+    """How long a restart takes to bring the crank to idle at the engine's rev rate, s."""
+    return engine.run_up_s(p[P.ENGINE_IDLE_SPEED_RAD_S], p[P.ENGINE_REV_RATE_RAD_S2])
 
 
 @compiled

@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..components import battery, engine, engine_thermal, motor, vehicle
+from ..components import battery, engine, engine_thermal, motor
 from ..components.interpolation import KNOTS
 from ..jit import compiled
 from . import crank
 from .crank import CRANK_LIMITS, CRANK_MODES, CRANK_PARAMETERS, CRANK_POINT, CRANK_STATE
 from .declaration import Declaration
-from .loop import clear, compile_strategy
+from .loop import clear, compile_strategy, road_load
 
 
 # the crank's tables, then the machine's (the grid of its torque curve, the curve, the grids of its
@@ -258,7 +258,6 @@ def restart_soc(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> float:
     return (cranking_a + accessories_a) * dt_s / (3600.0 * p[P.BATTERY_CAPACITY_AH])
 
 
-
 def strategy_of(rule):
     """The strategy that uses ``rule`` (engine on?, machine torque, the most torque the rule lets
     the machine give where the engine cannot deliver the rest) with the gear of the schedule
@@ -354,11 +353,8 @@ def acceleration_asked(p, speed_mps: float, wheel_torque_nm: float) -> float:
     """(T_w/r − R_x − B·v − D_a)/M, m/s²: the wheel force asked beyond the flat road's steady load,
     per kg of the car: its acceleration (its rotating parts' share aside) plus g·sin θ on a grade.
     Zero at a steady speed on the flat."""
-    steady_n = (vehicle.rolling_resistance(p[P.MASS_KG], p[P.GRAVITY_M_S2], p[P.ROLLING_RESISTANCE_COEFFICIENT], 0.0)
-                + vehicle.linear_road_load(speed_mps, p[P.ROAD_LOAD_LINEAR_N_PER_MPS])
-                + vehicle.aerodynamic_drag(speed_mps, p[P.AIR_DENSITY_KG_M3], p[P.DRAG_COEFFICIENT],
-                                           p[P.FRONTAL_AREA_M2]))
-    return (wheel_torque_nm / p[P.WHEEL_RADIUS_M] - steady_n) / p[P.MASS_KG]
+    rolling_n, aerodynamic_n, _ = road_load(p, speed_mps, 0.0)
+    return (wheel_torque_nm / p[P.WHEEL_RADIUS_M] - rolling_n - aerodynamic_n) / p[P.MASS_KG]
 
 
 @compiled

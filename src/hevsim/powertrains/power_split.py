@@ -272,8 +272,8 @@ def spinning(p, carrier_rad_s: float, sun_rad_s: float, state, dt_s: float,
 def event_battery(p, electrical_w: float, voc: float, r_discharge: float, dt_s: float) -> tuple[float, float]:
     """(chemical power W, stored current A) of a start's or stop's electrical energy, drawn over
     the time the engine takes to reach idle at its rev rate, t = ω_idle/ω̇ (``battery.event_draw``)."""
-    run_up_s = p[P.ENGINE_IDLE_SPEED_RAD_S] / p[P.ENGINE_REV_RATE_RAD_S2]
-    return battery.event_draw(electrical_w, voc, r_discharge, dt_s, run_up_s)
+    return battery.event_draw(electrical_w, voc, r_discharge, dt_s,
+                              engine.run_up_s(p[P.ENGINE_IDLE_SPEED_RAD_S], p[P.ENGINE_REV_RATE_RAD_S2]))
 
 
 @compiled
