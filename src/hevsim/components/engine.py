@@ -11,6 +11,13 @@ import numpy as np
 from ..jit import compiled
 from .interpolation import KNOTS, bilerp, cell_near, fraction, lerp
 
+# A minimum on or off time counts as run out this near its end: times add up piece by piece in
+# floating point.
+SWITCH_TOLERANCE_S = 1e-9
+# A step is not cut for a switch within this share of either end: a piece of microseconds would
+# ask for the whole step's speed change in it if the car fell behind in the piece before.
+SWITCH_SHARE_MARGIN = 0.01
+
 
 @compiled
 def torque_curves(speed_rad_s: float, speed_grid: np.ndarray, max_torque_nm: np.ndarray, closed_throttle_nm: np.ndarray,
@@ -121,7 +128,18 @@ def may_switch(wanted: bool, running: bool, time_since_switch_s: float, min_on_s
     if wanted == running:
         return wanted
     least = min_on_s if running else min_off_s
-    return wanted if time_since_switch_s >= least - 1e-9 else running
+    return wanted if time_since_switch_s >= least - SWITCH_TOLERANCE_S else running
+
+
+@compiled
+def switch_share(running: bool, time_since_switch_s: float, min_on_s: float, min_off_s: float,
+                 dt_s: float) -> float:
+    """The share of a step of ``dt_s`` at which the engine's minimum on time (running) or off
+    time (stopped) runs out, NaN if not within it (or within ``SWITCH_SHARE_MARGIN`` of its
+    ends): a switch the guard held back (``may_switch``) is then made there, not at the next
+    step's start, which would stretch every held switch by up to a step."""
+    share = ((min_on_s if running else min_off_s) - time_since_switch_s) / dt_s
+    return share if SWITCH_SHARE_MARGIN < share < 1.0 - SWITCH_SHARE_MARGIN else np.nan
 
 
 @compiled

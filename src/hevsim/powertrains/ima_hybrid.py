@@ -419,12 +419,14 @@ def honda_ima(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: i
 
 @compiled
 def boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
-    """The first share of the step at which a gear or the clutch changes (``crank.crank_boundary``)
-    or a strategy's speed threshold is crossed (regeneration's lowest speed, Honda's engine-off
-    speed), NaN if none."""
+    """The first share of the step at which a gear or the clutch changes (``crank.crank_boundary``),
+    a strategy's speed threshold is crossed (regeneration's lowest speed, Honda's engine-off
+    speed) or the engine's minimum on or off time runs out, NaN if none."""
     edge = crank.crossing(v, v_next, p[P.REGEN_MIN_SPEED_MPS], np.nan)
     edge = crank.crossing(v, v_next, p[P.ENGINE_OFF_BELOW_SPEED_MPS], edge)
-    return crank.earliest(crank.speed_share(v, v_next, edge), crank.crank_boundary(p, maps, state, v, v_next, dt_s))
+    share = crank.earliest(crank.speed_share(v, v_next, edge), crank.crank_boundary(p, maps, state, v, v_next, dt_s))
+    return crank.earliest(share, engine.switch_share(state[S.ENGINE_RUNNING] > 0.5, state[S.TIME_SINCE_SWITCH_S],
+                                                     p[P.ENGINE_MIN_ON_S], p[P.ENGINE_MIN_OFF_S], dt_s))
 
 
 @compiled

@@ -32,7 +32,12 @@ from .declaration import COMMON_POINT, EXTRA_TOTALS, LOOP_COLUMNS, Declaration
 MAX_BISECTIONS = 60
 SPEED_TOLERANCE_MPS = 1e-11
 STANDSTILL_MPS = 1e-9
-MAX_PIECES = 4  # a step crosses at most this many of its choices' boundaries in pieces of its own
+MAX_PIECES = 4  # by default a step is cut into at most this many pieces at its choices' boundaries
+# No piece is shorter than this, s: a boundary this near a piece's end is taken at that end (a
+# choice changes up to a millisecond early or late). A piece of 1e-14 s, cut where a speed a
+# rounding error from a threshold crosses it, turns the crank's rounding-sized speed mismatch into
+# 1e5 rad/s² the powertrain cannot deliver, and the car falls behind the trace for it.
+MIN_PIECE_S = 1e-3
 # The time constant, s, with which the driver closes a gap to the trace after falling behind.
 # Closing it within one step, whatever the step, would make a 0.01 s step ask for a hundred times
 # the acceleration a 1 s step asks for, and a driver does neither: a second, the trace's own
@@ -40,8 +45,10 @@ MAX_PIECES = 4  # a step crosses at most this many of its choices' boundaries in
 CATCH_UP_S = 1.0
 
 
-def compile_loop(declaration: Declaration, strategy, boundary, advance, record: bool):
-    """The loop for one (topology, strategy), with or without its per-step trace.
+def compile_loop(declaration: Declaration, strategy, boundary, advance, record: bool, max_pieces: int = MAX_PIECES):
+    """The loop for one (topology, strategy), with or without its per-step trace, cutting a
+    step into at most ``max_pieces`` (a constant of the compiled code: a larger one makes every
+    topology's loop slower, so only a strategy that needs more pieces asks for them).
 
     ``strategy(p, maps, wheel_speed_rad_s, wheel_torque_nm, state, dt_s, u, point, cells)``
     chooses the control ``u`` (the topology's declared controls), calling the topology's
@@ -215,13 +222,13 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, record: 
             remaining = dt_s
             binding = 0.0  # the limit of any piece that fell behind, for the step's trace row
             behind = False
-            for pieces_left in range(MAX_PIECES - 1, -1, -1):
+            for pieces_left in range(max_pieces - 1, -1, -1):
                 # The trace is linear within the step: end this piece where a choice changes. A car
                 # that fell behind in this step's last piece will not reach the next change in it
                 # either: splitting again would only cut ever shorter pieces short of it.
                 h, aim = remaining, target
                 share = boundary(p, maps, state, v, target, remaining) if pieces_left > 0 and not behind else np.nan
-                if 0.0 < share < 1.0:  # (not NaN)
+                if MIN_PIECE_S < remaining * share < remaining - MIN_PIECE_S:  # (not NaN)
                     h, aim = remaining * share, v + (target - v) * share
                 v_next, grade_cell = piece(p, maps, v, aim, distance, h, state, sub, cells, grade_distance_m,
                                            grade, grade_cell)
@@ -278,11 +285,12 @@ class Compiled(NamedTuple):
     run_variants: object
 
 
-def compile_strategy(declaration: Declaration, strategy, boundary, advance) -> Compiled:
+def compile_strategy(declaration: Declaration, strategy, boundary, advance, max_pieces: int = MAX_PIECES) -> Compiled:
     """The loop, its traced twin and its batch over variants, for one strategy of a topology;
     numba compiles each on its first call."""
-    run = compile_loop(declaration, strategy, boundary, advance, record=False)
-    return Compiled(run, compile_loop(declaration, strategy, boundary, advance, record=True), compile_variants(run))
+    run = compile_loop(declaration, strategy, boundary, advance, False, max_pieces)
+    return Compiled(run, compile_loop(declaration, strategy, boundary, advance, True, max_pieces),
+                    compile_variants(run))
 
 
 def compile_variants(run):

@@ -71,7 +71,10 @@ ENGINE_CELL, FUEL_CELLS, LINE_CELL, MG1_CELL, MG1_MAP, MG2_CELL, MG2_MAP, SOC_CE
     0, (1, 2), 3, 4, (5, 6), 7, (8, 9), 10, 11)
 BISECTIONS = 40  # a machine torque cut back to a battery limit: 40 halvings leave 1e-12 of it
 REQUEST_SHARE_BISECTIONS = 30  # where the power request crosses its threshold: to 1e-9 of the step
-RAMP_PIECE_S = 0.25  # the longest piece over which the engine's speed ramps (ramp_share)
+# The longest piece over which the engine's speed ramps (``ramp_share``): with 0.25 s a 1 s step was
+# still 1.6 % off a 0.01 s step's fuel on NYCC. A 1 s step takes ten ramp pieces, and two for other cuts.
+RAMP_PIECE_S = 0.1
+RULES_MAX_PIECES = 12
 
 
 class Maps(NamedTuple):
@@ -684,20 +687,25 @@ def strategy(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, d
 
 @compiled
 def ramp_share(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
-    """A piece of at most ``RAMP_PIECE_S`` where the engine is to move along its line by more
-    than its speed rate allows in that time (or to start): a piece runs at the one speed the
-    rate limit lets the engine reach by its end, so a ramp over a whole long step would put the
-    engine at its new speed for all of it. NaN where it holds its speed, or stays stopped."""
+    """A piece of at most ``RAMP_PIECE_S`` where the engine is to move along its line, at the
+    step's start or at its end, by more than its speed rate allows in that time (or to start):
+    a piece runs at the one speed the rate limit lets the engine reach by its end, so a ramp over
+    a whole long step would put the engine at its new speed for all of it. The end counts as
+    much as the start: an accelerating car's power request, and the line's speed with it, grows
+    with its speed through the step. NaN where the engine holds its speed, or stays stopped."""
     if dt_s <= RAMP_PIECE_S:
         return np.nan
-    before = state[S.ENGINE_SPEED_BEFORE_RAD_S]
-    request = power_request(p, state[S.SOC], level_road_force(p, v, (v_next - v) / dt_s) * v)
-    if before <= 0.0 and request < p[P.ENGINE_OFF_BELOW_POWER_W] and v < p[P.ELECTRIC_LAUNCH_SPEED_MPS]:
+    before, soc, accel = state[S.ENGINE_SPEED_BEFORE_RAD_S], state[S.SOC], (v_next - v) / dt_s
+    at_start = power_request(p, soc, level_road_force(p, v, accel) * v)
+    at_end = power_request(p, soc, level_road_force(p, v_next, accel) * v_next)
+    if (before <= 0.0 and max(at_start, at_end) < p[P.ENGINE_OFF_BELOW_POWER_W]
+            and max(v, v_next) < p[P.ELECTRIC_LAUNCH_SPEED_MPS]):
         return np.nan
-    target, _ = interp1(maps.line_power_w, maps.line_speed_rad_s, request, 0)
-    if abs(target - before) <= p[P.ENGINE_SPEED_RATE_RAD_S2] * RAMP_PIECE_S:
-        return np.nan
-    return RAMP_PIECE_S / dt_s
+    most = p[P.ENGINE_SPEED_RATE_RAD_S2] * RAMP_PIECE_S
+    for request in (at_start, at_end):
+        if abs(interp1(maps.line_power_w, maps.line_speed_rad_s, request, 0)[0] - before) > most:
+            return RAMP_PIECE_S / dt_s
+    return np.nan
 
 
 @compiled
@@ -718,7 +726,9 @@ def rules_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> floa
     the rules' own choices. (An optimiser prices each step's end on its stage's cost to go, so
     it keeps ``boundary``.)"""
     share = crank.earliest(boundary(p, maps, state, v, v_next, dt_s), request_share(p, state, v, v_next, dt_s))
-    return crank.earliest(share, ramp_share(p, maps, state, v, v_next, dt_s))
+    share = crank.earliest(share, ramp_share(p, maps, state, v, v_next, dt_s))
+    return crank.earliest(share, engine.switch_share(state[S.ENGINE_RUNNING] > 0.5, state[S.TIME_SINCE_SWITCH_S],
+                                                     p[P.ENGINE_MIN_ON_S], p[P.ENGINE_MIN_OFF_S], dt_s))
 
 
 @compiled
@@ -825,4 +835,4 @@ def stored_w(p, state, point: np.ndarray) -> float:
 
 # Does a fuel figure need its battery brought back to where it began (SOC correction)?
 CHARGE_SUSTAINING = True
-STRATEGIES = {"toyota_rules": compile_strategy(DECLARATION, strategy, rules_boundary, advance)}
+STRATEGIES = {"toyota_rules": compile_strategy(DECLARATION, strategy, rules_boundary, advance, RULES_MAX_PIECES)}

@@ -25,6 +25,7 @@ import numpy as np
 from ..components import battery, brakes, engine, motor, transmission, vehicle
 from ..components.interpolation import interp1
 from ..jit import compiled
+from . import crank
 from .declaration import Declaration
 from .loop import clear, compile_strategy, no_boundary
 
@@ -516,7 +517,16 @@ def threshold_share(p, maps, state, v: float, v_next: float, dt_s: float) -> flo
     return share if 0.0 < share < 1.0 else np.nan
 
 
+@compiled
+def rules_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
+    """The first share of the step at which the genset's SOC threshold is reached
+    (``threshold_share``) or its minimum on or off time runs out, NaN if none."""
+    return crank.earliest(threshold_share(p, maps, state, v, v_next, dt_s),
+                          engine.switch_share(state[S.ENGINE_RUNNING] > 0.5, state[S.TIME_SINCE_SWITCH_S],
+                                              p[P.ENGINE_MIN_ON_S], p[P.ENGINE_MIN_OFF_S], dt_s))
+
+
 # Does a fuel figure need its battery brought back to where it began (SOC correction)?
 CHARGE_SUSTAINING = True
-STRATEGIES = {name: compile_strategy(DECLARATION, strategy_of(follows), threshold_share, advance)
+STRATEGIES = {name: compile_strategy(DECLARATION, strategy_of(follows), rules_boundary, advance)
               for name, follows in (("thermostat", False), ("power_follower", True))}
