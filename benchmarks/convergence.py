@@ -1,7 +1,8 @@
 """How far a result moves with the time step: every shipped vehicle on UDDS, HWFET, NYCC and
-US06, at steps from 1 s down, against a 0.01 s step.
+US06 (or on every shipped cycle), at steps from 1 s down, against a 0.01 s step.
 
-    python benchmarks/convergence.py
+    python benchmarks/convergence.py                # the four cycles the default step is chosen on
+    python benchmarks/convergence.py --all-cycles   # every shipped cycle
 
 The figure is the fuel burnt, or where the 0.01 s run burns none (a BEV; a plug-in or series car
 whose engine never starts on the cycle) the net energy drawn at the battery's terminals. A step "converges" when the figure is within 0.5 % of the 0.01 s one on
@@ -10,6 +11,7 @@ every cycle; the last column of the summary is the largest step that does, per v
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -24,10 +26,10 @@ REFERENCE_S = 0.01
 TOLERANCE = 0.005
 
 
-def deviations(vehicle: str) -> dict[str, dict[float, float]]:
+def deviations(vehicle: str, cycles: tuple[str, ...]) -> dict[str, dict[float, float]]:
     """cycle -> step -> relative deviation of the figure from the 0.01 s step's."""
     table = {}
-    for cycle in CYCLES:
+    for cycle in cycles:
         reference = hevsim.simulate(vehicle, cycle, REFERENCE_S, trace=False).summary
         field = "fuel_g" if reference.fuel_g > 0.0 else "battery_net_energy_j"
         table[cycle] = {dt: getattr(hevsim.simulate(vehicle, cycle, dt, trace=False).summary, field)
@@ -36,13 +38,17 @@ def deviations(vehicle: str) -> dict[str, dict[float, float]]:
 
 
 def main() -> int:
-    header = f"{'vehicle':28s}{'cycle':7s}" + "".join(f"{f'{dt:g} s':>10s}" for dt in STEPS_S)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--all-cycles", action="store_true", help="every shipped cycle, not only the four")
+    cycles = tuple(hevsim.list_cycles()) if parser.parse_args().all_cycles else CYCLES
+    width = max(len(cycle) for cycle in cycles) + 2
+    header = f"{'vehicle':28s}{'cycle':{width}s}" + "".join(f"{f'{dt:g} s':>10s}" for dt in STEPS_S)
     print(f"deviation from a {REFERENCE_S:g} s step (fuel; the battery's net energy where none is burnt)\n{header}")
     largest = {}
     for vehicle in hevsim.list_vehicles():
-        table = deviations(vehicle)
+        table = deviations(vehicle, cycles)
         for cycle, row in table.items():
-            print(f"{vehicle:28s}{cycle:7s}" + "".join(f"{100 * row[dt]:+9.3f}%" for dt in STEPS_S))
+            print(f"{vehicle:28s}{cycle:{width}s}" + "".join(f"{100 * row[dt]:+9.3f}%" for dt in STEPS_S))
         within = [dt for dt in STEPS_S if all(abs(row[dt]) <= TOLERANCE for row in table.values())]
         largest[vehicle] = max(within) if within else None
     print(f"\nlargest step within {100 * TOLERANCE:g} % on every cycle")
