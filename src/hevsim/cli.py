@@ -38,7 +38,7 @@ def build_parser() -> Parser:
     run.add_argument("--cycle", required=True,
                      help="shipped name (see `hevsim cycles`), an EPA test (ftp75, hwfet_epa) or a cycle CSV file")
     run.add_argument("--dt", type=float, default=None,
-                     help="time step, s (default 0.1 s, the largest at which results converge)")
+                     help="time step, s (default 1 s, the largest at which results converge)")
     run.add_argument("--soc-initial", type=float, default=None, help="initial state of charge, 0..1")
     run.add_argument("--format", choices=("table", "json"), default="table")
     run.add_argument("--trace", type=Path,
@@ -65,7 +65,7 @@ def build_parser() -> Parser:
     study = commands.add_parser("study", help="reproduce the thesis study and validate against the real car")
     study.add_argument("--out", type=Path, default=Path("hevsim-study"), help="report folder (default ./hevsim-study)")
     study.add_argument("--dt", type=float, default=None,
-                       help="time step, s (default 0.1 s, the largest at which results converge)")
+                       help="time step, s (default 1 s, the largest at which results converge)")
     study.add_argument("--force", action="store_true", help="overwrite an existing report folder")
     study.set_defaults(handler=command_study)
 

@@ -14,7 +14,7 @@ MAX_SPEED_MPS = 150.0         # 540 km/h: above any road vehicle's top speed
 MAX_ACCELERATION_MPS2 = 100.0
 MAX_GRADE = 0.5                 # rise/run in a cycle file, steeper than any road: a larger value is a wrong unit
 MAX_GRADE_ANY = 1.0             # 45°: no cycle at all, the gradeability search's included, goes steeper
-DEFAULT_MAX_STEPS = 10_000_000  # 11.6 days of driving at the 0.1 s default step
+DEFAULT_MAX_STEPS = 10_000_000  # 116 days of driving at the 1 s default step, 11.6 at 0.1 s
 MAX_STEPS_VARIABLE = "HEVSIM_MAX_STEPS"
 # What a step holds while a run goes: the cycle on the step grid and its EPA band (8 floats); a
 # trace kept in memory adds one row of its columns (about 70 floats).

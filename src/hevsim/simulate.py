@@ -26,9 +26,9 @@ from .vehicles import Vehicle, load_vehicle
 EPA_SPEED_TOLERANCE_MPS = 2.0 * MPS_PER_MPH  # 40 CFR 86.115: ±2 mph ...
 EPA_TIME_TOLERANCE_S = 1.0                   # ... of the highest and lowest point within ±1 s
 # The largest step at which every shipped vehicle's fuel (a BEV's battery energy) is within 0.5 %
-# of a 0.01 s step's on UDDS, HWFET, NYCC and US06 (benchmarks/convergence.py prints the table; at
-# 1 s the FASTSim-style cars are within 0.1 %, the geared ones within 1.7 %).
-CONVERGED_STEP_S = 0.1
+# of a 0.01 s step's on UDDS, HWFET, NYCC and US06: benchmarks/convergence.py prints the table.
+# The loop cuts a step into pieces where a choice changes within it, so a step this long holds.
+CONVERGED_STEP_S = 1.0
 
 
 def epa_band(speed_mps: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:

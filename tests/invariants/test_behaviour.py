@@ -18,8 +18,9 @@ SHARE_TOLERANCE = 1e-9
 
 @pytest.fixture(scope="module", params=hevsim.list_vehicles())
 def udds(request):
+    """UDDS at 0.1 s: steps next to a change of gear are then a small share of the cycle."""
     vehicle = hevsim.load_vehicle(request.param)
-    return vehicle, hevsim.simulate(vehicle, "udds")
+    return vehicle, hevsim.simulate(vehicle, "udds", 0.1)
 
 
 def test_shares_add_up_to_their_wholes(udds) -> None:

@@ -39,7 +39,7 @@ def write_cycle(tmp_path: Path, text: str, name: str = "cycle.csv") -> Path:
     ("0,0\n1,1000000\n2,0\n", ("speed_mps (at 1 s)", "speeds up to 150 m/s", "1000000.0")),
     ("0,0\n1,1e16\n2,0\n", ("speeds up to 150 m/s",)),
     ("0,0\n0.001,30\n0.002,0\n", ("accelerations up to 100 m/s²", "are the times in seconds?")),
-    ("0,0\n1000000000,0\n", ("steps of 0.1 s over 1e+09 s", "at most 10,000,000", MAX_STEPS_VARIABLE)),
+    ("0,0\n1000000000,0\n", ("steps of 1 s over 1e+09 s", "at most 10,000,000", MAX_STEPS_VARIABLE)),
 ])
 def test_implausible_cycles_are_refused(tmp_path: Path, rows: str, fragments: tuple[str, ...]) -> None:
     """1e6 m/s once reported 60.8 mpg; 1e16 m/s an energy residual of 1e32 J; 1e9 s tried to
@@ -54,10 +54,10 @@ def test_the_step_limit_can_be_raised_and_lowered(tmp_path: Path, monkeypatch) -
     path = write_cycle(tmp_path, "time_s,speed_mps\n0,0\n10,1\n20,0\n")
     monkeypatch.setenv(MAX_STEPS_VARIABLE, "100")
     with pytest.raises(hevsim.InputError) as error:
-        hevsim.simulate("thesis", path, trace=False)
+        hevsim.simulate("thesis", path, 0.1, trace=False)  # 200 steps
     one_line(error, "at most 100")
     monkeypatch.setenv(MAX_STEPS_VARIABLE, "200")
-    assert hevsim.simulate("thesis", path, trace=False).summary.duration_s == pytest.approx(20.0)
+    assert hevsim.simulate("thesis", path, 0.1, trace=False).summary.duration_s == pytest.approx(20.0)
     monkeypatch.setenv(MAX_STEPS_VARIABLE, "lots")
     with pytest.raises(hevsim.InputError) as error:
         hevsim.simulate("thesis", path, 0.5, trace=False)

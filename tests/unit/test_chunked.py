@@ -14,7 +14,7 @@ from hevsim.batch import flattened
 from ..helpers import in_process
 
 
-def streamed(vehicle: str, cycle, dt: float = 0.1) -> tuple[hevsim.Result, pd.DataFrame, int]:
+def streamed(vehicle: str, cycle, dt: float) -> tuple[hevsim.Result, pd.DataFrame, int]:
     pieces = []
     result = hevsim.simulate(vehicle, cycle, dt, trace_to=pieces.append)
     return result, pd.concat(pieces, ignore_index=True), len(pieces)
@@ -25,8 +25,8 @@ def test_pieces_give_the_one_run(vehicle: str, monkeypatch) -> None:
     """thesis falls behind NYCC and WVU 5-peak: a piece must not end while the car is behind."""
     monkeypatch.setattr(chunked, "CHUNK_STEPS", 300)
     cycle = hevsim.DriveCycle.concatenate("joined", [hevsim.load_cycle(n) for n in ("nycc", "wvu_5peak", "hwfet")])
-    whole = hevsim.simulate(vehicle, cycle)
-    result, trace, pieces = streamed(vehicle, cycle)
+    whole = hevsim.simulate(vehicle, cycle, 0.1)
+    result, trace, pieces = streamed(vehicle, cycle, 0.1)
     assert pieces > 5 and result.trace is None
     numbers = whole.trace.select_dtypes("number").columns
     assert list(trace.columns) == list(whole.trace.columns) and len(trace) == len(whole.trace)
@@ -50,8 +50,8 @@ def test_a_piece_whose_car_is_still_moving_is_run_again_to_a_later_end(monkeypat
     monkeypatch.setattr(chunked, "CHUNK_STEPS", 200)
     monkeypatch.setattr(chunked, "at_rest_samples", lambda speed: np.arange(1, speed.size))
     cycle = hevsim.load_cycle("nycc").segment(0.0, 150.0)
-    whole = hevsim.simulate("insight2000", cycle)
-    result, trace, pieces = streamed("insight2000", cycle)
+    whole = hevsim.simulate("insight2000", cycle, 0.1)
+    result, trace, pieces = streamed("insight2000", cycle, 0.1)
     assert pieces >= 2
     assert np.allclose(trace["speed_mps"], whole.trace["speed_mps"], rtol=1e-12, atol=1e-12)
     assert result.summary.fuel_g == pytest.approx(whole.summary.fuel_g, rel=1e-12)
@@ -69,7 +69,8 @@ def test_trace_streamed_from_the_command_line(tmp_path, capsys, monkeypatch) -> 
     """ftp75's three phases, each streamed, named in a phase column, as a whole trace would be."""
     monkeypatch.setattr(chunked, "CHUNK_STEPS", 1000)
     path = tmp_path / "trace.csv"
-    code, _, err = in_process(["run", "--vehicle", "insight2000", "--cycle", "ftp75", "--trace", str(path)], capsys)
+    code, _, err = in_process(["run", "--vehicle", "insight2000", "--cycle", "ftp75", "--dt", "0.1", "--trace",
+                               str(path)], capsys)
     assert code == 0, err
     frame = pd.read_csv(path)
     assert frame["phase"].drop_duplicates().tolist() == ["ftp75_cold", "ftp75_stabilised", "ftp75_hot"]

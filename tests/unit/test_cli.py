@@ -45,7 +45,7 @@ RUNNERS = [pytest.param(in_process, id="in-process"), pytest.param(as_process, i
 
 @pytest.fixture
 def short_cycle(tmp_path: Path) -> Path:
-    """A 20 s start-accelerate-stop cycle (200 steps at the default 0.1 s)."""
+    """A 20 s start-accelerate-stop cycle (20 steps at the default 1 s)."""
     path = tmp_path / "short.csv"
     path.write_text("time_s,speed_mps\n0,0\n5,3\n10,5\n15,0\n20,0\n", encoding="utf-8")
     return path
@@ -157,11 +157,11 @@ def test_trace_csv_columns_and_rows(tmp_path: Path, capsys, short_cycle: Path) -
     assert code == 0
     summary = json.loads(out)
     frame = pd.read_csv(trace)
-    assert len(frame) == round(summary["duration_s"] / summary["dt_s"]) == 200
+    assert len(frame) == round(summary["duration_s"] / summary["dt_s"]) == 20
     for column in frame.select_dtypes("number").columns:  # text columns are labels, not quantities
         assert column.endswith(SI_SUFFIXES) or column in DIMENSIONLESS, column
     assert {"time_s", "speed_mps", "engine_speed_rad_s", "fuel_rate_g_s", "battery_terminal_w"} <= set(frame.columns)
-    assert frame["time_s"].iloc[0] == 0.0 and frame["time_s"].diff().iloc[1:].round(12).eq(0.1).all()
+    assert frame["time_s"].iloc[0] == 0.0 and frame["time_s"].diff().iloc[1:].round(12).eq(summary["dt_s"]).all()
 
 
 @pytest.mark.parametrize("runner", RUNNERS)
@@ -171,7 +171,7 @@ def test_trace_is_not_overwritten_without_force(tmp_path: Path, capsys, short_cy
     base = ["run", "--vehicle", "thesis", "--cycle", str(short_cycle), "--trace", str(trace)]
     assert runner(base, capsys)[0] == 0
     before = trace.read_bytes()
-    assert len(pd.read_csv(trace)) == 200
+    assert len(pd.read_csv(trace)) == 20
 
     code, out, err = runner(base + ["--dt", "0.2"], capsys)
     assert code == 2 and out == ""

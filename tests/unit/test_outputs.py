@@ -118,7 +118,7 @@ def test_trace_written_as_csv_or_parquet(tmp_path: Path, short_cycle: Path, caps
     code, _, err = in_process(run_args(short_cycle, "--trace", str(trace)), capsys)
     assert code == 0, err
     frame = pd.read_csv(trace) if suffix == ".csv" else pd.read_parquet(trace)
-    assert len(frame) == 200
+    assert len(frame) == 20  # 20 s at the default 1 s
     assert set(frame["mode"].astype(str)) <= {"idle_stop", "launch", "drive", "assist", "regen", "charge",
                                              "fuel_cut", "engine_off", "idle"}
 

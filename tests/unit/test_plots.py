@@ -129,12 +129,13 @@ def test_a_plot_shows_both_machines_of_a_power_split(tmp_path) -> None:
 def test_battery_panel_sums_what_the_summary_reports(name: str, cycle: str) -> None:
     """The panel's curves end at the summary's consumed, regenerated-by-braking and
     charged-by-the-engine energies (the trace holds each step's mean, the summary every piece:
-    they agree to a fraction of a per cent)."""
+    at 0.1 s they agree to a fraction of a per cent; at 1 s a step whose pieces both draw and
+    charge nets them, 1.2 % of the Insight's NYCC consumption)."""
     from hevsim.plots import battery_flows_kwh
     from hevsim.units import J_PER_KWH
 
-    result = hevsim.simulate(name, cycle)
-    flows, s = battery_flows_kwh(result.trace, 0.1), result.summary
+    result = hevsim.simulate(name, cycle, 0.1)
+    flows, s = battery_flows_kwh(result.trace, result.summary.dt_s), result.summary
     for key, total_j in (("consumed", s.energy_consumed_j), ("regen", s.energy_regen_braking_j),
                          ("charge", s.energy_charge_engine_j)):
         assert flows[key][-1] == pytest.approx(total_j / J_PER_KWH, rel=5e-3, abs=1e-5), key

@@ -19,6 +19,9 @@ UP_KMH = np.array([24.0, 40.0, 64.0, 75.0])
 DOWN_KMH = np.array([18.0, 33.0, 55.0, 66.0])  # the file's, in the test's car below
 
 
+DT = 0.1  # s: a step of the cycles below, and of their runs
+
+
 def cycle(name: str, *legs: tuple[float, float]) -> hevsim.DriveCycle:
     """A cycle at 0.1 s from rest through (duration s, speed km/h reached at its end) legs,
     the speed linear within each."""
@@ -26,7 +29,7 @@ def cycle(name: str, *legs: tuple[float, float]) -> hevsim.DriveCycle:
     for duration, kmh in legs:
         times.append(times[-1] + duration)
         speeds.append(kmh * MPS_PER_KMH)
-    grid = np.arange(0.0, times[-1] + 1e-9, 0.1)
+    grid = np.arange(0.0, times[-1] + 1e-9, DT)
     return hevsim.DriveCycle(name, grid, np.interp(grid, times, speeds))
 
 
@@ -47,7 +50,7 @@ def car(tmp_path_factory) -> hevsim.Vehicle:
 def test_up_at_the_upshift_speeds_down_at_the_downshift_speeds(car):
     """0 → 90 km/h at 0.28 m/s², then slowly down to 5 km/h at 0.05 m/s², slower than the car
     coasts: the driver keeps a foot on the throttle all the way down."""
-    trace = hevsim.simulate(car, cycle("through", (90.0, 90.0), (10.0, 90.0), (472.0, 5.0))).trace
+    trace = hevsim.simulate(car, cycle("through", (90.0, 90.0), (10.0, 90.0), (472.0, 5.0)), DT).trace
     moving = trace[trace["speed_mps"] > 0.0]
     assert (moving["wheel_torque_asked_nm"] > 0.0).all()
     shifts = changes(trace).iloc[1:]  # after the first gear from neutral
@@ -55,7 +58,7 @@ def test_up_at_the_upshift_speeds_down_at_the_downshift_speeds(car):
     assert up["gear"].tolist() == [2, 3, 4, 5] and down["gear"].tolist() == [4, 3, 2, 1]
     assert (up["shift_reason"] == "upshift_schedule").all() and (down["shift_reason"] == "downshift_schedule").all()
     # each row starts at the step's speed: the shift speed lies within the step's speed change
-    step = 0.28 * 0.1 + 1e-3
+    step = 0.28 * DT + 1e-3
     np.testing.assert_allclose(up["speed_mps"], UP_KMH * MPS_PER_KMH, atol=step)
     np.testing.assert_allclose(down["speed_mps"], DOWN_KMH[::-1] * MPS_PER_KMH, atol=step)
 
@@ -70,7 +73,7 @@ def test_no_hunting_between_the_down_and_upshift_speeds(car, legs, gear):
     base = cycle("band", *legs)
     time = np.concatenate([base.time_s, base.time_s[-1] + np.arange(0.1, 120.0, 0.1)])
     wobble = (61.5 + np.sin(2 * np.pi * (time[base.time_s.size:] - base.time_s[-1]) / 10.0)) * MPS_PER_KMH
-    trace = hevsim.simulate(car, hevsim.DriveCycle("band", time, np.concatenate([base.speed_mps, wobble]))).trace
+    trace = hevsim.simulate(car, hevsim.DriveCycle("band", time, np.concatenate([base.speed_mps, wobble])), DT).trace
     held = trace.iloc[base.time_s.size:]
     assert (held["gear"] == gear).all()
     assert (held["shift_reason"] == "none").all()
@@ -79,7 +82,7 @@ def test_no_hunting_between_the_down_and_upshift_speeds(car, legs, gear):
 def test_full_throttle_from_a_cruise_kicks_down(car):
     """Cruising at 80 km/h in 5th, the driver asks for 2 m/s², more than 5th can give: a
     kick-down, recorded as one."""
-    trace = hevsim.simulate(car, cycle("kick", (100.0, 80.0), (30.0, 80.0), (5.0, 116.0))).trace
+    trace = hevsim.simulate(car, cycle("kick", (100.0, 80.0), (30.0, 80.0), (5.0, 116.0)), DT).trace
     cruise = trace[(trace["time_s"] > 110.0) & (trace["time_s"] < 130.0)]
     assert (cruise["gear"] == 5).all()
     first = changes(trace[trace["time_s"] >= 130.0]).iloc[0]
