@@ -8,8 +8,8 @@ as objects; and once by name) for the hybrid insight2000, the conventional
 advisor_small_conventional and fusion2012, the BEV leaf2016, the series hybrid
 advisor_small_series, the power split prius_jpn and the plug-in volt2016; FASTSim 3.1.0's Toyota Prius
 (hybrid), Ford Fusion (conventional) and Nissan Leaf 30 kWh (BEV) (``SimDrive.run_once()``, the
-simulation built beforehand, history off); on UDDS and HWFET at a 1 s step, hevsim at its default
-0.1 s too. All in this process, one warm-up run each, then the runs alternate, tool by tool, for
+simulation built beforehand, history off); on UDDS and HWFET at a 1 s step (hevsim's default), hevsim
+at 0.1 s too. All in this process, one warm-up run each, then the runs alternate, tool by tool, for
 every repeat; medians. Batch: 10,000 insight2000 variants on UDDS at 1 s in a fresh process, its
 wall time, its throughput in vehicle-steps per second and the process's peak memory. Start-up: a
 fresh ``hevsim run`` with numba's cache warm, and the first calls' compile times with a cold cache.

@@ -39,7 +39,7 @@ def test_adaptive_ecms_within_5_percent_of_the_optimum(table):
 
 # ECMS prices a restart only when one happens: it stops the engine for a step's saving and pays
 # the restart later, within the car's minimum on and off times (2 s and 1 s).
-MYOPIC_RESTARTS = {"nycc": "tuned ECMS is 3.3 % above the DP on NYCC: 46 engine starts to the DP's 26",
+MYOPIC_RESTARTS = {"nycc": "tuned ECMS is 3.5 % above the DP on NYCC: 47 engine starts to the DP's 26",
                    "udds": "tuned ECMS is 3.4 % above the DP on UDDS: 83 engine starts to the DP's 38"}
 
 
@@ -52,7 +52,7 @@ def test_tuned_ecms_within_3_percent_of_the_optimum(table, request):
 
 @pytest.mark.parametrize("cycle", [*CYCLES[:3], pytest.param("us06", marks=pytest.mark.xfail(
     strict=True, reason="7 US06 steps are beyond the Insight: the DP plans them on the trace, the replay falls "
-                        "behind and burns 6.2 % more"))])
+                        "behind and burns 6.9 % more"))])
 def test_the_replayed_optimum_is_the_dps_and_keeps_its_window(cycle):
     result = hevsim.simulate("insight2000", cycle, DT, strategy="dp", trace=False)
     s = result.summary
