@@ -44,3 +44,11 @@ def test_a_finer_step_gives_the_fine_step_answer_too(vehicle: str, cycle: str, d
     """A user who refines the step stays within the same bound."""
     coarse = hevsim.simulate(vehicle, cycle, dt, trace=False).summary
     assert figure(coarse) == pytest.approx(figure(fine_step(vehicle, cycle)), rel=TOLERANCE)
+
+
+def test_a_boundary_a_rounding_error_away_cuts_no_piece() -> None:
+    """On SC03 at 0.01 s the Insight's speed once sat 2e-14 m/s below its regeneration speed: a
+    piece of 1e-14 s was cut there, the crank's rounding-sized speed mismatch asked 1e5 rad/s²,
+    the engine stopped and the car fell 2.1 m/s behind the trace (``loop.MIN_PIECE_S``)."""
+    s = hevsim.simulate("insight2000", "sc03", 0.01, trace=False).summary
+    assert s.trace_followed and s.speed_error_max_mps < 0.1

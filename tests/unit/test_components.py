@@ -176,6 +176,19 @@ def test_launch_speed_never_reaches_the_governed_speed() -> None:
     assert engine.launch_speed(200.0, 100.0, speeds, curve, 601.0) == 600.0
 
 
+@pytest.mark.parametrize("running, since_s, expected", [
+    (True, 1.25, 0.75),     # 2 s minimum on, 1.25 s on: runs out 0.75 of the way through a 1 s step
+    (False, 0.5, 0.5),      # 1 s minimum off, 0.5 s off: half way
+    (True, 2.5, math.nan),  # already run out: the step is not cut for it
+    (True, 0.5, math.nan),  # runs out after the step
+    (False, 0.995, math.nan),  # within 1 % of the step's start: taken at the start
+    (True, 1.005, math.nan),   # within 1 % of its end: taken at the end
+])
+def test_a_minimum_time_cuts_the_step_where_it_runs_out(running: bool, since_s: float, expected: float) -> None:
+    share = engine.switch_share(running, since_s, 2.0, 1.0, 1.0)
+    assert share == pytest.approx(expected, rel=1e-12, nan_ok=True)
+
+
 # --- motor (ADVISOR MC_INSIGHT_draft) ----------------------------------------------------------
 
 def test_electrical_power_sign_conventions() -> None:
