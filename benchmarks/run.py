@@ -11,7 +11,8 @@ advisor_small_series, the power split prius_jpn and the plug-in volt2016; FASTSi
 simulation built beforehand, history off); on UDDS and HWFET at a 1 s step (hevsim's default), hevsim
 at 0.1 s too. All in this process, one warm-up run each, then the runs alternate, tool by tool, for
 every repeat; medians. Batch: 10,000 insight2000 variants on UDDS at 1 s in a fresh process, its
-wall time, its throughput in vehicle-steps per second and the process's peak memory. Start-up: a
+wall time, its throughput in vehicle-steps per second and the process's peak memory; then 1,000
+variants of each hybrid, in this process, for each kind's cost per vehicle-step. Start-up: a
 fresh ``hevsim run`` with numba's cache warm, and the first calls' compile times with a cold cache.
 """
 
@@ -51,6 +52,7 @@ FLOORS = {"speedup over FASTSim Prius, UDDS 1 s": (100.0, "at least"),
           "batch, million vehicle-steps/s": (15.0, "at least"),
           "slowest conventional or BEV / insight2000, UDDS and HWFET 1 s": (1.0, "at most"),
           "slowest series, power-split or plug-in / insight2000, UDDS and HWFET 1 s": (2.0, "at most"),
+          "slowest series, power-split or plug-in batch / insight2000's, per step, UDDS 1 s": (2.0, "at most"),
           "simulate by name after the first call, ms": (1.0, "under"),
           "fresh hevsim run, s": (2.0, "under")}
 
@@ -145,6 +147,26 @@ print(json.dumps({{"variants": len(frame), "wall_s": wall, "steps": round(cycle.
     return json.loads(fresh_process(["-c", code])[1])
 
 
+KIND_BATCH_VARIANTS = 1000
+
+
+def batch_per_step_by_kind() -> dict[str, float]:
+    """Seconds per vehicle-step of a batch of ``KIND_BATCH_VARIANTS`` variants (the mass from 0.9 to
+    1.1 of the file's) on UDDS at 1 s, for insight2000 and each other hybrid; each batch loop
+    compiled or loaded by a one-variant batch first."""
+    cycle = hevsim.load_cycle("udds")
+    seconds = {}
+    for name in ("insight2000", *OTHER_HYBRIDS):
+        vehicle = hevsim.load_vehicle(name)
+        mass = vehicle.spec.chassis.mass_kg
+        hevsim.simulate_batch(vehicle, cycle, {"chassis.mass_kg": [mass]}, dt=1.0, progress=False)
+        masses = np.linspace(0.9 * mass, 1.1 * mass, KIND_BATCH_VARIANTS).tolist()
+        start = time.perf_counter()
+        hevsim.simulate_batch(vehicle, cycle, {"chassis.mass_kg": masses}, dt=1.0, progress=False)
+        seconds[name] = (time.perf_counter() - start) / (KIND_BATCH_VARIANTS * round(cycle.duration_s))
+    return seconds
+
+
 def start_up_times(skip_compile: bool) -> dict[str, float]:
     """Fresh-process wall times: ``hevsim run`` with the cache warm; the first simulate, the
     first batch and the first traced run with an empty numba cache (compiling) unless skipped."""
@@ -195,7 +217,8 @@ def kinds_over_hybrid(medians: dict[str, float], names: tuple[str, ...]) -> floa
                for name in names for cycle in ("UDDS", "HWFET"))
 
 
-def report_floors(medians: dict[str, float], batch: dict, start_up: dict[str, float]) -> None:
+def report_floors(medians: dict[str, float], batch: dict, by_kind: dict[str, float],
+                  start_up: dict[str, float]) -> None:
     prius = [s for n, s in medians.items() if "Prius UDDS" in n]
     measured = {
         "speedup over FASTSim Prius, UDDS 1 s": prius[0] / medians["hevsim insight2000 UDDS 1 s"] if prius else None,
@@ -203,6 +226,8 @@ def report_floors(medians: dict[str, float], batch: dict, start_up: dict[str, fl
         "slowest conventional or BEV / insight2000, UDDS and HWFET 1 s": kinds_over_hybrid(medians, SIMPLER_KINDS),
         "slowest series, power-split or plug-in / insight2000, UDDS and HWFET 1 s":
             kinds_over_hybrid(medians, OTHER_HYBRIDS),
+        "slowest series, power-split or plug-in batch / insight2000's, per step, UDDS 1 s":
+            max(by_kind[name] for name in OTHER_HYBRIDS) / by_kind["insight2000"],
         "simulate by name after the first call, ms": medians["hevsim insight2000 UDDS 1 s, by name"] * 1e3,
         "fresh hevsim run, s": next(iter(start_up.values())),
     }
@@ -232,11 +257,16 @@ def main() -> int:
           f"{batch['wall_s']:.2f} s, {rate / 1e6:.2f} million vehicle-steps/s; peak memory of the process "
           f"{batch['peak_rss_mb']:.0f} MB ({batch['rss_before_mb']:.0f} MB before the batch), "
           f"held by the batch at most {batch['batch_held_mb']:.0f} MB\n")
+    by_kind = batch_per_step_by_kind()
+    for name, seconds in by_kind.items():
+        print(f"batch of {KIND_BATCH_VARIANTS:,} {name} variants on UDDS at 1 s: {1e9 * seconds:.0f} ns a vehicle-step "
+              f"({1e-6 / seconds:.2f} million vehicle-steps/s)")
+    print()
     start_up = start_up_times(args.skip_compile)
     for name, seconds in start_up.items():
         print(f"{name}: {seconds:.2f} s")
     print(f"(this process: peak memory {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB)\n")
-    report_floors(medians, batch, start_up)
+    report_floors(medians, batch, by_kind, start_up)
     return 0
 
 
