@@ -66,7 +66,7 @@ def test_hwfet_predicted_within_5_percent_of_epa(validation):
 
 @pytest.mark.xfail(strict=True, reason="72.3 mpg SOC-corrected, +6.6 % of 67.8: with every knob at its cited value "
                                        "the car reads high on both tests (highway +6.5 %); the knob spread shows any "
-                                       "one knob matching the highway test brings the city within -4.4 to +4.8 %")
+                                       "one knob matching the highway test brings the city within -4.4 to +4.7 %")
 def test_ftp75_predicted_within_5_percent_of_epa(validation):
     rows, _ = validation
     assert rows.loc["ftp75", "mpg_us_soc_corrected"] == pytest.approx(calibration.EPA_FTP_RAW_MPG, rel=0.05)
