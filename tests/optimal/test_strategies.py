@@ -50,9 +50,7 @@ def test_tuned_ecms_within_3_percent_of_the_optimum(table, request):
     assert t.loc["ecms_tuned", "gap_to_dp_percent"] <= 3.0, cycle
 
 
-@pytest.mark.parametrize("cycle", [*CYCLES[:3], pytest.param("us06", marks=pytest.mark.xfail(
-    strict=True, reason="7 US06 steps are beyond the Insight: the DP plans them on the trace, the replay falls "
-                        "behind and burns 6.9 % more"))])
+@pytest.mark.parametrize("cycle", CYCLES)  # 7 US06 steps are beyond the Insight
 def test_the_replayed_optimum_is_the_dps_and_keeps_its_window(cycle):
     result = hevsim.simulate("insight2000", cycle, DT, strategy="dp", trace=False)
     s = result.summary

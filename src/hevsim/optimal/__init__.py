@@ -10,7 +10,7 @@ balanced (found by shooting: the best any ECMS of a constant factor can do).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -128,15 +128,16 @@ _TABLES: dict = {}
 
 
 def stages(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndarray, *,
-           soc_step: float = DP_SOC_STEP, splits: int = DP_SPLITS) -> Stages:
+           soc_step: float = DP_SOC_STEP, splits: int = DP_SPLITS, speed_mps: np.ndarray | None = None) -> Stages:
     """The DP's problem on ``prepared`` (a ``simulate.PreparedCycle``) at step ``dt_s``, from the
-    SOC in ``parameters``, in the driver's ``gears`` (0-based, a step each)."""
+    SOC in ``parameters``, in the driver's ``gears`` (0-based, a step each), at the speeds of
+    its trace or at ``speed_mps`` (m/s at each step's boundary)."""
     topology = optimisable(vehicle)
     P, maps, lay = topology.DECLARATION.P, vehicle.maps, topology.DECLARATION.layout
     if not dp_models(vehicle, parameters):
         raise InputError(vehicle.source, "battery.model", "a battery the DP can model: internal_resistance "
                          "(Voc and R against SOC, its capacity in A·h)", vehicle.spec.battery.model)
-    speed = np.ascontiguousarray(prepared.uniform.speed_mps)
+    speed = np.ascontiguousarray(prepared.uniform.speed_mps if speed_mps is None else speed_mps)
     n = speed.size - 1
     demand = np.zeros((3, n))
     dp.stage_demand(parameters, speed, prepared.grade_distance_m, prepared.grade, dt_s, *demand)
@@ -157,10 +158,11 @@ def stages(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.nda
 
 
 def solve(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndarray, *,
-          soc_step: float = DP_SOC_STEP, splits: int = DP_SPLITS) -> Solution:
+          soc_step: float = DP_SOC_STEP, splits: int = DP_SPLITS, speed_mps: np.ndarray | None = None) -> Solution:
     """The DP's optimum (``stages``); ``InputError`` if no control ends the cycle
     charge-sustaining within the SOC window."""
-    problem = stages(vehicle, parameters, prepared, dt_s, gears, soc_step=soc_step, splits=splits)
+    problem = stages(vehicle, parameters, prepared, dt_s, gears, soc_step=soc_step, splits=splits,
+                     speed_mps=speed_mps)
     n, _, candidates = problem.fuel_g.shape
     n_soc = problem.battery[0].size
     cost_to_go = np.empty((n + 1, 2, n_soc))
@@ -199,10 +201,7 @@ def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_
     own = trial(topology.STRATEGIES[vehicle.strategy], vehicle.maps, True)[1]
     gears = own["gear"].to_numpy() - 1 if "gear" in own else np.zeros(len(own), dtype=np.int64)  # none to shift
     if strategy == "dp":
-        solution = solve(vehicle, parameters, prepared, dt_s, gears, **options)
-        maps = guide(vehicle.maps, gears, dt_s, solution.splits, cost_to_go=solution.cost_to_go,
-                     soc_low=solution.soc_low, soc_step=solution.soc_step)
-        return guided_loops(topology, "dp"), maps, found(solution)
+        return optimum_replayed(vehicle, parameters, prepared, dt_s, gears, trial, options)
     loops = guided_loops(topology, "ecms")
 
     def ecms_guide(s0: float, gain: float = 0.0, integral_gain: float = 0.0) -> Guide:
@@ -216,6 +215,25 @@ def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_
     soc_end = declaration.totals.index("soc_end")
     s0 = tuned_equivalence(lambda s: trial(loops, ecms_guide(s), False)[0][soc_end] - soc_target)
     return loops, ecms_guide(s0), {"equivalence_factor": s0}
+
+
+def optimum_replayed(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndarray, trial,
+                     options: dict) -> tuple[object, Guide, dict[str, float]]:
+    """``loops_and_maps`` for the DP. Where the trace is beyond the car, the car falls behind
+    and catches up at full power, steps the DP would plan on the trace: it plans again on the
+    speed its first replay drove."""
+    loops = guided_loops(optimisable(vehicle), "dp")
+
+    def replayed(solution: Solution) -> Guide:
+        return guide(vehicle.maps, gears, dt_s, solution.splits, cost_to_go=solution.cost_to_go,
+                     soc_low=solution.soc_low, soc_step=solution.soc_step)
+
+    solution = solve(vehicle, parameters, prepared, dt_s, gears, **options)
+    if solution.steps_beyond_the_car:
+        driven = trial(loops, replayed(solution), True)[1]["speed_mps"].to_numpy()
+        solution = replace(solve(vehicle, parameters, prepared, dt_s, gears, speed_mps=driven, **options),
+                           steps_beyond_the_car=solution.steps_beyond_the_car)
+    return loops, replayed(solution), found(solution)
 
 
 def found(solution: Solution) -> dict[str, float]:

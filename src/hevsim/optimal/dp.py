@@ -255,20 +255,23 @@ def compile_stage_tables(topology):
 
     @compiled
     def fill(p, maps, k, running, gear, wheel_start_rad_s, wheel_speed_rad_s, asked, previous_gear, dt_s, splits,
-             fuel_g, terminal_w, runs_after, state, u, point, cell, must_deliver) -> bool:
-        """One (step, engine state)'s candidates in ``gear``; whether any delivers the torque
-        asked. Unless ``must_deliver``, each is costed at what it does deliver."""
-        any_delivered = False
+             fuel_g, terminal_w, runs_after, state, u, point, cell, least_nm, beyond_the_car) -> tuple[bool, float]:
+        """One (step, engine state)'s candidates in ``gear``, each costed if it gives the wheels
+        at least ``least_nm`` at a feasible point (or, ``beyond_the_car``, at any), else inf;
+        returns (whether any is costed, the most torque any gives the wheels)."""
+        any_counts, most = False, -math.inf
         for c in range(fuel_g.shape[2]):
             candidate(p, maps, wheel_speed_rad_s, gear, c, splits, u, cell)
             stage_state(p, maps, wheel_start_rad_s, previous_gear, running == 1, u, state)
             feasible = evaluate(p, maps, wheel_speed_rad_s, asked, u, state, dt_s, point, cell)
-            delivered = feasible and point[wheel_slot] >= asked - 1e-9 * (1.0 + abs(asked))
-            any_delivered = any_delivered or delivered
-            fuel_g[k, running, c] = point[fuel_slot] * dt_s if delivered or not must_deliver else math.inf
+            delivered = point[wheel_slot]
+            most = max(most, delivered)
+            counts = delivered >= least_nm and (feasible or beyond_the_car)
+            any_counts = any_counts or counts
+            fuel_g[k, running, c] = point[fuel_slot] * dt_s if counts else math.inf
             terminal_w[k, running, c] = steady_terminal_w(p, maps, point, cell)
             runs_after[k, running, c] = 1 if engine_runs(point) else 0
-        return any_delivered
+        return any_counts, most
 
     @compiled_parallel
     def tables(p, maps, wheel_start_rad_s, wheel_speed_rad_s, wheel_torque_nm, gears, dt_s, splits, fuel_g,
@@ -278,17 +281,20 @@ def compile_stage_tables(topology):
             previous_gear = gears[k - 1] + 1 if k > 0 else 0
             beyond[k] = 0
             for running in range(2):
-                delivered = False
+                tolerance = 1e-9 * (1.0 + abs(wheel_torque_nm[k]))
+                delivered, most, most_gear = False, -math.inf, gears[k]
                 for gear in range(gears[k], -1, -1):
-                    delivered = fill(p, maps, k, running, gear, wheel_start_rad_s[k], wheel_speed_rad_s[k],
-                                     wheel_torque_nm[k], previous_gear, dt_s, splits, fuel_g, terminal_w, runs_after,
-                                     state, u, point, cell, True)
+                    delivered, reached = fill(p, maps, k, running, gear, wheel_start_rad_s[k], wheel_speed_rad_s[k],
+                                              wheel_torque_nm[k], previous_gear, dt_s, splits, fuel_g, terminal_w,
+                                              runs_after, state, u, point, cell, wheel_torque_nm[k] - tolerance, False)
                     if delivered:
                         break
-                if not delivered:  # beyond the car: what it can do, in the driver's gear
+                    if reached > most:
+                        most, most_gear = reached, gear
+                if not delivered:  # beyond the car: the most it can do, as the replay's strategy does it
                     beyond[k] += 1
-                    fill(p, maps, k, running, gears[k], wheel_start_rad_s[k], wheel_speed_rad_s[k],
+                    fill(p, maps, k, running, most_gear, wheel_start_rad_s[k], wheel_speed_rad_s[k],
                          wheel_torque_nm[k], previous_gear, dt_s, splits, fuel_g, terminal_w, runs_after, state, u,
-                         point, cell, False)
+                         point, cell, most - 1e-9 * (1.0 + abs(most)), True)
 
     return tables
