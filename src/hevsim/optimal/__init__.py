@@ -219,9 +219,9 @@ def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_
 
 def optimum_replayed(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndarray, trial,
                      options: dict) -> tuple[object, Guide, dict[str, float]]:
-    """``loops_and_maps`` for the DP. Where the trace is beyond the car, the car falls behind
-    and catches up at full power, steps the DP would plan on the trace: it plans again on the
-    speed its first replay drove."""
+    """``loops_and_maps`` for the DP. Where the trace is beyond the car, the car falls behind and
+    catches up at full power, steps the DP would plan on the trace: it plans again on the speed
+    its first replay drove."""
     loops = guided_loops(optimisable(vehicle), "dp")
 
     def replayed(solution: Solution) -> Guide:
@@ -230,10 +230,16 @@ def optimum_replayed(vehicle, parameters: np.ndarray, prepared, dt_s: float, gea
 
     solution = solve(vehicle, parameters, prepared, dt_s, gears, **options)
     if solution.steps_beyond_the_car:
-        driven = trial(loops, replayed(solution), True)[1]["speed_mps"].to_numpy()
+        driven = boundary_speeds(trial(loops, replayed(solution), True)[1], dt_s)
         solution = replace(solve(vehicle, parameters, prepared, dt_s, gears, speed_mps=driven, **options),
                            steps_beyond_the_car=solution.steps_beyond_the_car)
     return loops, replayed(solution), found(solution)
+
+
+def boundary_speeds(trace, dt_s: float) -> np.ndarray:
+    """A trace's speed at every step boundary, m/s: each row's at its start, and the last row's end."""
+    speed = trace["speed_mps"].to_numpy()
+    return np.append(speed, speed[-1] + trace["acceleration_mps2"].to_numpy()[-1] * dt_s)
 
 
 def found(solution: Solution) -> dict[str, float]:

@@ -231,11 +231,10 @@ def compile_stage_tables(topology):
     splits, fuel_g, terminal_w, runs_after, beyond, states, us, points, cells)``: each step's
     demand (the wheels' speed at its start and middle, the torque asked of them) and the
     driver's gear (0-based; a lower one where no candidate in it delivers) in, the tables out.
-    Where no candidate in any gear delivers, the step is beyond the car: its candidates are
-    costed at what they deliver and ``beyond[k]`` counts the engine states where that happened
-    (the DP then assumes the car keeps to the trace, which it does not: the replay shows where
-    it falls behind). ``states``, ``us``, ``points`` and ``cells`` are a row of working space
-    per step."""
+    Where no candidate of an engine state in any gear delivers, only those that give the wheels
+    the most it can are costed, at what they deliver, as the replay's strategy picks (the car
+    falls behind there); where neither state can, the step is beyond the car (``beyond[k]`` is
+    1). ``states``, ``us``, ``points`` and ``cells`` are a row of working space per step."""
     P, Pt = topology.DECLARATION.P, topology.DECLARATION.Pt
     wheel_slot, fuel_slot = int(Pt.WHEEL_TORQUE_NM), int(Pt.FUEL_RATE_G_S)
     soc_slot, coulombic_slot = int(P.SOC_INITIAL), int(P.BATTERY_COULOMBIC_EFFICIENCY)
@@ -273,28 +272,40 @@ def compile_stage_tables(topology):
             runs_after[k, running, c] = 1 if engine_runs(point) else 0
         return any_counts, most
 
+    @compiled
+    def fill_state(p, maps, k, running, gears, wheel_start_rad_s, wheel_speed_rad_s, asked, previous_gear, dt_s,
+                   splits, fuel_g, terminal_w, runs_after, state, u, point, cell) -> tuple[bool, float, int]:
+        """One (step, engine state)'s candidates in the driver's gear, or down where none there
+        delivers the torque asked: (whether any does, the most any gives the wheels, in which gear)."""
+        least_nm = asked - 1e-9 * (1.0 + abs(asked))
+        most, most_gear = -math.inf, gears[k]
+        for gear in range(gears[k], -1, -1):
+            delivered, reached = fill(p, maps, k, running, gear, wheel_start_rad_s, wheel_speed_rad_s, asked,
+                                      previous_gear, dt_s, splits, fuel_g, terminal_w, runs_after, state, u, point,
+                                      cell, least_nm, False)
+            if delivered:
+                return True, reached, gear
+            if reached > most:
+                most, most_gear = reached, gear
+        return False, most, most_gear
+
     @compiled_parallel
     def tables(p, maps, wheel_start_rad_s, wheel_speed_rad_s, wheel_torque_nm, gears, dt_s, splits, fuel_g,
                terminal_w, runs_after, beyond, states, us, points, cells):
         for k in prange(wheel_speed_rad_s.shape[0]):
             state, u, point, cell = states[k], us[k], points[k], cells[k]
             previous_gear = gears[k - 1] + 1 if k > 0 else 0
-            beyond[k] = 0
-            for running in range(2):
-                tolerance = 1e-9 * (1.0 + abs(wheel_torque_nm[k]))
-                delivered, most, most_gear = False, -math.inf, gears[k]
-                for gear in range(gears[k], -1, -1):
-                    delivered, reached = fill(p, maps, k, running, gear, wheel_start_rad_s[k], wheel_speed_rad_s[k],
-                                              wheel_torque_nm[k], previous_gear, dt_s, splits, fuel_g, terminal_w,
-                                              runs_after, state, u, point, cell, wheel_torque_nm[k] - tolerance, False)
-                    if delivered:
-                        break
-                    if reached > most:
-                        most, most_gear = reached, gear
-                if not delivered:  # beyond the car: the most it can do, as the replay's strategy does it
-                    beyond[k] += 1
-                    fill(p, maps, k, running, most_gear, wheel_start_rad_s[k], wheel_speed_rad_s[k],
-                         wheel_torque_nm[k], previous_gear, dt_s, splits, fuel_g, terminal_w, runs_after, state, u,
-                         point, cell, most - 1e-9 * (1.0 + abs(most)), True)
+            asked = wheel_torque_nm[k]
+            stopped = fill_state(p, maps, k, 0, gears, wheel_start_rad_s[k], wheel_speed_rad_s[k], asked,
+                                 previous_gear, dt_s, splits, fuel_g, terminal_w, runs_after, state, u, point, cell)
+            running = fill_state(p, maps, k, 1, gears, wheel_start_rad_s[k], wheel_speed_rad_s[k], asked,
+                                 previous_gear, dt_s, splits, fuel_g, terminal_w, runs_after, state, u, point, cell)
+            beyond[k] = not (stopped[0] or running[0])
+            for engine in range(2):
+                delivered, reached, gear = stopped if engine == 0 else running
+                if not delivered:  # only the most this engine state can do, as the replay's strategy does it
+                    fill(p, maps, k, engine, gear, wheel_start_rad_s[k], wheel_speed_rad_s[k], asked, previous_gear,
+                         dt_s, splits, fuel_g, terminal_w, runs_after, state, u, point, cell,
+                         reached - 1e-9 * (1.0 + abs(reached)), True)
 
     return tables
