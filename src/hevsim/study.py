@@ -240,10 +240,11 @@ def markdown(study: Study) -> str:
         "## How far from optimal",
         f"Each hybrid's own strategy beside adaptive ECMS, ECMS with its factor shot for charge balance, and the "
         f"dynamic programme's optimum of the same model (docs/optimal.md), in the driver's gears, at a "
-        f"{OPTIMALITY_STEP_S:g} s step; charge-sustaining by SAE J1711's rule (raw within 1 % of the fuel energy, "
-        "else corrected). Where the trace asks more than the car has (`DP steps beyond the car`), the DP plans "
-        "those steps on the trace and its replay falls behind: such a row compares runs that did not all drive the "
-        "trace (`every trace followed`).",
+        f"{OPTIMALITY_STEP_S:g} s step; each run's fuel brought back to its initial SOC at the optimum's own price "
+        "of charge on that cycle (the DP's co-state). Where the trace asks more than the car has (`DP steps beyond "
+        "the car`), the DP costs those steps at the most the car can give and plans again on the speed its replay "
+        "drove, falling behind and catching up: such a row compares runs that did not all drive the trace (`every "
+        "trace followed`).",
         table(study.optimality_table),
         "## How the Insight drives",
         behaviour_text(study.behaviour_table),

@@ -93,18 +93,6 @@ def negative_losses(trace: pd.DataFrame) -> list[str]:
     return found
 
 
-def peak_brake_efficiency(vehicle: hevsim.Vehicle) -> float:
-    """The best brake efficiency of the engine's own tables: T·ω/(ṁ·LHV) over the fuel map's
-    nodes with T > 0 and ṁ > 0, or the maximum of an efficiency-against-power curve."""
-    engine, maps = vehicle.spec.engine, vehicle.maps
-    if getattr(engine, "model", "fuel_map") == "efficiency_curve":
-        return float(np.max(maps.power_efficiency))
-    speed, torque = np.meshgrid(maps.fuel_speed_rad_s[0], maps.fuel_torque_nm[0], indexing="ij")
-    fuel_g_s = maps.fuel_rate_g_s
-    nodes = (torque > 0.0) & (fuel_g_s > 0.0)
-    return float(np.max(torque[nodes] * speed[nodes] / (fuel_g_s[nodes] * engine.fuel_lhv_j_per_g)))
-
-
 def brake_efficiency(trace: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
     """(steps with fuel burnt, the engine's shaft output over its fuel power at each): the
     shaft output is what the fuel gives less the engine's loss, rev-match blips included."""
@@ -244,7 +232,7 @@ def test_engine_never_beats_its_map(vehicle: str, cycle: str, dt: float) -> None
     if brake_efficiency(trace)[0].size == 0 and hasattr(hevsim.load_vehicle(vehicle).spec.control, "soc_low"):
         trace = started_at_soc_low(vehicle, cycle, dt).trace  # a series hybrid whose SOC stayed above its floor
     assert brake_efficiency(trace)[0].size > 0  # the engine ran
-    assert efficiency_above_peak(trace, peak_brake_efficiency(hevsim.load_vehicle(vehicle))) == []
+    assert efficiency_above_peak(trace, hevsim.load_vehicle(vehicle).peak_brake_efficiency) == []
 
 
 @pytest.mark.parametrize("vehicle, cycle, dt", CASES)
@@ -344,7 +332,7 @@ def test_engine_beating_its_map_is_reported(vehicle: str) -> None:
     shaft_w = broken.fuel_w.iloc[k] - broken.engine_loss_w.iloc[k]
     broken.loc[k, "fuel_w"] = 0.5 * broken.fuel_w.iloc[k]
     broken.loc[k, "engine_loss_w"] = broken.fuel_w.iloc[k] - shaft_w
-    peak = peak_brake_efficiency(hevsim.load_vehicle(vehicle))
+    peak = hevsim.load_vehicle(vehicle).peak_brake_efficiency
     found = efficiency_above_peak(broken, peak)
     assert len(found) == 1 and f"step {k} " in found[0]
 

@@ -3,6 +3,8 @@ DP's optimum survives its replay through the forward model, and every run stays 
 
 At a 1 s step (the DP's stage; the comparison is made at one step for all strategies)."""
 
+from functools import cache
+
 import pytest
 
 import hevsim
@@ -29,9 +31,14 @@ def cases(misses: dict) -> list:
             for vehicle in WINDOW for cycle in CYCLES]
 
 
+@cache
+def table(vehicle: str, cycle: str):
+    return compare(vehicle, cycle, DT)
+
+
 @pytest.mark.parametrize(("vehicle", "cycle"), cases({}))
 def test_the_optimum_is_at_most_every_strategy(vehicle, cycle):
-    t = compare(vehicle, cycle, DT)
+    t = table(vehicle, cycle)
     optimum = t.loc["dp", "fuel_l_per_100km"]
     for strategy, row in t.iterrows():
         assert row.trace_followed, strategy
@@ -48,19 +55,43 @@ def test_the_replayed_optimum_is_the_dps_and_keeps_its_window(vehicle, cycle):
     assert s.fuel_g == pytest.approx(s.optimum["dp_fuel_g"], rel=0.01)
 
 
-# Adaptive ECMS's s₀ = 2.5 prices a stored joule below what these cars pay to make one (a series
-# hybrid's charge all comes through its engine and generator, 1/(η_engine·η_generator) ≈ 3.5): its
-# integral term, not a factor tuned to the car, brings it back to charge balance.
-WOUND_UP = ("adaptive ECMS ends the power split's UDDS 0.015 above its start: the SOC sits about 0.01 below "
-            "its target for most of the cycle, the integral term winds up, and the last acceleration charges 0.03")
+# At a factor above about 3.2 (1/(η_engine·η_MG1·η_battery) at the engine's best) charging at a
+# standstill pays; NYCC's balancing factor lies there, and the feedback carries s across it.
+ADAPTIVE_ON_NYCC = ("adaptive ECMS is 13 % above the DP on the power split's NYCC: its feedback lifts s past the "
+                    "factor at which charging at a standstill pays, and the engine runs 59 s parked to the DP's 12")
+
+
+@pytest.mark.parametrize(("vehicle", "cycle"), cases({("prius_jpn", "nycc"): ADAPTIVE_ON_NYCC}))
+def test_adaptive_ecms_within_5_percent_of_the_optimum(vehicle, cycle):
+    assert table(vehicle, cycle).loc["ecms", "gap_to_dp_percent"] <= 5.0
+
+
+@pytest.mark.parametrize(("vehicle", "cycle"), cases({}))
+def test_tuned_ecms_within_3_percent_of_the_optimum(vehicle, cycle):
+    assert table(vehicle, cycle).loc["ecms_tuned", "gap_to_dp_percent"] <= 3.0
+
+
+# What no feedback on SOC can sustain, measured: NYCC's ten minutes are too short for the series
+# hybrid's integral term to work off the distance from s₀ (1/η_peak = 2.93) to the cycle's
+# balancing factor (3.49); HWFET's last deceleration regenerates after the feedback's last say.
+SHORT_CYCLE = ("adaptive ECMS ends the series hybrid's NYCC 0.0125 below its start: s₀ = 2.93 and the cycle's "
+               "balancing factor 3.49 are too far apart for its 10 minutes")
+LAST_BRAKING = ("adaptive ECMS ends the power split's HWFET 0.017 above its start: 0.0066 before the last "
+                "deceleration, whose regeneration comes after the feedback can act")
+# The power split's NYCC has no constant factor that balances it: the final SOC jumps from 0.056
+# short of the start to above it at s = 3.176, where charging at a standstill begins to pay.
+NO_BALANCING_FACTOR = "no constant factor balances the power split's NYCC: at s = 3.176 its SOC ends 0.056 short"
+UNBALANCED = {("advisor_small_series", "ecms", "nycc"): SHORT_CYCLE, ("prius_jpn", "ecms", "hwfet"): LAST_BRAKING,
+              ("prius_jpn", "ecms_tuned", "nycc"): NO_BALANCING_FACTOR}
 
 
 @pytest.mark.parametrize("vehicle", ["advisor_small_series", "prius_jpn"])
 @pytest.mark.parametrize("strategy", ["ecms", "ecms_tuned"])
-def test_ecms_is_charge_sustaining_and_keeps_its_window(vehicle, strategy, request):
-    if (vehicle, strategy) == ("prius_jpn", "ecms"):
-        request.applymarker(pytest.mark.xfail(strict=True, reason=WOUND_UP))
-    s = hevsim.simulate(vehicle, "udds", DT, strategy=strategy, trace=False).summary
+@pytest.mark.parametrize("cycle", CYCLES)
+def test_ecms_is_charge_sustaining_and_keeps_its_window(vehicle, strategy, cycle, request):
+    if (vehicle, strategy, cycle) in UNBALANCED:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=UNBALANCED[vehicle, strategy, cycle]))
+    s = hevsim.simulate(vehicle, cycle, DT, strategy=strategy, trace=False).summary
     low, high = WINDOW[vehicle]
     assert low <= s.soc_min and s.soc_max <= high
     assert abs(s.soc_end - s.soc_start) <= 0.01

@@ -60,9 +60,17 @@ def test_the_replayed_optimum_is_the_dps_and_keeps_its_window(cycle):
     assert abs(s.energy_balance_residual_j) <= 1e-9 * s.energy_throughput_j
 
 
+# HWFET's last deceleration regenerates 0.011 of SOC after adaptive ECMS's feedback can act: it
+# is 0.0001 above its start before it.
+LAST_BRAKING = "adaptive ECMS ends HWFET 0.011 above its start, all of it from the last deceleration"
+
+
 @pytest.mark.parametrize("strategy", ("ecms", "ecms_tuned"))
-def test_ecms_is_charge_sustaining_and_keeps_its_window(strategy):
-    s = hevsim.simulate("insight2000", "udds", DT, strategy=strategy, trace=False).summary
+@pytest.mark.parametrize("cycle", CYCLES)
+def test_ecms_is_charge_sustaining_and_keeps_its_window(strategy, cycle, request):
+    if (strategy, cycle) == ("ecms", "hwfet"):
+        request.applymarker(pytest.mark.xfail(strict=True, reason=LAST_BRAKING))
+    s = hevsim.simulate("insight2000", cycle, DT, strategy=strategy, trace=False).summary
     assert abs(s.soc_end - s.soc_start) <= 0.01
     assert 0.2 <= s.soc_min and s.soc_max <= 0.8
 

@@ -117,6 +117,7 @@ def test_peak_brake_efficiency_matches_advisor() -> None:
     assert efficiency[i, j] == pytest.approx(0.396, abs=0.001)
     assert MAPS.fuel_speed_rad_s[KNOTS, i] / RAD_S_PER_RPM == pytest.approx(2218.0, abs=0.5)
     assert MAPS.fuel_torque_nm[KNOTS, j] == pytest.approx(60.6, abs=0.05)
+    assert INSIGHT.peak_brake_efficiency == pytest.approx(efficiency[i, j], rel=1e-12)  # the same nodes
 
 
 @pytest.mark.parametrize("i", [0, 3, 7, 11])

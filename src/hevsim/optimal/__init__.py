@@ -26,12 +26,12 @@ OPTIMISING_STRATEGIES = ("dp", "ecms", "ecms_tuned")
 DP_SOC_STEP = 0.001
 DP_SPLITS = 21
 # Adaptive ECMS: s₀ prices a joule of the battery's chemical energy at the fuel energy it stands
-# for, about the reciprocal of the engine's brake efficiency where it makes that charge (0.3–0.4
-# on the Insight's map: s₀ = 2.5–3.3); 2.5, a hevsim choice tuned to no cycle. k_p moves s by 1
-# for 0.05 of SOC away from the target; k_i as much again for each ECMS_INTEGRAL_TIME_S that
-# distance lasts, so the offset left where s₀ is not the car's balancing factor is worked off
-# within a few minutes of driving.
-ECMS_EQUIVALENCE = 2.5
+# for. It is the car's own 1/η_peak, the reciprocal of its engine map's best brake efficiency
+# (``Vehicle.peak_brake_efficiency``; the Insight's 0.396: s₀ = 2.52): the least fuel a stored
+# joule can have cost, a bound below the balancing factor of any cycle, since charge made through
+# the machine and the battery costs more. k_p moves s by 1 for 0.05 of SOC away from the target;
+# k_i as much again for each ECMS_INTEGRAL_TIME_S that distance lasts, so the offset left where
+# s₀ is not the cycle's balancing factor is worked off within a few minutes of driving.
 ECMS_SOC_GAIN = 20.0
 ECMS_INTEGRAL_TIME_S = 300.0
 
@@ -208,7 +208,8 @@ def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_
         return guide(vehicle.maps, gears, dt_s, splits, equivalence=(s0, gain, soc_target, integral_gain))
 
     if strategy == "ecms":
-        s0, gain = options.get("equivalence", ECMS_EQUIVALENCE), options.get("soc_gain", ECMS_SOC_GAIN)
+        s0 = options.get("equivalence", 1.0 / vehicle.peak_brake_efficiency)
+        gain = options.get("soc_gain", ECMS_SOC_GAIN)
         integral_gain = options.get("soc_integral_gain", gain / ECMS_INTEGRAL_TIME_S)
         return loops, ecms_guide(s0, gain, integral_gain), {"equivalence_factor": s0, "soc_gain": gain,
                                                             "soc_integral_gain": integral_gain}

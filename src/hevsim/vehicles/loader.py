@@ -54,6 +54,18 @@ class Vehicle:
         control = getattr(self.spec, "control", None)
         return "none" if control is None else control.strategy
 
+    @cached_property
+    def peak_brake_efficiency(self) -> float:
+        """The best brake efficiency of the engine's own tables: T·ω/(ṁ·LHV) over the fuel
+        map's nodes with T > 0 and ṁ > 0, or the maximum of an efficiency-against-power curve."""
+        engine, maps = self.spec.engine, self.maps
+        if getattr(engine, "model", "fuel_map") == "efficiency_curve":
+            return float(np.max(maps.power_efficiency))
+        speed, torque = np.meshgrid(maps.fuel_speed_rad_s[0], maps.fuel_torque_nm[0], indexing="ij")
+        fuel_g_s = maps.fuel_rate_g_s
+        nodes = (torque > 0.0) & (fuel_g_s > 0.0)
+        return float(np.max(torque[nodes] * speed[nodes] / (fuel_g_s[nodes] * engine.fuel_lhv_j_per_g)))
+
     def with_parameters(self, parameters: np.ndarray) -> Vehicle:
         return Vehicle(self.spec, parameters, self.maps, self.source)
 
