@@ -109,6 +109,13 @@ def soc_window(spec) -> tuple[float, float]:
     return spec.battery.soc_min, spec.battery.soc_max
 
 
+def window_name(spec) -> str:
+    """What ``soc_window`` is to the car: a plug-in's strategy keeps SOC in its charge-sustaining
+    band only once it has run its battery down to it."""
+    plug_in = getattr(spec, "charger", None) is not None and hasattr(getattr(spec, "control", None), "soc_low")
+    return "charge-sustaining band" if plug_in else "SOC window"
+
+
 def soc_panel(ax, t: np.ndarray, trace, dt_s: float, spec) -> None:
     """State of charge with its window; the engine temperature on a twin axis if traced."""
     soc = 100.0 * trace["soc"].to_numpy()
@@ -120,7 +127,7 @@ def soc_panel(ax, t: np.ndarray, trace, dt_s: float, spec) -> None:
     ax.set_ylim(lo - pad, hi + pad)
     ax.plot(t, soc, color=GREEN, lw=1.4, label="SOC")
     off_scale = [f"{level:.0f} %" for level in (low, high) if not lo - pad <= level <= hi + pad]
-    label = f"SOC window {low:.0f}–{high:.0f} %"
+    label = f"{window_name(spec)} {low:.0f}–{high:.0f} %"
     if off_scale:  # name the one off scale, if only one
         label += f" ({off_scale[0]} off scale)" if len(off_scale) == 1 else " (off scale)"
     for level in (low, high):

@@ -114,6 +114,13 @@ def test_an_engine_is_shown_on_its_fuel_map_only_if_it_has_one(name: str, expect
     assert engine_on_map(hevsim.simulate(vehicle, "nycc", 1.0).trace, vehicle) == expected
 
 
+@pytest.mark.parametrize(("name", "expected"), [("volt2016", "charge-sustaining band"), ("insight2000", "SOC window"),
+                                              ("leaf2016", "SOC window")])
+def test_a_plug_ins_band_is_not_called_its_window(name: str, expected: str) -> None:
+    # The Volt's 16–20 % is where its strategy sustains charge; from full it drives down to it.
+    assert plots.window_name(hevsim.load_vehicle(name).spec) == expected
+
+
 def test_a_plot_shows_both_machines_of_a_power_split(tmp_path) -> None:
     vehicle = hevsim.load_vehicle("prius_jpn")
     path = plot_run(hevsim.simulate(vehicle, "nycc", 1.0), vehicle, tmp_path / "split.png")

@@ -254,9 +254,9 @@ def compile_stage_tables(topology):
 
     @compiled
     def fill(p, maps, k, running, gear, wheel_start_rad_s, wheel_speed_rad_s, asked, previous_gear, dt_s, splits,
-             fuel_g, terminal_w, runs_after, state, u, point, cell, least_nm, beyond_the_car) -> tuple[bool, float]:
+             fuel_g, terminal_w, runs_after, state, u, point, cell, least_nm, falling_behind) -> tuple[bool, float]:
         """One (step, engine state)'s candidates in ``gear``, each costed if it gives the wheels
-        at least ``least_nm`` at a feasible point (or, ``beyond_the_car``, at any), else inf;
+        at least ``least_nm`` at a feasible point (or, ``falling_behind``, at any), else inf;
         returns (whether any is costed, the most torque any gives the wheels)."""
         any_counts, most = False, -math.inf
         for c in range(fuel_g.shape[2]):
@@ -265,7 +265,7 @@ def compile_stage_tables(topology):
             feasible = evaluate(p, maps, wheel_speed_rad_s, asked, u, state, dt_s, point, cell)
             delivered = point[wheel_slot]
             most = max(most, delivered)
-            counts = delivered >= least_nm and (feasible or beyond_the_car)
+            counts = delivered >= least_nm and (feasible or falling_behind)
             any_counts = any_counts or counts
             fuel_g[k, running, c] = point[fuel_slot] * dt_s if counts else math.inf
             terminal_w[k, running, c] = steady_terminal_w(p, maps, point, cell)
