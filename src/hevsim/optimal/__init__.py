@@ -232,8 +232,10 @@ def optimum_replayed(vehicle, parameters: np.ndarray, prepared, dt_s: float, gea
     solution = solve(vehicle, parameters, prepared, dt_s, gears, **options)
     if solution.steps_beyond_the_car:
         driven = boundary_speeds(trial(loops, replayed(solution), True)[1], dt_s)
-        solution = replace(solve(vehicle, parameters, prepared, dt_s, gears, speed_mps=driven, **options),
-                           steps_beyond_the_car=solution.steps_beyond_the_car)
+        first, solution = solution, solve(vehicle, parameters, prepared, dt_s, gears, speed_mps=driven, **options)
+        solution = replace(solution, steps_beyond_the_car=first.steps_beyond_the_car,  # the work of both plans
+                           evaluations=first.evaluations + solution.evaluations, cells=first.cells + solution.cells,
+                           tables_s=first.tables_s + solution.tables_s, backward_s=first.backward_s + solution.backward_s)
     return loops, replayed(solution), found(solution)
 
 
