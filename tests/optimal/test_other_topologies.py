@@ -62,18 +62,12 @@ ADAPTIVE_ON_NYCC = ("adaptive ECMS is 13 % above the DP on the power split's NYC
                     "factor at which charging at a standstill pays, and the engine runs 59 s parked to the DP's 12")
 
 
-# Measured at 1 s; why the thesis set is harder for ECMS than the Insight is not yet known.
-THESIS_ADAPTIVE = "adaptive ECMS is 5.4 % above the DP on the thesis set's UDDS"
-
-
-@pytest.mark.parametrize(("vehicle", "cycle"), cases({("prius_jpn", "nycc"): ADAPTIVE_ON_NYCC,
-                                                      ("thesis", "udds"): THESIS_ADAPTIVE}))
+@pytest.mark.parametrize(("vehicle", "cycle"), cases({("prius_jpn", "nycc"): ADAPTIVE_ON_NYCC}))
 def test_adaptive_ecms_within_5_percent_of_the_optimum(vehicle, cycle):
     assert table(vehicle, cycle).loc["ecms", "gap_to_dp_percent"] <= 5.0
 
 
-@pytest.mark.parametrize(("vehicle", "cycle"), cases({("thesis", "nycc"): "tuned ECMS is 3.9 % above the DP",
-                                                      ("thesis", "udds"): "tuned ECMS is 5.1 % above the DP"}))
+@pytest.mark.parametrize(("vehicle", "cycle"), cases({}))
 def test_tuned_ecms_within_3_percent_of_the_optimum(vehicle, cycle):
     assert table(vehicle, cycle).loc["ecms_tuned", "gap_to_dp_percent"] <= 3.0
 
@@ -90,7 +84,9 @@ LAST_BRAKING = ("adaptive ECMS ends the power split's HWFET 0.017 above its star
 NO_BALANCING_FACTOR = "no constant factor balances the power split's NYCC: at s = 3.176 its SOC ends 0.056 short"
 UNBALANCED = {("advisor_small_series", "ecms", "nycc"): SHORT_CYCLE, ("prius_jpn", "ecms", "hwfet"): LAST_BRAKING,
               ("prius_jpn", "ecms_tuned", "nycc"): NO_BALANCING_FACTOR,
-              ("thesis", "ecms", "hwfet"): "adaptive ECMS ends the thesis set's HWFET 0.015 above its start"}
+              ("thesis", "ecms", "hwfet"): "adaptive ECMS ends the thesis set's HWFET 0.038 above its start: 0.014 "
+                                           "below it before the last deceleration, whose regeneration comes after "
+                                           "the feedback can act"}
 
 
 @pytest.mark.parametrize("vehicle", WINDOW)

@@ -61,13 +61,14 @@ def guided_strategy(topology, price, minimum_times: bool):
     """The strategy that picks, of the topology's candidates, the one that delivers the wheels'
     torque at least ``fuel·dt + price(p, guide, state, point, dt)``, g. With ``minimum_times``
     it keeps, as the car's own strategy does, the engine's minimum on and off times
-    (``engine_may_switch``): a choice made step by step would otherwise stop the engine for one
-    step's saving and pay its restart the next."""
+    (``engine_may_switch``) and where the car's rules let it stop (``may_stop``): a choice made
+    step by step would otherwise stop the engine for one step's saving, and pay its restart the
+    next or, in the IMA, lose the regeneration of the braking that follows."""
     Pt = topology.DECLARATION.Pt
     wheel_slot, fuel_slot = int(Pt.WHEEL_TORQUE_NM), int(Pt.FUEL_RATE_G_S)
     running_slot = int(topology.DECLARATION.S.ENGINE_RUNNING)
     evaluate, candidate, candidate_count = topology.evaluate, topology.candidate, topology.candidate_count
-    may_switch, engine_runs = topology.engine_may_switch, topology.engine_runs
+    may_switch, engine_runs, may_stop = topology.engine_may_switch, topology.engine_runs, stop_rule(topology)
 
     @compiled
     def strategy(p, g, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
@@ -82,7 +83,9 @@ def guided_strategy(topology, price, minimum_times: bool):
                 candidate(p, maps, wheel_speed_rad_s, gear, c, splits, u, cells)
                 feasible = evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
                 runs = engine_runs(point)
-                if minimum_times and runs != (state[running_slot] > 0.5) and may_switch(p, state, runs) != runs:
+                if minimum_times and runs != (state[running_slot] > 0.5) and (
+                        may_switch(p, state, runs) != runs
+                        or not (runs or may_stop(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear))):
                     continue
                 delivered = point[wheel_slot]
                 if feasible and delivered >= wheel_torque_nm - tolerance:
@@ -99,6 +102,18 @@ def guided_strategy(topology, price, minimum_times: bool):
         evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
 
     return strategy
+
+
+@compiled
+def stops_anywhere(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int) -> bool:
+    """A topology whose engine may stop wherever its minimum times allow: True."""
+    return True
+
+
+def stop_rule(topology):
+    """The topology's ``may_stop(p, maps, wheel speed, wheel torque, gear)``: where its own rules
+    let a running engine stop; else ``stops_anywhere``."""
+    return getattr(topology, "may_stop", stops_anywhere)
 
 
 @compiled

@@ -246,6 +246,18 @@ def cranking_efficiency(p, maps, cells: np.ndarray) -> float:
 
 
 @compiled
+def may_stop(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int) -> bool:
+    """Whether the car's own rules let a running engine stop here (``honda_ima``,
+    ``thesis_rules``): at rest; or braking or coasting below the engine-off speed, or where the
+    crank would turn below idle. Above, the crank keeps turning, fuel cut, for the machine to
+    regenerate through it."""
+    speed_mps = wheel_speed_rad_s * p[P.WHEEL_RADIUS_M]
+    crank_rad_s = wheel_speed_rad_s * maps.overall_ratios[gear] * p[P.FINAL_DRIVE_SCALE]
+    return speed_mps <= 0.0 or (wheel_torque_nm <= 0.0 and (speed_mps < p[P.ENGINE_OFF_BELOW_SPEED_MPS]
+                                                            or crank_rad_s < p[P.ENGINE_IDLE_SPEED_RAD_S]))
+
+
+@compiled
 def restart_soc(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> float:
     """The SOC a restart within a step of ``dt_s`` draws, with the accessories' over that step
     and the one before (a stopped engine is restarted a step after SOC comes this near): the
