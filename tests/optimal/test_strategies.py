@@ -74,6 +74,21 @@ def test_ecms_is_charge_sustaining_and_keeps_its_window(strategy, cycle, request
     assert 0.2 <= s.soc_min and s.soc_max <= 0.8
 
 
+def test_ecms_stops_the_imas_engine_only_where_the_cars_rules_would():
+    # insight2000.json: engine off below 4.5 m/s decelerating; idle 94 rad/s; overall ratios 3.53 in 3rd and 2.28
+    # in 5th, so the crank turns at idle at 7.3 and 11.3 m/s.
+    from hevsim.powertrains import ima_hybrid
+
+    vehicle = hevsim.load_vehicle("insight2000")
+    p, maps = vehicle.parameters, vehicle.maps
+    r = p[ima_hybrid.DECLARATION.P.WHEEL_RADIUS_M]
+    assert ima_hybrid.may_stop(p, maps, 0.0, 0.0, 0)  # at rest
+    assert not ima_hybrid.may_stop(p, maps, 10.0 / r, -50.0, 2)  # braking at 10 m/s in 3rd: the crank turns
+    assert not ima_hybrid.may_stop(p, maps, 3.0 / r, 20.0, 0)  # asked to drive
+    assert ima_hybrid.may_stop(p, maps, 3.0 / r, -50.0, 0)  # braking below 4.5 m/s
+    assert ima_hybrid.may_stop(p, maps, 10.0 / r, -50.0, 4)  # 10 m/s in 5th: the crank would turn below idle
+
+
 def test_a_trace_beyond_the_car_is_reported_not_hidden():
     # The Insight cannot keep to WVU 5-peak's steepest accelerations: the DP counts those steps
     # and the replay shows the car falling behind.
