@@ -15,7 +15,15 @@ dividing (hoisted out of the loop when the divisor is a constant of the run), an
 to fuse a multiply and an add. Both change results only in the last bits; the NaN and infinity
 semantics that the checks rely on are untouched.
 
-``inlined`` is for the few functions called in the hot loop that LLVM would leave as calls.
+``inlined`` is for the functions called once or twice per operating point that LLVM leaves as
+calls because they are large. numba passes an array as its fields, so a call that takes a
+topology's Maps (twenty arrays) moves some 200 words: the Insight's ``evaluate`` took 514 ns
+with its motion and operating point as calls, 196 ns with them and its battery limits inlined,
+and its UDDS run half as long. A function inlined at two call sites is compiled twice, and
+inlined into an inlined caller compiles again for each: the strategy's kick-down, which tries
+gear after gear, stays a call (inlined, it tripled the loop's compile time for 1 % of speed),
+and the optimisers, which call ``evaluate`` from several functions, call its ``called`` twin,
+compiled once (inlined into the DP's stage tables it cost 55 s of compiling and no speed).
 ``compiled_parallel`` is for a loop over independent runs, spread over every core.
 
 The shared loop is a closure over its topology's compiled functions (``powertrains/loop.py``),
@@ -37,6 +45,7 @@ cache here is checked against one digest of every file that holds compiled code 
 edit anywhere in them compiles the loop again rather than running it with stale callees.
 """
 
+import functools
 import hashlib
 from collections import Counter
 from pathlib import Path
@@ -81,6 +90,17 @@ def compiled(function):
 
 def inlined(function):
     return _stable(njit(**SETTINGS, inline="always")(function))
+
+
+def called(dispatcher):
+    """``dispatcher``'s function compiled to be called, if it is ``inlined``: for a caller that
+    calls it at several sites, each of which would compile it again."""
+    return _called(dispatcher) if dispatcher.targetoptions.get("inline") == "always" else dispatcher
+
+
+@functools.cache
+def _called(dispatcher):
+    return compiled(dispatcher.py_func)
 
 
 def compiled_parallel(function):

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..jit import compiled
+from ..jit import compiled, inlined
 from .interpolation import KNOTS, bilerp, cell_near, fraction, lerp
 
 # A minimum on or off time counts as run out this near its end: times add up piece by piece in
@@ -29,7 +29,7 @@ def torque_curves(speed_rad_s: float, speed_grid: np.ndarray, max_torque_nm: np.
     return full_load, lerp(closed_throttle_nm, i, t), i
 
 
-@compiled
+@inlined
 def fuel_rate(speed_rad_s: float, torque_nm: float, speed_grid: np.ndarray, torque_grid: np.ndarray,
               fuel_g_s: np.ndarray, near: tuple[int, int]) -> tuple[float, tuple[int, int]]:
     """Fuel rate ṁ_f(ω, T) of a fired engine, g/s: bilinear on the measured map; and the cell read.

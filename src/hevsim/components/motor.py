@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..jit import compiled
+from ..jit import compiled, inlined
 from .interpolation import interp1, interp2
 
 
@@ -57,7 +57,7 @@ def power_curve_efficiency(mechanical_w: float, max_power_w: float, fraction_gri
     return interp1(fraction_grid, efficiency_curve, abs(mechanical_w) / max_power_w, near)
 
 
-@compiled
+@inlined
 def mechanical_power_for_electrical(electrical_w: float, max_power_w: float, fraction_grid: np.ndarray,
                                     efficiency_curve: np.ndarray) -> float:
     """Shaft power, W, of a power-curve machine that draws (> 0) or delivers (< 0) this

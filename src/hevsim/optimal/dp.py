@@ -42,7 +42,7 @@ import numpy as np
 from numba import prange
 
 from ..components import battery
-from ..jit import compiled, compiled_parallel
+from ..jit import called, compiled, compiled_parallel
 from ..powertrains.loop import road_demand
 
 NO_CANDIDATE = -1
@@ -238,8 +238,8 @@ def compile_stage_tables(topology):
     P, Pt = topology.DECLARATION.P, topology.DECLARATION.Pt
     wheel_slot, fuel_slot = int(Pt.WHEEL_TORQUE_NM), int(Pt.FUEL_RATE_G_S)
     soc_slot, coulombic_slot = int(P.SOC_INITIAL), int(P.BATTERY_COULOMBIC_EFFICIENCY)
-    evaluate, candidate, stage_state, engine_runs = (topology.evaluate, topology.candidate, topology.stage_state,
-                                                     topology.engine_runs)
+    evaluate, candidate, stage_state, engine_runs = (called(topology.evaluate), topology.candidate,
+                                                     topology.stage_state, topology.engine_runs)
     stored_current, battery_state = topology.stored_current, topology.battery_state
 
     @compiled

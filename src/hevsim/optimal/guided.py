@@ -32,7 +32,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..components import battery
-from ..jit import compiled
+from ..jit import called, compiled
 from ..powertrains.loop import compile_strategy, level_road_force, vehicle_effective_mass
 from .dp import interpolated
 
@@ -78,7 +78,7 @@ def guided_strategy(topology, price, credit, minimum_times: bool):
     Pt = topology.DECLARATION.Pt
     wheel_slot, fuel_slot = int(Pt.WHEEL_TORQUE_NM), int(Pt.FUEL_RATE_G_S)
     running_slot = int(topology.DECLARATION.S.ENGINE_RUNNING)
-    evaluate, candidate, candidate_count = topology.evaluate, topology.candidate, topology.candidate_count
+    evaluate, candidate, candidate_count = called(topology.evaluate), topology.candidate, topology.candidate_count
     may_switch, engine_runs, may_stop = topology.engine_may_switch, topology.engine_runs, stop_rule(topology)
 
     @compiled

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..components import battery, brakes, motor, transmission, vehicle
 from ..components.interpolation import cell_near, lerp
-from ..jit import compiled
+from ..jit import compiled, inlined
 from .declaration import Declaration
 from .loop import clear, compile_strategy, no_boundary
 
@@ -71,7 +71,7 @@ def machine_efficiency(p, maps, speed_rad_s: float, shaft_w: float, cells: np.nd
     return eta
 
 
-@compiled
+@inlined
 def shaft_power_for(p, maps, speed_rad_s: float, electrical_w: float, cells: np.ndarray) -> float:
     """Shaft power, W, that draws (> 0) or delivers (< 0) this electrical power."""
     if p[P.POWER_CURVE_MACHINE] > 0.0:
@@ -111,7 +111,7 @@ def soc_window_limits(p, soc: float, voc: float, r_dis: float, r_chg: float, dt_
     return max(soc - p[P.SOC_MIN], 0.0) * per_share * eta, max(p[P.SOC_MAX] - soc, 0.0) * per_share / eta
 
 
-@compiled
+@inlined
 def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.ndarray, state, dt_s: float,
              point: np.ndarray, cells: np.ndarray) -> bool:
     """The operating point that delivers ``wheel_torque_nm`` at ``wheel_speed_rad_s`` (braking:

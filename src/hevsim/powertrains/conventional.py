@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from ..components import engine, transmission
-from ..jit import compiled
+from ..jit import compiled, inlined
 from . import crank
 from .crank import CRANK_LIMITS, CRANK_MODES, CRANK_PARAMETERS, CRANK_POINT, CRANK_STATE
 from .declaration import Declaration
@@ -44,7 +44,7 @@ CELLS = 6  # the crank's five look-ups, then the lumped engine's efficiency curv
 POWER_CURVE_CELL = 5
 
 
-@compiled
+@inlined
 def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.ndarray, state, dt_s: float,
              point: np.ndarray, cells: np.ndarray) -> bool:
     """The operating point that delivers ``wheel_torque_nm`` at ``wheel_speed_rad_s`` in gear
@@ -91,7 +91,7 @@ def lumped(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, point: np.
     return feasible
 
 
-@compiled
+@inlined
 def shift_schedule(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
                    point: np.ndarray, cells: np.ndarray) -> None:
     """The gear of the speed schedule (``crank.scheduled_gear``). If the engine cannot deliver
@@ -108,22 +108,17 @@ def kick_down(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: i
               dt_s: float, u: np.ndarray, point: np.ndarray, cells: np.ndarray) -> None:
     """``gear`` (0-based) if the engine delivers there or the driver may not shift now; else the
     highest lower gear that delivers, or the one that gives the most, its point in ``point``."""
-    u[U.GEAR] = gear + 1
-    if evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells) or gear == 0 \
-            or not settled:
-        return
-    best, most = gear, point[Pt.WHEEL_TORQUE_NM]
-    for lower in range(gear - 1, -1, -1):
-        u[U.GEAR] = lower + 1
-        if evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells):
+    best, most = gear, -np.inf
+    for candidate in range(gear, -2, -1):  # after the first gear (-1), the best again: one call site
+        u[U.GEAR] = (candidate if candidate >= 0 else best) + 1
+        if evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells) or not settled \
+                or candidate < 0:
             return
         if point[Pt.WHEEL_TORQUE_NM] > most:
-            best, most = lower, point[Pt.WHEEL_TORQUE_NM]
-    u[U.GEAR] = best + 1
-    evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
+            best, most = candidate, point[Pt.WHEEL_TORQUE_NM]
 
 
-@compiled
+@inlined
 def shift_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
     """Where a gear or the clutch changes (``crank.crank_boundary``); nowhere in the lumped model."""
     return np.nan if p[P.LUMPED] > 0.0 else crank.crank_boundary(p, maps, state, v, v_next, dt_s)

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..components import engine, motor, transmission, vehicle
 from ..components.interpolation import KNOTS, cell_near, lerp
-from ..jit import compiled
+from ..jit import compiled, inlined
 from .declaration import CHASSIS, COMMON_POINT, Declaration, slots
 
 CRANK_PARAMETERS = ("engine_idle_speed_rad_s", "engine_launch_speed_rad_s", "engine_max_speed_rad_s",
@@ -111,7 +111,7 @@ class Motion(NamedTuple):
     wheel_end_rad_s: float
 
 
-@compiled
+@inlined
 def motion(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, engine_on: bool, assist_nm: float,
            machine: tuple, state, dt_s: float, cells: np.ndarray) -> Motion:
     """The clutch and the crank's speeds for this wheel speed and torque in ``gear``.
@@ -252,7 +252,7 @@ def restart_energy_j(p, maps, cells: np.ndarray) -> float:
     return 0.5 * inertia_kg_m2(p) * idle * idle + restart_friction_j(p, maps, cells)
 
 
-@compiled
+@inlined
 def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, m: Motion,
                     machine_nm: float, fuel_multiplier: float, state, dt_s: float, point: np.ndarray,
                     cells: np.ndarray) -> tuple[bool, float]:
@@ -335,7 +335,7 @@ def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, g
     return feasible, machine_nm
 
 
-@compiled
+@inlined
 def output_torque(input_nm: float, ratio: float, gear: int, wheel_speed_rad_s: float, first_guess_nm: float,
                   maps, cells: np.ndarray) -> float:
     """Wheel torque, N·m, for a gearbox input torque: the root of T_w = N·T_in − T_loss(ω_w, T_w),
@@ -521,7 +521,7 @@ def earliest(a: float, b: float) -> float:
     return b if a != a or b < a else a
 
 
-@compiled
+@inlined
 def crank_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
     """The first share of the step at which a gear or the clutch changes (``gear_boundary``),
     NaN if none."""

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..components import battery, engine, engine_thermal, motor
 from ..components.interpolation import KNOTS
-from ..jit import compiled
+from ..jit import compiled, inlined
 from . import crank
 from .crank import CRANK_LIMITS, CRANK_MODES, CRANK_PARAMETERS, CRANK_POINT, CRANK_STATE
 from .declaration import Declaration
@@ -113,7 +113,7 @@ def torque_for_electrical_power(p, maps, electrical_w: float, speed_rad_s: float
     return torque
 
 
-@compiled
+@inlined
 def limited_motor_torque(p, maps, torque_nm: float, speed_rad_s: float, soc: float, other_w: float,
                          open_circuit_v: float, r_discharge: float, r_charge: float, window_discharge_w: float,
                          window_charge_w: float, cells: np.ndarray) -> tuple[float, int]:
@@ -158,7 +158,7 @@ def cold_multiplier(p, state) -> float:
                                                p[P.COLD_EFFICIENCY_MINIMUM])
 
 
-@compiled
+@inlined
 def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.ndarray, state, dt_s: float,
              point: np.ndarray, cells: np.ndarray) -> bool:
     """The operating point for the control ``u`` (gear, engine on, machine torque) that delivers
@@ -263,7 +263,7 @@ def may_stop(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: in
                                                             or crank_rad_s < p[P.ENGINE_IDLE_SPEED_RAD_S]))
 
 
-@compiled
+@inlined
 def restart_soc(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> float:
     """The SOC a restart within a step of ``dt_s`` draws, with the accessories' over that step
     and the one before (a stopped engine is restarted a step after SOC comes this near): the
@@ -286,7 +286,7 @@ def strategy_of(rule):
     compiled strategy (numba freezes a closure's variables), so each rule compiles and caches a
     strategy of its own."""
 
-    @compiled
+    @inlined
     def decide(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, floor, state, u, cells) -> float:
         """The rule's control into ``u``; returns the most machine torque it allows, N·m."""
         ratio = maps.overall_ratios[gear] * p[P.FINAL_DRIVE_SCALE]
@@ -301,17 +301,17 @@ def strategy_of(rule):
         u[U.GEAR], u[U.ENGINE_ON], u[U.MOTOR_TORQUE_NM] = gear + 1, 1.0 if engine_on else 0.0, motor_nm
         return most_nm
 
-    @compiled
+    @inlined
     def deliver(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, floor, state, dt_s, u, point, cells) -> bool:
         """The rule's control in ``gear``, evaluated into ``point``; where the engine cannot
         deliver the rest, the machine at the most the rule allows. Returns whether delivered."""
         most_nm = decide(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, floor, state, u, cells)
-        if evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells):
-            return True
-        if most_nm <= u[U.MOTOR_TORQUE_NM]:
-            return False
-        u[U.MOTOR_TORQUE_NM] = most_nm
-        return evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
+        while True:  # twice at most: one call site, so that evaluate is compiled into it once
+            if evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells):
+                return True
+            if most_nm <= u[U.MOTOR_TORQUE_NM]:
+                return False
+            u[U.MOTOR_TORQUE_NM] = most_nm
 
     @compiled
     def kick_down(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, settled, floor, state, dt_s, u, point,
@@ -319,15 +319,15 @@ def strategy_of(rule):
         """``gear`` if the powertrain delivers there or the driver may not shift now; else the
         highest lower gear that delivers, or the one that gives the most."""
         best, most = gear, -np.inf
-        for candidate in range(gear, -1, -1):
-            if deliver(p, maps, wheel_speed_rad_s, wheel_torque_nm, candidate, floor, state, dt_s, u, point, cells) \
-                    or not settled:
+        for candidate in range(gear, -2, -1):  # after the first gear (-1), the best again: one call site
+            tried = candidate if candidate >= 0 else best
+            if deliver(p, maps, wheel_speed_rad_s, wheel_torque_nm, tried, floor, state, dt_s, u, point, cells) \
+                    or not settled or candidate < 0:
                 return
             if point[Pt.WHEEL_TORQUE_NM] > most:
                 best, most = candidate, point[Pt.WHEEL_TORQUE_NM]
-        deliver(p, maps, wheel_speed_rad_s, wheel_torque_nm, best, floor, state, dt_s, u, point, cells)
 
-    @compiled
+    @inlined
     def strategy(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
                  point: np.ndarray, cells: np.ndarray) -> None:
         gear, settled, reason = crank.scheduled_gear(p, maps, wheel_speed_rad_s, wheel_torque_nm, state)
@@ -435,7 +435,7 @@ def honda_ima(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: i
     return wanted, must, motor_nm, max(most_nm, motor_nm)
 
 
-@compiled
+@inlined
 def boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
     """The first share of the step at which a gear or the clutch changes (``crank.crank_boundary``),
     a strategy's speed threshold is crossed (regeneration's lowest speed, Honda's engine-off

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..components import battery, engine, motor, planetary, transmission, vehicle
 from ..components.interpolation import interp1
-from ..jit import compiled
+from ..jit import compiled, inlined
 from . import crank
 from .declaration import Declaration
 from .loop import clear, compile_strategy, level_road_force
@@ -551,7 +551,7 @@ def engine_may_switch(p, state, wanted: bool) -> bool:
                              p[P.ENGINE_MIN_ON_S], p[P.ENGINE_MIN_OFF_S])
 
 
-@compiled
+@inlined
 def start_soc(p, maps, soc: float, ring_rad_s: float, dt_s: float, cells: np.ndarray) -> float:
     """The SOC a start of the engine takes at this ring speed, with the accessories over this
     step and the next: as ``spinning`` prices it, E = ½·J_e·ω_idle² + ½·J_g·(ω_s,1² − ω_s,0²)
@@ -592,7 +592,7 @@ def request_excess(p, soc: float, v: float, v_next: float, accel: float, share: 
     return power_request(p, soc, level_road_force(p, speed, accel) * speed) - p[P.ENGINE_OFF_BELOW_POWER_W]
 
 
-@compiled
+@inlined
 def request_share(p, state, v: float, v_next: float, dt_s: float) -> float:
     """The share of the step at which the rules' power request, the wheels' power at that
     instant, crosses ``engine_off_below_power_w``; NaN if it does not. The road is taken level:
@@ -637,7 +637,7 @@ def toyota_rules(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, stat
     return wanted, required, max(request, floor)
 
 
-@compiled
+@inlined
 def start_later_short(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
                       point: np.ndarray, cells: np.ndarray) -> bool:
     """Whether the engine must run now: with it stopped through this step (``evaluate``), the
@@ -658,7 +658,7 @@ def start_later_short(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float,
     return soc <= floor + start_soc(p, maps, soc, ring_rad_s, dt_s, cells)
 
 
-@compiled
+@inlined
 def strategy(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
              point: np.ndarray, cells: np.ndarray) -> None:
     """The rules' engine and power, with the minimum on and off times, the engine on whatever

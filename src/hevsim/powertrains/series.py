@@ -24,7 +24,7 @@ import numpy as np
 
 from ..components import battery, brakes, engine, motor, transmission, vehicle
 from ..components.interpolation import interp1
-from ..jit import compiled
+from ..jit import compiled, inlined
 from . import crank
 from .declaration import Declaration
 from .loop import clear, compile_strategy, no_boundary
@@ -126,7 +126,7 @@ def machine_shaft_for(p, maps, speed_rad_s: float, electrical_w: float, cells: n
     return shaft_w
 
 
-@compiled
+@inlined
 def wheel_torque_of(p, maps, input_nm: float, wheel_speed_rad_s: float, first_guess_nm: float,
                     cells: np.ndarray) -> float:
     """Wheel torque, N·m, for a reduction input torque: the root of T_w = N·T_in − T_loss(ω_w, T_w)
@@ -368,7 +368,7 @@ def strategy_of(follows_demand: bool):
     Below soc_low the engine may give up to its line's largest power. ``follows_demand`` is a
     constant of the compiled strategy, so each rule caches a strategy of its own."""
 
-    @compiled
+    @inlined
     def strategy(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
                  point: np.ndarray, cells: np.ndarray) -> None:
         soc = state[S.SOC]
