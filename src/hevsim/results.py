@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields, is_dataclass
 
 import numpy as np
 import pandas as pd
@@ -146,7 +146,22 @@ class Summary:
     optimum: dict[str, float] = field(default_factory=dict)  # what an optimiser found (hevsim.optimal)
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        return plain(self)
+
+
+def plain(value):
+    """``dataclasses.asdict`` of ``value`` for a summary's fields (numbers, text, dicts, lists,
+    dataclasses): the same dicts, without asdict's deep copy of every number, which made a
+    batch's summaries take longer than its runs."""
+    if isinstance(value, float | int | str):
+        return value
+    if is_dataclass(value):
+        return {f.name: plain(getattr(value, f.name)) for f in fields(value)}
+    if isinstance(value, dict):
+        return {key: plain(inner) for key, inner in value.items()}
+    if isinstance(value, list | tuple):
+        return type(value)(plain(inner) for inner in value)
+    return value
 
 
 def per_distance(energy_j, distance_m, prefix: str) -> dict[str, object]:

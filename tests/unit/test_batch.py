@@ -3,6 +3,7 @@ loader maps the vehicle file; the full factorial; bad paths and values refused."
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -214,3 +215,14 @@ def test_out_of_range_reports_the_value() -> None:
 def test_bad_workers() -> None:
     with pytest.raises(InputError, match="workers"):
         hevsim.simulate_batch("insight2000", CYCLE, {"chassis.mass_kg": [1000.0]}, dt=DT, workers=0)
+
+
+def test_summary_to_dict_is_asdict_without_the_deep_copy() -> None:
+    """The batch's rows come from ``Summary.to_dict``: it must give what ``dataclasses.asdict``
+    gives, nested behaviour dicts and the optimiser's figures included, and share no dict with
+    the summary."""
+    summary = hevsim.simulate("insight2000", CYCLE, DT, trace=False, strategy="ecms").summary
+    plain = summary.to_dict()
+    assert plain == dataclasses.asdict(summary)
+    assert plain["behaviour"]["time_share"] is not summary.behaviour.time_share
+    assert plain["optimum"] and plain["optimum"] is not summary.optimum
