@@ -47,6 +47,7 @@ edit anywhere in them compiles the loop again rather than running it with stale 
 
 import functools
 import hashlib
+import types
 from collections import Counter
 from pathlib import Path
 
@@ -100,7 +101,12 @@ def called(dispatcher):
 
 @functools.cache
 def _called(dispatcher):
-    return compiled(dispatcher.py_func)
+    """A compiled twin of ``dispatcher``'s function: a copy, so that it has a symbol of its own."""
+    function = dispatcher.py_func
+    twin = types.FunctionType(function.__code__, function.__globals__, function.__name__, function.__defaults__,
+                              function.__closure__)
+    twin.__module__, twin.__qualname__ = function.__module__, function.__qualname__.rsplit("#", 1)[0]
+    return compiled(twin)
 
 
 def compiled_parallel(function):

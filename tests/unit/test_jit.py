@@ -56,7 +56,14 @@ def test_no_two_compiled_functions_share_a_symbol_name():
     from numba.core.registry import CPUDispatcher
 
     import hevsim  # noqa: F401  (every topology's loops made)
+    from hevsim.optimal import dp, guided
+    from hevsim.powertrains import TOPOLOGIES
 
+    for topology in TOPOLOGIES.values():  # and the optimisers', with the twins they call (jit.called)
+        if hasattr(topology, "candidate"):
+            dp.compile_stage_tables(topology)
+            for kind in ("ecms", "dp"):
+                guided.guided_loops(topology, kind)
     names = [f"{d.py_func.__module__}.{d.py_func.__qualname__}" for d in gc.get_objects()
              if isinstance(d, CPUDispatcher) and str(d._uuid).startswith("hevsim:")]
     assert len(names) > 50
