@@ -21,9 +21,10 @@ topology's Maps (twenty arrays) moves some 200 words: the Insight's ``evaluate``
 with its motion and operating point as calls, 196 ns with them and its battery limits inlined,
 and its UDDS run half as long. A function inlined at two call sites is compiled twice, and
 inlined into an inlined caller compiles again for each: the strategy's kick-down, which tries
-gear after gear, stays a call (inlined, it tripled the loop's compile time for 1 % of speed),
-and the optimisers, which call ``evaluate`` from several functions, call its ``called`` twin,
-compiled once (inlined into the DP's stage tables it cost 55 s of compiling and no speed).
+gear after gear, stays a call (inlined, it more than doubled the loop's compile time, for 1 %
+of speed), and the optimisers, which call ``evaluate`` from several functions, call its
+``called`` twin, compiled once (inlined into the DP's stage tables it cost 55 s of compiling
+and no speed).
 ``compiled_parallel`` is for a loop over independent runs, spread over every core.
 
 The shared loop is a closure over its topology's compiled functions (``powertrains/loop.py``),
