@@ -144,7 +144,9 @@ def stages(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.nda
     candidates = int(topology.candidate_count(parameters, maps, splits))
     fuel_g, terminal_w = np.zeros((n, 2, candidates)), np.zeros((n, 2, candidates))
     runs_after, beyond = np.zeros((n, 2, candidates), dtype=np.int8), np.zeros(n, dtype=np.int8)
-    tables = _TABLES.setdefault(topology.__name__, dp.compile_stage_tables(topology))
+    if topology.__name__ not in _TABLES:  # its closures once per topology, compiled on first use
+        _TABLES[topology.__name__] = dp.compile_stage_tables(topology)
+    tables = _TABLES[topology.__name__]
     started = time.perf_counter()
     tables(parameters, maps, *demand, np.ascontiguousarray(gears, dtype=np.int64), dt_s, splits, fuel_g, terminal_w,
            runs_after, beyond, np.zeros((n, lay.n_state)), np.zeros((n, lay.n_controls)), np.zeros((n, lay.n_point)),

@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..components import engine, motor, transmission, vehicle
-from ..components.interpolation import KNOTS, cell_near, lerp
+from ..components.interpolation import KNOTS
 from ..jit import compiled, inlined
 from .declaration import CHASSIS, COMMON_POINT, Declaration, slots
 
@@ -197,8 +197,8 @@ def crank_most_nm(p, maps, speed_rad_s: float, assist_nm: float, machine: tuple)
     """The most torque the crank gives at ``speed_rad_s``, N·m: the engine's full load (zero at
     and above the governed speed) and, of the ``assist_nm`` asked of the machine, what its curve
     allows there (a machine asked to load the crank adds nothing to what it can give)."""
-    i, t = cell_near(maps.engine_speed_rad_s, speed_rad_s, 0)
-    most = lerp(maps.engine_full_load_nm, i, t) if speed_rad_s < p[P.ENGINE_MAX_SPEED_RAD_S] else 0.0
+    most = engine.torque_curves(speed_rad_s, maps.engine_speed_rad_s, maps.engine_full_load_nm,
+                                maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S], 0)[0]
     speed_grid, machine_nm, scale = machine
     if assist_nm > 0.0 and scale > 0.0:
         most += min(assist_nm, scale * motor.torque_limit(speed_rad_s, speed_grid, machine_nm, 0)[0])
