@@ -231,27 +231,26 @@ def ftp75(vehicle: Vehicle | str, dt: float | None = None, *, warm_up_model: boo
     hot = udds.segment(*FTP_COLD_PHASE_S, name=hot_name)
     name = "ftp75" if warm_up_model else "ftp75_always_warm"
     raw_sink = first_run_only(trace_to, phases=3)
-    if not charge_sustaining(vehicle):  # no battery to balance, no warm-up model (only the IMA has one)
-        results = tuple(simulate(vehicle, phase, dt, trace=trace, soc_initial=soc_initial if phase is cold else None,
-                                 trace_to=raw_sink(phase.name)) for phase in (cold, stabilised, hot))
-        corr = SocCorrection("not_applicable", 1, results[0].summary.soc_start, net_battery_j(results), 0.0)
-        return assemble(name, vehicle, [results], corr, weights=FTP_WEIGHTS)
     if not warm_up_model and has_warm_up_model(vehicle):
         vehicle = with_parameter(vehicle, "thermal_model", 0.0)
     thermal = has_warm_up_model(vehicle)
     ambient = parameter(vehicle, "ambient_c") if thermal else None  # else warm, whatever the cell's air
 
-    def run(soc: float) -> tuple[Result, ...]:
+    def run(soc: float | None) -> tuple[Result, ...]:
         first = simulate(vehicle, cold, dt, soc_initial=soc, engine_temperature_c=ambient, trace=trace,
                          trace_to=raw_sink(cold.name))
-        second = simulate(vehicle, stabilised, dt, soc_initial=first.summary.soc_end,
-                          engine_temperature_c=warm_or(first), trace=trace, trace_to=raw_sink(stabilised.name))
+        second = simulate(vehicle, stabilised, dt, soc_initial=soc_after(first), engine_temperature_c=warm_or(first),
+                          trace=trace, trace_to=raw_sink(stabilised.name))
         soaked = soak_temperature(warm_or(second), ambient, parameter(vehicle, "engine_conductance_w_per_k"),
                                   parameter(vehicle, "engine_heat_capacity_j_per_k"), FTP_SOAK_S) if thermal else None
-        third = simulate(vehicle, hot, dt, soc_initial=second.summary.soc_end, engine_temperature_c=soaked, trace=trace,
+        third = simulate(vehicle, hot, dt, soc_initial=soc_after(second), engine_temperature_c=soaked, trace=trace,
                          trace_to=raw_sink(hot.name))
         return first, second, third
 
+    if not charge_sustaining(vehicle):  # no battery to balance
+        results = run(soc_initial)
+        corr = SocCorrection("not_applicable", 1, results[0].summary.soc_start, net_battery_j(results), 0.0)
+        return assemble(name, vehicle, [results], corr, weights=FTP_WEIGHTS)
     repetitions, corr = charge_balance(run, parameter(vehicle, "soc_initial") if soc_initial is None else soc_initial)
     return assemble(name, vehicle, repetitions, corr, weights=FTP_WEIGHTS)
 
@@ -263,15 +262,17 @@ def hwfet_epa(vehicle: Vehicle | str, dt: float | None = None, *, trace: bool = 
     left."""
     vehicle = engine_tested(as_vehicle(vehicle), "hwfet_epa")
     hwfet = load_cycle("hwfet")
-    if not charge_sustaining(vehicle):  # no battery, no warm-up model: the preconditioning run changes nothing
-        return replace(single_cycle(vehicle, hwfet, dt, trace=trace, soc_initial=soc_initial, trace_to=trace_to),
-                       name="hwfet_epa")
     ambient = parameter(vehicle, "ambient_c") if has_warm_up_model(vehicle) else None
-    warm_up = simulate(vehicle, hwfet, dt, engine_temperature_c=ambient, trace=False,
-                       soc_initial=soc_initial)
-    test = single_cycle(vehicle, hwfet, dt, soc_initial=warm_up.summary.soc_end,
-                        engine_temperature_c=warm_or(warm_up), trace=trace, trace_to=trace_to)
+    warm_up = simulate(vehicle, hwfet, dt, engine_temperature_c=ambient, trace=False, soc_initial=soc_initial)
+    test = single_cycle(vehicle, hwfet, dt, soc_initial=soc_after(warm_up), engine_temperature_c=warm_or(warm_up),
+                        trace=trace, trace_to=trace_to)
     return replace(test, name="hwfet_epa")
+
+
+def soc_after(result: Result) -> float | None:
+    """The SOC a run ended at, for the next phase (None without a battery)."""
+    soc = result.summary.soc_end
+    return None if np.isnan(soc) else float(soc)
 
 
 def first_run_only(trace_to: TraceSink | None, phases: int = 1):

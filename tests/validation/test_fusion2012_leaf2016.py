@@ -5,14 +5,16 @@ HWFET results as
 
     city = 1/(0.003259 + 1.1805/FTP),   highway = 1/(0.001376 + 1.3466/HWFET)   (mpg),
 
-so the lab figures hevsim's UDDS and HWFET runs compare with are those equations solved for FTP
-and HWFET. A BEV's label consumption is its unadjusted consumption / 0.7, measured as AC energy
+so the lab figures hevsim's FTP-75 and HWFET tests (``hevsim.procedures``: the FTP's first bag
+from a cold engine, with the warm-up model FASTSim calibrated for this car) compare with are those
+equations solved for FTP and HWFET. A BEV's label consumption is its unadjusted consumption / 0.7, measured as AC energy
 from the wall: hevsim's ``wall_wh_per_mile`` is compared with 0.7 × the label's.
 
 Labels (shared data/validation/published.json): the 2012 Ford Fusion 2.5 L automatic 23 city /
 33 highway mpg (entry ``fusion2012_epa_label_web``); the 2016 Nissan Leaf 30 kWh 124 city / 101
 highway MPGe at 33.705 kWh per gallon equivalent (entry ``leaf2016_epa_web``). Tolerance 8 %
-each. Both vehicles run at dt = 1 s, on the shipped cycles "udds" and "hwfet".
+each. Both vehicles run at dt = 1 s; the Leaf on the shipped cycles "udds" and "hwfet" (EPA's BEV
+test, SAE J1634, is not modelled).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import functools
 import pytest
 
 import hevsim
+from hevsim import procedures
 
 DT_S = 1.0
 TOLERANCE = 0.08
@@ -32,9 +35,9 @@ HIGHWAY_INTERCEPT, HIGHWAY_SLOPE = 0.001376, 1.3466
 BEV_LABEL_FACTOR = 0.7         # EPA: BEV label consumption = unadjusted consumption / 0.7
 WH_PER_GALLON_EQUIVALENT = 33_705.0
 
-FUSION_LABEL_MPG = {"udds": 23.0, "hwfet": 33.0}      # fusion2012_epa_label_web
+FUSION_LABEL_MPG = {"ftp75": 23.0, "hwfet_epa": 33.0}  # fusion2012_epa_label_web
 LEAF_LABEL_MPGE = {"udds": 124.0, "hwfet": 101.0}     # leaf2016_epa_web
-EQUATION = {"udds": (CITY_INTERCEPT, CITY_SLOPE), "hwfet": (HIGHWAY_INTERCEPT, HIGHWAY_SLOPE)}
+EQUATION = {"ftp75": (CITY_INTERCEPT, CITY_SLOPE), "hwfet_epa": (HIGHWAY_INTERCEPT, HIGHWAY_SLOPE)}
 
 # FASTSim 3.1.0 on its own record of the same car, over UDDS. Measured by running
 # fastsim.SimDrive(fastsim.Vehicle.from_resource("2012_Ford_Fusion.yaml"),
@@ -51,9 +54,9 @@ def summary(vehicle: str, cycle: str) -> hevsim.Summary:
     return hevsim.simulate(vehicle, cycle, DT_S, trace=False).summary
 
 
-def unadjusted_mpg(label_mpg: float, cycle: str) -> float:
+def unadjusted_mpg(label_mpg: float, test: str) -> float:
     """The lab figure behind a label figure: 40 CFR 600.210-08's equation solved for it."""
-    intercept, slope = EQUATION[cycle]
+    intercept, slope = EQUATION[test]
     return slope / (1.0 / label_mpg - intercept)
 
 
@@ -62,20 +65,20 @@ def unadjusted_wh_per_mile(label_mpge: float) -> float:
     return BEV_LABEL_FACTOR * WH_PER_GALLON_EQUIVALENT / label_mpge
 
 
-FUSION_UDDS_MISS = (
-    "hevsim gives ~34.1 mpg on UDDS against the ≈29.35 mpg behind the label, and FASTSim 3.1.0 itself, "
-    "run on the same record, gives 34.4 mpg: the record's level-0 parameterisation has no cold start, no "
-    "torque converter and an engine efficiency blind to engine speed")
+FUSION_CITY_MISS = (
+    "hevsim's FTP-75 gives ~31.9 mpg against the ≈29.35 mpg behind the label (+8.8 %; +7.1 to +10.4 % across the "
+    "warm-up model's uncertain values, README): the record's level-0 parameterisation has no torque converter and "
+    "an engine efficiency blind to engine speed; warm, on UDDS, FASTSim 3.1.0 itself gives 34.4 mpg")
 
 
-@pytest.mark.parametrize("cycle", [
-    pytest.param("udds", marks=pytest.mark.xfail(strict=True, reason=FUSION_UDDS_MISS), id="udds-city"),
-    pytest.param("hwfet", id="hwfet-highway"),
+@pytest.mark.parametrize("test", [
+    pytest.param("ftp75", marks=pytest.mark.xfail(strict=True, reason=FUSION_CITY_MISS), id="ftp75-city"),
+    pytest.param("hwfet_epa", id="hwfet-highway"),
 ])
-def test_fusion2012_fuel_economy_matches_its_label(cycle: str) -> None:
-    s = summary("fusion2012", cycle)
-    assert s.trace_followed
-    assert s.mpg_us == pytest.approx(unadjusted_mpg(FUSION_LABEL_MPG[cycle], cycle), rel=TOLERANCE)
+def test_fusion2012_fuel_economy_matches_its_label(test: str) -> None:
+    result = procedures.TESTS[test]("fusion2012", DT_S, trace=False)
+    assert all(run.summary.trace_followed for run in result.raw)
+    assert result.mpg_us == pytest.approx(unadjusted_mpg(FUSION_LABEL_MPG[test], test), rel=TOLERANCE)
 
 
 @pytest.mark.parametrize("cycle", [pytest.param("udds", id="udds-city"), pytest.param("hwfet", id="hwfet-highway")])

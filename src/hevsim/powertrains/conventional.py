@@ -1,5 +1,5 @@
 """A conventional car: engine → launch clutch → gearbox and final drive → wheels. The engine
-drives the accessories; there is no traction battery.
+drives the accessories and may warm up from cold (``crank.warm_up``); there is no traction battery.
 
 Two descriptions of the drivetrain share this evaluator:
 
@@ -53,17 +53,19 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     the friction brakes: the wheel torque delivered is then above the one asked."""
     clear(point)
     if p[P.LUMPED] > 0.0:
-        return lumped(p, maps, wheel_speed_rad_s, wheel_torque_nm, point, cells)
+        return lumped(p, maps, wheel_speed_rad_s, wheel_torque_nm, state, point, cells)
     gear = int(u[U.GEAR]) - 1
     no_machine = (maps.engine_speed_rad_s, maps.engine_full_load_nm, 0.0)  # a zero torque scale: none on the crank
     m = crank.motion(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, True, 0.0, no_machine, state, dt_s, cells)
-    return crank.operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, m, 0.0, 1.0, state, dt_s,
-                                 point, cells)[0]
+    return crank.operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, m, 0.0, state, dt_s, point,
+                                 cells)[0]
 
 
 @compiled
-def lumped(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, point: np.ndarray, cells: np.ndarray) -> bool:
-    """FASTSim's conventional car: P_engine = P_wheels/η_drivetrain + P_accessories ≤ P_max."""
+def lumped(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, point: np.ndarray,
+           cells: np.ndarray) -> bool:
+    """FASTSim's conventional car: P_engine = P_wheels/η_drivetrain + P_accessories ≤ P_max, its
+    fuel from the efficiency curve at that power, times a cold engine's ``crank.cold_multiplier``."""
     wheel_w = max(wheel_torque_nm * wheel_speed_rad_s, 0.0)  # no engine braking in this model
     input_w = transmission.lumped_input_power(wheel_w, p[P.DRIVETRAIN_EFFICIENCY])
     accessory = p[P.ACCESSORY_MECHANICAL_W]
@@ -73,14 +75,16 @@ def lumped(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, point: np.
         wheel_w = input_w * p[P.DRIVETRAIN_EFFICIENCY]
         point[Pt.LIMIT] = ENGINE_POWER
     shaft_w = input_w + accessory
-    fuel_g_s, cells[POWER_CURVE_CELL] = engine.fuel_rate_of_power(
+    warm_fuel_g_s, cells[POWER_CURVE_CELL] = engine.fuel_rate_of_power(
         shaft_w, p[P.ENGINE_MAX_POWER_W], maps.power_fraction, maps.power_efficiency, p[P.FUEL_LHV_J_PER_G],
         cells[POWER_CURVE_CELL])
+    fuel_g_s = warm_fuel_g_s * crank.cold_multiplier(p, state)
     fuel_w = fuel_g_s * p[P.FUEL_LHV_J_PER_G]
     delivered_nm = wheel_w / wheel_speed_rad_s if wheel_speed_rad_s > 0.0 else 0.0
     point[Pt.WHEEL_TORQUE_NM] = min(delivered_nm, wheel_torque_nm) if wheel_torque_nm >= 0.0 else 0.0
     point[Pt.MODE] = crank.DRIVE if input_w > 0.0 else crank.IDLE
     point[Pt.FUEL_RATE_G_S] = fuel_g_s
+    point[Pt.COLD_EXTRA_FUEL_RATE_G_S] = fuel_g_s - warm_fuel_g_s
     point[Pt.FUEL_W] = fuel_w
     point[Pt.ACCESSORY_W] = accessory
     point[Pt.ENGINE_SPEED_RAD_S] = math.nan  # not modelled
@@ -126,16 +130,19 @@ def shift_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> floa
 
 @compiled
 def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
-    """The crank's state moves on (``crank.advance``); the lumped model has none."""
-    if p[P.LUMPED] <= 0.0:
-        crank.advance(state, point, dt_s)
+    """The crank's state and the engine's temperature move on (``crank.advance``); the lumped
+    model has only the temperature."""
+    if p[P.LUMPED] > 0.0:
+        crank.warm_up(p, maps, state, point, dt_s)
+    else:
+        crank.advance(p, maps, state, point, dt_s)
 
 
 def initial_state(parameters: np.ndarray, speed_mps: float) -> np.ndarray:
-    """The engine idling (the run starts with it warm and turning), declutched, the car at the
+    """The engine idling (warm, unless the run says otherwise), declutched, the car at the
     cycle's first speed."""
     idle = 0.0 if parameters[P.LUMPED] > 0.0 else parameters[P.ENGINE_IDLE_SPEED_RAD_S]
-    return np.array(crank.initial_state(idle, speed_mps, parameters[P.WHEEL_RADIUS_M]))
+    return np.array(crank.initial_state(parameters, idle, speed_mps))
 
 
 # Does a fuel figure need its battery brought back to where it began (SOC correction)?

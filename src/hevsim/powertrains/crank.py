@@ -14,22 +14,29 @@ the machine's torque, the engine filling the rest up to its limits, and writes t
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
 
-from ..components import engine, motor, transmission, vehicle
+from ..components import engine, engine_thermal, motor, transmission, vehicle
 from ..components.interpolation import KNOTS
 from ..jit import compiled, inlined
 from .declaration import CHASSIS, COMMON_POINT, Declaration, slots
 
+# The engine's lumped warm-up model (``warm_up``): whether the vehicle file has one, its
+# parameters, the air around it and the temperature a run starts at.
+WARM_UP_PARAMETERS = ("thermal_model", "engine_heat_capacity_j_per_k", "engine_conductance_w_per_k",
+                      "exhaust_fraction_at_low_speed", "exhaust_fraction_at_high_speed", "thermostat_c",
+                      "cold_efficiency_offset_c", "cold_efficiency_lag_k", "cold_efficiency_minimum", "ambient_c",
+                      "engine_temperature_initial_c")
 CRANK_PARAMETERS = ("engine_idle_speed_rad_s", "engine_launch_speed_rad_s", "engine_max_speed_rad_s",
                     "crank_inertia_kg_m2", "engine_rev_rate_rad_s2", "fuel_lhv_j_per_g", "final_drive_scale",
-                    "min_time_in_gear_s", "accessory_mechanical_w")
+                    "min_time_in_gear_s", "accessory_mechanical_w") + WARM_UP_PARAMETERS
 CRANK_POINT = ("gear", "clutch", "engine_speed_rad_s", "engine_torque_nm", "gearbox_input_torque_nm",
                "engine_loss_w", "gearbox_loss_w", "clutch_loss_w", "crank_inertia_w", "engine_speed_end_rad_s",
-               "wheel_speed_end_rad_s", "shift_reason")
+               "wheel_speed_end_rad_s", "shift_reason", "cold_extra_fuel_rate_g_s")
 CLUTCH_OPEN, CLUTCH_SLIPPING, CLUTCH_ENGAGED = 0, 1, 2  # the trace's clutch column
 # Why the gear differs from the last step's (the trace's shift_reason column): the speed schedule
 # up or down; a kick-down (the scheduled gear cannot deliver); a shift within the minimum time in
@@ -38,9 +45,10 @@ CLUTCH_OPEN, CLUTCH_SLIPPING, CLUTCH_ENGAGED = 0, 1, 2  # the trace's clutch col
 SHIFT_REASONS = ("none", "upshift_schedule", "downshift_schedule", "kickdown", "over_rev", "declutched")
 NO_SHIFT, UPSHIFT, DOWNSHIFT, KICKDOWN, OVER_REV, DECLUTCHED = range(6)
 # the crank and wheel speeds at the end of the last step; the gear engaged, from 1 (0: clutch not
-# engaged), and for how long; the last step's gear, engaged or not (0: neutral, at the start)
+# engaged), and for how long; the last step's gear, engaged or not (0: neutral, at the start); the
+# engine's temperature
 CRANK_STATE = ("engine_speed_before_rad_s", "wheel_speed_before_rad_s", "engaged_gear", "time_in_gear_s",
-               "gear_before")
+               "gear_before", "engine_temperature_c")
 CRANK_MODES = ("idle", "launch", "drive", "fuel_cut", "engine_off")
 CRANK_LIMITS = ("none", "engine_torque", "engine_speed", "engine_stopped")
 P = slots("P", CHASSIS + CRANK_PARAMETERS, __name__)
@@ -254,14 +262,13 @@ def restart_energy_j(p, maps, cells: np.ndarray) -> float:
 
 @inlined
 def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, m: Motion,
-                    machine_nm: float, fuel_multiplier: float, state, dt_s: float, point: np.ndarray,
-                    cells: np.ndarray) -> tuple[bool, float]:
+                    machine_nm: float, state, dt_s: float, point: np.ndarray, cells: np.ndarray) -> tuple[bool, float]:
     """The crank's torques at mid-step, written to ``point`` (the crank's slots and the common
     ones but the battery's): the machine gives ``machine_nm`` (N·m, motoring > 0), the engine
     the rest of what the gearbox input and the crank's own loads ask, within its curves
-    (a restart's cranking is the caller's to draw: ``Motion.cranking_w``). ``fuel_multiplier``
-    scales the warm map's fuel (a cold engine). Returns (the torque asked was delivered, the
-    machine's torque)."""
+    (a restart's cranking is the caller's to draw: ``Motion.cranking_w``), burning the warm
+    map's fuel times a cold engine's ``cold_multiplier``. Returns (the torque asked was
+    delivered, the machine's torque)."""
     engine_speed = 0.5 * (m.start_rad_s + m.end_rad_s)
     input_nm = m.input_nm
     inertia = inertia_kg_m2(p)
@@ -310,13 +317,15 @@ def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, g
                                                           (cells[1], cells[2]))
     if m.blip_w > 0.0:
         fuel_g_s += blip_fuel_rate(p, maps, engine_speed, m.blip_w, cells)
-    fuel_g_s *= fuel_multiplier
+    warm_fuel_g_s = fuel_g_s
+    fuel_g_s *= cold_multiplier(p, state)
     fuel_w = fuel_g_s * p[P.FUEL_LHV_J_PER_G]
     previous = state[S.ENGINE_SPEED_BEFORE_RAD_S]
     point[Pt.WHEEL_TORQUE_NM] = wheel_torque_nm
     point[Pt.MODE] = mode
     point[Pt.LIMIT] = limit
     point[Pt.FUEL_RATE_G_S] = fuel_g_s
+    point[Pt.COLD_EXTRA_FUEL_RATE_G_S] = fuel_g_s - warm_fuel_g_s
     point[Pt.FUEL_W] = fuel_w
     point[Pt.ACCESSORY_W] = p[P.ACCESSORY_MECHANICAL_W] if mode != ENGINE_OFF else 0.0
     point[Pt.GEAR] = gear + 1
@@ -530,10 +539,11 @@ def crank_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> floa
 
 
 @compiled
-def advance(state, point: np.ndarray, dt_s: float) -> None:
+def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     """The crank's speed (its kinetic energy carries over to the next step), the wheels', the
-    gear engaged (a change of gear is a clutch event, ``synchronise``) and for how long, and the
-    gear chosen, engaged or not."""
+    gear engaged (a change of gear is a clutch event, ``synchronise``) and for how long, the
+    gear chosen, engaged or not, and the engine's temperature (``warm_up``)."""
+    warm_up(p, maps, state, point, dt_s)
     state[S.ENGINE_SPEED_BEFORE_RAD_S] = point[Pt.ENGINE_SPEED_END_RAD_S]
     state[S.WHEEL_SPEED_BEFORE_RAD_S] = point[Pt.WHEEL_SPEED_END_RAD_S]
     gear = point[Pt.GEAR] if point[Pt.CLUTCH] == CLUTCH_ENGAGED else 0.0
@@ -543,7 +553,45 @@ def advance(state, point: np.ndarray, dt_s: float) -> None:
     state[S.GEAR_BEFORE] = point[Pt.GEAR]
 
 
-def initial_state(idle_speed_rad_s: float, speed_mps: float, wheel_radius_m: float) -> list[float]:
-    """The crank's state at the start of a run: the engine idling (warm and turning),
-    declutched, in neutral, the car at the cycle's first speed."""
-    return [idle_speed_rad_s, speed_mps / wheel_radius_m, 0.0, 0.0, 0.0]
+def initial_state(parameters: np.ndarray, idle_speed_rad_s: float, speed_mps: float) -> list[float]:
+    """The crank's state at the start of a run: the engine turning at ``idle_speed_rad_s``,
+    declutched, in neutral, the car at the cycle's first speed, the engine warm unless the run
+    says otherwise (``initial_temperature``)."""
+    return [idle_speed_rad_s, speed_mps / parameters[P.WHEEL_RADIUS_M], 0.0, 0.0, 0.0, initial_temperature(parameters)]
+
+
+@compiled
+def initial_temperature(parameters: np.ndarray) -> float:
+    """The engine's temperature at a run's start, °C: the run's, with a warm-up model; else warm."""
+    if parameters[P.THERMAL_MODEL] > 0.0:
+        return parameters[P.ENGINE_TEMPERATURE_INITIAL_C]
+    return parameters[P.THERMOSTAT_C]
+
+
+# --- the engine's warm-up ----------------------------------------------------------------------
+
+@compiled
+def cold_multiplier(p, state) -> float:
+    """Fuel of the engine at its temperature over the warm map's (1 without a warm-up model)."""
+    if p[P.THERMAL_MODEL] <= 0.0:
+        return 1.0
+    return engine_thermal.cold_fuel_multiplier(state[S.ENGINE_TEMPERATURE_C], p[P.THERMOSTAT_C],
+                                               p[P.COLD_EFFICIENCY_OFFSET_C], p[P.COLD_EFFICIENCY_LAG_K],
+                                               p[P.COLD_EFFICIENCY_MINIMUM])
+
+
+@compiled
+def warm_up(p, maps, state, point: np.ndarray, dt_s: float) -> None:
+    """The engine's temperature after the step, from its lumped warm-up model
+    (``engine_thermal.temperature_step``, heated by the engine's loss); without one it stays warm.
+    An engine whose speed is not modelled (NaN: FASTSim's lumped one) sends the exhaust its
+    share at the lowest speed."""
+    if p[P.THERMAL_MODEL] <= 0.0:
+        return
+    low, high = maps.fuel_speed_rad_s[KNOTS, 0], maps.fuel_speed_rad_s[KNOTS, -1]
+    speed = point[Pt.ENGINE_SPEED_RAD_S]
+    share = engine_thermal.exhaust_fraction(speed if not math.isnan(speed) else low, low, high,
+                                            p[P.EXHAUST_FRACTION_AT_LOW_SPEED], p[P.EXHAUST_FRACTION_AT_HIGH_SPEED])
+    state[S.ENGINE_TEMPERATURE_C] = engine_thermal.temperature_step(
+        state[S.ENGINE_TEMPERATURE_C], point[Pt.ENGINE_LOSS_W], share, p[P.ENGINE_CONDUCTANCE_W_PER_K],
+        p[P.ENGINE_HEAT_CAPACITY_J_PER_K], p[P.AMBIENT_C], p[P.THERMOSTAT_C], dt_s)

@@ -14,8 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..components import battery, engine, engine_thermal, motor
-from ..components.interpolation import KNOTS
+from ..components import battery, engine, motor
 from ..jit import compiled, inlined
 from . import crank
 from .crank import CRANK_LIMITS, CRANK_MODES, CRANK_PARAMETERS, CRANK_POINT, CRANK_STATE
@@ -36,19 +35,15 @@ HONDA_IMA = ("assist_torque_threshold_nm", "assist_min_fraction", "assist_slope"
              "regen_torque_threshold_nm", "regen_slope", "regen_max_fraction", "engine_off_below_speed_mps",
              "charge_below_soc", "charge_torque_per_soc_nm", "warm_fraction_of_thermostat",
              "full_assist_above_engine_load", "assist_min_acceleration_mps2", "idle_stop_allowed")
-THERMAL = ("thermal_model", "engine_heat_capacity_j_per_k", "engine_conductance_w_per_k",
-           "exhaust_fraction_at_low_speed", "exhaust_fraction_at_high_speed", "thermostat_c",
-           "cold_efficiency_offset_c", "cold_efficiency_lag_k", "cold_efficiency_minimum", "ambient_c",
-           "engine_temperature_initial_c")
 DECLARATION = crank.extends_crank(Declaration(
     kind="ima_parallel", module=__name__,
     parameters=CRANK_PARAMETERS + (
         "motor_torque_scale", "battery_capacity_ah", "battery_coulombic_efficiency", "battery_min_voltage_v",
         "battery_max_voltage_v", "soc_initial", "accessory_electrical_w", "soc_low", "soc_high", "engine_min_on_s",
-        "engine_min_off_s") + THESIS_RULES + HONDA_IMA + THERMAL,
+        "engine_min_off_s") + THESIS_RULES + HONDA_IMA,
     point=CRANK_POINT + ("motor_torque_nm", "motor_electrical_w", "battery_current_a", "battery_voltage_v",
-                         "motor_loss_w", "battery_loss_w", "cranking_w", "cold_extra_fuel_rate_g_s"),
-    state=CRANK_STATE + ("soc", "engine_temperature_c", "engine_running", "time_since_switch_s"),
+                         "motor_loss_w", "battery_loss_w", "cranking_w"),
+    state=CRANK_STATE + ("soc", "engine_running", "time_since_switch_s"),
     modes=CRANK_MODES + ("idle_stop", "assist", "charge", "regen"),
     limits=CRANK_LIMITS + ("motor_torque", "battery_power", "soc_low", "soc_high"),
     controls=("gear", "engine_on", "motor_torque_nm"),
@@ -148,16 +143,6 @@ def limited_motor_torque(p, maps, torque_nm: float, speed_rad_s: float, soc: flo
     return torque_nm, limit
 
 
-@compiled
-def cold_multiplier(p, state) -> float:
-    """Fuel of the engine at its temperature over the warm map's (1 without a warm-up model)."""
-    if p[P.THERMAL_MODEL] <= 0.0:
-        return 1.0
-    return engine_thermal.cold_fuel_multiplier(state[S.ENGINE_TEMPERATURE_C], p[P.THERMOSTAT_C],
-                                               p[P.COLD_EFFICIENCY_OFFSET_C], p[P.COLD_EFFICIENCY_LAG_K],
-                                               p[P.COLD_EFFICIENCY_MINIMUM])
-
-
 @inlined
 def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.ndarray, state, dt_s: float,
              point: np.ndarray, cells: np.ndarray) -> bool:
@@ -182,8 +167,8 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
         r_chg, dt_s)
     motor_nm, motor_limit = limited_motor_torque(p, maps, request, crank_speed, soc, other_w, voc, r_dis, r_chg,
                                                  window_discharge, window_charge, cells)
-    feasible, motor_nm = crank.operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, m, motor_nm,
-                                               cold_multiplier(p, state), state, dt_s, point, cells)
+    feasible, motor_nm = crank.operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, m, motor_nm, state,
+                                               dt_s, point, cells)
     eta = motor_efficiency(p, maps, crank_speed, motor_nm, cells) if motor_nm != 0.0 else 1.0
     cranking_electrical_w = m.cranking_w / cranking_eta
     motor_w = motor.electrical_power(motor_nm, crank_speed, eta) + cranking_electrical_w
@@ -209,7 +194,6 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
         mode = REGEN if wheel_torque_nm < 0.0 else CHARGE
     if point[Pt.LIMIT] == crank.NO_LIMIT:
         point[Pt.LIMIT] = motor_limit if accessory_w == p[P.ACCESSORY_ELECTRICAL_W] else SOC_LOW
-    multiplier = cold_multiplier(p, state)
     point[Pt.MODE] = mode
     point[Pt.ACCESSORY_W] += accessory_w  # the electrical loads beside the belt's (crank.operating_point)
     point[Pt.BATTERY_TERMINAL_W] = terminal_w
@@ -221,7 +205,6 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     point[Pt.MOTOR_LOSS_W] = motor_w - motor_nm * crank_speed - m.cranking_w
     point[Pt.BATTERY_LOSS_W] = chemical_w - terminal_w
     point[Pt.CRANKING_W] = m.cranking_w
-    point[Pt.COLD_EXTRA_FUEL_RATE_G_S] = point[Pt.FUEL_RATE_G_S] * (1.0 - 1.0 / multiplier)
     return feasible
 
 
@@ -449,19 +432,12 @@ def boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
 
 @compiled
 def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
-    """The crank's state (``crank.advance``); the SOC from the cells' current; the engine's
-    temperature (its lumped warm-up model) and how long it has been running or stopped."""
-    crank.advance(state, point, dt_s)
+    """The crank's state and the engine's temperature (``crank.advance``); the SOC from the
+    cells' current; how long the engine has been running or stopped."""
+    crank.advance(p, maps, state, point, dt_s)
     change = battery.soc_rate(point[Pt.BATTERY_CURRENT_A], p[P.BATTERY_CAPACITY_AH],
                               p[P.BATTERY_COULOMBIC_EFFICIENCY]) * dt_s
     state[S.SOC] = battery.soc_after(state[S.SOC], change, p[P.SOC_LOW], p[P.SOC_HIGH])
-    if p[P.THERMAL_MODEL] > 0.0:
-        share = engine_thermal.exhaust_fraction(point[Pt.ENGINE_SPEED_RAD_S], maps.fuel_speed_rad_s[KNOTS, 0],
-                                                maps.fuel_speed_rad_s[KNOTS, -1],
-                                                p[P.EXHAUST_FRACTION_AT_LOW_SPEED], p[P.EXHAUST_FRACTION_AT_HIGH_SPEED])
-        state[S.ENGINE_TEMPERATURE_C] = engine_thermal.temperature_step(
-            state[S.ENGINE_TEMPERATURE_C], point[Pt.ENGINE_LOSS_W], share, p[P.ENGINE_CONDUCTANCE_W_PER_K],
-            p[P.ENGINE_HEAT_CAPACITY_J_PER_K], p[P.AMBIENT_C], p[P.THERMOSTAT_C], dt_s)
     running = 1.0 if engine_runs(point) else 0.0
     state[S.TIME_SINCE_SWITCH_S] = engine.time_in_state(state[S.TIME_SINCE_SWITCH_S], state[S.ENGINE_RUNNING] > 0.5,
                                                         running > 0.5, dt_s)
@@ -526,7 +502,7 @@ def stage_state(p, maps, wheel_start_rad_s: float, previous_gear: int, running: 
     state[S.TIME_IN_GEAR_S] = np.inf
     state[S.GEAR_BEFORE] = previous_gear
     state[S.SOC] = p[P.SOC_INITIAL]
-    state[S.ENGINE_TEMPERATURE_C] = p[P.ENGINE_TEMPERATURE_INITIAL_C] if p[P.THERMAL_MODEL] > 0.0 else p[P.THERMOSTAT_C]
+    state[S.ENGINE_TEMPERATURE_C] = crank.initial_temperature(p)
     state[S.ENGINE_RUNNING] = 1.0 if running else 0.0
     state[S.TIME_SINCE_SWITCH_S] = np.inf
 
@@ -534,10 +510,8 @@ def stage_state(p, maps, wheel_start_rad_s: float, previous_gear: int, running: 
 def initial_state(parameters: np.ndarray, speed_mps: float) -> np.ndarray:
     """The engine idling (warm, unless the run says otherwise), declutched, the battery at its
     initial SOC, the car at the cycle's first speed."""
-    temperature = parameters[P.ENGINE_TEMPERATURE_INITIAL_C] if parameters[P.THERMAL_MODEL] > 0.0 \
-        else parameters[P.THERMOSTAT_C]
-    crank_state = crank.initial_state(parameters[P.ENGINE_IDLE_SPEED_RAD_S], speed_mps, parameters[P.WHEEL_RADIUS_M])
-    return np.array([*crank_state, parameters[P.SOC_INITIAL], temperature, 1.0, 0.0])
+    crank_state = crank.initial_state(parameters, parameters[P.ENGINE_IDLE_SPEED_RAD_S], speed_mps)
+    return np.array([*crank_state, parameters[P.SOC_INITIAL], 1.0, 0.0])
 
 
 def recharge_efficiency(parameters: np.ndarray) -> float:

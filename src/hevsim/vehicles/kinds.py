@@ -56,13 +56,23 @@ CRANK_PATHS = {  # the crank drivetrain's keys (a conventional car's and a paral
     "engine.max_speed_rad_s": "engine_max_speed_rad_s", "engine.rev_rate_rad_s2": "engine_rev_rate_rad_s2",
     "engine.fuel_lhv_j_per_g": "fuel_lhv_j_per_g", "transmission.final_drive_ratio": "final_drive_scale",
     "transmission.min_time_in_gear_s": "min_time_in_gear_s"}
+WARM_UP_PATHS = {  # its engine's warm-up model (crank.warm_up)
+    "engine.thermal.heat_capacity_j_per_k": "engine_heat_capacity_j_per_k",
+    "engine.thermal.conductance_to_ambient_w_per_k": "engine_conductance_w_per_k",
+    "engine.thermal.exhaust_fraction_of_waste_heat_at_low_speed": "exhaust_fraction_at_low_speed",
+    "engine.thermal.exhaust_fraction_of_waste_heat_at_high_speed": "exhaust_fraction_at_high_speed",
+    "engine.thermal.thermostat_c": ("thermostat_c", "engine_temperature_initial_c"),  # starts warm
+    "engine.thermal.cold_efficiency_offset_c": "cold_efficiency_offset_c",
+    "engine.thermal.cold_efficiency_lag_k": "cold_efficiency_lag_k",
+    "engine.thermal.cold_efficiency_minimum": "cold_efficiency_minimum"}
 
 
 # Every schema value of each kind that a batch can vary, and where the loader puts it.
 SLOTS = {
     "conventional": slots(conventional.P, {
-        **CRANK_PATHS, "engine.inertia_kg_m2": "crank_inertia_kg_m2", "engine.max_power_w": "engine_max_power_w",
-        "transmission.efficiency": "drivetrain_efficiency", "accessory.mechanical_load_w": "accessory_mechanical_w"},
+        **CRANK_PATHS, **WARM_UP_PATHS, "engine.inertia_kg_m2": "crank_inertia_kg_m2",
+        "engine.max_power_w": "engine_max_power_w", "transmission.efficiency": "drivetrain_efficiency",
+        "accessory.mechanical_load_w": "accessory_mechanical_w"},
         relative=("transmission.final_drive_ratio",)),
     "ima_parallel": slots(ima_hybrid.P, {
         **CRANK_PATHS, "motor.torque_scale": "motor_torque_scale", "battery.capacity_ah": "battery_capacity_ah",
@@ -84,15 +94,7 @@ SLOTS = {
         "control.engine_warm_fraction_of_thermostat": "warm_fraction_of_thermostat",
         "control.full_assist_above_engine_load": "full_assist_above_engine_load",
         "control.assist_min_acceleration_mps2": "assist_min_acceleration_mps2",
-        "accessory.mechanical_load_w": "accessory_mechanical_w",
-        "engine.thermal.heat_capacity_j_per_k": "engine_heat_capacity_j_per_k",
-        "engine.thermal.conductance_to_ambient_w_per_k": "engine_conductance_w_per_k",
-        "engine.thermal.exhaust_fraction_of_waste_heat_at_low_speed": "exhaust_fraction_at_low_speed",
-        "engine.thermal.exhaust_fraction_of_waste_heat_at_high_speed": "exhaust_fraction_at_high_speed",
-        "engine.thermal.thermostat_c": ("thermostat_c", "engine_temperature_initial_c"),  # starts warm
-        "engine.thermal.cold_efficiency_offset_c": "cold_efficiency_offset_c",
-        "engine.thermal.cold_efficiency_lag_k": "cold_efficiency_lag_k",
-        "engine.thermal.cold_efficiency_minimum": "cold_efficiency_minimum",
+        "accessory.mechanical_load_w": "accessory_mechanical_w", **WARM_UP_PATHS,
     }, relative=("transmission.final_drive_ratio",),
         to_si={"control.regen_min_speed_kmh": MPS_PER_KMH, "control.regen_min_speed_mph": MPS_PER_MPH}),
     "bev": slots(bev.P, {
@@ -222,7 +224,7 @@ def build_conventional(spec: ConventionalSpec, table: Table) -> tuple[np.ndarray
         fraction, efficiency = UNUSED_GRID, UNUSED_CURVE
         engine_maps = engine_tables(e, table)
         flags = {"drivetrain_efficiency": 1.0}
-    p = record("conventional", conventional.P, spec, flags)
+    p = record("conventional", conventional.P, spec, {**flags, **warm_up_flags(e)})
     maps = conventional.Maps(*engine_maps, ratios, upshift, downshift, gear_speed, gear_torque, gear_loss, fraction, efficiency)
     return p, maps
 
@@ -260,14 +262,19 @@ def build_ima_parallel(spec: VehicleSpec, table: Table) -> tuple[np.ndarray, ima
     144 V battery is one with a flat Voc, no resistance, no losses and no voltage window)."""
     ratios, upshift, downshift, gear_speed, gear_torque, gear_loss = gearbox(spec, table)
     flags = {"crank_inertia_kg_m2": spec.engine.inertia_kg_m2 + spec.motor.rotor_inertia_kg_m2,
-             "thermal_model": float(spec.engine.thermal is not None), "ambient_c": DEFAULT_AMBIENT_C,
-             "idle_stop_allowed": float(getattr(spec.control, "climate_control", "off") != "auto")}
+             "idle_stop_allowed": float(getattr(spec.control, "climate_control", "off") != "auto"),
+             **warm_up_flags(spec.engine)}
     if isinstance(spec.battery, ConstantVoltageBattery):
         flags.update(battery_coulombic_efficiency=1.0, battery_min_voltage_v=0.0, battery_max_voltage_v=np.inf)
     p = record("ima_parallel", ima_hybrid.P, spec, flags)
     maps = ima_hybrid.Maps(*engine_tables(spec.engine, table), ratios, upshift, downshift, gear_speed, gear_torque,
                            gear_loss, *machine_tables(spec.motor, table, "motor"), *battery_curves(spec, table))
     return p, maps
+
+
+def warm_up_flags(engine) -> dict[str, float]:
+    """Whether the engine has a warm-up model, and the test cell's air around it."""
+    return {"thermal_model": float(engine.thermal is not None), "ambient_c": DEFAULT_AMBIENT_C}
 
 
 def battery_curves(spec: VehicleBase, table: Table) -> tuple[np.ndarray, ...]:

@@ -320,7 +320,6 @@ class FuelMapEngine(Engine):
     """An engine on its measured fuel map (speed × torque), with its torque curves."""
 
     model: Literal["fuel_map"]
-    thermal: None = None  # no warm-up model for this kind yet: a thermal section is refused, not ignored
 
 
 class EfficiencyCurveEngine(Strict):
@@ -331,6 +330,7 @@ class EfficiencyCurveEngine(Strict):
     max_power_w: Annotated[float, Field(gt=1_000.0, le=2_000_000.0)]
     fuel_lhv_j_per_g: Annotated[float, Field(gt=10_000.0, le=60_000.0)] = 42_600.0
     fuel_density_g_per_l: Annotated[float, Field(gt=500.0, le=1000.0)] = 749.0
+    thermal: EngineThermal | None = None
 
 
 ConventionalEngine = Annotated[FuelMapEngine | EfficiencyCurveEngine, Field(discriminator="model")]
