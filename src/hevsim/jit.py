@@ -52,7 +52,7 @@ import types
 from collections import Counter
 from pathlib import Path
 
-from numba import njit
+from numba import config, njit
 
 # fastmath as a dict, not a set: the options are pickled into the cache key, and a set pickles in an
 # order that changes with every process's hash seed.
@@ -75,7 +75,10 @@ SOURCES_DIGEST = sources_digest()
 
 def _stable(dispatcher):
     """``dispatcher`` with an identifier that does not change from one process to the next, and
-    a disk cache valid only for the compiled sources it was made from."""
+    a disk cache valid only for the compiled sources it was made from. Under
+    NUMBA_DISABLE_JIT=1 numba hands back the Python function, which runs as it is."""
+    if config.DISABLE_JIT:
+        return dispatcher
     function = dispatcher.py_func
     name = f"{function.__module__}.{function.__qualname__}"
     _MADE[name] += 1
@@ -97,7 +100,9 @@ def inlined(function):
 def called(dispatcher):
     """``dispatcher``'s function compiled to be called, if it is ``inlined``: for a caller that
     calls it at several sites, each of which would compile it again."""
-    return _called(dispatcher) if dispatcher.targetoptions.get("inline") == "always" else dispatcher
+    if config.DISABLE_JIT or dispatcher.targetoptions.get("inline") != "always":
+        return dispatcher
+    return _called(dispatcher)
 
 
 @functools.cache

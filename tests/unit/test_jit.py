@@ -1,8 +1,14 @@
 """The disk cache of compiled code is keyed by every file that holds compiled code, so that a
-cached loop never runs with stale callees (numba itself checks only the defining file)."""
+cached loop never runs with stale callees (numba itself checks only the defining file); the
+same code runs uncompiled for a debugger."""
 
+import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
+
+import pytest
 
 from hevsim import jit
 from hevsim.components import brakes
@@ -68,3 +74,18 @@ def test_no_two_compiled_functions_share_a_symbol_name():
              if isinstance(d, CPUDispatcher) and str(d._uuid).startswith("hevsim:")]
     assert len(names) > 50
     assert len(names) == len(set(names))
+
+
+def test_the_physics_runs_as_plain_python_under_numba_disable_jit():
+    """NUMBA_DISABLE_JIT=1 (numba's switch for stepping through code in a debugger): the same run,
+    uncompiled, burns the compiled run's fuel to round-off."""
+    run = ("import hevsim; c = hevsim.load_cycle('nycc').segment(0.0, 120.0, name='start');"
+           "print(repr(hevsim.simulate('insight2000', c, 1.0, trace=False).summary.fuel_g))")
+    plain = subprocess.run([sys.executable, "-c", run], env={**os.environ, "NUMBA_DISABLE_JIT": "1"},
+                           capture_output=True, text=True, check=True)
+    import hevsim
+
+    start = hevsim.load_cycle("nycc").segment(0.0, 120.0, name="start")
+    fuel_g = hevsim.simulate("insight2000", start, 1.0, trace=False).summary.fuel_g
+    assert fuel_g > 10.0
+    assert float(plain.stdout) == pytest.approx(fuel_g, rel=1e-12)

@@ -3,7 +3,6 @@ units, the physical form as its special case, the linear term's loss, and bad in
 
 from __future__ import annotations
 
-import copy
 from pathlib import Path
 
 import numpy as np

@@ -18,7 +18,6 @@ import functools
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 import hevsim
 from hevsim import procedures
