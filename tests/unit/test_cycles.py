@@ -228,3 +228,29 @@ def test_concatenate_builds_ftp75_from_udds() -> None:
     assert DriveCycle.concatenate("x", [udds]).duration_s == udds.duration_s
     with pytest.raises(InputError):
         concatenate("empty", [])
+
+
+@pytest.mark.parametrize("rows, field", [
+    pytest.param("0,0\n1,500\n2,0\n", "speed_mps (at 1 s)", id="implausible-speed"),
+    pytest.param("0,0\n0.002,0\n", "time_s", id="shorter-than-the-step"),
+])
+def test_errors_found_in_a_read_cycle_name_its_file(tmp_path: Path, rows: str, field: str) -> None:
+    """Checks made once the file is read, by the cycle or at its resampling to the run's step,
+    name the file, not the cycle's name."""
+    import hevsim
+
+    path = tmp_path / "mine.csv"
+    path.write_text("time_s,speed_mps\n" + rows)
+    with pytest.raises(InputError) as error:
+        hevsim.simulate("insight2000", path, 1.0, trace=False)
+    assert str(error.value).startswith(f"{path}: {field}: ")
+    assert error.value.source == str(path)
+
+
+@pytest.mark.parametrize("separator", [";", "\t"])
+def test_a_file_not_separated_by_commas_is_told_so(tmp_path: Path, separator: str) -> None:
+    """A spreadsheet's semicolon or tab export reads as one column: the error says what the reader expects."""
+    path = tmp_path / "exported.csv"
+    path.write_text(f"time_s{separator}speed_mps\n0{separator}0\n10{separator}5\n")
+    with pytest.raises(InputError, match="header: expected comma-separated columns such as 'time_s,speed_mps'"):
+        load_cycle(path)

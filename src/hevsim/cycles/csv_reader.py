@@ -90,7 +90,7 @@ def _parse(source: str, name: str, path: Path) -> DriveCycle:
     if columns is None or not _valid(columns, time_col, speed_col, grade_col):
         columns = _checked_rows(source, path, header, time_col, speed_col, grade_col)
     grade = None if grade_col is None else columns[grade_col] * _GRADE[grade_col]
-    return DriveCycle(name, columns[time_col], columns[speed_col] * _SPEED[speed_col], grade)
+    return DriveCycle(name, columns[time_col], columns[speed_col] * _SPEED[speed_col], grade, source)
 
 
 @contextmanager
@@ -179,6 +179,8 @@ def _checked_rows(source: str, path: Path, header: list[str], time_col: str, spe
 
 def _columns(source: str, header: list[str]) -> tuple[str, str, str | None]:
     """Names of the time, speed and (optional) grade columns; every column must be known."""
+    if len(header) == 1 and any(mark in header[0] for mark in ";\t|"):
+        raise InputError(source, "header", "comma-separated columns such as 'time_s,speed_mps'", got=header[0])
     for i, col in enumerate(header):
         if col in _TIME or col in _SPEED or col in _GRADE:
             if header.count(col) > 1:

@@ -49,32 +49,39 @@ class DriveCycle:
     time_s: np.ndarray
     speed_mps: np.ndarray
     grade: np.ndarray | None = field(default=None)
+    source: str = ""  # the file it was read from, which its errors name ("": built in code)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
             raise InputError("DriveCycle", "name", "a str", type(self.name).__name__)
-        time = _frozen(self.name, "time_s", self.time_s)
-        speed = _frozen(self.name, "speed_mps", self.speed_mps)
-        grade = _frozen(self.name, "grade", _read_only(np.zeros(time.shape)) if self.grade is None else self.grade)
+        where = self.origin
+        time = _frozen(where, "time_s", self.time_s)
+        speed = _frozen(where, "speed_mps", self.speed_mps)
+        grade = _frozen(where, "grade", _read_only(np.zeros(time.shape)) if self.grade is None else self.grade)
         if time.ndim != 1 or time.size < 2:
-            raise InputError(self.name, "time_s", "a 1-D array of at least two times", got=time.shape)
+            raise InputError(where, "time_s", "a 1-D array of at least two times", got=time.shape)
         if speed.shape != time.shape or grade.shape != time.shape:
-            raise InputError(self.name, "speed_mps/grade", f"arrays of shape {time.shape}",
+            raise InputError(where, "speed_mps/grade", f"arrays of shape {time.shape}",
                              got=(speed.shape, grade.shape))
         if not (np.isfinite(time).all() and np.isfinite(speed).all() and np.isfinite(grade).all()):
-            raise InputError(self.name, "values", "finite numbers only")
+            raise InputError(where, "values", "finite numbers only")
         if time[0] < 0 or not (np.diff(time) > 0).all():
-            raise InputError(self.name, "time_s", "times >= 0 and strictly increasing")
+            raise InputError(where, "time_s", "times >= 0 and strictly increasing")
         if (speed < 0).any():
-            raise InputError(self.name, "speed_mps", "speeds >= 0")
-        check_steps(self.name, "time_s (steps between samples)", time.size - 1)
-        _check_plausible(self.name, time, speed, grade)
+            raise InputError(where, "speed_mps", "speeds >= 0")
+        check_steps(where, "time_s (steps between samples)", time.size - 1)
+        _check_plausible(where, time, speed, grade)
         if ((speed > 0.0) & (speed < NEGLIGIBLE_SPEED_MPS)).any():
-            speed = _frozen(self.name, "speed_mps", np.where(speed < NEGLIGIBLE_SPEED_MPS, 0.0, speed))
+            speed = _frozen(where, "speed_mps", np.where(speed < NEGLIGIBLE_SPEED_MPS, 0.0, speed))
         # object.__setattr__ is the documented way to set fields of a frozen dataclass in __post_init__.
         object.__setattr__(self, "time_s", time)
         object.__setattr__(self, "speed_mps", speed)
         object.__setattr__(self, "grade", grade)
+
+    @property
+    def origin(self) -> str:
+        """What its errors name: the file it was read from, else its name."""
+        return self.source or self.name
 
     @property
     def duration_s(self) -> float:
@@ -110,12 +117,12 @@ class DriveCycle:
         The last time is kept when it falls on the grid; otherwise the grid stops just before it.
         """
         if not (np.isfinite(dt_s) and dt_s > 0):
-            raise InputError(self.name, "dt_s", "a positive finite time step in s", got=dt_s)
+            raise InputError(self.origin, "dt_s", "a positive finite time step in s", got=dt_s)
         steps = self.duration_s / dt_s
         count = int(np.floor(steps + 1e-9 * max(1.0, steps))) + 1  # tolerance: 0.7 / 0.1 is 6.999...
-        check_steps(self.name, f"steps of {dt_s:g} s over {self.duration_s:g} s", count - 1)  # before allocating
+        check_steps(self.origin, f"steps of {dt_s:g} s over {self.duration_s:g} s", count - 1)  # before allocating
         if count < 2:
-            raise InputError(self.name, "time_s", f"a cycle at least one time step ({dt_s:g} s) long", self.duration_s)
+            raise InputError(self.origin, "time_s", f"a cycle at least one time step ({dt_s:g} s) long", self.duration_s)
         time = np.arange(count, dtype=np.float64)  # scaled in place: no temporaries as long as the grid
         time *= dt_s
         time += self.time_s[0]
@@ -126,7 +133,7 @@ class DriveCycle:
             time = time[:inside].copy()
         flat = not self.grade.any()  # a flat road's zeros cost no memory until written (calloc)
         return DriveCycle(self.name, _read_only(time), _read_only(np.interp(time, self.time_s, self.speed_mps)),
-                          None if flat else _read_only(np.interp(time, self.time_s, self.grade)))
+                          None if flat else _read_only(np.interp(time, self.time_s, self.grade)), self.source)
 
     def segment(self, t_start_s: float, t_end_s: float, name: str | None = None) -> DriveCycle:
         """The part between ``t_start_s`` and ``t_end_s`` (s), with time re-based to start at 0.
@@ -135,12 +142,13 @@ class DriveCycle:
         """
         first, last = self.time_s[0], self.time_s[-1]
         if not (first <= t_start_s < t_end_s <= last):
-            raise InputError(self.name, "segment", f"{first:g} <= t_start_s < t_end_s <= {last:g}",
+            raise InputError(self.origin, "segment", f"{first:g} <= t_start_s < t_end_s <= {last:g}",
                              got=(t_start_s, t_end_s))
         inside = self.time_s[(self.time_s > t_start_s) & (self.time_s < t_end_s)]
         time = np.concatenate(([t_start_s], inside, [t_end_s]))
         speed, grade = (np.interp(time, self.time_s, values) for values in (self.speed_mps, self.grade))
-        return DriveCycle(name or f"{self.name}[{t_start_s:g}:{t_end_s:g}]", time - t_start_s, speed, grade)
+        return DriveCycle(name or f"{self.name}[{t_start_s:g}:{t_end_s:g}]", time - t_start_s, speed, grade,
+                          self.source)
 
     @classmethod
     def concatenate(cls, name: str, parts: Sequence[DriveCycle]) -> DriveCycle:
