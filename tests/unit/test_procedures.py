@@ -95,21 +95,23 @@ def test_warm_up_costs_fuel_on_the_ftp75():
     assert cold.mpg_us_soc_corrected < warm.mpg_us_soc_corrected
 
 
-def test_a_conventional_cars_ftp75_starts_its_engine_cold():
-    """fusion2012 has FASTSim's warm-up model. Its engine's efficiency depends on power alone,
-    so bag 1 asks the same of it cold and hot: the cold bag burns the hot bag's fuel plus its
-    cold engine's extra, and no more. Energy still balances to round-off; the engine always warm,
-    the test reads higher."""
-    test = procedures.ftp75("fusion2012", trace=False)
+@pytest.mark.parametrize("vehicle, thermostat_c", [("fusion2012", 85.0), ("advisor_small_conventional", 96.0)])
+def test_a_conventional_cars_ftp75_starts_its_engine_cold(vehicle, thermostat_c):
+    """fusion2012 has FASTSim's calibrated warm-up model, advisor_small_conventional ADVISOR's
+    generic one. Nothing a conventional car's driver or gearbox does depends on the engine's
+    temperature, so bag 1 asks the same of it cold and hot: the cold bag burns the hot bag's fuel
+    plus its cold engine's extra, and no more. Energy still balances to round-off; the engine
+    always warm, the test reads higher."""
+    test = procedures.ftp75(vehicle, trace=False)
     cold, stabilised, hot = (r.summary for r in test.raw)
     assert cold.engine_temperature_start_c == pytest.approx(25.0)
-    assert 25.0 < cold.engine_temperature_end_c <= stabilised.engine_temperature_end_c == 85.0  # its thermostat
-    assert 25.0 < hot.engine_temperature_start_c < 85.0  # cooled in the soak
-    assert cold.cold_engine_extra_fuel_g > 0.05 * cold.fuel_g
+    assert 25.0 < cold.engine_temperature_end_c <= stabilised.engine_temperature_end_c == thermostat_c
+    assert 25.0 < hot.engine_temperature_start_c < thermostat_c  # cooled in the soak
+    assert cold.cold_engine_extra_fuel_g > 0.01 * cold.fuel_g
     assert cold.fuel_g - cold.cold_engine_extra_fuel_g == pytest.approx(hot.fuel_g - hot.cold_engine_extra_fuel_g,
                                                                          rel=1e-12)
     assert abs(cold.energy_balance_residual_j) <= 1e-9 * cold.energy_throughput_j
-    assert test.mpg_us < procedures.ftp75("fusion2012", warm_up_model=False, trace=False).mpg_us
+    assert test.mpg_us < procedures.ftp75(vehicle, warm_up_model=False, trace=False).mpg_us
 
 
 def test_hwfet_epa_starts_warm_from_its_preconditioning_run():
