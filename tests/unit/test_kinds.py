@@ -66,6 +66,8 @@ BAD = [
     pytest.param(edit(spec("leaf2016"), "battery.capacity_kwh", -30.0), "battery.capacity_kwh",
                  id="bev-negative-capacity"),
     pytest.param(edit(spec("leaf2016"), "machine.model", "induction"), "machine.model", id="bev-unknown-machine"),
+    pytest.param(edit(spec("leaf2016"), "machine.max_torque_nm", -250.0), "machine.max_torque_nm",
+                 id="bev-negative-torque-limit"),
     # A full manual gearbox (advisor_small_conventional's) behind fusion2012's efficiency-curve
     # engine, which knows no engine speed: the combination is refused, naming either of the two
     # keys that make it.

@@ -3,7 +3,7 @@ physics every full-throttle run must obey.
 
 Published figures (``performance.PUBLISHED``, with their sources): the 2000 Insight's 0-100 km/h
 "just under 11 seconds" (Canadian Auto Press, 2001), read as 10.9 s; the 2016 Leaf 30 kWh's
-0-60 mph 10 s (FASTSim's vehicle database). Tolerance 10 % each, the road test's own spread
+0-60 mph 10 s (FASTSim's vehicle database; a road test of the 2016 car gives 10.4 s). Tolerance 10 % each, the road test's own spread
 (drivers, load, weather) being of that order.
 """
 
@@ -44,11 +44,25 @@ def test_insight_zero_to_100_within_10_percent_of_the_road_test() -> None:
     assert figures("insight2000").zero_to_100_kmh_s == pytest.approx(value, rel=TOLERANCE)
 
 
-@pytest.mark.xfail(strict=True, reason="8.4 s, -16 %: FASTSim's Leaf record gives its machine as a power curve "
-                                       "with no torque limit, so it has full power from standstill")
 def test_leaf_zero_to_60_within_10_percent_of_the_published_figure() -> None:
+    """10.2 s against 10 s (a road test of the 2016 car: 10.4 s). Without its machine's 187 lb-ft
+    torque limit (FASTSim's record has none: full power from standstill) it was 8.4 s, −16 %."""
     value, _ = perf.PUBLISHED["leaf2016"]["zero_to_60_mph_s"]
     assert figures("leaf2016").zero_to_60_mph_s == pytest.approx(value, rel=TOLERANCE)
+
+
+def test_the_leafs_launch_is_held_to_its_machines_torque() -> None:
+    """Below its base speed (80 kW / 253.5 N·m = 316 rad/s, 46.6 km/h through the 8.19 reduction
+    on 0.336 m wheels) the machine gives its torque limit, no more, and the trace names that
+    limit; above, its power."""
+    spec = hevsim.load_vehicle("leaf2016").spec
+    base_mps = spec.machine.max_power_w / spec.machine.max_torque_nm / spec.reduction.ratio * spec.chassis.wheel_radius_m
+    trace = launch("leaf2016")
+    torque = trace["machine_torque_nm"].to_numpy()
+    assert torque.max() == pytest.approx(spec.machine.max_torque_nm, rel=1e-9)
+    held = trace[np.isclose(torque, spec.machine.max_torque_nm, rtol=1e-9)]
+    assert (held["limit"].astype(str) == "machine_torque").all()
+    assert 0.9 * base_mps < held["speed_mps"].max() < base_mps
 
 
 def test_a_full_throttle_launch_slips_the_clutch_at_the_engines_peak_torque() -> None:

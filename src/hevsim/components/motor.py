@@ -57,6 +57,15 @@ def power_curve_efficiency(mechanical_w: float, max_power_w: float, fraction_gri
     return interp1(fraction_grid, efficiency_curve, abs(mechanical_w) / max_power_w, near)
 
 
+@compiled
+def power_curve_limit_w(max_power_w: float, max_torque_nm: float, speed_rad_s: float) -> tuple[float, bool]:
+    """The most shaft power, W, of a power-curve machine at this speed: P_max, or below its base
+    speed T_max·ω where it has a torque limit (inf: none, as in FASTSim's records); and whether
+    the torque binds there."""
+    by_torque = max_torque_nm * speed_rad_s
+    return (by_torque, True) if by_torque < max_power_w else (max_power_w, False)
+
+
 @inlined
 def mechanical_power_for_electrical(electrical_w: float, max_power_w: float, fraction_grid: np.ndarray,
                                     efficiency_curve: np.ndarray) -> float:

@@ -23,7 +23,7 @@ from .loop import clear, compile_strategy, no_boundary
 DECLARATION = Declaration(
     kind="bev", module=__name__,
     parameters=("reduction_ratio", "reduction_efficiency", "power_curve_machine", "machine_max_power_w",
-                "machine_inertia_kg_m2", "machine_torque_scale", "internal_resistance_battery",
+                "machine_max_torque_nm", "machine_inertia_kg_m2", "machine_torque_scale", "internal_resistance_battery",
                 "battery_efficiency_one_way", "battery_capacity_j", "battery_capacity_ah",
                 "battery_coulombic_efficiency", "battery_min_voltage_v", "battery_max_voltage_v",
                 "battery_max_power_w", "soc_min", "soc_max", "accessory_electrical_w", "regen_max_share",
@@ -133,9 +133,9 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
 
     limit = NO_LIMIT
     if p[P.POWER_CURVE_MACHINE] > 0.0:
-        most_w = p[P.MACHINE_MAX_POWER_W]
+        most_w, by_torque = motor.power_curve_limit_w(p[P.MACHINE_MAX_POWER_W], p[P.MACHINE_MAX_TORQUE_NM], machine_speed)
         if abs(shaft_w) > most_w:
-            shaft_w, limit = min(max(shaft_w, -most_w), most_w), MACHINE_POWER
+            shaft_w, limit = min(max(shaft_w, -most_w), most_w), MACHINE_TORQUE if by_torque else MACHINE_POWER
     elif machine_speed > 0.0:
         most_nm, cells[0] = motor.torque_limit(machine_speed, maps.machine_limit_speed_rad_s,
                                                maps.machine_max_torque_nm, cells[0])

@@ -38,7 +38,7 @@ DECLARATION = Declaration(
                 "battery_max_power_w", "soc_min", "soc_max", "soc_initial", "accessory_electrical_w", "soc_low",
                 "soc_high", "genset_min_power_w", "genset_max_power_w", "charge_power_w", "engine_min_on_s",
                 "engine_min_off_s", "power_curve_engine", "engine_max_power_w", "power_curve_machine",
-                "machine_max_power_w", "internal_resistance_battery", "battery_efficiency_one_way", "battery_capacity_j",
+                "machine_max_power_w", "machine_max_torque_nm", "internal_resistance_battery", "battery_efficiency_one_way", "battery_capacity_j",
                 "fade_blending", "regen_max_share", "regen_fade_a", "regen_fade_b_per_mph", "charger_efficiency"),
     point=("machine_speed_rad_s", "machine_torque_nm", "machine_electrical_w", "engine_speed_rad_s",
            "engine_torque_nm", "generator_electrical_w", "battery_current_a", "battery_voltage_v", "regen_share",
@@ -242,7 +242,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
 
     limit, short, reshaped = NO_LIMIT, False, False
     if p[P.POWER_CURVE_MACHINE] > 0.0:
-        most_w = p[P.MACHINE_MAX_POWER_W]
+        most_w = motor.power_curve_limit_w(p[P.MACHINE_MAX_POWER_W], p[P.MACHINE_MAX_TORQUE_NM], machine_speed)[0]
         if abs(shaft_w) > most_w:
             shaft_w, limit, short, reshaped = min(max(shaft_w, -most_w), most_w), MACHINE_TORQUE, True, True
     elif machine_speed > 0.0:

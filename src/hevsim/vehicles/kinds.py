@@ -20,8 +20,9 @@ from ..units import J_PER_KWH, MPS_PER_KMH, MPS_PER_MPH
 from . import split_tables, tables
 from .loader import DEFAULT_AMBIENT_C, battery_tables, value_at
 from .schema import (BevSpec, Chassis, ConstantVoltageBattery, ConventionalSpec, EfficiencyCurveEngine, FuelMapEngine,
-                     BrakeBlending, LumpedTransmission, MapMachine, Motor, PowerFollower, PowerSplitSpec,
-                     SeriesSpec, SpeedBlending, TractionInternalResistanceBattery, VehicleBase, VehicleSpec)
+                     BrakeBlending, LumpedTransmission, MapMachine, Motor, PowerCurveMachine, PowerFollower,
+                     PowerSplitSpec, SeriesSpec, SpeedBlending, TractionInternalResistanceBattery, VehicleBase,
+                     VehicleSpec)
 
 Table = Callable[[str, str], Path]  # (the key naming the file, its name) -> its path
 
@@ -98,7 +99,8 @@ SLOTS = {
     }, relative=("transmission.final_drive_ratio",),
         to_si={"control.regen_min_speed_kmh": MPS_PER_KMH, "control.regen_min_speed_mph": MPS_PER_MPH}),
     "bev": slots(bev.P, {
-        "machine.max_power_w": "machine_max_power_w", "machine.torque_scale": "machine_torque_scale",
+        "machine.max_power_w": "machine_max_power_w", "machine.max_torque_nm": "machine_max_torque_nm",
+        "machine.torque_scale": "machine_torque_scale",
         "machine.rotor_inertia_kg_m2": "machine_inertia_kg_m2", "battery.capacity_kwh": "battery_capacity_j",
         "battery.capacity_ah": "battery_capacity_ah", "battery.efficiency_one_way": "battery_efficiency_one_way",
         "battery.coulombic_efficiency": "battery_coulombic_efficiency", "battery.min_voltage_v": "battery_min_voltage_v",
@@ -124,7 +126,8 @@ SLOTS = {
         "control.genset_power_w": ("genset_min_power_w", "genset_max_power_w"),  # the thermostat's one power
         "control.genset_min_power_w": "genset_min_power_w", "control.genset_max_power_w": "genset_max_power_w",
         "control.charge_power_w": "charge_power_w", "engine.max_power_w": "engine_max_power_w",
-        "machine.max_power_w": "machine_max_power_w", "battery.efficiency_one_way": "battery_efficiency_one_way",
+        "machine.max_power_w": "machine_max_power_w", "machine.max_torque_nm": "machine_max_torque_nm",
+        "battery.efficiency_one_way": "battery_efficiency_one_way",
         "battery.capacity_kwh": "battery_capacity_j", "brakes.regen_max_share": "regen_max_share",
         "brakes.regen_fade_a": "regen_fade_a", "brakes.regen_fade_b_per_mph": "regen_fade_b_per_mph",
         "charger.efficiency": "charger_efficiency",
@@ -252,7 +255,7 @@ def build_bev(spec: BevSpec, table: Table) -> tuple[np.ndarray, bev.Maps]:
         battery_maps = battery_curves(spec, table)
     else:
         battery_maps = (UNUSED_GRID, UNUSED_CURVE, UNUSED_CURVE, UNUSED_CURVE)
-    p = record("bev", bev.P, spec, {"power_curve_machine": float(not isinstance(m, MapMachine)),
+    p = record("bev", bev.P, spec, {**machine_torque_flag(m), "power_curve_machine": float(not isinstance(m, MapMachine)),
                                     "internal_resistance_battery": float(isinstance(b, TractionInternalResistanceBattery))})
     return p, bev.Maps(*machine_maps, fraction, efficiency, *battery_maps)
 
@@ -270,6 +273,11 @@ def build_ima_parallel(spec: VehicleSpec, table: Table) -> tuple[np.ndarray, ima
     maps = ima_hybrid.Maps(*engine_tables(spec.engine, table), ratios, upshift, downshift, gear_speed, gear_torque,
                            gear_loss, *machine_tables(spec.motor, table, "motor"), *battery_curves(spec, table))
     return p, maps
+
+
+def machine_torque_flag(machine: MapMachine | PowerCurveMachine) -> dict[str, float]:
+    """No torque limit for a power-curve machine whose file gives none (a map machine has its torque curve)."""
+    return {"machine_max_torque_nm": np.inf} if getattr(machine, "max_torque_nm", None) is None else {}
 
 
 def warm_up_flags(engine) -> dict[str, float]:
@@ -304,7 +312,7 @@ def build_series(spec: SeriesSpec, table: Table) -> tuple[np.ndarray, series.Map
     FASTSim's descriptions (efficiency against power for the engine and the machine, a
     constant-efficiency battery, its blending curve) where the file gives those instead."""
     e, m, b = spec.engine, spec.machine, spec.battery
-    flags = {"power_curve_engine": float(isinstance(e, EfficiencyCurveEngine)),
+    flags = {**machine_torque_flag(m), "power_curve_engine": float(isinstance(e, EfficiencyCurveEngine)),
              "power_curve_machine": float(not isinstance(m, MapMachine)),
              "internal_resistance_battery": float(isinstance(b, TractionInternalResistanceBattery)),
              "fade_blending": float(isinstance(spec.brakes, BrakeBlending))}

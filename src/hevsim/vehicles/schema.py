@@ -393,6 +393,8 @@ class PowerCurveMachine(Strict):
     model: Literal["power_curve"]
     efficiency_file: str
     max_power_w: Annotated[float, Field(gt=100.0, le=2_000_000.0)]
+    # below its base speed the shaft power is at most T_max·ω (FASTSim's records have no such limit)
+    max_torque_nm: Annotated[float, Field(gt=1.0, le=100_000.0)] | None = None
     rotor_inertia_kg_m2: RotorInertia = 0.0
 
 
