@@ -3,8 +3,8 @@ physics every full-throttle run must obey.
 
 Published figures (``performance.PUBLISHED``, with their sources): the 2000 Insight's 0-100 km/h
 "just under 11 seconds" (Canadian Auto Press, 2001), read as 10.9 s; the 2016 Leaf 30 kWh's
-0-60 mph 10 s (FASTSim's vehicle database; a road test of the 2016 car gives 10.4 s). Tolerance 10 % each, the road test's own spread
-(drivers, load, weather) being of that order.
+0-60 mph 10 s (FASTSim's vehicle database; a road test of the 2016 car gives 10.4 s). Tolerance
+10 % each, the road test's own spread (drivers, load, weather) being of that order.
 """
 
 from __future__ import annotations
@@ -56,7 +56,8 @@ def test_the_leafs_launch_is_held_to_its_machines_torque() -> None:
     on 0.336 m wheels) the machine gives its torque limit, no more, and the trace names that
     limit; above, its power."""
     spec = hevsim.load_vehicle("leaf2016").spec
-    base_mps = spec.machine.max_power_w / spec.machine.max_torque_nm / spec.reduction.ratio * spec.chassis.wheel_radius_m
+    machine = spec.machine
+    base_mps = machine.max_power_w / machine.max_torque_nm / spec.reduction.ratio * spec.chassis.wheel_radius_m
     trace = launch("leaf2016")
     torque = trace["machine_torque_nm"].to_numpy()
     assert torque.max() == pytest.approx(spec.machine.max_torque_nm, rel=1e-9)

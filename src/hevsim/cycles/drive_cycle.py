@@ -122,7 +122,8 @@ class DriveCycle:
         count = int(np.floor(steps + 1e-9 * max(1.0, steps))) + 1  # tolerance: 0.7 / 0.1 is 6.999...
         check_steps(self.origin, f"steps of {dt_s:g} s over {self.duration_s:g} s", count - 1)  # before allocating
         if count < 2:
-            raise InputError(self.origin, "time_s", f"a cycle at least one time step ({dt_s:g} s) long", self.duration_s)
+            raise InputError(self.origin, "time_s", f"a cycle at least one time step ({dt_s:g} s) long",
+                             self.duration_s)
         time = np.arange(count, dtype=np.float64)  # scaled in place: no temporaries as long as the grid
         time *= dt_s
         time += self.time_s[0]

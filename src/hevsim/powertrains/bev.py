@@ -133,7 +133,8 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
 
     limit = NO_LIMIT
     if p[P.POWER_CURVE_MACHINE] > 0.0:
-        most_w, by_torque = motor.power_curve_limit_w(p[P.MACHINE_MAX_POWER_W], p[P.MACHINE_MAX_TORQUE_NM], machine_speed)
+        most_w, by_torque = motor.power_curve_limit_w(p[P.MACHINE_MAX_POWER_W], p[P.MACHINE_MAX_TORQUE_NM],
+                                                      machine_speed)
         if abs(shaft_w) > most_w:
             shaft_w, limit = min(max(shaft_w, -most_w), most_w), MACHINE_TORQUE if by_torque else MACHINE_POWER
     elif machine_speed > 0.0:

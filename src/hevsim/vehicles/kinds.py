@@ -255,7 +255,8 @@ def build_bev(spec: BevSpec, table: Table) -> tuple[np.ndarray, bev.Maps]:
         battery_maps = battery_curves(spec, table)
     else:
         battery_maps = (UNUSED_GRID, UNUSED_CURVE, UNUSED_CURVE, UNUSED_CURVE)
-    p = record("bev", bev.P, spec, {**machine_torque_flag(m), "power_curve_machine": float(not isinstance(m, MapMachine)),
+    p = record("bev", bev.P, spec, {**machine_torque_flag(m),
+                                    "power_curve_machine": float(not isinstance(m, MapMachine)),
                                     "internal_resistance_battery": float(isinstance(b, TractionInternalResistanceBattery))})
     return p, bev.Maps(*machine_maps, fraction, efficiency, *battery_maps)
 
