@@ -28,6 +28,10 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+SET_HELP = ("a value of the vehicle file changed for this run, such as chassis.mass_kg=936 (repeatable; any value "
+            "simulate_batch can vary)")
+
+
 def build_parser() -> Parser:
     parser = Parser(prog="hevsim", description="Simulate hybrid electric vehicles on drive cycles.")
     parser.add_argument("--version", action="version", version=f"hevsim {__version__}")
@@ -53,6 +57,7 @@ def build_parser() -> Parser:
     run.add_argument("--compare-optimal", action="store_true",
                      help="print the vehicle's own strategy beside ECMS and the DP optimum, SOC-corrected, "
                           "with each one's gap to the optimum")
+    run.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", help=SET_HELP)
     run.set_defaults(handler=command_run)
 
     perf = commands.add_parser("perf", help="full-throttle performance: acceleration, passing, top speed, grade")
@@ -60,6 +65,7 @@ def build_parser() -> Parser:
     perf.add_argument("--dt", type=float, default=None,
                       help="time step, s (default 0.025 s, at which the figures converge)")
     perf.add_argument("--format", choices=("table", "json"), default="table")
+    perf.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", help=SET_HELP)
     perf.set_defaults(handler=command_perf)
 
     study = commands.add_parser("study", help="reproduce the thesis study and validate against the real car")
@@ -89,6 +95,28 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
     return 0
+
+
+def vehicle_of(args: argparse.Namespace):
+    """The vehicle ``--vehicle`` names, with each ``--set PATH=VALUE`` applied (``hevsim.variant``)."""
+    vehicle = load_vehicle(args.vehicle)
+    if not args.set:
+        return vehicle
+    from .batch import variant
+
+    overrides = {}
+    for item in args.set:
+        path, equals, text = (part.strip() for part in item.partition("="))
+        try:
+            overrides[path] = [float(text)]
+        except ValueError:
+            raise InputError(ARGUMENT, "set", "PATH=VALUE with a number, such as chassis.mass_kg=936", item) from None
+        if not equals or not path:
+            raise InputError(ARGUMENT, "set", "PATH=VALUE with a number, such as chassis.mass_kg=936", item)
+    try:
+        return variant(vehicle, overrides, 0)
+    except InputError as error:  # the batch names itself; here the option is the source
+        raise InputError("--set", error.field, error.expected, error.got) from None
 
 
 def test_name(cycle: str) -> str | None:
@@ -122,7 +150,7 @@ def command_run(args: argparse.Namespace) -> None:
     from .simulate import check_dt
 
     trace, plots = checked_outputs(args)
-    vehicle = load_vehicle(args.vehicle)
+    vehicle = vehicle_of(args)
     check_dt(args.dt)
     name = test_name(args.cycle)
     if (args.strategy or args.compare_optimal) and name is not None:
@@ -214,7 +242,7 @@ def report_table(test) -> str:
 def command_perf(args: argparse.Namespace) -> None:
     from .performance import performance, performance_table
 
-    figures = performance(load_vehicle(args.vehicle), args.dt)
+    figures = performance(vehicle_of(args), args.dt)
     if args.format == "json":
         print(json.dumps(finite_or_null(figures.to_dict()), indent=2, allow_nan=False))
     else:

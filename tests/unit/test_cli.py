@@ -76,12 +76,19 @@ def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
         "soc-out-of-range": (["run", "--vehicle", "thesis", "--cycle", "nycc", "--soc-initial", "1.5"],
                              "error: --soc-initial: expected a state of charge between 0 and 1"),
         "show-unknown": (["vehicles", "--show", "prius"], "prius: vehicle: expected one of"),
+        "set-not-a-number": (["run", "--vehicle", "thesis", "--cycle", "nycc", "--set", "chassis.mass_kg=heavy"],
+                             "error: --set: expected PATH=VALUE with a number"),
+        "set-unknown-path": (["perf", "--vehicle", "thesis", "--set", "chassis.mas_kg=900"],
+                             "error: --set: chassis.mas_kg: expected a value a batch can vary on thesis"),
+        "set-out-of-range": (["run", "--vehicle", "thesis", "--cycle", "nycc", "--set", "chassis.mass_kg=-5"],
+                             "error: --set: chassis.mass_kg: expected a value in"),
         "no-command": ([], "arguments are required: command"),
     }
 
 
 CASES = ["unknown-cycle", "unknown-vehicle", "malformed-cycle", "bad-vehicle-key", "missing-option", "dt-zero",
-         "dt-too-large", "dt-not-a-number", "soc-out-of-range", "show-unknown", "no-command"]
+         "dt-too-large", "dt-not-a-number", "soc-out-of-range", "show-unknown", "no-command", "set-not-a-number",
+         "set-unknown-path", "set-out-of-range"]
 
 
 @pytest.mark.parametrize("runner", RUNNERS)
@@ -125,6 +132,20 @@ def test_run_json_summary_keys_and_vehicle_values(capsys) -> None:
     assert summary["vehicle_name"] == "insight2000" and summary["cycle"] == "nycc"
     assert summary["distance_m"] == pytest.approx(1898.0, rel=0.02)  # NYCC 1.18 mi (US EPA)
     assert summary["fuel_g"] > 0.0 and summary["soc_start"] == 0.6
+
+
+def test_set_runs_the_variant_the_batch_would(capsys) -> None:
+    """``--set chassis.mass_kg=1100 --set chassis.drag_coefficient=0.3``: the run of
+    ``hevsim.variant`` with those values, heavier and draggier than the shipped car, so it burns more."""
+    code, out, _ = in_process(["run", "--vehicle", "insight2000", "--cycle", "udds", "--format", "json",
+                               "--set", "chassis.mass_kg=1100", "--set", "chassis.drag_coefficient=0.3"], capsys)
+    assert code == 0
+    changed = hevsim.variant("insight2000", {"chassis.mass_kg": [1100.0], "chassis.drag_coefficient": [0.3]}, 0)
+    expected = hevsim.simulate(changed, "udds", trace=False).summary
+    report = json.loads(out)
+    assert report["fuel_g"] == pytest.approx(expected.fuel_g, rel=1e-12)
+    assert report["fuel_g"] > hevsim.simulate("insight2000", "udds", trace=False).summary.fuel_g
+    assert report["vehicle"]["mass_kg"] == 1100.0
 
 
 def test_run_default_table_output(capsys, short_cycle: Path) -> None:
