@@ -106,13 +106,14 @@ def vehicle_of(args: argparse.Namespace):
 
     overrides = {}
     for item in args.set:
-        path, equals, text = (part.strip() for part in item.partition("="))
+        path, _, text = (part.strip() for part in item.partition("="))
         try:
-            overrides[path] = [float(text)]
+            value = float(text)
         except ValueError:
-            raise InputError(ARGUMENT, "set", "PATH=VALUE with a number, such as chassis.mass_kg=936", item) from None
-        if not equals or not path:
+            value = None
+        if not path or value is None:
             raise InputError(ARGUMENT, "set", "PATH=VALUE with a number, such as chassis.mass_kg=936", item)
+        overrides[path] = [value]
     try:
         return variant(vehicle, overrides, 0)
     except InputError as error:  # the batch names itself; here the option is the source

@@ -239,12 +239,13 @@ def ftp75(vehicle: Vehicle | str, dt: float | None = None, *, warm_up_model: boo
     def run(soc: float | None) -> tuple[Result, ...]:
         first = simulate(vehicle, cold, dt, soc_initial=soc, engine_temperature_c=ambient, trace=trace,
                          trace_to=raw_sink(cold.name))
-        second = simulate(vehicle, stabilised, dt, soc_initial=soc_after(first), engine_temperature_c=warm_or(first),
-                          trace=trace, trace_to=raw_sink(stabilised.name))
-        soaked = soak_temperature(warm_or(second), ambient, parameter(vehicle, "engine_conductance_w_per_k"),
+        second = simulate(vehicle, stabilised, dt, soc_initial=carried(first.summary.soc_end),
+                          engine_temperature_c=carried(first.summary.engine_temperature_end_c), trace=trace,
+                          trace_to=raw_sink(stabilised.name))
+        soaked = soak_temperature(carried(second.summary.engine_temperature_end_c), ambient, parameter(vehicle, "engine_conductance_w_per_k"),
                                   parameter(vehicle, "engine_heat_capacity_j_per_k"), FTP_SOAK_S) if thermal else None
-        third = simulate(vehicle, hot, dt, soc_initial=soc_after(second), engine_temperature_c=soaked, trace=trace,
-                         trace_to=raw_sink(hot.name))
+        third = simulate(vehicle, hot, dt, soc_initial=carried(second.summary.soc_end), engine_temperature_c=soaked,
+                         trace=trace, trace_to=raw_sink(hot.name))
         return first, second, third
 
     if not charge_sustaining(vehicle):  # no battery to balance
@@ -264,15 +265,10 @@ def hwfet_epa(vehicle: Vehicle | str, dt: float | None = None, *, trace: bool = 
     hwfet = load_cycle("hwfet")
     ambient = parameter(vehicle, "ambient_c") if has_warm_up_model(vehicle) else None
     warm_up = simulate(vehicle, hwfet, dt, engine_temperature_c=ambient, trace=False, soc_initial=soc_initial)
-    test = single_cycle(vehicle, hwfet, dt, soc_initial=soc_after(warm_up), engine_temperature_c=warm_or(warm_up),
-                        trace=trace, trace_to=trace_to)
+    test = single_cycle(vehicle, hwfet, dt, soc_initial=carried(warm_up.summary.soc_end),
+                        engine_temperature_c=carried(warm_up.summary.engine_temperature_end_c), trace=trace,
+                        trace_to=trace_to)
     return replace(test, name="hwfet_epa")
-
-
-def soc_after(result: Result) -> float | None:
-    """The SOC a run ended at, for the next phase (None without a battery)."""
-    soc = result.summary.soc_end
-    return None if np.isnan(soc) else float(soc)
 
 
 def first_run_only(trace_to: TraceSink | None, phases: int = 1):
@@ -298,10 +294,10 @@ def engine_tested(vehicle: Vehicle, test: str) -> Vehicle:
     return vehicle
 
 
-def warm_or(result: Result) -> float | None:
-    """The engine temperature a run ended at, for the next phase (None without a thermal model)."""
-    t = result.summary.engine_temperature_end_c
-    return None if np.isnan(t) else float(t)
+def carried(state_end: float) -> float | None:
+    """A state a run ended in (its SOC, its engine's temperature), for the next phase to start
+    from; None where the run has none (NaN: no battery, no warm-up model)."""
+    return None if np.isnan(state_end) else float(state_end)
 
 
 def has_warm_up_model(vehicle: Vehicle) -> bool:

@@ -9,6 +9,7 @@ balanced (found by shooting: the best any ECMS of a constant factor can do).
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass, replace
 from typing import NamedTuple
@@ -124,7 +125,11 @@ def dp_models(vehicle, parameters: np.ndarray | None = None) -> bool:
     return bool(row[topology.DECLARATION.P.BATTERY_CAPACITY_AH] > 0.0)
 
 
-_TABLES: dict = {}
+@functools.cache
+def stage_tables(topology):
+    """The DP's stage tables of a topology (``dp.compile_stage_tables``): their closures made once,
+    compiled on first use."""
+    return dp.compile_stage_tables(topology)
 
 
 def stages(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndarray, *,
@@ -144,9 +149,7 @@ def stages(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.nda
     candidates = int(topology.candidate_count(parameters, maps, splits))
     fuel_g, terminal_w = np.zeros((n, 2, candidates)), np.zeros((n, 2, candidates))
     runs_after, beyond = np.zeros((n, 2, candidates), dtype=np.int8), np.zeros(n, dtype=np.int8)
-    if topology.__name__ not in _TABLES:  # its closures once per topology, compiled on first use
-        _TABLES[topology.__name__] = dp.compile_stage_tables(topology)
-    tables = _TABLES[topology.__name__]
+    tables = stage_tables(topology)
     started = time.perf_counter()
     tables(parameters, maps, *demand, np.ascontiguousarray(gears, dtype=np.int64), dt_s, splits, fuel_g, terminal_w,
            runs_after, beyond, np.zeros((n, lay.n_state)), np.zeros((n, lay.n_controls)), np.zeros((n, lay.n_point)),
