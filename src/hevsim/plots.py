@@ -133,6 +133,11 @@ def soc_panel(ax, t: np.ndarray, trace, dt_s: float, spec) -> None:
     for level in (low, high):
         ax.axhline(level, color="dimgray", ls="--", lw=1.0, label=label if level == low else None)
     ax.set_ylabel("SOC (%)")
+    legend_with_temperature(ax, t, trace)
+
+
+def legend_with_temperature(ax, t: np.ndarray, trace) -> None:
+    """The panel's legend, with the engine temperature on a twin axis if traced (``temperature_twin``)."""
     handles, labels = ax.get_legend_handles_labels()
     twin = temperature_twin(ax, t, trace)
     if twin is not None:
@@ -158,12 +163,15 @@ def temperature_twin(ax, t: np.ndarray, trace):
     return twin
 
 
-def fuel_panel(ax, t: np.ndarray, trace, dt_s: float) -> None:
-    """Cumulative fuel, g."""
+def fuel_panel(ax, t: np.ndarray, trace, dt_s: float, with_temperature: bool = False) -> None:
+    """Cumulative fuel, g; the engine temperature on a twin axis where no SOC panel carries it."""
     ax.plot(t, cumulative(trace["fuel_rate_g_s"].to_numpy(), dt_s), color=VERMILLION, lw=1.4, label="fuel used")
     ax.set_ylabel("fuel (g)")
     ax.set_ylim(bottom=0.0)
-    ax.legend(**SIDE_LEGEND)
+    if with_temperature:
+        legend_with_temperature(ax, t, trace)
+    else:
+        ax.legend(**SIDE_LEGEND)
 
 
 def battery_flows_kwh(trace, dt_s: float) -> dict[str, np.ndarray]:
@@ -294,7 +302,8 @@ def panels_of(trace, vehicle, summary=None) -> list[tuple[object, float]]:
     without a traction battery, no fuel without an engine."""
     has_battery, has_engine = "soc" in trace.columns, getattr(vehicle.spec, "engine", None) is not None
     panels = [(speed_panel, 2.4), (partial(soc_panel, spec=vehicle.spec), 1.5) if has_battery else None,
-              (fuel_panel, 1.2) if has_engine else None, (partial(battery_panel, summary=summary), 1.4) if has_battery else None,
+              (partial(fuel_panel, with_temperature=not has_battery), 1.2) if has_engine else None,
+              (partial(battery_panel, summary=summary), 1.4) if has_battery else None,
               (mode_panel, 0.45)]
     return [panel for panel in panels if panel is not None]
 

@@ -159,3 +159,21 @@ def test_a_raw_hybrid_figure_says_what_its_battery_gave() -> None:
     summary = hevsim.simulate("advisor_small_series", "us06", 1.0, trace=False).summary
     assert summary.battery_net_energy_j > 0.0
     assert f"raw, battery {summary.battery_net_energy_j / 3.6e6:.3f} kWh out" in plots.default_title(summary)
+
+
+def test_a_cold_conventional_car_shows_its_engine_warming_on_the_fuel_panel() -> None:
+    """No SOC panel carries the engine temperature of a car without a battery: its fuel panel
+    does, on a twin axis, from the 25 °C the FTP's first bag starts at."""
+    from matplotlib.figure import Figure
+
+    from hevsim import procedures
+
+    vehicle = hevsim.load_vehicle("fusion2012")
+    trace = procedures.ftp75(vehicle).raw[0].trace
+    draw = next(draw for draw, _ in panels_of(trace, vehicle) if getattr(draw, "func", draw).__name__ == "fuel_panel")
+    ax = Figure().add_subplot()
+    draw(ax, trace["time_s"].to_numpy(), trace, 1.0)
+    twins = [other for other in ax.figure.axes if other is not ax]
+    assert len(twins) == 1
+    temperature = twins[0].get_lines()[0].get_ydata()
+    assert temperature[0] == pytest.approx(25.0, abs=1.0) and temperature[-1] > 60.0
