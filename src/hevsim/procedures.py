@@ -242,7 +242,8 @@ def ftp75(vehicle: Vehicle | str, dt: float | None = None, *, warm_up_model: boo
         second = simulate(vehicle, stabilised, dt, soc_initial=carried(first.summary.soc_end),
                           engine_temperature_c=carried(first.summary.engine_temperature_end_c), trace=trace,
                           trace_to=raw_sink(stabilised.name))
-        soaked = soak_temperature(carried(second.summary.engine_temperature_end_c), ambient, parameter(vehicle, "engine_conductance_w_per_k"),
+        soaked = soak_temperature(carried(second.summary.engine_temperature_end_c), ambient,
+                                  parameter(vehicle, "engine_conductance_w_per_k"),
                                   parameter(vehicle, "engine_heat_capacity_j_per_k"), FTP_SOAK_S) if thermal else None
         third = simulate(vehicle, hot, dt, soc_initial=carried(second.summary.soc_end), engine_temperature_c=soaked,
                          trace=trace, trace_to=raw_sink(hot.name))
