@@ -197,7 +197,8 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
     else:
         totals, frame = run_whole(loops, declaration, parameters, maps, prepared, dt, state, cells, trace)
     summary = summary_of(totals, vehicle, parameters, cycle, prepared, dt, initial_soc(declaration, parameters))
-    return Result(replace(summary, strategy=strategy, optimum=optimum), frame)
+    return Result(summary if strategy == vehicle.strategy else replace(summary, strategy=strategy, optimum=optimum),
+                  frame)
 
 
 def check_strategy(vehicle: Vehicle, strategy: object) -> str:

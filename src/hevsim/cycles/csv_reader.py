@@ -15,6 +15,7 @@ import os
 from array import array
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from functools import cache
 from importlib.resources import files
 from pathlib import Path
 
@@ -61,18 +62,25 @@ def load_cycle(name_or_path: str | Path) -> DriveCycle:
     name = text.strip().lower()
     if name not in _SHIPPED:
         raise InputError(text, "cycle", "one of " + ", ".join(list_cycles()))
-    resource = Path(str(files("hevsim.cycles") / "data" / _SHIPPED[name]))
+    resource = _shipped_data() / _SHIPPED[name]
     return _cached(resource, lambda: _parse(name, name, resource))
 
 
-# path -> (file_stamp, cycle): a cycle is immutable, so one object serves every caller
-# (and keeps its resampled forms, simulate.prepared_cycle) until its file changes.
-_LOADED: dict[Path, tuple[tuple[int, int, int], DriveCycle]] = {}
+@cache
+def _shipped_data() -> Path:
+    """The folder of the shipped cycles (found once: importlib's look-up costs every run by name)."""
+    return Path(str(files("hevsim.cycles") / "data"))
+
+
+# absolute path -> (file_stamp, cycle): a cycle is immutable, so one object serves every caller
+# (and keeps its resampled forms, simulate.prepared_cycle) until its file changes. (The
+# absolute path, not the resolved one, as for vehicles: vehicles.loader._LOADED.)
+_LOADED: dict[str, tuple[tuple[int, int, int], DriveCycle]] = {}
 
 
 def _cached(path: Path, parse: Callable[[], DriveCycle]) -> DriveCycle:
     try:
-        key, stamp = path.resolve(), file_stamp(path)
+        key, stamp = os.path.abspath(path), file_stamp(path)
     except OSError:
         return parse()  # let the reader report the missing or unreadable file
     if key not in _LOADED or _LOADED[key][0] != stamp:

@@ -87,27 +87,29 @@ def is_shipped(source: str) -> bool:
         return False
 
 
-# path -> (file stamps of the file and of every table it read, Vehicle): a vehicle is
-# immutable, so one object serves every caller until one of its files changes.
-_LOADED: dict[Path, tuple[tuple[tuple[Path, int], ...], Vehicle]] = {}
+# absolute path -> (file stamps of the file and of every table it read, Vehicle): a vehicle is
+# immutable, so one object serves every caller until one of its files changes. (Keyed by the
+# absolute path, not the resolved one: resolving walks every directory of the path, a tenth of a
+# millisecond of every run by name; two spellings of one file are then two entries, each checked.)
+_LOADED: dict[str, tuple[tuple[tuple[str, tuple[int, int, int]], ...], Vehicle]] = {}
 
 
 def load_vehicle(name_or_path: str | Path) -> Vehicle:
     """A shipped vehicle by name (see ``list_vehicles``) or a vehicle JSON file by path."""
     path = resolve_vehicle_path(name_or_path)
-    key = path.resolve()
+    key = os.path.abspath(path)
     cached = _LOADED.get(key)
     if cached is None or cached[0] != stamps(path for path, _ in cached[0]):
         tables_read: list[Path] = []
         vehicle = read_vehicle(path, tables_read)
-        cached = stamps([path, *tables_read]), vehicle
+        cached = stamps([str(path), *map(str, tables_read)]), vehicle
         _LOADED[key] = cached
     return cached[1]
 
 
-def stamps(paths) -> tuple[tuple[Path, tuple[int, int, int]], ...]:
+def stamps(paths) -> tuple[tuple[str, tuple[int, int, int]], ...]:
     """(path, ``file_stamp``) of each file; (-1, -1, -1) for one that is gone."""
-    def stamp(path: Path) -> tuple[int, int, int]:
+    def stamp(path: str) -> tuple[int, int, int]:
         try:
             return file_stamp(path)
         except OSError:
@@ -161,6 +163,11 @@ def resolve_vehicle_path(name_or_path: str | Path) -> Path:
     name = text.strip().lower()  # as for cycles: Insight2000 is insight2000
     if name not in list_vehicles():
         raise InputError(text, "vehicle", f"one of {', '.join(list_vehicles())} or a path to a vehicle JSON file")
+    return shipped_path(name)
+
+
+@cache
+def shipped_path(name: str) -> Path:
     return Path(str(SHIPPED / f"{name}.json"))
 
 
