@@ -17,14 +17,17 @@ semantics that the checks rely on are untouched.
 
 ``inlined`` is for the functions called once or twice per operating point that LLVM leaves as
 calls because they are large. numba passes an array as its fields, so a call that takes a
-topology's Maps (twenty arrays) moves some 200 words: the Insight's ``evaluate`` took 514 ns
-with its motion and operating point as calls, 196 ns with them and its battery limits inlined,
-and its UDDS run half as long. A function inlined at two call sites is compiled twice, and
-inlined into an inlined caller compiles again for each: the strategy's kick-down, which tries
-gear after gear, stays a call (inlined, it more than doubled the loop's compile time, for 1 %
-of speed), and the optimisers, which call ``evaluate`` from several functions, call its
-``called`` twin, compiled once (inlined into the DP's stage tables it cost 55 s of compiling
-and no speed).
+topology's Maps (twenty arrays) moves some 200 words, a long run of pushes: the Insight's
+``evaluate`` took 514 ns with its motion and operating point as calls, 196 ns with them and its
+battery limits inlined, and its UDDS run half as long. A function inlined at two call sites is
+compiled twice, and inlined into an inlined caller compiles again for each; so the loop asks
+the strategy from one site (``loop.piece``'s search for the speed it can reach), and a
+strategy tries gear after gear through one call of ``evaluate``. The loop's piece, its attempt,
+the strategy, its kick-down and ``evaluate`` are then one function: with the piece, the attempt
+and the kick-down as calls, half of a step's time went into pushing their arguments (the
+Insight's UDDS run took 1.39 ms, against 0.85 ms, and its loop 58 s to compile, against 50 s).
+The optimisers, which call ``evaluate`` from several functions, call its ``called`` twin,
+compiled once (inlined into the DP's stage tables it cost 55 s of compiling and no speed).
 ``compiled_parallel`` is for a loop over independent runs, spread over every core.
 
 The shared loop is a closure over its topology's compiled functions (``powertrains/loop.py``),

@@ -107,7 +107,7 @@ def shift_schedule(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, st
     crank.record_shift(state, gear, reason, point)
 
 
-@compiled
+@inlined
 def kick_down(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, settled: bool, state,
               dt_s: float, u: np.ndarray, point: np.ndarray, cells: np.ndarray) -> None:
     """``gear`` (0-based) if the engine delivers there or the driver may not shift now; else the

@@ -298,7 +298,7 @@ def strategy_of(rule):
                 return False
             u[U.MOTOR_TORQUE_NM] = most_nm
 
-    @compiled
+    @inlined
     def kick_down(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, settled, floor, state, dt_s, u, point,
                   cells) -> None:
         """``gear`` if the powertrain delivers there or the driver may not shift now; else the

@@ -24,7 +24,7 @@ from numba import prange
 
 from ..components import brakes, vehicle
 from ..components.interpolation import grid, interp1
-from ..jit import compiled, compiled_parallel
+from ..jit import compiled, compiled_parallel, inlined
 from .declaration import COMMON_POINT, EXTRA_TOTALS, LOOP_COLUMNS, Declaration
 
 # Bisections for a step the powertrain cannot fully drive: from a bracket of at most the trace's
@@ -83,53 +83,59 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, max_piec
     wheel_positive_at, wheel_braking_at = lay.wheel_positive_at, lay.wheel_braking_at
     event_column = lay.event_column
 
-    @compiled
+    @inlined
     def attempt(p, maps, v, v_next, distance, dt_s, state, u, point, cells, grade_distance_m, grade, grade_cell):
         """Ask the powertrain for the step from ``v`` to ``v_next``: the road load at the mean
-        speed, where the car is at mid-step, and the force that makes that change. Returns
-        (delivered?, force asked N, rolling, aerodynamic and grade forces N, grade, cell)."""
+        speed, where the car is at mid-step, and the force that makes that change; parked (both
+        speeds zero), no force: the brakes hold the car. Returns (delivered?, force asked N,
+        rolling, aerodynamic and grade forces N, grade, cell)."""
         r = p[6]
         force_asked, f_roll, f_aero, f_grade, theta, grade_cell = road_demand(p, v, v_next, distance, dt_s,
                                                                                grade_distance_m, grade, grade_cell)
+        if v <= 0.0 and v_next <= 0.0:
+            force_asked = f_roll = f_aero = f_grade = 0.0
         strategy(p, maps, 0.5 * (v + v_next) / r, force_asked * r, state, dt_s, u, point, cells)
         delivered = point[c_wheel - point_at] / r >= force_asked - 1e-9 * (1.0 + abs(force_asked))
         return delivered, force_asked, f_roll, f_aero, f_grade, theta, grade_cell
 
-    @compiled
+    @inlined
     def piece(p, maps, v, aim, distance, dt_s, state, row, cells, grade_distance_m, grade, grade_cell):
         """Drive from ``v`` towards ``aim`` for ``dt_s``; the piece's signals go into ``row``.
-        Returns (the speed reached, the grade cell)."""
+        Returns (the speed reached, the grade cell).
+
+        The powertrain is asked for ``aim``; where it falls behind, for the fastest next speed
+        it can deliver, found by bisection between a stop (deliverable unless a hill holds the
+        car back: the brakes take any excess) and the aim, and the piece is then the one
+        evaluated there, exactly. One call site asks: the strategy, inlined into it, is
+        compiled once."""
         mass, g, r = p[0], p[1], p[6]
         m_eff = vehicle_effective_mass(p)
         point, u = row[point_at:point_end], row[control_at:control_end]
-        if v <= 0.0 and aim <= 0.0:  # parked: the brakes hold the car, no force does work
-            strategy(p, maps, 0.0, 0.0, state, dt_s, u, point, cells)
-            v_next = accel = force_asked = f_roll = f_aero = f_grade = 0.0
-            theta, grade_cell = interp1(grade_distance_m, grade, distance, grade_cell)
-            friction = max(vehicle.grade_force(mass, g, theta) - point[c_wheel - point_at] / r, 0.0)
-        else:
+        trial, low, high, binding = aim, 0.0, aim, 0.0
+        bisections, searching = 0, True
+        while True:
             delivered, force_asked, f_roll, f_aero, f_grade, theta, grade_cell = attempt(
-                p, maps, v, aim, distance, dt_s, state, u, point, cells, grade_distance_m, grade, grade_cell)
-            binding = point[c_limit - point_at]
-            if not delivered:
-                # Falls behind: the fastest next speed the powertrain can deliver, by bisection
-                # between a stop (deliverable unless a hill holds the car back: the brakes take
-                # any excess) and the aim; the piece is then the one evaluated there, exactly.
-                low, high = 0.0, aim
-                for _ in range(MAX_BISECTIONS):
-                    middle = 0.5 * (low + high)
-                    if attempt(p, maps, v, middle, distance, dt_s, state, u, point, cells, grade_distance_m, grade,
-                               grade_cell)[0]:
-                        low = middle
-                    else:
-                        high = middle
-                        binding = point[c_limit - point_at]
-                    if high - low <= SPEED_TOLERANCE_MPS * (1.0 + v):
-                        break
-                delivered, force_asked, f_roll, f_aero, f_grade, theta, grade_cell = attempt(
-                    p, maps, v, low, distance, dt_s, state, u, point, cells, grade_distance_m, grade, grade_cell)
+                p, maps, v, trial, distance, dt_s, state, u, point, cells, grade_distance_m, grade, grade_cell)
+            if not searching:  # the fastest speed found, evaluated again
                 point[c_limit - point_at] = binding
-            force_pt = point[c_wheel - point_at] / r
+                break
+            if bisections == 0:  # the aim itself
+                if delivered or (v <= 0.0 and aim <= 0.0):
+                    break
+                binding = point[c_limit - point_at]
+            elif delivered:
+                low = trial
+            else:
+                high, binding = trial, point[c_limit - point_at]
+            if bisections > 0 and (high - low <= SPEED_TOLERANCE_MPS * (1.0 + v) or bisections == MAX_BISECTIONS):
+                trial, searching = low, False
+            else:
+                trial, bisections = 0.5 * (low + high), bisections + 1
+        force_pt = point[c_wheel - point_at] / r
+        if v <= 0.0 and aim <= 0.0:  # parked: the brakes hold the car, no force does work
+            v_next = accel = 0.0
+            friction = max(vehicle.grade_force(mass, g, theta) - force_pt, 0.0)
+        else:
             friction = brakes.friction_force(force_asked, force_pt)
             if delivered:
                 accel = (force_pt - friction - f_roll - f_aero - f_grade) / m_eff
