@@ -80,7 +80,7 @@ def simulate_batch(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path
     run_variants = topology.STRATEGIES[vehicle.strategy].run_variants
     prepared = prepared_cycle(cycle, dt)
     speed = np.ascontiguousarray(prepared.uniform.speed_mps)
-    rows = []
+    chunks = []
     with numba_threads(workers), tqdm(total=variants.count, unit="variant",
                                       disable=progress_off(progress, variants.count)) as bar:
         for start in range(0, variants.count, CHUNK_VARIANTS):
@@ -92,10 +92,10 @@ def simulate_batch(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path
                          prepared.band_low_mps, prepared.band_high_mps, dt, states, totals,
                          np.zeros((stop - start, 1, lay.n_columns)),
                          np.zeros((stop - start, topology.CELLS), dtype=np.int64))
-            rows += [summary_of(totals[i], vehicle, parameters[i], cycle, prepared, dt,
-                                initial_soc(declaration, parameters[i])).flat() for i in range(stop - start)]
+            summary = summary_of(totals, vehicle, parameters, cycle, prepared, dt, initial_soc(declaration, parameters))
+            chunks.append(pd.DataFrame(summary.flat(), index=range(start, stop)))
             bar.update(stop - start)
-    return pd.concat([pd.DataFrame(variants.columns), pd.DataFrame(rows)], axis=1)
+    return pd.concat([pd.DataFrame(variants.columns), pd.concat(chunks)], axis=1)
 
 
 def optimised_batch(vehicle: Vehicle, cycle: DriveCycle, variants: Variants, dt: float, workers: int | None,

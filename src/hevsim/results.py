@@ -64,7 +64,21 @@ class Behaviour:
 def shares(parts: dict[str, float]) -> dict[str, float]:
     """Each part's share of their sum; NaN where the sum is zero."""
     whole = sum(parts.values())
+    if isinstance(whole, np.ndarray):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return {k: np.where(whole > 0.0, v / whole, np.nan) for k, v in parts.items()}
     return {k: v / whole if whole > 0.0 else float("nan") for k, v in parts.items()}
+
+
+def fsum(values) -> float:
+    """The exact sum of numbers (``math.fsum``); of arrays (a batch's runs), element by element."""
+    values = list(values)
+    return np.sum(values, axis=0) if isinstance(values[0], np.ndarray) else math.fsum(values)
+
+
+def count(value):
+    """A whole number counted as a float (a run's engine starts): an int, or an int array."""
+    return np.rint(value).astype(np.int64) if isinstance(value, np.ndarray) else round(value)
 
 
 def behaviour(time_in_mode_s: dict[str, float], traction_in_mode_j: dict[str, float],
@@ -77,7 +91,7 @@ def behaviour(time_in_mode_s: dict[str, float], traction_in_mode_j: dict[str, fl
         braking_share=shares(braking_in_mode_j), gear_share=shares(time_in_gear_s) if time_in_gear_s else {},
         traction_in_mode_j=traction_in_mode_j, braking_in_mode_j=braking_in_mode_j, time_in_gear_s=time_in_gear_s,
         battery_out_ah=battery_out_ah, battery_in_ah=battery_in_ah, battery_out_kwh=battery_out_j / J_PER_KWH,
-        battery_in_kwh=battery_in_j / J_PER_KWH, engine_starts=int(engine_starts))
+        battery_in_kwh=battery_in_j / J_PER_KWH, engine_starts=count(engine_starts))
 
 
 def combined_behaviour(summaries) -> Behaviour:
@@ -204,7 +218,7 @@ class Result:
 
 def per_mode_sum(t: dict, total: str, declaration) -> float:
     """A total the loop keeps per mode (``total.<mode>``), over every mode."""
-    return math.fsum(t[f"{total}.{m}"] for m in declaration.modes)
+    return fsum(t[f"{total}.{m}"] for m in declaration.modes)
 
 
 def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters: np.ndarray, cycle_name: str,
@@ -213,14 +227,16 @@ def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters:
                  gears: int = 0, strategy: str = "") -> Summary:
     """The Summary of one run on the shared loop, from the totals its declaration names and
     the parameters it ran with; ``gears``: how many its gearbox has; ``strategy``: what chose
-    its controls.
+    its controls. Given several runs of one vehicle and cycle at once (a batch's: ``totals`` and
+    ``parameters`` with a column per run, ``soc_start`` and ``recharge_efficiency`` arrays),
+    each field that differs between runs is an array, a run per element.
 
     ``recharge_efficiency``: cell energy restored per unit of wall (AC) energy, for a vehicle
     charged from the grid; NaN for one that is not. ``coast_down``: its file gives the road load
     as coast-down coefficients, and the summary does too."""
-    t = dict(zip(declaration.totals, totals.tolist(), strict=True))
+    t = dict(zip(declaration.totals, totals.tolist() if totals.ndim == 1 else totals, strict=True))
     distance = t["distance_m"]
-    fuel_l = t["fuel_g"] / fuel_density_g_per_l if t["fuel_g"] > 0.0 else 0.0
+    fuel_l = where(t["fuel_g"] > 0.0, t["fuel_g"] / fuel_density_g_per_l, 0.0)
     l_per_100km, mpg = fuel_economy(fuel_l, distance)
     has_engine = bool(declaration.engine_on_modes)
     has_battery = "soc" in declaration.state
@@ -233,9 +249,12 @@ def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters:
     wall_j = t["battery_chemical_j"] / recharge_efficiency
     per_second = 1.0 / duration_s if duration_s > 0 else 0.0
     nan = float("nan")
-    thermal = "thermal_model" in declaration.parameters and parameters[declaration.P.THERMAL_MODEL] > 0.0
-    temperature_start = float(parameters[declaration.P.ENGINE_TEMPERATURE_INITIAL_C]) if thermal else nan
-    temperature_end = t["engine_temperature_c_end"] if thermal else nan
+    if "thermal_model" in declaration.parameters:
+        thermal = parameters[declaration.P.THERMAL_MODEL] > 0.0
+        temperature_start = where(thermal, parameters[declaration.P.ENGINE_TEMPERATURE_INITIAL_C], nan)
+        temperature_end = where(thermal, t["engine_temperature_c_end"], nan)
+    else:
+        temperature_start = temperature_end = nan
     return Summary(
         vehicle_name=vehicle_name, cycle=cycle_name, dt_s=dt_s, duration_s=duration_s,
         cycle_distance_m=cycle_distance_m, distance_m=distance, fuel_g=t["fuel_g"], fuel_l=fuel_l,
@@ -249,7 +268,7 @@ def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters:
         soc_max=t.get("soc_max", nan), wheel_energy_positive_j=per_mode_sum(t, "wheel_energy_positive_j", declaration),
         wheel_energy_braking_j=per_mode_sum(t, "wheel_energy_braking_j", declaration),
         speed_error_max_mps=t["speed_error_max_mps"],
-        speed_error_rms_mps=float(np.sqrt(t["speed_error_squared_m2_s"] * per_second)),
+        speed_error_rms_mps=(t["speed_error_squared_m2_s"] * per_second) ** 0.5,
         time_outside_epa_band_s=t["time_outside_band_s"], share_outside_epa_band=t["time_outside_band_s"] * per_second,
         trace_followed=t["time_outside_band_s"] <= FOLLOWED_MAX_TIME_OUTSIDE_BAND_S + 1e-9,
         engine_on_s=sum(t[f"time_in_mode_s.{m}"] for m in declaration.engine_on_modes),
@@ -271,23 +290,25 @@ def run_behaviour(t: dict[str, float], declaration, parameters: np.ndarray, gear
     # a constant-efficiency battery's point has a current slot it leaves at zero
     constant_efficiency = ("internal_resistance_battery" in declaration.parameters
                            and parameters[declaration.P.INTERNAL_RESISTANCE_BATTERY] <= 0.0)
-    charge = has_battery and "battery_current_a" in declaration.point and not constant_efficiency
-    geared = any(t.get(f"time_in_gear_s.{g}", 0.0) > 0.0 for g in range(1, declaration.gear_slots))
+    charge = where(constant_efficiency, False, has_battery and "battery_current_a" in declaration.point)
+    geared = any(np.any(t.get(f"time_in_gear_s.{g}", 0.0) > 0.0) for g in range(1, declaration.gear_slots))
     nan = float("nan")
     return behaviour(
         {m: t[f"time_in_mode_s.{m}"] for m in declaration.modes},
         {m: t[f"wheel_energy_positive_j.{m}"] for m in declaration.modes},
         {m: t[f"wheel_energy_braking_j.{m}"] for m in declaration.modes},
         {str(g): t[f"time_in_gear_s.{g}"] for g in range(1, gears + 1)} if geared else {},
-        t["battery_out_ah"] if charge else nan, t["battery_in_ah"] if charge else nan,
+        where(charge, t["battery_out_ah"], nan), where(charge, t["battery_in_ah"], nan),
         t["battery_terminal_out_j"] if has_battery else nan, t["battery_terminal_in_j"] if has_battery else nan,
-        round(t["engine_starts"]))
+        count(t["engine_starts"]))
 
 
 def road_load(parameters: np.ndarray, P, coast_down: bool) -> dict[str, float]:
     """The mass and road load a run had, in the form its vehicle file gives them: f_r, C_d and
     A_front, or a coast-down's A, B, C in SI (``vehicle.coast_down_coefficients``)."""
-    c = {name: float(parameters[P[name.upper()]]) for name in CHASSIS}
+    c = {name: parameters[P[name.upper()]] for name in CHASSIS}
+    if not isinstance(c["mass_kg"], np.ndarray):
+        c = {name: float(value) for name, value in c.items()}
     if coast_down:
         return {"mass_kg": c["mass_kg"], **vehicle.coast_down_coefficients(
             c["mass_kg"], c["gravity_m_s2"], c["air_density_kg_m3"], c["drag_coefficient"], c["frontal_area_m2"],

@@ -238,19 +238,27 @@ def run_whole(loops, declaration, parameters: np.ndarray, maps, prepared: Prepar
     return totals, frame
 
 
-def initial_soc(declaration, parameters: np.ndarray) -> float:
-    return float(parameters[declaration.P.SOC_INITIAL]) if "soc" in declaration.state else float("nan")
+def initial_soc(declaration, parameters: np.ndarray) -> float | np.ndarray:
+    """The SOC a run starts from (of each row of a batch's parameters); NaN without a battery."""
+    if "soc" not in declaration.state:
+        return float("nan")
+    return float(parameters[declaration.P.SOC_INITIAL]) if parameters.ndim == 1 else \
+        parameters[:, declaration.P.SOC_INITIAL]
 
 
 def summary_of(totals: np.ndarray, vehicle: Vehicle, parameters: np.ndarray, cycle: DriveCycle,
-               prepared: PreparedCycle, dt: float, soc_start: float) -> Summary:
-    """The Summary of one run's totals (shared by ``simulate`` and the batch)."""
+               prepared: PreparedCycle, dt: float, soc_start: float | np.ndarray) -> Summary:
+    """The Summary of one run's totals (shared by ``simulate`` and the batch); or of a batch's
+    runs at once, ``totals`` and ``parameters`` a row per run, each field an array of them."""
     topology = TOPOLOGIES[vehicle.kind]
-    return summarise(totals, topology.DECLARATION, vehicle_name=vehicle.name, parameters=parameters,
+    one = parameters.ndim == 1
+    recharge = topology.recharge_efficiency(parameters) if one else \
+        np.array([topology.recharge_efficiency(row) for row in parameters])
+    return summarise(totals if one else totals.T, topology.DECLARATION, vehicle_name=vehicle.name,
+                     parameters=parameters if one else parameters.T,
                      cycle_name=cycle.name, dt_s=dt, duration_s=(prepared.uniform.time_s.size - 1) * dt,
                      cycle_distance_m=prepared.distance_m, soc_start=soc_start,
-                     fuel_density_g_per_l=fuel_density(vehicle),
-                     recharge_efficiency=topology.recharge_efficiency(parameters),
+                     fuel_density_g_per_l=fuel_density(vehicle), recharge_efficiency=recharge,
                      coast_down=vehicle.spec.chassis.coast_down is not None,
                      gears=len(getattr(vehicle.maps, "overall_ratios", ())), strategy=vehicle.strategy)
 
