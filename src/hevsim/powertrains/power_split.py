@@ -31,7 +31,7 @@ import numpy as np
 
 from ..components import battery, engine, motor, planetary, transmission, vehicle
 from ..components.interpolation import interp1
-from ..jit import compiled, inlined
+from ..jit import called, compiled, inlined
 from . import crank
 from .declaration import Declaration
 from .loop import clear, compile_strategy, level_road_force
@@ -278,7 +278,7 @@ def event_battery(p, electrical_w: float, voc: float, r_discharge: float, dt_s: 
                               engine.run_up_s(p[P.ENGINE_IDLE_SPEED_RAD_S], p[P.ENGINE_REV_RATE_RAD_S2]))
 
 
-@compiled
+@inlined
 def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, carrier: float, power_w: float,
                     accessory_w: float, reverse: bool, state, dt_s: float, point: np.ndarray,
                     cells: np.ndarray) -> float:
@@ -423,6 +423,11 @@ def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, c
     return max(terminal_w - discharge_w, 0.0) - max(-charge_w - terminal_w, 0.0)
 
 
+# evaluate's first operating point is inlined into it; the searches for one the battery carries
+# (``eased``, ``within_window``), which try setting after setting, call this compiled twin
+operating_point_called = called(operating_point)
+
+
 @compiled
 def engine_power_most(p, maps, speed_rad_s: float, cells: np.ndarray) -> float:
     """The engine's full-load power at this speed, W: T_max(ω)·ω."""
@@ -480,11 +485,11 @@ def between(start: tuple, end: tuple, share: float) -> tuple:
 def setting_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, setting: tuple, state, dt_s: float,
                   point: np.ndarray, cells: np.ndarray) -> float:
     """``operating_point`` at a setting (engine speed rad/s, engine power W, accessories W)."""
-    return operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, setting[0], setting[1], setting[2], False,
-                           state, dt_s, point, cells)
+    return operating_point_called(p, maps, wheel_speed_rad_s, wheel_torque_nm, setting[0], setting[1], setting[2],
+                                  False, state, dt_s, point, cells)
 
 
-@compiled
+@inlined
 def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.ndarray, state, dt_s: float,
              point: np.ndarray, cells: np.ndarray) -> bool:
     """The operating point for the control ``u`` (engine on, engine power kW) that delivers
@@ -499,7 +504,8 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     carrier = engine_speed_for(p, maps, power_w, wheel_speed_rad_s * p[P.FINAL_DRIVE_RATIO],
                                state[S.ENGINE_SPEED_BEFORE_RAD_S], dt_s, cells) if on else 0.0
     asked = (carrier, power_w, p[P.ACCESSORY_ELECTRICAL_W])
-    excess_w = setting_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked, state, dt_s, point, cells)
+    excess_w = operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, carrier, power_w,
+                               p[P.ACCESSORY_ELECTRICAL_W], False, state, dt_s, point, cells)
     if excess_w == 0.0:
         return point[Pt.LIMIT] == NO_LIMIT
     binding = point[Pt.LIMIT]
@@ -507,6 +513,11 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     if point[Pt.LIMIT] == NO_LIMIT:
         point[Pt.LIMIT] = binding
     return False
+
+
+# the strategy's one evaluation of a later start (``start_later_short``) calls this compiled twin,
+# so that evaluate is inlined into the strategy once
+evaluate_called = called(evaluate)
 
 
 @compiled
@@ -537,8 +548,8 @@ def within_window(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, ask
                                 (asked[0], engine_power_most(p, maps, asked[0], cells), asked[2]), False, excess_w,
                                 state, dt_s, point, cells)
     if excess_w != 0.0:  # the ring's own speed change moves MG1: MG2 takes or gives that against the car
-        operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked[0], asked[1], asked[2], True, state, dt_s,
-                        point, cells)
+        operating_point_called(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked[0], asked[1], asked[2], True, state,
+                               dt_s, point, cells)
 
 
 # --- strategy ----------------------------------------------------------------------------------
@@ -651,7 +662,7 @@ def start_later_short(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float,
     if lowest > floor + start_soc(p, maps, lowest, ring_rad_s, dt_s, cells):
         return False
     u[U.ENGINE_ON], u[U.ENGINE_POWER_KW] = 0.0, 0.0
-    evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
+    evaluate_called(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
     soc = state[S.SOC] - point[Pt.BATTERY_STORED_CURRENT_A] * dt_s / (3600.0 * capacity_ah)
     return soc <= floor + start_soc(p, maps, soc, ring_rad_s, dt_s, cells)
 
