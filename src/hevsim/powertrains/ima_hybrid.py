@@ -77,9 +77,10 @@ def machine_curve(p, maps) -> tuple:
 def motor_efficiency(p, maps, speed_rad_s: float, torque_nm: float, cells: np.ndarray) -> float:
     """Efficiency of the torque-scaled machine: its map read at the same fraction of its torque
     (ADVISOR's mc_trq_scale convention), so a scaled machine keeps the map's shape."""
-    eta, (cells[6], cells[7]) = motor.efficiency(speed_rad_s, torque_nm / p[P.MOTOR_TORQUE_SCALE],
-                                                 maps.motor_speed_rad_s, maps.motor_torque_nm, maps.motor_efficiency,
-                                                 (cells[6], cells[7]))
+    speed_cell, torque_cell = MOTOR_MAP_CELLS
+    eta, (cells[speed_cell], cells[torque_cell]) = motor.efficiency(
+        speed_rad_s, torque_nm / p[P.MOTOR_TORQUE_SCALE], maps.motor_speed_rad_s, maps.motor_torque_nm,
+        maps.motor_efficiency, (cells[speed_cell], cells[torque_cell]))
     return eta
 
 
