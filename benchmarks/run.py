@@ -152,7 +152,7 @@ KIND_BATCH_VARIANTS = 1000
 
 def batch_per_step_by_kind() -> dict[str, float]:
     """Seconds per vehicle-step of a batch of ``KIND_BATCH_VARIANTS`` variants (the mass from 0.9 to
-    1.1 of the file's) on UDDS at 1 s, for insight2000 and each other hybrid; each batch loop
+    1.1 of the file's) on UDDS at 1 s, for insight2000 and each other hybrid; each loop
     compiled or loaded by a one-variant batch first."""
     cycle = hevsim.load_cycle("udds")
     seconds = {}
@@ -186,8 +186,8 @@ print(time.perf_counter() - start)
             _, out = fresh_process(["-c", timed], {"NUMBA_CACHE_DIR": cold})
         first_run, first_batch, first_traced = (float(line) for line in out.split())
         times["first simulate, cold cache (compiles the loop)"] = first_run
-        times["first simulate_batch after it, cold cache (compiles the parallel loop)"] = first_batch
-        times["first simulate with a trace after them, cold cache (compiles the traced loop)"] = first_traced
+        times["first simulate_batch after it, cold cache (the same loop: nothing to compile)"] = first_batch
+        times["first simulate with a trace after them, cold cache (the same loop, traced)"] = first_traced
     return times
 
 

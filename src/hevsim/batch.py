@@ -3,15 +3,17 @@
 A variant is the vehicle with some of its schema values changed: ``overrides`` maps dotted
 schema paths (``chassis.mass_kg``, ``battery.capacity_ah``, ``control.soc_low``,
 ``transmission.final_drive_ratio``, ``motor.torque_scale``, ...) to one value per variant.
-Each variant becomes one row of a parameter matrix (columns: the topology's ``P``); a parallel
-loop over the rows calls the very ``run`` that ``simulate`` calls, without a trace; the run
-totals (one row per variant) are summarised into a DataFrame with the fields of ``Summary``.
-Variants go through in chunks, so memory stays bounded however many there are.
+Each variant becomes one row of a parameter matrix (columns: the topology's ``P``); threads, one
+per core, take turns of rows through the very compiled ``run`` that ``simulate`` calls (it
+releases the GIL), without a trace; the run totals (one row per variant) are summarised into a
+DataFrame with the fields of ``Summary``. Variants go through in chunks, so memory stays bounded
+however many there are.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,6 +34,9 @@ from .vehicles.kinds import SLOTS
 
 SOURCE = "simulate_batch"
 CHUNK_VARIANTS = 1024   # variants per parallel pass: memory bound, one progress-bar tick each
+# Variants per thread's turn: a turn costs one call of the compiled loop (tens of microseconds),
+# and turns this short keep both threads busy to the chunk's end whatever each variant costs.
+TURN_VARIANTS = 16
 
 
 def factorial(values: dict[str, object]) -> dict[str, np.ndarray]:
@@ -77,21 +82,27 @@ def simulate_batch(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path
         return optimised_batch(vehicle, cycle, variants, dt, workers, progress, strategy)
     topology = TOPOLOGIES[vehicle.kind]
     declaration, lay = topology.DECLARATION, topology.DECLARATION.layout
-    run_variants = topology.STRATEGIES[vehicle.strategy].run_variants
+    run = topology.STRATEGIES[vehicle.strategy].run
     prepared = prepared_cycle(cycle, dt)
     speed = np.ascontiguousarray(prepared.uniform.speed_mps)
+    no_trace = np.zeros((1, lay.n_columns))  # not written: no run here records
     chunks = []
-    with numba_threads(workers), tqdm(total=variants.count, unit="variant",
-                                      disable=progress_off(progress, variants.count)) as bar:
+    with ThreadPoolExecutor(thread_count(workers)) as pool, \
+            tqdm(total=variants.count, unit="variant", disable=progress_off(progress, variants.count)) as bar:
         for start in range(0, variants.count, CHUNK_VARIANTS):
             stop = min(start + CHUNK_VARIANTS, variants.count)
             parameters = parameter_rows(vehicle, variants, start, stop)
             states = np.array([topology.initial_state(row, speed[0]) for row in parameters])
             totals = np.zeros((stop - start, lay.n_totals))
-            run_variants(parameters, vehicle.maps, speed, prepared.grade_distance_m, prepared.grade,
-                         prepared.band_low_mps, prepared.band_high_mps, dt, states, totals,
-                         np.zeros((stop - start, 1, lay.n_columns)),
-                         np.zeros((stop - start, topology.CELLS), dtype=np.int64))
+            scratch = np.zeros((stop - start, lay.n_columns))
+            cells = np.zeros((stop - start, topology.CELLS), dtype=np.int64)
+
+            def turn(rows: slice) -> None:
+                run(parameters[rows], vehicle.maps, speed, prepared.grade_distance_m, prepared.grade,
+                    prepared.band_low_mps, prepared.band_high_mps, dt, states[rows], totals[rows], no_trace,
+                    scratch[rows], cells[rows], False)
+
+            list(pool.map(turn, [slice(i, i + TURN_VARIANTS) for i in range(0, stop - start, TURN_VARIANTS)]))
             summary = summary_of(totals, vehicle, parameters, cycle, prepared, dt, initial_soc(declaration, parameters))
             chunks.append(pd.DataFrame(summary.flat(), index=range(start, stop)))
             bar.update(stop - start)
@@ -281,14 +292,21 @@ def with_values(data: dict, values: dict[str, float]) -> dict:
     return data
 
 
-@contextmanager
-def numba_threads(workers: int | None) -> Iterator[None]:
-    """numba's parallel loops on ``workers`` threads (None: one per core), as before afterwards."""
+def thread_count(workers: int | None) -> int:
+    """``workers`` checked: a number of threads from 1 to one per core (None: one per core)."""
     most = numba.config.NUMBA_NUM_THREADS
     if workers is not None and not (isinstance(workers, int) and 1 <= workers <= most):
         raise InputError(SOURCE, "workers", f"a number of threads from 1 to {most}", workers)
+    return most if workers is None else workers
+
+
+@contextmanager
+def numba_threads(workers: int | None) -> Iterator[None]:
+    """numba's parallel loops (an optimiser's) on ``workers`` threads (None: one per core), as
+    before afterwards."""
+    count = thread_count(workers)
     before = numba.get_num_threads()
-    numba.set_num_threads(most if workers is None else workers)
+    numba.set_num_threads(count)
     try:
         yield
     finally:

@@ -73,9 +73,9 @@ def run_in_pieces(run, declaration: Declaration, parameters: np.ndarray, maps, p
                 rows, piece = np.zeros((end - start, lay.n_columns)), np.zeros(lay.n_totals)
                 grade_grid = prepared.grade_distance_m.copy()
                 grade_grid[KNOTS] -= driven_m
-                run(parameters, maps, speed[start:end + 1], grade_grid, prepared.grade,
-                    prepared.band_low_mps[start:end + 1], prepared.band_high_mps[start:end + 1], dt_s, state,
-                    piece, rows, scratch, cells, True)
+                run(parameters[None], maps, speed[start:end + 1], grade_grid, prepared.grade,
+                    prepared.band_low_mps[start:end + 1], prepared.band_high_mps[start:end + 1], dt_s, state[None],
+                    piece[None], rows, scratch, cells[None], True)
                 if end == last or (rows[-1, c_speed] == 0.0 and rows[-1, c_accel] == 0.0):
                     break  # the car has stopped with the trace: the next piece starts where it is
                 state[:], cells[:] = saved_state, saved_cells

@@ -28,7 +28,11 @@ and the kick-down as calls, half of a step's time went into pushing their argume
 Insight's UDDS run took 1.39 ms, against 0.85 ms, and its loop 58 s to compile, against 50 s).
 The optimisers, which call ``evaluate`` from several functions, call its ``called`` twin,
 compiled once (inlined into the DP's stage tables it cost 55 s of compiling and no speed).
-``compiled_parallel`` is for a loop over independent runs, spread over every core.
+``compiled_parallel`` is for a loop over independent cells, spread over numba's threads (the
+DP's stage tables). The time loop is ``compiled_for_threads`` instead: it releases the GIL, so
+that a batch's Python threads run its variants side by side through the very function
+``simulate`` calls. A numba-parallel loop over it compiled the whole loop again inside it, LLVM
+optimising it anew (33 s more for the Insight, the first time a batch ran).
 
 The shared loop is a closure over its topology's compiled functions (``powertrains/loop.py``),
 and numba keys a closure's disk cache by its captured values, pickled: a compiled function
@@ -116,6 +120,10 @@ def _called(dispatcher):
                               function.__closure__)
     twin.__module__, twin.__qualname__ = function.__module__, function.__qualname__.rsplit("#", 1)[0]
     return compiled(twin)
+
+
+def compiled_for_threads(function):
+    return _stable(njit(**SETTINGS, nogil=True)(function))
 
 
 def compiled_parallel(function):

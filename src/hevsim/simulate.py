@@ -228,9 +228,9 @@ def run_whole(loops, declaration, parameters: np.ndarray, maps, prepared: Prepar
     totals = np.zeros(lay.n_totals)
     rows = np.zeros((prepared.uniform.time_s.size - 1 if trace else 1, lay.n_columns))
     loops.run(
-        parameters, maps, np.ascontiguousarray(prepared.uniform.speed_mps), prepared.grade_distance_m,
-        prepared.grade, prepared.band_low_mps, prepared.band_high_mps, dt, state, totals, rows,
-        np.zeros((1, lay.n_columns)), cells, trace)
+        parameters[None], maps, np.ascontiguousarray(prepared.uniform.speed_mps), prepared.grade_distance_m,
+        prepared.grade, prepared.band_low_mps, prepared.band_high_mps, dt, state[None], totals[None], rows,
+        np.zeros((1, lay.n_columns)), cells[None], trace)
     if not trace:
         return totals, None
     frame = trace_frame(rows, declaration)

@@ -191,7 +191,8 @@ def _check_plausible(name: str, time: np.ndarray, speed: np.ndarray, grade: np.n
     if speed[fastest] > MAX_SPEED_MPS:
         raise InputError(name, f"speed_mps (at {time[fastest]:g} s)", f"speeds up to {MAX_SPEED_MPS:g} m/s",
                          float(speed[fastest]))
-    acceleration = np.abs(np.diff(speed) / np.diff(time))
+    with np.errstate(over="ignore"):  # a step of a few ulps overflows to inf, which is refused below
+        acceleration = np.abs(np.diff(speed) / np.diff(time))
     steepest = int(np.argmax(acceleration))
     if acceleration[steepest] > MAX_ACCELERATION_MPS2:
         raise InputError(name, f"speed_mps (from {time[steepest]:g} to {time[steepest + 1]:g} s)",

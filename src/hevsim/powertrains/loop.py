@@ -20,11 +20,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import prange
-
 from ..components import brakes, vehicle
 from ..components.interpolation import grid, interp1
-from ..jit import compiled, compiled_parallel, inlined
+from ..jit import compiled, compiled_for_threads, inlined
 from .declaration import COMMON_POINT, EXTRA_TOTALS, LOOP_COLUMNS, Declaration
 
 # Bisections for a step the powertrain cannot fully drive: from a bracket of at most the trace's
@@ -189,16 +187,15 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, max_piec
         if has_gear:  # (numba does not check bounds: a gear beyond the last slot counts in it)
             totals[gear_at + min(max(int(row[c_gear]), 0), last_gear)] += dt_s
 
-    @compiled
+    @inlined
     def drive(p, maps, speed_desired_mps, grade_distance_m, grade, band_low_mps, band_high_mps, dt_s, state,
-              totals, trace, scratch, cells, record):
+              totals, trace, sub, cells, record):
         """Drive the cycle sampled every ``dt_s``; ``state`` holds the initial state and is left
         at the final one; ``totals`` is filled; if ``record``, ``trace`` gets a row per step
         (flows as the step's means, the rest from its longest piece, or from the last piece that
         records the declaration's event, so that a row shows the gear the step ends in and why
-        it changed); else it is not touched. ``scratch`` (one row) is each piece's working row.
-        Nothing is allocated. Traced or not is one compiled loop, a flag of the run: a traced
-        twin compiled the loop and the strategy inlined into it again (9.5 s for the Insight)."""
+        it changed); else it is not touched. ``sub`` is each piece's working row. Nothing is
+        allocated."""
         totals[:] = 0.0
         for s in range(n_state):
             totals[state_totals_at + 3 * s] = state[s]
@@ -206,7 +203,6 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, max_piec
         v = speed_desired_mps[0]
         distance = 0.0
         grade_cell = 0
-        sub = scratch[0]
 
         for k in range(speed_desired_mps.shape[0] - 1):
             # The trace's next speed, less what is left of a gap to it (``gap_left``).
@@ -276,36 +272,31 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, max_piec
         for s in range(n_state):
             totals[state_totals_at + 3 * s + 2] = state[s]
 
-    return drive
+    @compiled_for_threads
+    def run(parameters, maps, speed_desired_mps, grade_distance_m, grade, band_low_mps, band_high_mps, dt_s,
+            states, totals, trace, scratch, cells, record):
+        """``drive`` for each row of ``parameters``, one vehicle variant a row, into the same rows
+        of ``states``, ``totals``, ``scratch`` and ``cells``: one run (traced if ``record``) is a
+        matrix of one row, and a batch's threads run their rows through the same compiled code.
+        Traced or not is a flag of the run: a traced twin compiled the loop and the strategy
+        inlined into it again (9.5 s for the Insight)."""
+        for i in range(parameters.shape[0]):
+            drive(parameters[i], maps, speed_desired_mps, grade_distance_m, grade, band_low_mps, band_high_mps, dt_s,
+                  states[i], totals[i], trace, scratch[i], cells[i], record)
+
+    return run
 
 
 class Compiled(NamedTuple):
-    """The loop of one (topology, strategy): one run (with its trace or without), many variants."""
+    """The loop of one (topology, strategy): ``run``, for one run (with its trace or without)
+    or many variants (without)."""
 
     run: object
-    run_variants: object
 
 
 def compile_strategy(declaration: Declaration, strategy, boundary, advance, max_pieces: int = MAX_PIECES) -> Compiled:
-    """The loop and its batch over variants, for one strategy of a topology; numba compiles
-    each on its first call."""
-    run = compile_loop(declaration, strategy, boundary, advance, max_pieces)
-    return Compiled(run, compile_variants(run))
-
-
-def compile_variants(run):
-    """``run`` (without a trace) for each row of a parameter matrix, one vehicle variant a
-    row, into the same rows of ``states``, ``totals``, ``scratch`` and ``cells``; the rows are
-    shared out among numba's threads."""
-
-    @compiled_parallel
-    def run_variants(parameters, maps, speed_desired_mps, grade_distance_m, grade, band_low_mps, band_high_mps,
-                     dt_s, states, totals, scratch, cells):
-        for i in prange(parameters.shape[0]):
-            run(parameters[i], maps, speed_desired_mps, grade_distance_m, grade, band_low_mps, band_high_mps, dt_s,
-                states[i], totals[i], scratch[i], scratch[i], cells[i], False)
-
-    return run_variants
+    """The loop of one strategy of a topology; numba compiles it on its first call."""
+    return Compiled(compile_loop(declaration, strategy, boundary, advance, max_pieces))
 
 
 @compiled
