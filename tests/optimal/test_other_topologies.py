@@ -4,12 +4,14 @@ near it, and every run stays in its window.
 
 At a 1 s step (the DP's stage; the comparison is made at one step for all strategies)."""
 
+import math
 from functools import cache
 
 import pytest
 
 import hevsim
 from hevsim.errors import InputError
+from hevsim.optimal import standstill_break_even
 from hevsim.optimality import compare
 
 DT = 1.0
@@ -56,16 +58,24 @@ def test_the_replayed_optimum_is_the_dps_and_keeps_its_window(vehicle, cycle):
     assert s.fuel_g == pytest.approx(s.optimum["dp_fuel_g"], rel=0.01)
 
 
-# At a factor above about 3.2 (1/(η_engine·η_MG1·η_battery) at the engine's best) charging at a
-# standstill pays; NYCC's balancing factor lies there, and the feedback carries s across it.
-ADAPTIVE_ON_NYCC = ("adaptive ECMS is 5.8 % above the DP on the power split's NYCC: its feedback lifts s past the "
-                    "factor at which charging at a standstill pays, and the engine charges hard in the last two "
-                    "minutes")
-
-
-@pytest.mark.parametrize(("vehicle", "cycle"), cases({("prius_jpn", "nycc"): ADAPTIVE_ON_NYCC}))
+# Adaptive ECMS's factor is held at or below the car's standstill break-even (the power split's
+# 3.78), its integral frozen while it is held there: unheld, the feedback lifted s past it on the
+# power split's NYCC, and adaptive ECMS was 5.8 % above the DP (4.4 % held).
+@pytest.mark.parametrize(("vehicle", "cycle"), cases({}))
 def test_adaptive_ecms_within_5_percent_of_the_optimum(vehicle, cycle):
     assert table(vehicle, cycle).loc["ecms", "gap_to_dp_percent"] <= 5.0
+
+
+@pytest.mark.parametrize("vehicle", [*WINDOW, "insight2000"])
+def test_charging_parked_costs_more_than_the_engines_best(vehicle):
+    """A joule stored parked has passed through the engine at best at its peak efficiency, then
+    through a machine and the battery: its break-even factor lies above 1/η_peak. Every shipped
+    hybrid can charge parked (the IMA with its engine idling, declutched), so it is finite."""
+    loaded = hevsim.load_vehicle(vehicle)
+    ceiling = standstill_break_even(loaded, loaded.parameters, DT)
+    assert 1.0 / loaded.peak_brake_efficiency < ceiling < math.inf
+    assert hevsim.simulate(vehicle, "nycc", DT, strategy="ecms", trace=False).summary.optimum[
+        "equivalence_ceiling"] == ceiling
 
 
 @pytest.mark.parametrize(("vehicle", "cycle"), cases({}))
@@ -83,8 +93,9 @@ SHORT_CYCLE = ("adaptive ECMS ends the series hybrid's NYCC 0.0125 below its sta
 # short of the start to above it at s = 3.176, where charging at a standstill begins to pay.
 NO_BALANCING_FACTOR = "no constant factor balances the power split's NYCC: at s = 3.176 its SOC ends 0.056 short"
 UNBALANCED = {("advisor_small_series", "ecms", "nycc"): SHORT_CYCLE,
-              ("prius_jpn", "ecms", "nycc"): "adaptive ECMS ends the power split's NYCC 0.015 above its start: past "
-                                             "s = 3.2 the engine charges 0.037 in the half minute from 510 s",
+              ("prius_jpn", "ecms", "nycc"): "adaptive ECMS ends the power split's NYCC 0.011 above its start: the "
+                                             "integral, wound up over 8 minutes 0.01-0.03 short, keeps s high while "
+                                             "the engine charges 0.044 between 497 and 541 s",
               ("prius_jpn", "ecms_tuned", "nycc"): NO_BALANCING_FACTOR,
               ("thesis", "ecms", "hwfet"): "adaptive ECMS ends the thesis set's HWFET 0.012 above its start: its last "
                                            "deceleration, from 26 m/s, stores 0.048 of SOC, a larger share of the "

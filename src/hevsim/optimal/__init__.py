@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import InputError
 from ..powertrains import TOPOLOGIES
 from . import dp
-from .guided import Guide, guide, guided_loops
+from .guided import Guide, guide, guided_loops, standstill_charge_factor
 
 OPTIMISING_STRATEGIES = ("dp", "ecms", "ecms_tuned")
 # The DP's grid: SOC nodes 0.001 apart over the window, 21 machine torques from −max to +max
@@ -32,7 +32,9 @@ DP_SPLITS = 21
 # joule can have cost, a bound below the balancing factor of any cycle, since charge made through
 # the machine and the battery costs more. k_p moves s by 1 for 0.05 of SOC away from the target;
 # k_i as much again for each ECMS_INTEGRAL_TIME_S that distance lasts, so the offset left where
-# s₀ is not the cycle's balancing factor is worked off within a few minutes of driving.
+# s₀ is not the cycle's balancing factor is worked off within a few minutes of driving. s is held
+# at or below the car's standstill break-even (``standstill_break_even``), where charging parked
+# begins to pay, and the integral does not grow while it is held there.
 ECMS_SOC_GAIN = 20.0
 ECMS_INTEGRAL_TIME_S = 300.0
 
@@ -193,6 +195,24 @@ def marginal_fuel_per_soc(cost_to_go: np.ndarray, node: int, soc_step: float) ->
     return float((cost_to_go[low] - cost_to_go[high]) / ((high - low) * soc_step))
 
 
+@functools.cache
+def standstill_factor(topology):
+    """The compiled ``guided.standstill_charge_factor`` of a topology, made once."""
+    return standstill_charge_factor(topology)
+
+
+def standstill_break_even(vehicle, parameters: np.ndarray, dt_s: float, splits: int = DP_SPLITS) -> float:
+    """The least fuel energy per joule of chemical energy the battery gains by running the engine
+    with the car parked, over the candidates an optimiser offers (the power split's and the
+    series hybrid's engine on its line through the generator, the IMA's idling engine loaded by
+    its machine, declutched): above it, charging at a standstill pays. inf if the car cannot."""
+    topology = optimisable(vehicle)
+    lay = topology.DECLARATION.layout
+    return float(standstill_factor(topology)(parameters, vehicle.maps, splits, dt_s, np.zeros(lay.n_state),
+                                             np.zeros(lay.n_controls), np.zeros(lay.n_point),
+                                             np.zeros(topology.CELLS, dtype=np.int64)))
+
+
 def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_s: float, trial,
                    **options) -> tuple[object, Guide, dict[str, float]]:
     """(the compiled loops, the maps to run them with, what the optimiser found) for an
@@ -209,15 +229,17 @@ def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_
         return optimum_replayed(vehicle, parameters, prepared, dt_s, gears, trial, options)
     loops = guided_loops(topology, "ecms")
 
-    def ecms_guide(s0: float, gain: float = 0.0, integral_gain: float = 0.0) -> Guide:
-        return guide(vehicle.maps, gears, dt_s, splits, equivalence=(s0, gain, soc_target, integral_gain))
+    def ecms_guide(s0: float, gain: float = 0.0, integral_gain: float = 0.0, ceiling: float = np.inf) -> Guide:
+        return guide(vehicle.maps, gears, dt_s, splits, equivalence=(s0, gain, soc_target, integral_gain, ceiling))
 
     if strategy == "ecms":
         s0 = options.get("equivalence", 1.0 / vehicle.peak_brake_efficiency)
         gain = options.get("soc_gain", ECMS_SOC_GAIN)
         integral_gain = options.get("soc_integral_gain", gain / ECMS_INTEGRAL_TIME_S)
-        return loops, ecms_guide(s0, gain, integral_gain), {"equivalence_factor": s0, "soc_gain": gain,
-                                                            "soc_integral_gain": integral_gain}
+        ceiling = options.get("equivalence_ceiling", standstill_break_even(vehicle, parameters, dt_s, splits))
+        return loops, ecms_guide(s0, gain, integral_gain, ceiling), {
+            "equivalence_factor": s0, "soc_gain": gain, "soc_integral_gain": integral_gain,
+            "equivalence_ceiling": ceiling}
     soc_end = declaration.totals.index("soc_end")
     s0 = tuned_equivalence(lambda s: trial(loops, ecms_guide(s), False)[0][soc_end] - soc_target)
     return loops, ecms_guide(s0), {"equivalence_factor": s0}

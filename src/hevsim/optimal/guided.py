@@ -9,7 +9,11 @@ cost: the fuel of the step plus a price on what it does to the battery.
   s = s₀ + k_p·e + k_i·∫e dt with e = SOC_target − SOC (Onori, Serrao & Rizzoni, "Hybrid
   Electric Vehicles: Energy Management Strategies", Springer 2016, §5.4), so it sustains charge
   on any cycle without tuning per cycle: the integral removes the offset a proportional term
-  alone leaves where s₀ is not the car's balancing factor. The target falls with the car's
+  alone leaves where s₀ is not the car's balancing factor. ``s`` saturates at the car's
+  standstill break-even (``standstill_charge_factor``): above it, charging parked pays at every
+  stop, so no charge-sustaining optimum's co-state lies there; while it is saturated the
+  integral does not grow (conditional integration, the standard anti-windup of a saturated PI
+  controller). The target falls with the car's
   kinetic energy, by the charge its braking will store (Ambühl & Guzzella, "Predictive reference
   signal generator for hybrid electric vehicles", IEEE TVT 58(9), 2009): a car at speed holds
   back the room its next stop fills, and a cycle's last deceleration no longer ends it above its
@@ -53,14 +57,16 @@ class Guide(NamedTuple):
     cost_to_go: np.ndarray       # DP: [step boundary, engine running, SOC node], g
     grid: np.ndarray             # [lowest SOC node, SOC step, step s, torque splits]
     gears: np.ndarray            # the driver's gear at every step, 0-based
-    equivalence: np.ndarray      # ECMS: [s₀, k_p per unit SOC, SOC target, k_i per unit SOC per s]
+    equivalence: np.ndarray      # ECMS: [s₀, k_p per unit SOC, SOC target, k_i per unit SOC per s, s's ceiling]
     clock: np.ndarray            # the run's running record, slots TIME … STORED_J
 
 
 def guide(maps, gears: np.ndarray, dt_s: float, splits: int, *, cost_to_go: np.ndarray | None = None,
           soc_low: float = 0.0, soc_step: float = 1.0,
-          equivalence: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)) -> Guide:
-    """A ``Guide`` for one run, its clock and integral at zero."""
+          equivalence: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, math.inf)) -> Guide:
+    """A ``Guide`` for one run, its clock and integral at zero; ``equivalence`` (s₀, k_p, SOC
+    target, k_i, s's ceiling), the ceiling infinite if left out."""
+    equivalence = (*equivalence, math.inf)[:5]
     table = np.zeros((1, 2, 1)) if cost_to_go is None else cost_to_go
     return Guide(maps, table, np.array([soc_low, soc_step, dt_s, float(splits)]),
                  np.ascontiguousarray(gears, dtype=np.int64), np.array(equivalence, dtype=float), np.zeros(7))
@@ -142,9 +148,19 @@ def untracked_store(topology):
     return getattr(topology, "stored_w", nothing_stored)
 
 
+@compiled
+def equivalence_factor(g, soc: float) -> tuple[float, float]:
+    """(s, e): ECMS's factor, s₀ + k_p·e + k_i·∫e dt up to its ceiling, and
+    e = SOC_target − credit − SOC (``kinetic_credit``)."""
+    s0, gain, target, integral_gain, ceiling = (g.equivalence[0], g.equivalence[1], g.equivalence[2],
+                                                g.equivalence[3], g.equivalence[4])
+    e = target - g.clock[CREDIT] - soc
+    return min(s0 + gain * e + integral_gain * g.clock[INTEGRAL], ceiling), e
+
+
 def ecms_price(topology):
-    """s·(chemical energy − energy into an untracked store)/LHV, g, with
-    s = s₀ + k_p·e + k_i·∫e dt, e = SOC_target − credit − SOC (``kinetic_credit``)."""
+    """s·(chemical energy − energy into an untracked store)/LHV, g, s from
+    ``equivalence_factor``."""
     P, Pt = topology.DECLARATION.P, topology.DECLARATION.Pt
     chemical_slot, lhv_slot, soc_slot = int(Pt.BATTERY_CHEMICAL_W), int(P.FUEL_LHV_J_PER_G), \
         int(topology.DECLARATION.S.SOC)
@@ -152,10 +168,8 @@ def ecms_price(topology):
 
     @compiled
     def price(p, g, state, point, dt_s: float) -> float:
-        s0, gain, target, integral_gain = g.equivalence[0], g.equivalence[1], g.equivalence[2], g.equivalence[3]
         battery_w = point[chemical_slot] - stored_w(p, state, point)
-        s = s0 + gain * (target - g.clock[CREDIT] - state[soc_slot]) + integral_gain * g.clock[INTEGRAL]
-        return s * battery_w * dt_s / p[lhv_slot]
+        return equivalence_factor(g, state[soc_slot])[0] * battery_w * dt_s / p[lhv_slot]
 
     return price
 
@@ -228,8 +242,9 @@ def nearest_reachable(row: np.ndarray, x: float) -> float:
 
 def clocked(topology):
     """The topology's ``boundary`` and ``advance`` on a ``Guide``; ``advance`` also moves its clock,
-    the integral of the SOC's distance from the ECMS target and, while the wheels brake, the
-    kinetic energy the car gives up, −M_eff·a·v·dt = (−T_w/r + level road load)·v·dt (a grade's
+    the integral of the SOC's distance from the ECMS target (but while ``s`` is at its ceiling
+    and that distance would raise it further: conditional integration) and, while the wheels
+    brake, the kinetic energy the car gives up, −M_eff·a·v·dt = (−T_w/r + level road load)·v·dt (a grade's
     share is taken as the road's, not the car's motion), and the chemical energy stored meanwhile."""
     boundary_of, advance_of = topology.boundary, topology.advance
     P, S, Pt = topology.DECLARATION.P, topology.DECLARATION.S, topology.DECLARATION.Pt
@@ -243,13 +258,54 @@ def clocked(topology):
     def advance(p, g, state, point: np.ndarray, dt_s: float) -> None:
         advance_of(p, g.vehicle, state, point, dt_s)
         g.clock[TIME] += dt_s
-        g.clock[INTEGRAL] += (g.equivalence[2] - g.clock[CREDIT] - state[soc_slot]) * dt_s
+        s, e = equivalence_factor(g, state[soc_slot])
+        if not (s >= g.equivalence[4] and e > 0.0):
+            g.clock[INTEGRAL] += e * dt_s
         if g.clock[ASKED] < 0.0:
             r, speed_mps = p[radius_slot], g.clock[SPEED] * p[radius_slot]
             g.clock[KINETIC_J] += (level_road_force(p, speed_mps, 0.0) - g.clock[ASKED] / r) * speed_mps * dt_s
             g.clock[STORED_J] -= point[chemical_slot] * dt_s
 
     return boundary, advance
+
+
+def standstill_charge_factor(topology):
+    """The break-even factor of charging parked, compiled: ``factor(p, maps, splits, dt_s, state,
+    u, point, cells)``, the least fuel energy per joule of chemical energy the battery gains, of
+    the topology's candidates that run the engine with the car at rest and asked for nothing, each
+    from the state it runs steadily in (``stage_state``), against the engine stopped:
+    fuel·LHV/(P_chem,off − (P_chem − stored_w)), the factor above which ECMS's own choice charges
+    at a standstill. inf if no candidate charges parked."""
+    Pt = topology.DECLARATION.Pt
+    fuel_slot, chemical_slot = int(Pt.FUEL_RATE_G_S), int(Pt.BATTERY_CHEMICAL_W)
+    lhv_slot = int(topology.DECLARATION.P.FUEL_LHV_J_PER_G)
+    evaluate, candidate, candidate_count = called(topology.evaluate), topology.candidate, topology.candidate_count
+    stage_state, engine_runs, stored_w = topology.stage_state, topology.engine_runs, untracked_store(topology)
+
+    @compiled
+    def factor(p, maps, splits: int, dt_s: float, state, u, point, cells) -> float:
+        n = candidate_count(p, maps, splits)
+        stopped_w = math.inf
+        for c in range(n):
+            candidate(p, maps, 0.0, 0, c, splits, u, cells)
+            stage_state(p, maps, 0.0, 0, False, u, state)
+            if evaluate(p, maps, 0.0, 0.0, u, state, dt_s, point, cells) and not engine_runs(point):
+                stopped_w = point[chemical_slot]
+                break
+        best = math.inf
+        if stopped_w == math.inf:  # the engine cannot be stopped parked: nothing to weigh against
+            return best
+        for c in range(n):
+            candidate(p, maps, 0.0, 0, c, splits, u, cells)
+            stage_state(p, maps, 0.0, 0, True, u, state)
+            if not evaluate(p, maps, 0.0, 0.0, u, state, dt_s, point, cells) or not engine_runs(point):
+                continue
+            gained_w = stopped_w - (point[chemical_slot] - stored_w(p, state, point))
+            if gained_w > 0.0 and point[fuel_slot] > 0.0:
+                best = min(best, point[fuel_slot] * p[lhv_slot] / gained_w)
+        return best
+
+    return factor
 
 
 _LOOPS: dict = {}
