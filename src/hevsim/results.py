@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, fields, is_dataclass
 
@@ -23,12 +24,21 @@ def where(condition, if_true, if_false):
     return if_true if condition else if_false
 
 
+def divided(numerator, denominator):
+    """``numerator / denominator`` of numbers or element-wise, NaN or inf where the denominator
+    is zero (every caller replaces those); two numbers without NumPy, whose error state costs
+    microseconds."""
+    if isinstance(numerator, np.ndarray) or isinstance(denominator, np.ndarray):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.divide(numerator, denominator)
+    return numerator / denominator if denominator != 0.0 else math.nan
+
+
 def fuel_economy(fuel_l, distance_m):
     """(L/100 km, US mpg) of fuel volumes over distances, of two numbers or element-wise; NaN
     where there is no distance, infinite mpg where no fuel was burnt."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        l_per_100km = 1e5 * np.divide(fuel_l, distance_m)
-        mpg = np.divide(distance_m / M_PER_MILE, fuel_l / L_PER_US_GALLON)
+    l_per_100km = 1e5 * divided(fuel_l, distance_m)
+    mpg = divided(distance_m / M_PER_MILE, fuel_l / L_PER_US_GALLON)
     moved = distance_m > 0.0
     return where(moved, l_per_100km, np.nan), where(moved, where(fuel_l > 0.0, mpg, np.inf), np.nan)
 
@@ -68,6 +78,11 @@ def shares(parts: dict[str, float]) -> dict[str, float]:
         with np.errstate(divide="ignore", invalid="ignore"):
             return {k: np.where(whole > 0.0, v / whole, np.nan) for k, v in parts.items()}
     return {k: v / whole if whole > 0.0 else float("nan") for k, v in parts.items()}
+
+
+def positive(value) -> bool:
+    """Whether a number is above zero; of an array (a batch's runs), whether any element is."""
+    return bool(np.any(value > 0.0)) if isinstance(value, np.ndarray) else value > 0.0
 
 
 def fsum(values) -> float:
@@ -202,9 +217,7 @@ def plain(value):
 def per_distance(energy_j, distance_m, prefix: str) -> dict[str, object]:
     """``{prefix}_kwh_per_100km`` and ``{prefix}_wh_per_mile`` of an energy over a distance
     (numbers or arrays); NaN where the car did not move."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        per_m = np.divide(energy_j, distance_m)
-    per_m = where(distance_m > 0.0, per_m, np.nan)
+    per_m = where(distance_m > 0.0, divided(energy_j, distance_m), np.nan)
     return {f"{prefix}_kwh_per_100km": per_m * 1e5 / J_PER_KWH, f"{prefix}_wh_per_mile": per_m * M_PER_MILE / 3600.0}
 
 
@@ -291,7 +304,7 @@ def run_behaviour(t: dict[str, float], declaration, parameters: np.ndarray, gear
     constant_efficiency = ("internal_resistance_battery" in declaration.parameters
                            and parameters[declaration.P.INTERNAL_RESISTANCE_BATTERY] <= 0.0)
     charge = where(constant_efficiency, False, has_battery and "battery_current_a" in declaration.point)
-    geared = any(np.any(t.get(f"time_in_gear_s.{g}", 0.0) > 0.0) for g in range(1, declaration.gear_slots))
+    geared = gears > 0 and any(positive(t[f"time_in_gear_s.{g}"]) for g in range(1, declaration.gear_slots))
     nan = float("nan")
     return behaviour(
         {m: t[f"time_in_mode_s.{m}"] for m in declaration.modes},
@@ -303,10 +316,16 @@ def run_behaviour(t: dict[str, float], declaration, parameters: np.ndarray, gear
         count(t["engine_starts"]))
 
 
+@functools.cache
+def chassis_slots(P) -> list[int]:
+    """The slots of ``CHASSIS``'s parameters in a topology's ``P``."""
+    return [int(P[name.upper()]) for name in CHASSIS]
+
+
 def road_load(parameters: np.ndarray, P, coast_down: bool) -> dict[str, float]:
     """The mass and road load a run had, in the form its vehicle file gives them: f_r, C_d and
     A_front, or a coast-down's A, B, C in SI (``vehicle.coast_down_coefficients``)."""
-    c = {name: parameters[P[name.upper()]] for name in CHASSIS}
+    c = dict(zip(CHASSIS, parameters[chassis_slots(P)], strict=True))
     if not isinstance(c["mass_kg"], np.ndarray):
         c = {name: float(value) for name, value in c.items()}
     if coast_down:
