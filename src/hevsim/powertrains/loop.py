@@ -20,6 +20,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+
 from ..components import brakes, vehicle
 from ..components.interpolation import grid, interp1
 from ..jit import compiled, compiled_for_threads, inlined
