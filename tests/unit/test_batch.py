@@ -117,6 +117,15 @@ def test_more_variants_than_a_chunk(monkeypatch) -> None:
     assert chunked.equals(whole)
 
 
+def test_threads_turns_join_up(monkeypatch) -> None:
+    """Turns of 2 rows, the last one short, shared by a thread per core, give the rows of one turn."""
+    overrides = {"chassis.mass_kg": np.linspace(900.0, 1400.0, 7)}
+    monkeypatch.setattr(hevsim.batch, "TURN_VARIANTS", 7)
+    whole = hevsim.simulate_batch("insight2000", CYCLE, overrides, dt=DT, workers=1)
+    monkeypatch.setattr(hevsim.batch, "TURN_VARIANTS", 2)
+    assert hevsim.simulate_batch("insight2000", CYCLE, overrides, dt=DT).equals(whole)
+
+
 def test_a_scalar_override_applies_to_every_variant() -> None:
     batch = hevsim.simulate_batch("insight2000", CYCLE, {"chassis.mass_kg": [900.0, 1100.0],
                                                         "battery.capacity_ah": 8.0}, dt=DT)
