@@ -195,12 +195,6 @@ def marginal_fuel_per_soc(cost_to_go: np.ndarray, node: int, soc_step: float) ->
     return float((cost_to_go[low] - cost_to_go[high]) / ((high - low) * soc_step))
 
 
-@functools.cache
-def standstill_factor(topology):
-    """The compiled ``guided.standstill_charge_factor`` of a topology, made once."""
-    return standstill_charge_factor(topology)
-
-
 def standstill_break_even(vehicle, parameters: np.ndarray, dt_s: float, splits: int = DP_SPLITS) -> float:
     """The least fuel energy per joule of chemical energy the battery gains by running the engine
     with the car parked, over the candidates an optimiser offers (the power split's and the
@@ -208,9 +202,9 @@ def standstill_break_even(vehicle, parameters: np.ndarray, dt_s: float, splits: 
     its machine, declutched): above it, charging at a standstill pays. inf if the car cannot."""
     topology = optimisable(vehicle)
     lay = topology.DECLARATION.layout
-    return float(standstill_factor(topology)(parameters, vehicle.maps, splits, dt_s, np.zeros(lay.n_state),
-                                             np.zeros(lay.n_controls), np.zeros(lay.n_point),
-                                             np.zeros(topology.CELLS, dtype=np.int64)))
+    factor = standstill_charge_factor(topology)
+    return float(factor(parameters, vehicle.maps, splits, dt_s, np.zeros(lay.n_state), np.zeros(lay.n_controls),
+                        np.zeros(lay.n_point), np.zeros(topology.CELLS, dtype=np.int64)))
 
 
 def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_s: float, trial,

@@ -30,6 +30,7 @@ the topology's maps; ``advance`` keeps the guide's clock, which tells the replay
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import NamedTuple
 
@@ -269,8 +270,9 @@ def clocked(topology):
     return boundary, advance
 
 
+@functools.cache
 def standstill_charge_factor(topology):
-    """The break-even factor of charging parked, compiled: ``factor(p, maps, splits, dt_s, state,
+    """The break-even factor of charging parked, compiled once per topology: ``factor(p, maps, splits, dt_s, state,
     u, point, cells)``, the least fuel energy per joule of chemical energy the battery gains, of
     the topology's candidates that run the engine with the car at rest and asked for nothing, each
     from the state it runs steadily in (``stage_state``), against the engine stopped:
