@@ -285,22 +285,26 @@ def standstill_charge_factor(topology):
     stage_state, engine_runs, stored_w = topology.stage_state, topology.engine_runs, untracked_store(topology)
 
     @compiled
+    def parked(p, maps, c: int, splits: int, running: bool, dt_s: float, state, u, point, cells) -> bool:
+        """Candidate ``c`` with the car at rest and asked for nothing, the engine running before
+        or not, evaluated into ``point``: whether it delivers."""
+        candidate(p, maps, 0.0, 0, c, splits, u, cells)
+        stage_state(p, maps, 0.0, 0, running, u, state)
+        return evaluate(p, maps, 0.0, 0.0, u, state, dt_s, point, cells)
+
+    @compiled
     def factor(p, maps, splits: int, dt_s: float, state, u, point, cells) -> float:
         n = candidate_count(p, maps, splits)
         stopped_w = math.inf
         for c in range(n):
-            candidate(p, maps, 0.0, 0, c, splits, u, cells)
-            stage_state(p, maps, 0.0, 0, False, u, state)
-            if evaluate(p, maps, 0.0, 0.0, u, state, dt_s, point, cells) and not engine_runs(point):
+            if parked(p, maps, c, splits, False, dt_s, state, u, point, cells) and not engine_runs(point):
                 stopped_w = point[chemical_slot]
                 break
         best = math.inf
         if stopped_w == math.inf:  # the engine cannot be stopped parked: nothing to weigh against
             return best
         for c in range(n):
-            candidate(p, maps, 0.0, 0, c, splits, u, cells)
-            stage_state(p, maps, 0.0, 0, True, u, state)
-            if not evaluate(p, maps, 0.0, 0.0, u, state, dt_s, point, cells) or not engine_runs(point):
+            if not parked(p, maps, c, splits, True, dt_s, state, u, point, cells) or not engine_runs(point):
                 continue
             gained_w = stopped_w - (point[chemical_slot] - stored_w(p, state, point))
             if gained_w > 0.0 and point[fuel_slot] > 0.0:
