@@ -13,6 +13,7 @@ from hevsim.cli import main
 from hevsim.errors import InputError
 from hevsim.optimality import compare, optimisable_hybrids
 
+VEHICLE = "insight2000"  # the tests below but the last few, which name their own
 DT = 1.0
 CYCLES = ("nycc", "udds", "hwfet", "us06")
 # How far the DP's optimum moves when its SOC and torque grids are refined (benchmarks/dp.py's
@@ -22,7 +23,7 @@ GRID_ERROR = 0.005
 
 @pytest.fixture(scope="module", params=CYCLES)
 def table(request):
-    return request.param, compare("insight2000", request.param, DT)
+    return request.param, compare(VEHICLE, request.param, DT)
 
 
 def test_the_optimum_is_at_most_every_strategy(table):
@@ -51,7 +52,7 @@ def test_tuned_ecms_within_3_percent_of_the_optimum(table):
 
 @pytest.mark.parametrize("cycle", CYCLES)  # 7 US06 steps are beyond the Insight
 def test_the_replayed_optimum_is_the_dps_and_keeps_its_window(cycle):
-    result = hevsim.simulate("insight2000", cycle, DT, strategy="dp", trace=False)
+    result = hevsim.simulate(VEHICLE, cycle, DT, strategy="dp", trace=False)
     s = result.summary
     assert s.fuel_g == pytest.approx(s.optimum["dp_fuel_g"], rel=0.01)  # the bound on the replay
     assert abs(s.soc_end - s.soc_start) <= 0.005  # charge-sustaining, as the DP's final constraint asks
@@ -65,7 +66,7 @@ def test_the_replayed_optimum_is_the_dps_and_keeps_its_window(cycle):
 @pytest.mark.parametrize("strategy", ("ecms", "ecms_tuned"))
 @pytest.mark.parametrize("cycle", CYCLES)
 def test_ecms_is_charge_sustaining_and_keeps_its_window(strategy, cycle):
-    s = hevsim.simulate("insight2000", cycle, DT, strategy=strategy, trace=False).summary
+    s = hevsim.simulate(VEHICLE, cycle, DT, strategy=strategy, trace=False).summary
     assert abs(s.soc_end - s.soc_start) <= 0.01
     assert 0.2 <= s.soc_min and s.soc_max <= 0.8
 
@@ -77,7 +78,7 @@ def test_adaptive_ecms_holds_back_the_charge_braking_would_store():
     from hevsim.powertrains import ima_hybrid
     from hevsim.powertrains.loop import vehicle_effective_mass
 
-    vehicle = hevsim.load_vehicle("insight2000")
+    vehicle = hevsim.load_vehicle(VEHICLE)
     p, maps, P, S = vehicle.parameters, vehicle.maps, ima_hybrid.P, ima_hybrid.S
     credit, g = guided.kinetic_credit(ima_hybrid), guided.guide(maps, np.zeros(1, dtype=np.int64), DT, 21)
     state, cells = ima_hybrid.initial_state(p, 20.0), np.zeros(ima_hybrid.CELLS, dtype=np.int64)
@@ -102,7 +103,7 @@ def test_adaptive_ecms_measures_its_recuperation_share_on_the_runs_own_braking()
     from hevsim.powertrains import ima_hybrid
 
     run = importlib.import_module("hevsim.simulate")
-    vehicle, cycle = hevsim.load_vehicle("insight2000"), hevsim.load_cycle("udds")
+    vehicle, cycle = hevsim.load_vehicle(VEHICLE), hevsim.load_cycle("udds")
     parameters, prepared = run.run_parameters(vehicle, None, None, None), run.prepared_cycle(cycle, DT)
     state = ima_hybrid.initial_state(parameters, prepared.uniform.speed_mps[0])
 
@@ -124,7 +125,7 @@ def test_ecms_stops_the_imas_engine_only_where_the_cars_rules_would():
     # in 5th, so the crank turns at idle at 7.3 and 11.3 m/s.
     from hevsim.powertrains import ima_hybrid
 
-    vehicle = hevsim.load_vehicle("insight2000")
+    vehicle = hevsim.load_vehicle(VEHICLE)
     p, maps = vehicle.parameters, vehicle.maps
     r = p[ima_hybrid.DECLARATION.P.WHEEL_RADIUS_M]
     assert ima_hybrid.may_stop(p, maps, 0.0, 0.0, 0)  # at rest
@@ -137,7 +138,7 @@ def test_ecms_stops_the_imas_engine_only_where_the_cars_rules_would():
 def test_a_trace_beyond_the_car_is_reported_not_hidden():
     # The Insight cannot keep to WVU 5-peak's steepest accelerations: the DP counts those steps
     # and the replay shows the car falling behind.
-    s = hevsim.simulate("insight2000", "wvu_5peak", DT, strategy="dp", trace=False).summary
+    s = hevsim.simulate(VEHICLE, "wvu_5peak", DT, strategy="dp", trace=False).summary
     assert s.optimum["dp_steps_beyond_the_car"] > 0
     assert not s.trace_followed
 
@@ -146,40 +147,43 @@ def test_an_optimiser_for_a_car_it_cannot_drive_is_a_clear_error():
     with pytest.raises(InputError, match="powertrain.kind"):
         hevsim.simulate("leaf2016", "udds", DT, strategy="dp")
     with pytest.raises(InputError, match="strategy"):
-        hevsim.simulate("insight2000", "udds", DT, strategy="best")
+        hevsim.simulate(VEHICLE, "udds", DT, strategy="best")
 
 
 def test_cli_returns_the_optimum_with_its_soc_end(capsys):
-    assert main(["run", "--vehicle", "insight2000", "--cycle", "udds", "--dt", "1", "--strategy", "dp",
+    assert main(["run", "--vehicle", VEHICLE, "--cycle", "udds", "--dt", "1", "--strategy", "dp",
                  "--format", "json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["strategy"] == "dp" and out["optimum"]["dp_fuel_g"] > 0 and 0.59 < out["soc_end"] < 0.61
 
 
 def test_cli_compares_with_the_optimum(capsys):
-    assert main(["run", "--vehicle", "insight2000", "--cycle", "nycc", "--dt", "1", "--compare-optimal"]) == 0
+    assert main(["run", "--vehicle", VEHICLE, "--cycle", "nycc", "--dt", "1", "--compare-optimal"]) == 0
     out = capsys.readouterr().out
     assert "honda_ima" in out and "gap to DP" in out
-    assert main(["run", "--vehicle", "insight2000", "--cycle", "ftp75", "--strategy", "dp"]) == 2
+    assert main(["run", "--vehicle", VEHICLE, "--cycle", "ftp75", "--strategy", "dp"]) == 2
 
 
 def test_a_batch_gives_each_variant_its_own_optimum():
     overrides = {"chassis.mass_kg": [900.0, 1000.0, 1100.0]}
-    batch = hevsim.simulate_batch("insight2000", "udds", overrides, DT, strategy="dp")
-    one = hevsim.simulate(hevsim.variant("insight2000", overrides, 2), "udds", DT, strategy="dp", trace=False).summary
+    batch = hevsim.simulate_batch(VEHICLE, "udds", overrides, DT, strategy="dp")
+    one = hevsim.simulate(hevsim.variant(VEHICLE, overrides, 2), "udds", DT, strategy="dp", trace=False).summary
     assert batch["fuel_g"].iloc[2] == one.fuel_g and batch["optimum.dp_fuel_g"].iloc[2] == one.optimum["dp_fuel_g"]
     assert batch["optimum.dp_fuel_g"].is_monotonic_increasing  # a heavier car needs more fuel, at its optimum too
     assert (batch["strategy"] == "dp").all()
 
 
-def test_the_studys_optimality_table_runs_for_every_hybrid_it_names():
-    # The study compares every shipped hybrid the DP can model; a plug-in's constant-efficiency
-    # battery (volt2016) has no charge in A·h for it to count, and is left out rather than failing.
+def test_the_study_compares_every_hybrid_the_dp_can_model():
+    # A plug-in's constant-efficiency battery (volt2016) has no charge in A·h for the DP to count,
+    # and is left out rather than failing.
     names = optimisable_hybrids(hevsim.list_vehicles())
     assert "volt2016" not in names and {"insight2000", "thesis", "prius_jpn", "advisor_small_series"} <= set(names)
+
+
+@pytest.mark.parametrize("vehicle", optimisable_hybrids(hevsim.list_vehicles()))
+def test_the_studys_optimality_table_runs_for_every_hybrid_it_names(vehicle):
     short = hevsim.load_cycle("udds").segment(0.0, 120.0, name="udds_120s")
-    for name in names:
-        assert compare(name, short, DT).index[-1] == "dp"
+    assert compare(vehicle, short, DT).index[-1] == "dp"
 
 
 @pytest.mark.parametrize("vehicle", ["insight2000", "prius_jpn", "advisor_small_series"])
