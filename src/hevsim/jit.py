@@ -37,14 +37,17 @@ optimising it anew (33 s more for the Insight, the first time a batch ran).
 The shared loop is a closure over its topology's compiled functions (``powertrains/loop.py``),
 and numba keys a closure's disk cache by its captured values, pickled: a compiled function
 pickles with an identifier that is random in every process, so each process would compile the
-loop again. Every function compiled here is given an identifier made from its name and the order
-it was made in instead, the same in every process.
+loop again. Every function compiled here is given an identifier made from its name and a digest
+of what it captures instead (the functions it calls, by their identifiers, and its constants),
+the same in every process whatever order it makes its functions in: a process that runs one
+optimiser on the power split finds the loop that another compiled after the Insight's. (An
+identifier numbered in the order of making had missed there, and compiled the loop again.)
 
 numba names a compiled function's machine code by its qualified name and a counter that is
 not the same from one process to the next, and every function of a process shares one symbol
 table: two closures of one name (a ``drive`` per topology and strategy) compiled in different
 processes can be cached under the same symbol, and the process that loads both then calls one
-in place of the other. Each closure's qualified name is given its identifier's number too, so
+in place of the other. Each closure's qualified name is given its identifier's suffix too, so
 that different closures never share a symbol.
 
 numba checks a cached function against the file that defines it, not the files of the functions
@@ -56,15 +59,15 @@ edit anywhere in them compiles the loop again rather than running it with stale 
 import functools
 import hashlib
 import types
-from collections import Counter
 from pathlib import Path
 
 from numba import config, njit
+from numba.core import serialize
+from numba.core.dispatcher import Dispatcher
 
 # fastmath as a dict, not a set: the options are pickled into the cache key, and a set pickles in an
 # order that changes with every process's hash seed.
 SETTINGS = {"cache": True, "error_model": "numpy", "_nrt": False, "fastmath": {"arcp": True, "contract": True}}
-_MADE: Counter = Counter()
 COMPILED_SOURCES = ("jit.py", "components", "powertrains", "optimal")
 
 
@@ -80,17 +83,40 @@ def sources_digest(root: Path = Path(__file__).parent) -> str:
 SOURCES_DIGEST = sources_digest()
 
 
-def _stable(dispatcher):
+def captures_digest(function) -> str:
+    """A digest of the values ``function`` captures; "" for a function that captures nothing."""
+    if function.__closure__ is None:
+        return ""
+    return hashlib.sha256(b"|".join(fingerprint(cell.cell_contents) for cell in function.__closure__)).hexdigest()[:16]
+
+
+def fingerprint(value) -> bytes:
+    """What tells ``value`` apart, the same in every process: a compiled function's identifier
+    (which holds what it captures in turn), a constant's repr, anything else pickled as numba
+    pickles it for its cache key (pickling a compiled function pickles all it calls, and every
+    closure's digest at import had cost a second)."""
+    if isinstance(value, Dispatcher):
+        return str(value._uuid).encode()
+    if isinstance(value, tuple):
+        return b"(" + b",".join(fingerprint(inner) for inner in value) + b")"
+    if value is None or isinstance(value, bool | int | float | str):
+        return f"{type(value).__name__}:{value!r}".encode()
+    return serialize.dumps(value)
+
+
+def _stable(dispatcher, copy: str = ""):
     """``dispatcher`` with an identifier that does not change from one process to the next, and
-    a disk cache valid only for the compiled sources it was made from. Under
-    NUMBA_DISABLE_JIT=1 numba hands back the Python function, which runs as it is."""
+    a disk cache valid only for the compiled sources it was made from. Closures of one name that
+    capture the same values run the same code, and share it. ``copy`` tells a twin (``called``)
+    from its original. Under NUMBA_DISABLE_JIT=1 numba hands back the Python function, which runs
+    as it is."""
     if config.DISABLE_JIT:
         return dispatcher
     function = dispatcher.py_func
     name = f"{function.__module__}.{function.__qualname__}"
-    _MADE[name] += 1
-    dispatcher._set_uuid(f"hevsim:{name}#{_MADE[name]}")
-    function.__qualname__ = f"{function.__qualname__}#{_MADE[name]}"  # the symbol numba compiles it to
+    suffix = f"{captures_digest(function)}{copy}"
+    dispatcher._set_uuid(f"hevsim:{name}#{suffix}")
+    function.__qualname__ = f"{function.__qualname__}#{suffix}"  # the symbol numba compiles it to
     cache_file = dispatcher._cache._cache_file
     cache_file._source_stamp = (cache_file._source_stamp, SOURCES_DIGEST)
     return dispatcher
@@ -119,7 +145,7 @@ def _called(dispatcher):
     twin = types.FunctionType(function.__code__, function.__globals__, function.__name__, function.__defaults__,
                               function.__closure__)
     twin.__module__, twin.__qualname__ = function.__module__, function.__qualname__.rsplit("#", 1)[0]
-    return compiled(twin)
+    return _stable(njit(**SETTINGS)(twin), copy="twin")
 
 
 def compiled_for_threads(function):

@@ -53,10 +53,11 @@ def test_every_compiled_function_is_stamped_with_the_digest():
         assert stamp[1] == jit.SOURCES_DIGEST
 
 
-def test_no_two_compiled_functions_share_a_symbol_name():
+def test_only_the_same_code_shares_a_symbol_name():
     """numba's machine-code symbols are the qualified name and a per-process counter; two
     closures of one name cached by different processes could otherwise collide when loaded
-    together (a thesis loop running the IMA's strategy)."""
+    together (a thesis loop running the IMA's strategy). Two functions share a symbol only where
+    they run the same code on the same captured values."""
     import gc
 
     from numba.core.registry import CPUDispatcher
@@ -68,12 +69,31 @@ def test_no_two_compiled_functions_share_a_symbol_name():
     for topology in TOPOLOGIES.values():  # and the optimisers', with the twins they call (jit.called)
         if hasattr(topology, "candidate"):
             dp.compile_stage_tables(topology)
+            guided.standstill_charge_factor(topology)
             for kind in ("ecms", "dp"):
                 guided.guided_loops(topology, kind)
-    names = [f"{d.py_func.__module__}.{d.py_func.__qualname__}" for d in gc.get_objects()
-             if isinstance(d, CPUDispatcher) and str(d._uuid).startswith("hevsim:")]
-    assert len(names) > 50
-    assert len(names) == len(set(names))
+    code_of = {}
+    for d in gc.get_objects():
+        if isinstance(d, CPUDispatcher) and str(d._uuid).startswith("hevsim:"):
+            function = d.py_func
+            captured = tuple(str(v._uuid) if hasattr(v, "_uuid") else repr(v)
+                             for v in (cell.cell_contents for cell in function.__closure__ or ()))
+            name = f"{function.__module__}.{function.__qualname__}"
+            assert code_of.setdefault(name, (function.__code__, captured)) == (function.__code__, captured), name
+    assert len(code_of) > 50
+
+
+def test_identifiers_do_not_depend_on_the_order_functions_are_made_in():
+    """A process that makes the power split's optimisers first finds the disk cache that one
+    which made the Insight's first wrote (numba keys a closure's cache by the identifiers of what
+    it captures)."""
+    script = ("import sys; from hevsim.powertrains import TOPOLOGIES; from hevsim.optimal import guided;"
+              "made = [(t.__name__, k) for t in list(TOPOLOGIES.values())[::int(sys.argv[1])]"
+              " if hasattr(t, 'candidate') for k in ('dp', 'ecms')];"
+              "print(sorted((name, k, str(guided.guided_loops(sys.modules[name], k).run._uuid)) for name, k in made))")
+    made = [subprocess.run([sys.executable, "-c", script, order], capture_output=True, text=True, check=True).stdout
+            for order in ("1", "-1")]
+    assert made[0] == made[1] and made[0].count("hevsim:") >= 6
 
 
 def test_the_physics_runs_as_plain_python_under_numba_disable_jit():
