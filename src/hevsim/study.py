@@ -11,6 +11,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from . import batch, calibration, procedures
+from .compile_ahead import compile_ahead, groups_by_topology
 from .optimality import compare, gap_row, optimisable_hybrids
 from .performance import Performance, performance
 from .results import combined_behaviour
@@ -51,8 +52,12 @@ def run_study(dt: float | None = None, progress: bool | None = None) -> Study:
     """The study's runs; ``progress``: a bar on stderr (default: only on a terminal)."""
     tests, rows = {}, []
     jobs = [(vehicle, cycle) for vehicle in STUDY_VEHICLES for cycle in STUDY_CYCLES]
-    with tqdm(total=len(jobs) + 1, unit="test", desc="hevsim study", disable=None if progress is None else not progress,
+    with tqdm(total=len(jobs) + 2, unit="test", desc="hevsim study", disable=None if progress is None else not progress,
               leave=False) as bar:
+        bar.set_postfix_str("compiling on every core")
+        compile_ahead(groups_by_topology(list_vehicles(), optimisable_hybrids(list_vehicles())))
+        bar.update()
+        bar.set_postfix_str("")
         for vehicle_name, cycle in jobs:
             test = procedures.single_cycle(load_vehicle(vehicle_name), cycle, dt)
             tests[f"{vehicle_name}_{cycle}"] = test
