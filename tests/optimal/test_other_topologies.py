@@ -114,6 +114,24 @@ def test_ecms_is_charge_sustaining_and_keeps_its_window(vehicle, strategy, cycle
     assert abs(s.soc_end - s.soc_start) <= 0.01
 
 
+# US06, on which ECMS's gains and ceiling were not chosen: adaptive ECMS ends each of these short.
+US06_SHORT = {
+    "advisor_small_series": "adaptive ECMS ends the series hybrid's US06 0.053 below its start: s is held at the "
+                            "standstill break-even (3.69), which this cycle's charge needs s to pass (0.003 below "
+                            "without the ceiling)",
+    "prius_jpn": "adaptive ECMS ends the power split's US06 0.027 below its start, the car behind the trace for "
+                 "its power (the same without the ceiling)",
+    "thesis": "adaptive ECMS ends the thesis set's US06 0.020 below its start (0.017 without the ceiling)",
+}
+
+
+@pytest.mark.parametrize("vehicle", [pytest.param(v, marks=pytest.mark.xfail(strict=True, reason=why))
+                                     for v, why in US06_SHORT.items()])
+def test_adaptive_ecms_is_charge_sustaining_on_us06(vehicle):
+    s = hevsim.simulate(vehicle, "us06", DT, strategy="ecms", trace=False).summary
+    assert abs(s.soc_end - s.soc_start) <= 0.01
+
+
 def test_the_dp_refuses_a_battery_it_cannot_model():
     # The Volt's pack is a constant-efficiency one (FASTSim's): no Voc, R or A·h for the DP's battery.
     with pytest.raises(InputError, match="battery.model"):

@@ -11,8 +11,8 @@ cost: the fuel of the step plus a price on what it does to the battery.
   on any cycle without tuning per cycle: the integral removes the offset a proportional term
   alone leaves where s₀ is not the car's balancing factor. ``s`` saturates at the car's
   standstill break-even (``standstill_charge_factor``): above it, charging parked pays at every
-  stop, so no charge-sustaining optimum's co-state lies there; while it is saturated the
-  integral does not grow (conditional integration, the standard anti-windup of a saturated PI
+  stop, which a charge-sustaining optimum's co-state should not ask for (on US06 the series
+  hybrid's does: docs/optimal.md); while it is saturated the integral does not grow (conditional integration, the standard anti-windup of a saturated PI
   controller). The target falls with the car's
   kinetic energy, by the charge its braking will store (Ambühl & Guzzella, "Predictive reference
   signal generator for hybrid electric vehicles", IEEE TVT 58(9), 2009): a car at speed holds
