@@ -35,8 +35,8 @@ def pytest_collection_modifyitems(config, items):
     """Under pytest-xdist's ``--dist loadgroup`` (pyproject.toml), every test that names a shipped
     vehicle, in its id or as its module's ``VEHICLE``, runs on the one worker that runs that
     vehicle's topology. numba compiles a topology's loops once per process, up to a minute each
-    from a cold cache, and two workers sharing tests at random each compiled most of them: the
-    suite took 660 s on two workers that way, 353 s grouped, against some 700 s on one."""
+    from a cold cache, and two workers sharing tests at random each compiled most of them: on two
+    workers the suite took 660 s that way, 353 s grouped."""
     kinds = {name: hevsim.load_vehicle(name).kind for name in hevsim.list_vehicles()}
     vehicle_named = re.compile("|".join(sorted(kinds, key=len, reverse=True)))
     for item in items:
