@@ -9,7 +9,8 @@ advisor_small_conventional and fusion2012, the BEV leaf2016, the series hybrid
 advisor_small_series, the power split prius_jpn and the plug-in volt2016; FASTSim 3.1.0's Toyota Prius
 (hybrid), Ford Fusion (conventional) and Nissan Leaf 30 kWh (BEV) (``SimDrive.run_once()``, the
 simulation built beforehand, history off); on UDDS and HWFET at a 1 s step (hevsim's default), hevsim
-at 0.1 s too. All in this process, one warm-up run each, then the runs alternate, tool by tool, for
+at 0.1 s too. hevsim's loops compiled first in worker processes (``compile_ahead``), then all in
+this process, one warm-up run each, then the runs alternate, tool by tool, for
 every repeat; medians. Batch: 10,000 insight2000 variants on UDDS at 1 s in a fresh process, its
 wall time, its throughput in vehicle-steps per second and the process's peak memory; then 1,000
 variants of each hybrid, in this process, for each kind's cost per vehicle-step. Start-up: a
@@ -35,6 +36,7 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "src"))  # time this checkout, installed or not
 
 import hevsim
+from hevsim.compile_ahead import compile_ahead, groups_by_topology
 
 SIMPLER_KINDS = ("advisor_small_conventional", "fusion2012", "leaf2016")  # at least as fast as the IMA hybrid
 OTHER_HYBRIDS = ("advisor_small_series", "prius_jpn", "volt2016")          # within 2x of its per-step cost
@@ -248,6 +250,9 @@ def main() -> int:
     parser.add_argument("--repeats", type=int, default=25, help="timed runs per case (default 25)")
     parser.add_argument("--skip-compile", action="store_true", help="do not time a compile with an empty cache")
     args = parser.parse_args()
+    # Compiled in other processes first, so that this one only loads the loops: in a process that
+    # had just compiled them, FASTSim's Prius ran 3.6 times slower (171 against 47 ms on UDDS).
+    compile_ahead(groups_by_topology(list(HEVSIM_VEHICLES), []))
     cases = {**hevsim_cases(), **fastsim_cases()}
     medians = time_alternating(cases, args.repeats)
     report_runs(medians, cases)
