@@ -52,10 +52,12 @@ def run_study(dt: float | None = None, progress: bool | None = None) -> Study:
     """The study's runs; ``progress``: a bar on stderr (default: only on a terminal)."""
     tests, rows = {}, []
     jobs = [(vehicle, cycle) for vehicle in STUDY_VEHICLES for cycle in STUDY_CYCLES]
+    vehicles = list_vehicles()
+    hybrids = optimisable_hybrids(vehicles)
     with tqdm(total=len(jobs) + 2, unit="test", desc="hevsim study", disable=None if progress is None else not progress,
               leave=False) as bar:
         bar.set_postfix_str("compiling on every core")
-        compile_ahead(groups_by_topology(list_vehicles(), optimisable_hybrids(list_vehicles())))
+        compile_ahead(groups_by_topology(vehicles, hybrids))
         bar.update()
         bar.set_postfix_str("")
         for vehicle_name, cycle in jobs:
@@ -68,14 +70,14 @@ def run_study(dt: float | None = None, progress: bool | None = None) -> Study:
         bar.update()
     tests.update(epa_tests)
     fleet = []
-    for name in list_vehicles():
+    for name in vehicles:
         for cycle in FLEET_CYCLES:
             key = f"{name}_{cycle}"
             tests[key] = tests.get(key) or procedures.single_cycle(name, cycle, dt)  # the thesis study ran some
             fleet.append(fleet_row(name, tests[key]))
-    figures = [performance(name) for name in list_vehicles()]
+    figures = [performance(name) for name in vehicles]
     optimality = [gap_row(name, cycle, compare(name, cycle, OPTIMALITY_STEP_S))
-                  for name in optimisable_hybrids(list_vehicles()) for cycle in OPTIMALITY_CYCLES]
+                  for name in hybrids for cycle in OPTIMALITY_CYCLES]
     return Study(pd.DataFrame(rows), pd.DataFrame(validation), pd.DataFrame(knobs), pd.DataFrame(fleet),
                  pd.DataFrame([performance_row(f) for f in figures]),
                  pd.DataFrame([row for f in figures for row in f.published]), pd.DataFrame(optimality),

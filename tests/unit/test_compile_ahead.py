@@ -10,8 +10,8 @@ def test_every_run_is_in_the_group_of_its_topology():
     optimised = optimisable_hybrids(vehicles)
     groups = groups_by_topology(vehicles, optimised)
     runs = [run for group in groups for run in group]
-    assert sorted(runs, key=str) == sorted([(v, None) for v in vehicles] + [(v, s) for v in optimised for s in OPTIMISERS],
-                                          key=str)
+    expected = [(v, None) for v in vehicles] + [(v, s) for v in optimised for s in OPTIMISERS]
+    assert sorted(runs, key=str) == sorted(expected, key=str)
     kinds = [{hevsim.load_vehicle(v).kind for v, _ in group} for group in groups]
     assert all(len(k) == 1 for k in kinds) and len({k.pop() for k in kinds}) == len(groups)
     assert [len(g) for g in groups] == sorted((len(g) for g in groups), reverse=True)  # the longest start first

@@ -12,12 +12,12 @@ cost: the fuel of the step plus a price on what it does to the battery.
   alone leaves where s₀ is not the car's balancing factor. ``s`` saturates at the car's
   standstill break-even (``standstill_charge_factor``): above it, charging parked pays at every
   stop, which a charge-sustaining optimum's co-state should not ask for (on US06 the series
-  hybrid's does: docs/optimal.md); while it is saturated the integral does not grow (conditional integration, the standard anti-windup of a saturated PI
-  controller). The target falls with the car's
-  kinetic energy, by the charge its braking will store (Ambühl & Guzzella, "Predictive reference
-  signal generator for hybrid electric vehicles", IEEE TVT 58(9), 2009): a car at speed holds
-  back the room its next stop fills, and a cycle's last deceleration no longer ends it above its
-  start. The share of braking energy stored is the run's own so far (``kinetic_credit``).
+  hybrid's does: docs/optimal.md); while it is saturated the integral does not grow
+  (conditional integration, the standard anti-windup of a saturated PI controller). The target
+  falls with the car's kinetic energy, by the charge its braking will store (Ambühl & Guzzella,
+  "Predictive reference signal generator for hybrid electric vehicles", IEEE TVT 58(9), 2009): a
+  car at speed holds back the room its next stop fills, and a cycle's last deceleration no
+  longer ends it above its start. The share of braking energy stored is the run's own so far (``kinetic_credit``).
 - **DP replay**: the price is the dynamic programme's cost to go at the end of the step,
   J_{k+1}(SOC', engine running after) (``dp.py``), the optimal control re-derived at the SOC the
   forward model really reaches: the DP's optimum, replayed through the forward model.
