@@ -101,6 +101,8 @@ def test_a_bev_cannot_be_started_outside_its_window() -> None:
     ("0,0\n\n1,nan\n", "speed_mps (line 4): expected a finite number"),
     ("0,0\n1,\n", "speed_mps (line 3): expected a number"),
     ("0,0\n1,2,3\n", "line 3: expected 2 values like the header"),
+    # every row one value longer: pandas had taken the times as its index, the speeds as times
+    ("100,0,0\n101,1,0.5\n", "line 2: expected 2 values like the header"),
 ])
 def test_a_bad_value_is_named_by_its_line(tmp_path: Path, rows: str, fragment: str) -> None:
     with pytest.raises(hevsim.InputError) as error:
@@ -141,6 +143,23 @@ def test_json_nested_200000_deep(tmp_path: Path) -> None:
     one_line(error, str(path), "nested a few levels deep")
 
 
+def test_a_key_given_twice_is_refused(tmp_path: Path) -> None:
+    """JSON's parser keeps the last: -5 kg, then 1000 kg, ran as 1000 kg; the other order was refused."""
+    text = json.dumps(spec("insight2000"), indent=2).replace('"mass_kg": 1000.0', '"mass_kg": -5, "mass_kg": 1000.0')
+    assert text.count('"mass_kg"') == 2
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, text))
+    one_line(error, "mass_kg", "each key once in its object")
+
+
+def test_a_number_of_thousands_of_digits_is_refused(tmp_path: Path) -> None:
+    """Past Python's 4,300-digit limit for reading an integer, the parser raised a traceback."""
+    text = json.dumps(spec("insight2000"), indent=2).replace('"mass_kg": 1000.0', '"mass_kg": 1' + "0" * 4400)
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, text))
+    one_line(error, "car.json", "numbers of a few digits")
+
+
 def test_a_byte_order_mark_is_accepted(tmp_path: Path) -> None:
     """As for cycle CSVs, which spreadsheets write with one."""
     path = tmp_path / "bom.json"
@@ -178,6 +197,53 @@ def test_a_gearbox_map_with_a_gear_without_valid_cells(tmp_path: Path) -> None:
     with pytest.raises(hevsim.InputError) as error:
         hevsim.load_vehicle(write_vehicle(tmp_path, raw))
     one_line(error, "gearbox.csv", "efficiency (gear 2)", "strictly between 0 and 1")
+
+
+def with_fuel_map(tmp_path: Path, change) -> Path:
+    """insight2000 with its fuel map edited by ``change(table)``."""
+    table = pd.read_csv(SHIPPED / "data" / "insight_engine_fuel_map.csv")
+    change(table)
+    table.to_csv(tmp_path / "fuel.csv", index=False)
+    return write_vehicle(tmp_path, edit(spec("insight2000"), "engine.fuel_map_file", "fuel.csv"))
+
+
+@pytest.mark.parametrize("fuel_g_s, fragment", [
+    (0.0, "some fuel burnt where the engine gives torque"),  # had raised a traceback in --compare-optimal
+    (1e-4, "brake efficiency T·ω/(ṁ·LHV) is at most 60%"),  # had run an engine 13,398 times too good
+])
+def test_a_fuel_map_no_engine_could_have(tmp_path: Path, fuel_g_s: float, fragment: str) -> None:
+    path = with_fuel_map(tmp_path, lambda table: table.__setitem__("fuel_rate_g_s", fuel_g_s))
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(path)
+    one_line(error, "fuel.csv", "fuel_rate_g_s", fragment)
+
+
+def test_a_map_point_given_twice_is_refused(tmp_path: Path) -> None:
+    """Which of its two fuel rates was meant cannot be told (the first had been taken)."""
+    def repeat_first(table: pd.DataFrame) -> None:
+        table.loc[len(table)] = table.iloc[0] * [1.0, 1.0, 1.0, 2.0]  # its fuel rate doubled
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(with_fuel_map(tmp_path, repeat_first))
+    one_line(error, "fuel.csv", "(speed_rad_s, torque_Nm)", "each grid point once")
+
+
+def test_a_table_with_rows_longer_than_its_header_is_refused(tmp_path: Path) -> None:
+    """pandas had taken each row's first value as its index and shifted the rest under the header."""
+    text = (SHIPPED / "data" / "insight_engine_fuel_map.csv").read_text().splitlines()
+    (tmp_path / "fuel.csv").write_text("\n".join([text[0], *(f"0,{row}" for row in text[1:])]) + "\n")
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec("insight2000"), "engine.fuel_map_file", "fuel.csv")))
+    one_line(error, "fuel.csv", "as many values on each row as the header has columns")
+
+
+def test_a_gearbox_map_of_fractional_gears_is_refused(tmp_path: Path) -> None:
+    table = pd.read_csv(SHIPPED / "data" / "insight_transmission_efficiency_map.csv")
+    table["gear"] += 0.5
+    table.to_csv(tmp_path / "gearbox.csv", index=False)
+    raw = edit(spec("insight2000"), "transmission.efficiency_map_file", "gearbox.csv")
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, raw))
+    one_line(error, "gearbox.csv", "gear", "whole numbers", "1.5")
 
 
 def test_a_table_value_past_its_units_range(tmp_path: Path) -> None:

@@ -139,7 +139,8 @@ def _fast_columns(path: Path, header: list[str]) -> dict[str, np.ndarray] | None
                             na_filter=False)
     except (ValueError, OverflowError, OSError, pd.errors.ParserError, pd.errors.EmptyDataError):
         return None
-    if [str(col).strip().lower() for col in frame.columns] != header:
+    # rows one value longer than the header: pandas takes their first column as the index, silently
+    if [str(col).strip().lower() for col in frame.columns] != header or not isinstance(frame.index, pd.RangeIndex):
         return None
     return {col: frame.iloc[:, i].to_numpy() for i, col in enumerate(header)}
 

@@ -181,6 +181,14 @@ def efficiency_curve(path: Path) -> tuple[np.ndarray, np.ndarray]:
     return grid(fraction), efficiency
 
 
+def engine_efficiency_curve(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """An engine's ``efficiency_curve``, no better than any combustion engine (``tables.MAX_BRAKE_EFFICIENCY``)."""
+    fraction, efficiency = efficiency_curve(path)
+    tables.require(path, "efficiency", efficiency, f"brake efficiencies of at most {tables.MAX_BRAKE_EFFICIENCY:.0%}",
+                   efficiency <= tables.MAX_BRAKE_EFFICIENCY)
+    return fraction, efficiency
+
+
 def engine_tables(engine: FuelMapEngine, table: Table) -> tuple[np.ndarray, ...]:
     """Torque curves and fuel map of an engine on its map (the IMA hybrid's file layout)."""
     curves = table("engine.torque_curves_file", engine.torque_curves_file)
@@ -190,6 +198,7 @@ def engine_tables(engine: FuelMapEngine, table: Table) -> tuple[np.ndarray, ...]
     fuel_file = table("engine.fuel_map_file", engine.fuel_map_file)
     fuel_speed, fuel_torque, fuel = tables.grid_map(fuel_file, "speed_rad_s", "torque_Nm", "fuel_rate_g_s")
     tables.require(fuel_file, "fuel_rate_g_s", fuel, "values ≥ 0", fuel >= 0.0)
+    tables.plausible_fuel_map(fuel_file, fuel_speed, fuel_torque, fuel, engine.fuel_lhv_j_per_g)
     return grid(speed), full_load, closed, grid(fuel_speed), grid(fuel_torque), fuel
 
 
@@ -220,7 +229,7 @@ def build_conventional(spec: ConventionalSpec, table: Table) -> tuple[np.ndarray
     e = spec.engine
     ratios, upshift, downshift, gear_speed, gear_torque, gear_loss = gearbox(spec, table)
     if isinstance(e, EfficiencyCurveEngine):
-        fraction, efficiency = efficiency_curve(table("engine.efficiency_file", e.efficiency_file))
+        fraction, efficiency = engine_efficiency_curve(table("engine.efficiency_file", e.efficiency_file))
         engine_maps = (UNUSED_GRID, UNUSED_CURVE, -UNUSED_CURVE, UNUSED_GRID, UNUSED_GRID, UNUSED_MAP)
         flags = {"lumped": 1.0}
     else:
@@ -322,7 +331,7 @@ def build_series(spec: SeriesSpec, table: Table) -> tuple[np.ndarray, series.Map
     if isinstance(e, EfficiencyCurveEngine):
         engine_maps = (UNUSED_GRID, UNUSED_CURVE, -UNUSED_CURVE, UNUSED_GRID, UNUSED_GRID, UNUSED_MAP)
         line = (UNUSED_GRID, UNUSED_CURVE)
-        fraction, efficiency = efficiency_curve(table("engine.efficiency_file", e.efficiency_file))
+        fraction, efficiency = engine_efficiency_curve(table("engine.efficiency_file", e.efficiency_file))
     else:
         engine_maps = engine_tables(e, table)
         curve_speed, full_load, _, fuel_speed, fuel_torque, fuel = engine_maps

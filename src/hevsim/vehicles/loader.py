@@ -118,12 +118,28 @@ def stamps(paths) -> tuple[tuple[str, tuple[int, int, int]], ...]:
     return tuple((path, stamp(path)) for path in paths)
 
 
+class DuplicateKey(ValueError):
+    """A key given twice in one JSON object: which of its values was meant cannot be told."""
+
+
+def unique_keys(pairs: list[tuple[str, object]]) -> dict:
+    """A JSON object's keys and values, each key once (``json``'s own parser keeps the last)."""
+    keys = dict(pairs)
+    if len(keys) < len(pairs):
+        raise DuplicateKey(next(key for i, (key, _) in enumerate(pairs) if key in dict(pairs[:i])))
+    return keys
+
+
 def read_vehicle(path: Path, tables_read: list[Path]) -> Vehicle:
     """The vehicle of this file, built; the table files it read are appended to ``tables_read``."""
-    try:
-        raw = json.loads(Path(path).read_text(encoding="utf-8-sig"))  # -sig: editors on Windows add a BOM
+    try:  # -sig: editors on Windows add a BOM
+        raw = json.loads(Path(path).read_text(encoding="utf-8-sig"), object_pairs_hook=unique_keys)
     except json.JSONDecodeError as error:
         raise InputError(path, f"line {error.lineno}", f"valid JSON ({error.msg})") from None
+    except DuplicateKey as error:
+        raise InputError(path, str(error), "each key once in its object (this one is given twice)") from None
+    except ValueError:  # an integer of thousands of digits, past Python's limit for converting one
+        raise InputError(path, "a number", "numbers of a few digits, not thousands") from None
     except RecursionError:
         raise InputError(path, "(top level)", "a vehicle file nested a few levels deep, not thousands") from None
     except (OSError, UnicodeDecodeError) as error:

@@ -17,6 +17,11 @@ UNIT_RANGES = (("rad_s", "a speed", -3000.0, 3000.0), ("_nm", "a torque", -1e5, 
                ("_ohm", "a resistance", 0.0, 100.0), ("_v", "a voltage", 0.0, 2000.0))
 
 
+# No combustion engine converts more of its fuel's heat: the most efficient, large two-stroke
+# marine diesels, come to a little over 50 % (light-duty engines, about 40 %).
+MAX_BRAKE_EFFICIENCY = 0.6
+
+
 def unit_range(column: str) -> tuple[str, float, float] | None:
     name = column.lower()
     for token, what, low, high in UNIT_RANGES:
@@ -34,6 +39,8 @@ def read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
         raise InputError(path, "file", "an existing CSV file") from None
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, OSError) as error:
         raise InputError(path, "file", f"a readable CSV ({str(error).splitlines()[0]})") from None
+    if not isinstance(frame.index, pd.RangeIndex):  # rows one value longer: pandas made their first an index
+        raise InputError(path, "file", "as many values on each row as the header has columns")
     for column in columns:
         if column not in frame.columns:
             raise InputError(path, column, f"a column named {column!r} (columns needed: {', '.join(columns)})")
@@ -99,9 +106,15 @@ def grid_map(path: Path, x: str, y: str, value: str, *, by: str | None = None) -
     frame = read_table(path, (x, y, value) + ((by,) if by else ()))
     x_grid = increasing_grid(path, x, frame[x].to_numpy())
     y_grid = increasing_grid(path, y, frame[y].to_numpy())
+    if by is not None:
+        require(path, by, frame[by].to_numpy(), "whole numbers", frame[by].to_numpy() % 1.0 == 0.0)
     pages = [frame] if by is None else [frame[frame[by] == b] for b in np.unique(frame[by])]
     tables = []
     for page in pages:
+        twice = page.duplicated([x, y]).to_numpy()
+        if twice.any():  # which of its values was meant cannot be told
+            row = page.iloc[int(np.flatnonzero(twice)[0])]
+            raise InputError(path, f"({x}, {y})", "each grid point once", (float(row[x]), float(row[y])))
         table = page.pivot_table(index=x, columns=y, values=value, aggfunc="first")
         table = table.reindex(index=x_grid, columns=y_grid)
         if table.isna().to_numpy().any():
@@ -109,6 +122,22 @@ def grid_map(path: Path, x: str, y: str, value: str, *, by: str | None = None) -
         tables.append(table.to_numpy())
     stack = np.stack(tables)
     return x_grid, y_grid, stack[0] if by is None else stack
+
+
+def plausible_fuel_map(path: Path, speed_rad_s: np.ndarray, torque_nm: np.ndarray, fuel_g_s: np.ndarray,
+                       lhv_j_per_g: float) -> None:
+    """A fuel map's engine burns fuel where it gives torque, at a brake efficiency T·ω/(ṁ·LHV) no
+    combustion engine comes near beyond ``MAX_BRAKE_EFFICIENCY``: one-line InputError otherwise
+    (a map of zeros had raised a traceback, a map of 1e-4 g/s ran an engine 13,398 times too good)."""
+    speed, torque = np.meshgrid(speed_rad_s, torque_nm, indexing="ij")
+    firing = (torque > 0.0) & (speed > 0.0)
+    if not np.any(firing & (fuel_g_s > 0.0)):
+        raise InputError(path, "fuel_rate_g_s", "some fuel burnt where the engine gives torque")
+    with np.errstate(divide="ignore"):
+        efficiency = np.where(firing, torque * speed / (fuel_g_s * lhv_j_per_g), 0.0)
+    require(path, "fuel_rate_g_s", fuel_g_s, f"fuel rates whose brake efficiency T·ω/(ṁ·LHV) is at most "
+            f"{MAX_BRAKE_EFFICIENCY:.0%} (this map's best: {np.max(efficiency):.3g})",
+            efficiency <= MAX_BRAKE_EFFICIENCY)
 
 
 def gearbox_loss_from_efficiency(torque_nm: np.ndarray, efficiency: np.ndarray, path: Path | str = "gearbox map"
