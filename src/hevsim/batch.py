@@ -26,6 +26,7 @@ from tqdm import tqdm
 
 from .cycles import DriveCycle
 from .errors import InputError
+from .limits import check_variants
 from .powertrains import TOPOLOGIES
 from .simulate import (as_cycle, as_vehicle, check_dt, check_strategy, initial_soc, prepared_cycle, simulate,
                        summary_of)
@@ -45,6 +46,7 @@ def factorial(values: dict[str, object]) -> dict[str, np.ndarray]:
     if not isinstance(values, dict):
         raise InputError("factorial", "values", "a dict of schema path -> values", type(values).__name__)
     columns = [np.atleast_1d(numeric_column(path, v, "finite numbers")) for path, v in values.items()]
+    check_variants("factorial", "values", int(np.prod([column.size for column in columns], dtype=float)))
     grids = np.meshgrid(*columns, indexing="ij")
     return {path: grid.ravel() for path, grid in zip(values, grids, strict=True)}
 
@@ -175,6 +177,7 @@ def variant_count(columns: dict[str, np.ndarray]) -> int:
     count = next(iter(lengths.values()), 1)
     if count == 0:
         raise InputError(SOURCE, "overrides", "at least one variant", 0)
+    check_variants(SOURCE, "overrides", count)
     return count
 
 

@@ -154,6 +154,9 @@ def command_run(args: argparse.Namespace) -> None:
     vehicle = vehicle_of(args)
     check_dt(args.dt)
     name = test_name(args.cycle)
+    if args.strategy and args.compare_optimal:
+        raise InputError(ARGUMENT, "strategy", "no --strategy with --compare-optimal, which runs every strategy",
+                         args.strategy)
     if (args.strategy or args.compare_optimal) and name is not None:
         raise InputError(ARGUMENT, "cycle", "a single cycle for an optimiser (it has no cold-start model)", name)
     if args.compare_optimal:
@@ -263,6 +266,8 @@ def command_study(args: argparse.Namespace) -> None:
 
 
 def number(value: float, digits: int = 4) -> str:
+    if isinstance(value, float) and math.isnan(value):
+        return "n/a"  # a figure per distance of a car that did not move
     if isinstance(value, float) and not math.isfinite(value):
         return str(value)
     return f"{value:.{digits}g}" if abs(value) >= 1e-3 or value == 0 else f"{value:.3e}"
@@ -345,7 +350,8 @@ TEST_PROCEDURES = {
 
 
 def command_vehicles(args: argparse.Namespace) -> None:
-    if args.show:
+    if args.show is not None:
+        load_vehicle(args.show)  # a vehicle file, whole and valid: not any file at all
         print(resolve_vehicle_path(args.show).read_text(encoding="utf-8"), end="")
         return
     names = list_vehicles()

@@ -21,19 +21,44 @@ MAX_STEPS_VARIABLE = "HEVSIM_MAX_STEPS"
 BYTES_PER_STEP = 64
 
 
+# A batch's summary table: about 130 fields per variant (1.3 kB), held in memory for its DataFrame.
+DEFAULT_MAX_VARIANTS = 1_000_000
+MAX_VARIANTS_VARIABLE = "HEVSIM_MAX_VARIANTS"
+BYTES_PER_VARIANT = 1300
+
+
 def max_steps() -> int:
     """The most samples a cycle and steps a run may have: ``DEFAULT_MAX_STEPS`` unless the
     environment variable ``HEVSIM_MAX_STEPS`` raises (or lowers) it."""
-    given = os.environ.get(MAX_STEPS_VARIABLE)
+    return limit_from(MAX_STEPS_VARIABLE, DEFAULT_MAX_STEPS, 2, "steps")
+
+
+def max_variants() -> int:
+    """The most variants a batch may have: ``DEFAULT_MAX_VARIANTS`` unless ``HEVSIM_MAX_VARIANTS``
+    raises (or lowers) it."""
+    return limit_from(MAX_VARIANTS_VARIABLE, DEFAULT_MAX_VARIANTS, 1, "variants")
+
+
+def limit_from(variable: str, default: int, least: int, what: str) -> int:
+    given = os.environ.get(variable)
     if given is None:
-        return DEFAULT_MAX_STEPS
+        return default
     try:
         value = int(given)
     except ValueError:
         value = 0
-    if value < 2:
-        raise InputError(MAX_STEPS_VARIABLE, "value", "a whole number of steps of at least 2", given)
+    if value < least:
+        raise InputError(variable, "value", f"a whole number of {what} of at least {least}", given)
     return value
+
+
+def check_variants(source: str, field: str, count: int) -> None:
+    """A batch of ``count`` variants within ``max_variants()``; the message says how to raise it."""
+    limit = max_variants()
+    if count > limit:
+        raise InputError(source, field, f"at most {limit:,} variants (their summaries take about "
+                                        f"{limit * BYTES_PER_VARIANT / 1e9:.1g} GB; set {MAX_VARIANTS_VARIABLE} "
+                                        f"to allow more)", count)
 
 
 def check_steps(source: str, field: str, count: int) -> None:

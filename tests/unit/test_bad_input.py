@@ -276,6 +276,18 @@ def test_implausible_vehicle_values(tmp_path: Path, vehicle: str, key: str, valu
     one_line(error, key, fragment, repr(value[0] if isinstance(value, list) else value))
 
 
+@pytest.mark.parametrize("vehicle, fragment", [
+    ("insight2000", "max_speed_rad_s (the governed speed) must exceed launch_speed_rad_s"),
+    ("prius_jpn", "max_speed_rad_s (the governed speed) must exceed idle_speed_rad_s"),
+    ("advisor_small_series", "max_speed_rad_s (the governed speed) must exceed crank_speed_rad_s"),
+])
+def test_an_engine_governed_below_its_idle_is_refused(tmp_path: Path, vehicle: str, fragment: str) -> None:
+    """A governed speed of 200 rad/s below an idle of 290 had been accepted: NaN fuel economies."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec(vehicle), "engine.max_speed_rad_s", 101.0)))
+    one_line(error, "car.json: engine", fragment)
+
+
 # --- the Python API -----------------------------------------------------------------------------
 
 @pytest.mark.parametrize("keywords, fragment", [
@@ -331,6 +343,17 @@ def test_a_vanishing_threshold_is_refused() -> None:
                                  progress=False)["fuel_g"].notna().all()
 
 
+def test_a_batch_too_large_for_memory_is_refused(monkeypatch) -> None:
+    """10⁸ variants had grown to 18 GB before anything ran; a factorial of 10⁹ raised MemoryError."""
+    monkeypatch.setenv("HEVSIM_MAX_VARIANTS", "10")
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate_batch("insight2000", "udds", {"chassis.mass_kg": np.full(11, 1000.0)})
+    one_line(error, "simulate_batch: overrides: expected at most 10 variants", "HEVSIM_MAX_VARIANTS", "got 11")
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.factorial({"chassis.mass_kg": [900.0, 1000.0, 1100.0], "battery.capacity_ah": [5.0, 6.0, 7.0, 8.0]})
+    one_line(error, "factorial: values: expected at most 10 variants", "got 12")
+
+
 def test_variant_index_must_be_a_whole_number() -> None:
     with pytest.raises(hevsim.InputError) as error:
         hevsim.variant("thesis", {"chassis.mass_kg": [1000.0, 1100.0]}, "1")
@@ -363,3 +386,24 @@ def test_soc_initial_on_a_car_without_a_battery_is_refused(capsys) -> None:
     code, _, err = in_process(["run", "--vehicle", "fusion2012", "--cycle", "ftp75", "--soc-initial", "0.5"], capsys)
     assert code == 2 and err.endswith("\n") and len(err.splitlines()) == 1
     assert "soc_initial: expected no initial SOC: this vehicle has no traction battery" in err
+
+
+@pytest.mark.parametrize("args, fragment", [
+    # --compare-optimal runs every strategy: a --strategy beside it had been ignored without a word
+    (["run", "--vehicle", "insight2000", "--cycle", "udds", "--strategy", "dp", "--compare-optimal"],
+     "--strategy: expected no --strategy with --compare-optimal"),
+    (["vehicles", "--show", "{tmp}/notes.txt"], "notes.txt: line 1: expected valid JSON"),  # had printed it
+    (["vehicles", "--show", ""], "vehicle: expected one of"),  # had listed the vehicles
+])
+def test_conflicting_or_wrong_command_line_arguments(tmp_path: Path, capsys, args: list[str], fragment: str) -> None:
+    (tmp_path / "notes.txt").write_text("not a vehicle\n")
+    code, out, err = in_process([arg.replace("{tmp}", str(tmp_path)) for arg in args], capsys)
+    assert code == 2 and out == "" and len(err.splitlines()) == 1
+    assert fragment in err
+
+
+def test_figures_per_distance_of_a_car_that_did_not_move_read_n_a(tmp_path: Path, capsys) -> None:
+    path = write_cycle(tmp_path, "time_s,speed_mps\n0,0\n1,0\n2,0\n")
+    code, out, err = in_process(["run", "--vehicle", "insight2000", "--cycle", str(path)], capsys)
+    assert code == 0, err
+    assert "n/a L/100 km, n/a mpg (US)" in out and "nan" not in out

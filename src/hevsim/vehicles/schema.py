@@ -153,6 +153,8 @@ class Engine(Strict):
     def _launch_not_below_idle(self) -> Engine:
         if self.launch_speed_rad_s < self.idle_speed_rad_s:
             raise ValueError("launch_speed_rad_s must be at least idle_speed_rad_s")
+        if self.max_speed_rad_s <= self.launch_speed_rad_s:
+            raise ValueError("max_speed_rad_s (the governed speed) must exceed launch_speed_rad_s")
         return self
 
 
@@ -496,6 +498,12 @@ class GensetEngine(Strict):
     fuel_lhv_j_per_g: Annotated[float, Field(gt=10_000.0, le=60_000.0)] = 42_600.0
     fuel_density_g_per_l: Annotated[float, Field(gt=500.0, le=1000.0)] = 749.0
 
+    @model_validator(mode="after")
+    def _governed_above_cranking(self) -> GensetEngine:
+        if self.max_speed_rad_s <= self.crank_speed_rad_s:
+            raise ValueError("max_speed_rad_s (the governed speed) must exceed crank_speed_rad_s")
+        return self
+
 
 class Generator(Strict):
     """A generator at one efficiency over its whole map (ADVISOR GC_ETA95), with a power limit."""
@@ -613,6 +621,12 @@ class SplitEngine(Strict):
     fuel_lhv_j_per_g: Annotated[float, Field(gt=10_000.0, le=60_000.0)] = 42_600.0
     fuel_density_g_per_l: Annotated[float, Field(gt=500.0, le=1000.0)] = 749.0
     rev_rate_rad_s2: Annotated[float, Field(ge=10.0, le=10_000.0)] = 500.0  # sets the angle a start turns
+
+    @model_validator(mode="after")
+    def _governed_above_idle(self) -> SplitEngine:
+        if self.max_speed_rad_s <= self.idle_speed_rad_s:
+            raise ValueError("max_speed_rad_s (the governed speed) must exceed idle_speed_rad_s")
+        return self
 
 
 class SplitGenerator(Strict):
