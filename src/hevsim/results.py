@@ -256,7 +256,7 @@ def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters:
     battery_net = t["battery_terminal_out_j"] - t["battery_terminal_in_j"]
     # a topology whose engine can charge while the car brakes declares braking's share of the charge
     regen_j = t.get("regen_to_battery_j", t["battery_in_braking_j"])
-    battery_accessory = t["accessory_j"] if has_battery else 0.0
+    battery_accessory = t["battery_accessory_j"] if has_battery else 0.0
     sources = {"fuel_j": t["fuel_j"], "battery_chemical_j": t["battery_chemical_j"]}
     balance = {**sources, **{term: t[term] for term in declaration.balance_terms}}
     wall_j = t["battery_chemical_j"] / recharge_efficiency

@@ -39,6 +39,16 @@ def has_battery(name: str) -> bool:
     return hasattr(hevsim.load_vehicle(name).spec, "battery")
 
 
+def has_soc_floor(name: str) -> bool:
+    """A hybrid whose strategy has a SOC floor (``control.soc_low``), below which its engine charges."""
+    return hasattr(getattr(hevsim.load_vehicle(name).spec, "control", None), "soc_low")
+
+
+# From the SOC floor the engine charges, while the car brakes too: each hybrid on every cycle at 1 s.
+FLOOR_CASES = [pytest.param(v, c, 1.0, id=f"{v}-{c}-from-soc-low") for v in LOOP_VEHICLES if has_soc_floor(v)
+               for c in CYCLES]
+
+
 def has_soc_window(name: str) -> bool:
     """A traction battery with hard SOC limits in its file (battery.soc_min, battery.soc_max)."""
     return getattr(getattr(hevsim.load_vehicle(name).spec, "battery", None), "soc_min", None) is not None
@@ -50,12 +60,12 @@ def cases_of(select) -> list:
 
 # Where the energy comes from, and the powers between two components whose two sides are both
 # already in the balance (the cells' terminals, and their power split by sign; a machine's
-# electrical side). A topology that adds such a flow must name it here, after checking that both
-# its ends are accounted for.
+# electrical side; the accessories' share of the terminal power). A topology that adds such a
+# flow must name it here, after checking that both its ends are accounted for.
 SOURCES = ("fuel_w", "battery_chemical_w")
 INTERNAL_FLOWS = ("battery_terminal_w", "battery_terminal_out_w", "battery_terminal_in_w", "battery_in_braking_w",
                   "machine_electrical_w", "motor_electrical_w", "cranking_w", "generator_electrical_w",
-                  "regen_to_battery_w")
+                  "regen_to_battery_w", "battery_accessory_w")
 ROUND_OFF = 1e-9          # relative: what double-precision sums over a cycle leave
 SHORTFALL = 1e-6         # relative, of a torque or a speed: the loop's bisection stops at 1e-11 m/s
 
@@ -178,6 +188,19 @@ def regeneration_beyond_braking(summary: hevsim.Summary) -> list[str]:
     return []
 
 
+def battery_output_split_wrong(summary: hevsim.Summary) -> list[str]:
+    """The battery's output is split into the machines' (``energy_assist_j``) and the
+    accessories' share (``energy_accessory_j``): neither below zero, the accessories' share no
+    more than all the accessories drew (a generator carries them while the battery charges)."""
+    found, scale = [], ROUND_OFF * (1.0 + summary.energy_consumed_j)
+    if summary.energy_assist_j < -scale:
+        found.append(f"the machines drew {summary.energy_assist_j:.6g} J from the battery")
+    if not -scale <= summary.energy_accessory_j <= summary.energy_balance_j["accessory_j"] + scale:
+        found.append(f"the battery carried {summary.energy_accessory_j:.6g} J of accessories that drew "
+                     f"{summary.energy_balance_j['accessory_j']:.6g} J")
+    return found
+
+
 def shortfall_without_limit(trace: pd.DataFrame) -> list[str]:
     """The wheels get the torque asked, or a named limit binds: the car falls behind for a reason."""
     asked, got = trace.wheel_torque_asked_nm.to_numpy(), trace.wheel_torque_nm.to_numpy()
@@ -274,6 +297,28 @@ def test_soc_stays_in_the_battery_window(vehicle: str, cycle: str, dt: float) ->
 @pytest.mark.parametrize("vehicle, cycle, dt", cases_of(has_battery))
 def test_regeneration_never_exceeds_braking_energy(vehicle: str, cycle: str, dt: float) -> None:
     assert regeneration_beyond_braking(run(vehicle, cycle, dt).summary) == []
+
+
+@pytest.mark.parametrize("vehicle, cycle, dt", FLOOR_CASES)
+def test_regeneration_never_exceeds_braking_energy_while_the_engine_charges(vehicle: str, cycle: str,
+                                                                              dt: float) -> None:
+    """Charge the engine gives while the car brakes is not regeneration (the power split from its
+    floor had counted 36.9 kJ more than its wheels gave up braking on UDDS)."""
+    assert regeneration_beyond_braking(started_at_soc_low(vehicle, cycle, dt).summary) == []
+
+
+@pytest.mark.parametrize("vehicle, cycle, dt", cases_of(has_battery))
+def test_battery_output_splits_into_machines_and_accessories(vehicle: str, cycle: str, dt: float) -> None:
+    assert battery_output_split_wrong(run(vehicle, cycle, dt).summary) == []
+
+
+@pytest.mark.parametrize("vehicle, cycle, dt", FLOOR_CASES)
+def test_battery_output_splits_into_machines_and_accessories_from_the_floor(vehicle: str, cycle: str,
+                                                                            dt: float) -> None:
+    """(The Insight from SOC 0.05 had its machines draw −21.9 kJ from the battery on UDDS: all
+    the accessories' energy was counted out of the battery's output, the part its generating
+    machine carried too.)"""
+    assert battery_output_split_wrong(started_at_soc_low(vehicle, cycle, dt).summary) == []
 
 
 @pytest.mark.parametrize("vehicle, cycle, dt", CASES)
@@ -375,6 +420,15 @@ def test_regeneration_beyond_braking_is_reported(vehicle: str) -> None:
     assert summary.wheel_energy_braking_j > 0.0
     broken = dataclasses.replace(summary, energy_regen_braking_j=1.001 * summary.wheel_energy_braking_j)
     assert len(regeneration_beyond_braking(broken)) == 1
+
+
+@pytest.mark.parametrize("vehicle", [v for v in LOOP_VEHICLES if has_battery(v)])
+def test_wrong_battery_output_split_is_reported(vehicle: str) -> None:
+    _, summary = sample(vehicle)
+    drawn, margin = summary.energy_balance_j["accessory_j"], 1e-6 * summary.energy_consumed_j
+    assert margin > 0.0
+    assert len(battery_output_split_wrong(dataclasses.replace(summary, energy_assist_j=-margin))) == 1
+    assert len(battery_output_split_wrong(dataclasses.replace(summary, energy_accessory_j=drawn + margin))) == 1
 
 
 @pytest.mark.parametrize("vehicle", LOOP_VEHICLES)

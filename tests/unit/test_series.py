@@ -141,8 +141,9 @@ def test_charge_sustaining_fuel_respects_the_physical_bound(tmp_path, strategy: 
     cells_j = s.energy_balance_j["battery_chemical_j"]
     assert abs(cells_j) <= 0.01 * s.fuel_energy_j
     supplied = s.fuel_energy_j * PEAK_ENGINE_EFFICIENCY * GENERATOR_EFFICIENCY + cells_j
-    assert s.energy_accessory_j == pytest.approx(700.0 * s.duration_s, rel=1e-9)  # ACC_HYBRID, all run long
-    assert supplied >= s.wheel_energy_positive_j - s.wheel_energy_braking_j + s.energy_accessory_j
+    accessories_j = s.energy_balance_j["accessory_j"]  # from the battery and the genset both
+    assert accessories_j == pytest.approx(700.0 * s.duration_s, rel=1e-9)  # ACC_HYBRID, all run long
+    assert supplied >= s.wheel_energy_positive_j - s.wheel_energy_braking_j + accessories_j
     assert np.isfinite(test.mpg_us_soc_corrected) and test.mpg_us_soc_corrected > 0.0
 
 

@@ -145,3 +145,12 @@ def constant_efficiency_chemical_power(terminal_power_w: float, efficiency_one_w
     if terminal_power_w > 0.0:
         return terminal_power_w / efficiency_one_way
     return terminal_power_w * efficiency_one_way
+
+
+@compiled
+def accessory_share_w(accessory_w: float, terminal_w: float) -> float:
+    """The part of the electrical accessories' power, W, that the battery carries: all of it
+    while it also feeds a machine, what it gives while a generating machine carries the rest,
+    none while it charges: min(P_acc, max(P_terminal, 0)). The rest of the battery's output,
+    P_out − this, is the machines'."""
+    return min(accessory_w, max(terminal_w, 0.0))

@@ -29,11 +29,12 @@ DECLARATION = Declaration(
                 "battery_max_power_w", "soc_min", "soc_max", "accessory_electrical_w", "regen_max_share",
                 "regen_fade_a", "regen_fade_b_per_mph", "soc_initial", "charger_efficiency"),
     point=("machine_speed_rad_s", "machine_torque_nm", "machine_electrical_w", "battery_current_a",
-           "regen_share", "reduction_loss_w", "machine_loss_w", "battery_loss_w", "machine_inertia_w"),
+           "regen_share", "reduction_loss_w", "machine_loss_w", "battery_loss_w", "machine_inertia_w",
+           "battery_accessory_w"),
     state=("soc", "machine_speed_before_rad_s"),
     modes=("stopped", "drive", "regen", "coast"),
     limits=("none", "machine_torque", "machine_power", "battery_power", "soc_low", "soc_high"),
-    internal_flows=("machine_electrical_w",),
+    internal_flows=("machine_electrical_w", "battery_accessory_w"),
 )
 P, Pt, S, U = DECLARATION.P, DECLARATION.Pt, DECLARATION.S, DECLARATION.U
 STOPPED, DRIVE, REGEN, COAST = range(4)
@@ -198,6 +199,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     point[Pt.MACHINE_LOSS_W] = electrical_w - shaft_w
     point[Pt.BATTERY_LOSS_W] = chemical_w - terminal_w
     point[Pt.MACHINE_INERTIA_W] = inertia_w
+    point[Pt.BATTERY_ACCESSORY_W] = battery.accessory_share_w(accessory, terminal_w)
     return feasible
 
 

@@ -24,8 +24,9 @@ COMMON_POINT = ("wheel_torque_nm", "mode", "limit", "fuel_rate_g_s", "fuel_w", "
                 "battery_chemical_w", "accessory_w")
 
 # The loop's own signals of a step: the driver, the road load and the car's motion; and the
-# battery's terminal power split by sign (out, in, in while the car brakes), each piece's split
-# before the step's mean, so that a trace's sums give the summary's energies at any step.
+# battery's terminal power split by sign (out, in, and the part of in that braking gives while the
+# car brakes: at most what the powertrain takes from the wheels), each piece's split before the
+# step's mean, so that a trace's sums give the summary's energies at any step.
 LOOP_COLUMNS = ("time_s", "speed_desired_mps", "speed_mps", "acceleration_mps2", "distance_m", "grade",
                 "wheel_torque_asked_nm", "friction_brake_force_n", "friction_brake_loss_w",
                 "rolling_resistance_loss_w", "aerodynamic_drag_loss_w", "grade_w", "kinetic_w",

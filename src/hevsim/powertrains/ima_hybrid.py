@@ -42,13 +42,13 @@ DECLARATION = crank.extends_crank(Declaration(
         "battery_max_voltage_v", "soc_initial", "accessory_electrical_w", "soc_low", "soc_high", "engine_min_on_s",
         "engine_min_off_s") + THESIS_RULES + HONDA_IMA,
     point=CRANK_POINT + ("motor_torque_nm", "motor_electrical_w", "battery_current_a", "battery_voltage_v",
-                         "motor_loss_w", "battery_loss_w", "cranking_w"),
+                         "motor_loss_w", "battery_loss_w", "cranking_w", "battery_accessory_w"),
     state=CRANK_STATE + ("soc", "engine_running", "time_since_switch_s"),
     modes=CRANK_MODES + ("idle_stop", "assist", "charge", "regen"),
     limits=CRANK_LIMITS + ("motor_torque", "battery_power", "soc_low", "soc_high"),
     controls=("gear", "engine_on", "motor_torque_nm"),
     engine_on_modes=("idle", "launch", "drive", "fuel_cut", "assist", "charge", "regen"),
-    internal_flows=("motor_electrical_w", "cranking_w"),
+    internal_flows=("motor_electrical_w", "cranking_w", "battery_accessory_w"),
 ), Maps)
 P, Pt, S, U = DECLARATION.P, DECLARATION.Pt, DECLARATION.S, DECLARATION.U
 IDLE_STOP, ASSIST, CHARGE, REGEN = (DECLARATION.modes.index(m) for m in ("idle_stop", "assist", "charge", "regen"))
@@ -206,6 +206,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     point[Pt.MOTOR_LOSS_W] = motor_w - motor_nm * crank_speed - m.cranking_w
     point[Pt.BATTERY_LOSS_W] = chemical_w - terminal_w
     point[Pt.CRANKING_W] = m.cranking_w
+    point[Pt.BATTERY_ACCESSORY_W] = battery.accessory_share_w(accessory_w, terminal_w)
     return feasible
 
 

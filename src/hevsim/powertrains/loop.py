@@ -163,7 +163,9 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, max_piec
         terminal_w = row[c_terminal]
         row[c_out] = max(terminal_w, 0.0)
         row[c_in] = max(-terminal_w, 0.0)
-        row[c_in_braking] = row[c_in] if force_asked < 0.0 else 0.0
+        # braking's share of the charge: no more than the powertrain takes from the wheels (an engine
+        # charging through a generator while the car brakes gives the rest)
+        row[c_in_braking] = min(row[c_in], max(-force_pt * v_mid, 0.0)) if force_asked < 0.0 else 0.0
         return v_next, grade_cell
 
     @compiled

@@ -51,7 +51,7 @@ DECLARATION = Declaration(
            "generator_torque_nm", "generator_electrical_w", "generator_loss_w", "motor_speed_rad_s",
            "motor_torque_nm", "motor_electrical_w", "motor_loss_w", "battery_current_a",
            "battery_stored_current_a", "battery_voltage_v", "battery_loss_w", "regen_share", "final_drive_loss_w",
-           "ring_inertia_w", "spin_inertia_w", "cranking_w"),
+           "ring_inertia_w", "spin_inertia_w", "cranking_w", "battery_accessory_w"),
     state=("soc", "engine_speed_before_rad_s", "generator_speed_before_rad_s", "motor_speed_before_rad_s",
            "engine_running", "time_since_switch_s"),
     modes=("stopped", "electric", "regen", "hybrid", "hybrid_braking", "standstill_charge"),
@@ -59,7 +59,7 @@ DECLARATION = Declaration(
             "motor_speed"),
     controls=("engine_on", "engine_power_kw"),
     engine_on_modes=("hybrid", "hybrid_braking", "standstill_charge"),
-    internal_flows=("generator_electrical_w", "motor_electrical_w", "cranking_w"),
+    internal_flows=("generator_electrical_w", "motor_electrical_w", "cranking_w", "battery_accessory_w"),
 )
 P, Pt, S, U = DECLARATION.P, DECLARATION.Pt, DECLARATION.S, DECLARATION.U
 STOPPED, ELECTRIC, REGEN, HYBRID, HYBRID_BRAKING, STANDSTILL_CHARGE = range(6)
@@ -420,6 +420,7 @@ def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, c
     point[Pt.RING_INERTIA_W] = ring_inertia_w
     point[Pt.SPIN_INERTIA_W] = spin_w
     point[Pt.CRANKING_W] = continuous_w + event_w
+    point[Pt.BATTERY_ACCESSORY_W] = battery.accessory_share_w(accessory_w, terminal_w + event_elec_w)
     return max(terminal_w - discharge_w, 0.0) - max(-charge_w - terminal_w, 0.0)
 
 

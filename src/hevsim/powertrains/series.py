@@ -44,14 +44,14 @@ DECLARATION = Declaration(
     point=("machine_speed_rad_s", "machine_torque_nm", "machine_electrical_w", "engine_speed_rad_s",
            "engine_torque_nm", "generator_electrical_w", "battery_current_a", "battery_voltage_v", "regen_share",
            "regen_to_battery_w", "engine_loss_w", "generator_loss_w", "cranking_loss_w", "machine_loss_w", "reduction_loss_w",
-           "battery_loss_w", "machine_inertia_w"),
+           "battery_loss_w", "machine_inertia_w", "battery_accessory_w"),
     state=("soc", "machine_speed_before_rad_s", "engine_running", "time_since_switch_s", "soc_rate_per_s"),
     modes=("stopped", "electric", "regen", "genset_stopped", "genset_drive", "genset_regen"),
     limits=("none", "machine_torque", "battery_power", "soc_low", "soc_high", "engine_torque"),
     controls=("engine_power_watts",),
     engine_on_modes=("genset_stopped", "genset_drive", "genset_regen"),
     # regen_to_battery_w: the part of the battery's charging that braking gave (the rest the genset's)
-    internal_flows=("machine_electrical_w", "generator_electrical_w", "regen_to_battery_w"),
+    internal_flows=("machine_electrical_w", "generator_electrical_w", "regen_to_battery_w", "battery_accessory_w"),
 )
 P, Pt, S, U = DECLARATION.P, DECLARATION.Pt, DECLARATION.S, DECLARATION.U
 STOPPED, ELECTRIC, REGEN, GENSET_STOPPED, GENSET_DRIVE, GENSET_REGEN = range(6)
@@ -343,6 +343,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     point[Pt.REDUCTION_LOSS_W] = shaft_w - inertia_w - wheel_nm * wheel_speed_rad_s
     point[Pt.BATTERY_LOSS_W] = chemical_w - terminal_w
     point[Pt.MACHINE_INERTIA_W] = inertia_w
+    point[Pt.BATTERY_ACCESSORY_W] = battery.accessory_share_w(accessory, terminal_w)
     return not short or wheel_torque_nm < 0.0
 
 
