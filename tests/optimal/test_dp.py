@@ -26,17 +26,18 @@ def tiny_problem(seed: int):
 
 
 def brute_force(fuel, terminal, runs_after, start_node: int, target_node: int) -> float:
-    """Every control sequence from ``start_node`` with the engine running; a SOC beyond the grid
-    is held at its edge and pays the penalty per unit of SOC beyond, as ``dp.future_cost``."""
+    """Every control sequence from ``start_node`` with the engine running; a SOC below the grid
+    is held at its edge and pays the penalty per unit of SOC beyond, as ``dp.future_cost``; one
+    above it ends at its top, free (a full battery stores no more)."""
     best = math.inf
     for sequence in itertools.product(range(3), repeat=fuel.shape[0]):
         node, running, cost = start_node, 1, 0.0
         for k, c in enumerate(sequence):
             cost += fuel[k, running, c]
             node -= int(np.sign(terminal[k, running, c]))
-            if not 0 <= node <= 2:
+            if node < 0:
                 cost += PENALTY_G * 0.1
-                node = min(max(node, 0), 2)
+            node = min(max(node, 0), 2)
             running = runs_after[k, running, c]
         cost += PENALTY_G * 0.1 * max(target_node - node, 0)
         best = min(best, cost)

@@ -7,6 +7,7 @@ At a 1 s step (the DP's stage; the comparison is made at one step for all strate
 import math
 from functools import cache
 
+import numpy as np
 import pytest
 
 import hevsim
@@ -130,6 +131,29 @@ US06_SHORT = {
 def test_adaptive_ecms_is_charge_sustaining_on_us06(vehicle):
     s = hevsim.simulate(vehicle, "us06", DT, strategy="ecms", trace=False).summary
     assert abs(s.soc_end - s.soc_start) <= 0.01
+
+
+def long_descent() -> hevsim.DriveCycle:
+    """400 s down an 8 % hill: 1.5 m/s² to 15 m/s, held, and 1.5 m/s² back to rest. The brakes
+    give more than the battery can take: it fills to the top of its window."""
+    time = np.arange(401.0)
+    speed = np.minimum(np.minimum(0.15 * time, 15.0), np.maximum(0.15 * (400.0 - time), 0.0))
+    return hevsim.DriveCycle("descent", time, speed, np.full(time.size, -0.08))
+
+
+@pytest.mark.parametrize("vehicle", [*WINDOW, "insight2000"])
+def test_down_a_long_hill_the_optimum_burns_no_more_than_the_rules(vehicle):
+    """The power split's DP had burnt 18 g down this hill, its replay 49 g, where Toyota's rules
+    burnt none: a step past the window's top was priced as a penalty, so the DP spun the engine
+    to store less; and at the top the power split found braking with the engine stopped
+    infeasible, so the replay started it. Measured now: the replay 0 g, the rules 0 to 0.14 g."""
+    cycle = long_descent()
+    own = hevsim.simulate(vehicle, cycle, DT, trace=False).summary
+    optimum = hevsim.simulate(vehicle, cycle, DT, strategy="dp", trace=False).summary
+    assert own.soc_end >= own.soc_start - 0.03  # the rules end near or above their start
+    assert optimum.soc_end >= optimum.soc_start - 0.005
+    assert optimum.fuel_g <= own.fuel_g + 0.01
+    assert optimum.optimum["dp_fuel_per_soc_g"] >= 0.0  # a stored joule never costs fuel to have
 
 
 def test_the_dp_refuses_a_battery_it_cannot_model():

@@ -18,8 +18,11 @@ driver on the trace, ``loop.road_demand``), so the stage costs are known in adva
    above any fuel's price per unit of SOC short of it below (``terminal_cost``);
    J_k(SOC, e) = min over candidates of fuel + J_{k+1}(SOC', e'), with SOC' from the battery's
    own model at this SOC (Voc(SOC), R(SOC), coulombic efficiency, ``battery.current``), a
-   step that would leave the window priced at the same penalty per unit of SOC it would leave
-   it by (``future_cost``).
+   step that would leave the window below priced at the same penalty per unit of SOC it would
+   leave it by (``future_cost``), and one that would leave it above ending at its top: a full
+   battery takes no more, and the forward model's brakes take the rest of the braking (priced
+   as a penalty, a long descent's regeneration had made the DP burn fuel to spin the engine with
+   it: 18 g where the car's own rules burnt none).
    J_{k+1} is interpolated linearly in SOC between grid nodes, and is infinite if either node
    is: an infeasible region never leaks a finite cost into its neighbour (Sundström, Ambühl &
    Guzzella, "On implementation of dynamic programming for optimal control problems with final
@@ -67,15 +70,13 @@ def interpolated(row: np.ndarray, x: float) -> float:
 
 @compiled
 def future_cost(row: np.ndarray, x: float, soc_step: float, penalty_g: float) -> float:
-    """The cost to go at fractional node ``x``: ``interpolated`` within the window, and beyond it
-    the edge's value plus ``penalty_g`` per unit of SOC outside. A hard edge (inf outside) would
-    leak inwards: interpolating next to an infeasible node is infeasible, so the infeasible band
+    """The cost to go at fractional node ``x`` (at most the last node: ``best_choice`` ends a
+    step past the window's top there): ``interpolated`` within the window, and below it the
+    floor's value plus ``penalty_g`` per unit of SOC short. A hard floor (inf below) would leak
+    inwards: interpolating next to an infeasible node is infeasible, so the infeasible band
     would grow by a node every step however short the step, until it filled the window."""
-    last = row.shape[0] - 1
     if x < 0.0:
         return row[0] + penalty_g * -x * soc_step
-    if x > last:
-        return row[last] + penalty_g * (x - last) * soc_step
     return interpolated(row, x)
 
 
@@ -94,15 +95,17 @@ def best_choice(k: int, i: int, soc: float, running: int, fuel_g, terminal_w, ru
                 capacity_ah: float, coulombic_efficiency: float, dt_s: float, penalty_g: float,
                 cost_to_go) -> tuple[float, int, float]:
     """(least cost to go, g; its candidate; the SOC it leads to) from node ``i`` (at ``soc``)
-    of step ``k`` with the engine ``running`` (0, 1) before it."""
+    of step ``k`` with the engine ``running`` (0, 1) before it. A step past the window's top ends
+    there: a full battery stores no more."""
     best, choice, soc_best = math.inf, NO_CANDIDATE, soc
+    soc_top = soc_low + (cost_to_go.shape[2] - 1) * soc_step
     for c in range(fuel_g.shape[2]):
         fuel = fuel_g[k, running, c]
         if fuel == math.inf:
             continue
         power = terminal_w[k, running, c]
-        soc_next = next_soc(soc, power, open_circuit_v[i], r_discharge[i], r_charge[i], capacity_ah,
-                            coulombic_efficiency, dt_s)
+        soc_next = min(next_soc(soc, power, open_circuit_v[i], r_discharge[i], r_charge[i], capacity_ah,
+                                coulombic_efficiency, dt_s), soc_top)
         cost = fuel + future_cost(cost_to_go[k + 1, runs_after[k, running, c]], (soc_next - soc_low) / soc_step,
                                   soc_step, penalty_g)
         if cost < best:
@@ -158,7 +161,7 @@ def numpy_backward(fuel_g, terminal_w, runs_after, soc_low, soc_step, open_circu
             resistance = np.where(power > 0.0, r_discharge[:, None], r_charge[:, None])
             current = 2.0 * power / (voc + np.sqrt(np.maximum(voc**2 - 4.0 * resistance * power, 0.0)))
             stored = np.where(current > 0.0, current, coulombic_efficiency * current)
-            x = (soc[:, None] - stored * dt_s / capacity - soc_low) / soc_step
+            x = np.minimum((soc[:, None] - stored * dt_s / capacity - soc_low) / soc_step, n_soc - 1)  # full: no more
             j = np.clip(x.astype(np.int64), 0, max(n_soc - 2, 0))
             t = np.clip(x - j, 0.0, 1.0)
             rows = cost_to_go[k + 1][runs_after[k, running]]  # [candidate, SOC]
@@ -167,9 +170,8 @@ def numpy_backward(fuel_g, terminal_w, runs_after, soc_low, soc_step, open_circu
             with np.errstate(invalid="ignore"):
                 future = np.where(t == 0.0, a, np.where(t == 1.0, b, a + t * (b - a)))
             future[np.isinf(a) & (t < 1.0) | np.isinf(b) & (t > 0.0)] = np.inf
-            below, above = x < 0.0, x > n_soc - 1
+            below = x < 0.0
             future[below] = (rows[:, 0][None, :] + penalty_g * -x * soc_step)[below]
-            future[above] = (rows[:, -1][None, :] + penalty_g * (x - (n_soc - 1)) * soc_step)[above]
             cost = fuel_g[k, running][None, :] + future
             cost_to_go[k, running] = cost.min(axis=1)
     return cost_to_go

@@ -498,8 +498,9 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     ``point``: the engine at its power on its line (``engine_speed_for``), MG1 holding its
     reaction, MG2 the rest within its curve and the battery's limits, what is asked eased where
     the battery cannot carry it even with MG2 cut to none (``within_window``); False if a limit
-    stops it (``point`` then holds what it delivers: less than a traction request, or more, the
-    friction brakes taking the excess)."""
+    stops a traction request (``point`` then holds the less it delivers) or a machine would
+    overspeed; a braking request held back by MG2's torque or the battery is met, the friction
+    brakes taking the rest (``met``)."""
     on = u[U.ENGINE_ON] > 0.5
     power_w = 1000.0 * max(u[U.ENGINE_POWER_KW], 0.0) if on else 0.0
     carrier = engine_speed_for(p, maps, power_w, wheel_speed_rad_s * p[P.FINAL_DRIVE_RATIO],
@@ -508,12 +509,23 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     excess_w = operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, carrier, power_w,
                                p[P.ACCESSORY_ELECTRICAL_W], False, state, dt_s, point, cells)
     if excess_w == 0.0:
-        return point[Pt.LIMIT] == NO_LIMIT
+        return met(point, wheel_torque_nm)
     binding = point[Pt.LIMIT]
     within_window(p, maps, wheel_speed_rad_s, wheel_torque_nm, asked, excess_w, state, dt_s, point, cells)
     if point[Pt.LIMIT] == NO_LIMIT:
         point[Pt.LIMIT] = binding
-    return False
+    return wheel_torque_nm < 0.0 and met(point, wheel_torque_nm)  # traction eased to the battery: short
+
+
+@compiled
+def met(point: np.ndarray, wheel_torque_nm: float) -> bool:
+    """Whether the point delivers what was asked: no limit binds; or, braking, MG2's torque or the
+    battery holds the regeneration back, and the friction brakes take the rest, as in every other
+    topology (at the top of the window an optimiser had found no way to brake with the engine
+    stopped, and started it). A machine at its speed limit is no operating point at all."""
+    limit = point[Pt.LIMIT]
+    return limit == NO_LIMIT or (wheel_torque_nm < 0.0 and limit != GENERATOR_SPEED and limit != MOTOR_SPEED
+                                 and limit != ENGINE_POWER)
 
 
 # the strategy's one evaluation of a later start (``start_later_short``) calls this compiled twin,
