@@ -25,7 +25,7 @@ from pydantic import BaseModel, ValidationError
 from tqdm import tqdm
 
 from .cycles import DriveCycle
-from .errors import InputError
+from .errors import InputError, expectation
 from .limits import check_variants
 from .powertrains import TOPOLOGIES
 from .simulate import (as_cycle, as_vehicle, check_dt, check_strategy, initial_soc, prepared_cycle, simulate,
@@ -240,7 +240,7 @@ def range_error(owner: BaseModel, owner_path: str, names: list[str], row: np.nda
         path = f"{owner_path}.{name}"
         return InputError(SOURCE, path, allowed(owner, path), float(row[names.index(name)]))
     paths = " and ".join(f"{owner_path}.{n}" for n in names)
-    return InputError(SOURCE, paths, first["msg"].removeprefix("Value error, "), row.tolist())
+    return InputError(SOURCE, paths, expectation(first["msg"].removeprefix("Value error, ")), row.tolist())
 
 
 def limits(owner: BaseModel, path: str) -> dict[str, float]:

@@ -11,6 +11,13 @@ def one_line(text: str, limit: int | None = None) -> str:
     flat = " ".join(text.split())
     return flat if limit is None or len(flat) <= limit else flat[:limit - 3] + "..."
 
+
+def expectation(rule: str) -> str:
+    """A schema's rule between values ("soc_high must exceed soc_low") as what an error expected
+    ("soc_high to exceed soc_low")."""
+    return rule.replace(" must not ", " not to ", 1) if " must not " in rule else rule.replace(" must ", " to ", 1)
+
+
 class InputError(ValueError):
     """Bad user input. ``str(error)`` is a single line: ``FILE: FIELD: expected EXPECTED[, got GOT]``.
 

@@ -277,9 +277,9 @@ def test_implausible_vehicle_values(tmp_path: Path, vehicle: str, key: str, valu
 
 
 @pytest.mark.parametrize("vehicle, fragment", [
-    ("insight2000", "max_speed_rad_s (the governed speed) must exceed launch_speed_rad_s"),
-    ("prius_jpn", "max_speed_rad_s (the governed speed) must exceed idle_speed_rad_s"),
-    ("advisor_small_series", "max_speed_rad_s (the governed speed) must exceed crank_speed_rad_s"),
+    ("insight2000", "max_speed_rad_s (the governed speed) to exceed launch_speed_rad_s"),
+    ("prius_jpn", "max_speed_rad_s (the governed speed) to exceed idle_speed_rad_s"),
+    ("advisor_small_series", "max_speed_rad_s (the governed speed) to exceed crank_speed_rad_s"),
 ])
 def test_an_engine_governed_below_its_idle_is_refused(tmp_path: Path, vehicle: str, fragment: str) -> None:
     """A governed speed of 200 rad/s below an idle of 290 had been accepted: NaN fuel economies."""

@@ -194,7 +194,7 @@ def test_every_slot_sets_what_the_loader_sets(name: str) -> None:
     ({"control.soc_low": [0.2, -0.1]}, "control.soc_low", "a value in [0, 1]"),
     ({"battery.capacity_ah": [6.0, np.nan]}, "battery.capacity_ah", "finite numbers"),
     ({"control.soc_low": [0.5, 0.7], "control.soc_high": [0.8, 0.6]}, "control.soc_low and control.soc_high",
-     "soc_high must exceed soc_low"),
+     "soc_high to exceed soc_low"),
     ({"chassis.mass_kg": [900.0, 1000.0], "battery.capacity_ah": [5.0, 6.0, 7.0]}, "overrides", "one length"),
 ])
 def test_bad_overrides_name_the_path_and_what_is_allowed(overrides, field, expected) -> None:
@@ -212,7 +212,7 @@ def test_a_count_is_varied_in_whole_numbers() -> None:
     assert batch["fuel_g"].nunique() == 3
     with pytest.raises(InputError, match=r"planetary\.sun_teeth: expected a whole number in \[5, 500\], got 30\.5"):
         hevsim.simulate_batch("prius_jpn", CYCLE, {"planetary.sun_teeth": [30.5]}, dt=DT)
-    with pytest.raises(InputError, match="ring_teeth must exceed sun_teeth"):
+    with pytest.raises(InputError, match="ring_teeth to exceed sun_teeth"):
         hevsim.simulate_batch("prius_jpn", CYCLE, {"planetary.ring_teeth": [20.0]}, dt=DT)
 
 

@@ -114,8 +114,8 @@ def test_default_downshift_speeds():
 
 @pytest.mark.parametrize(("speeds", "message"), [
     ([18.0, 33.0, 55.0], "one speed per gear change"),
-    ([18.0, 41.0, 55.0, 66.0], "must not exceed the upshift speeds"),
-    ([18.0, 33.0, 30.0, 66.0], "must increase"),
+    ([18.0, 41.0, 55.0, 66.0], "not to exceed the upshift speeds"),
+    ([18.0, 33.0, 30.0, 66.0], "to increase"),
 ])
 def test_inconsistent_downshift_speeds(tmp_path: Path, speeds, message):
     path = write_vehicle(tmp_path, edit(spec(CAR), "transmission.downshift_speeds_kmh", speeds))

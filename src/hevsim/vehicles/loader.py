@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from ..errors import ARGUMENT, InputError
+from ..errors import ARGUMENT, InputError, expectation
 from ..file_stamp import file_stamp
 from . import tables
 from .schema import SPECS, ConstantVoltageBattery, VehicleBase
@@ -208,7 +208,7 @@ def schema_error(path: Path, raw: object, error: ValidationError) -> InputError:
     key, colon, rest = expected.partition(": ")
     if colon and "." in key and " " not in key:
         field, expected = key, rest  # a rule between components names the key it is about
-    expected = expected[0].lower() + expected[1:] if expected else expected
+    expected = expectation(expected[0].lower() + expected[1:]) if expected else expected
     got = first.get("input") if first["type"] != "missing" else None
     got = None if isinstance(got, dict) else got
     return InputError(path, field, expected.removeprefix("input should be "), got)
