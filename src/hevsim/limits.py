@@ -40,6 +40,7 @@ def max_variants() -> int:
 
 
 def limit_from(variable: str, default: int, least: int, what: str) -> int:
+    """The whole number the environment ``variable`` gives, at least ``least``; ``default`` unset."""
     given = os.environ.get(variable)
     if given is None:
         return default

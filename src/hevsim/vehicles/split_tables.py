@@ -45,8 +45,8 @@ def masked_fuel_map(path: Path, curve_speed: np.ndarray, full_load_nm: np.ndarra
     never reads an efficiency above the good cells', and the engine never runs above its curve."""
     speed, torque, fuel = tables.grid_map(path, "speed_rad_s", "torque_Nm", "fuel_rate_g_s")
     tables.require(path, "fuel_rate_g_s", fuel, "values ≥ 0", fuel >= 0.0)
-    tables.plausible_fuel_map(path, speed, torque, fuel, lhv_j_per_g)
     bad = unreachable_cells(torque, fuel, np.interp(speed, curve_speed, full_load_nm))
+    tables.plausible_fuel_map(path, speed, torque, fuel, lhv_j_per_g, believed=~bad)
     fuel = fuel.copy()
     for i, row_bad in enumerate(bad):
         good = np.flatnonzero(~row_bad & (torque > 0.0))

@@ -125,12 +125,13 @@ def grid_map(path: Path, x: str, y: str, value: str, *, by: str | None = None) -
 
 
 def plausible_fuel_map(path: Path, speed_rad_s: np.ndarray, torque_nm: np.ndarray, fuel_g_s: np.ndarray,
-                       lhv_j_per_g: float) -> None:
+                       lhv_j_per_g: float, believed: np.ndarray | bool = True) -> None:
     """A fuel map's engine burns fuel where it gives torque, at a brake efficiency T·ω/(ṁ·LHV) no
-    combustion engine comes near beyond ``MAX_BRAKE_EFFICIENCY``: one-line InputError otherwise
-    (a map of zeros had raised a traceback, a map of 1e-4 g/s ran an engine 13,398 times too good)."""
+    combustion engine comes near beyond ``MAX_BRAKE_EFFICIENCY``, in every cell but those a
+    caller replaces (``believed`` False): one-line InputError otherwise (a map of zeros had raised
+    a traceback, a map of 1e-4 g/s ran an engine 13,398 times too good)."""
     speed, torque = np.meshgrid(speed_rad_s, torque_nm, indexing="ij")
-    firing = (torque > 0.0) & (speed > 0.0)
+    firing = (torque > 0.0) & (speed > 0.0) & believed
     if not np.any(firing & (fuel_g_s > 0.0)):
         raise InputError(path, "fuel_rate_g_s", "some fuel burnt where the engine gives torque")
     with np.errstate(divide="ignore"):
