@@ -141,8 +141,8 @@ class Summary:
     energy_regen_braking_j: float
     energy_charge_engine_j: float
     energy_consumed_j: float
-    energy_assist_j: float
-    energy_accessory_j: float
+    energy_assist_j: float                # of the battery's output, the machines' (traction, cranking)
+    energy_accessory_j: float             # of the battery's output, the accessories' share
     battery_net_energy_j: float
     soc_start: float
     soc_end: float
