@@ -268,6 +268,10 @@ def test_a_table_value_past_its_units_range(tmp_path: Path) -> None:
     ("advisor_small_conventional", "transmission.upshift_speeds_kmh", [1.2e-322, 40.0, 64.0, 75.0],
      "greater than or equal to 1"),  # gave infinite fuel
     ("leaf2016", "battery.soc_initial", 0.0, "a state of charge between soc_min and soc_max"),
+    # a strategy's thresholds had no upper bound: 1e300 was accepted
+    ("insight2000", "control.engine_off_below_speed_mps", 1e300, "less than or equal to 150"),
+    ("insight2000", "control.charge_torque_per_soc_nm", 1e300, "less than or equal to 100000"),
+    ("prius_jpn", "control.engine_off_below_power_w", 1e300, "less than or equal to 2000000"),
 ])
 def test_implausible_vehicle_values(tmp_path: Path, vehicle: str, key: str, value: float, fragment: str) -> None:
     """capacity_ah = 0.001 once swung the SOC from -0.37 to 1.79; 5e-324 gave NaN summaries."""

@@ -18,7 +18,16 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 from ..units import MPS_PER_MPH, N_PER_LBF, polynomial_in_si
 
 Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
-NonNegative = Annotated[float, Field(ge=0.0)]
+# A strategy's thresholds, no larger than a road car meets (a larger one is a wrong unit): speeds
+# up to 150 m/s (``limits.MAX_SPEED_MPS``), torques up to 1e5 N·m (as the tables'), powers up to
+# 2 MW (as the engines').
+SpeedMps = Annotated[float, Field(ge=0.0, le=150.0)]
+SpeedKmh = Annotated[float, Field(ge=0.0, le=540.0)]
+SpeedMph = Annotated[float, Field(ge=0.0, le=335.0)]
+TorqueNm = Annotated[float, Field(ge=0.0, le=1e5)]
+PowerW = Annotated[float, Field(ge=0.0, le=2e6)]
+# A curve's knots may end far beyond, as a flat extension (ADVISOR's 1,000 mph, 447 m/s).
+CurveSpeedMps = Annotated[float, Field(ge=0.0, le=1000.0)]
 # Rotating inertias, kg·m²: a car's engine flywheel is about 0.1, a traction motor's rotor 0.05,
 # a wheel 1; ten times the largest of a kind is a wrong unit. A rotor is held to twice the largest
 # shipped (the Insight's 0.0507): the power split spins its MG1 at the engine's speed rate, and a
@@ -260,7 +269,7 @@ class ThesisRules(SocWindow):
     engine_rated_power_w: Annotated[float, Field(ge=1_000.0, le=2_000_000.0)]
     motor_rated_power_w: Annotated[float, Field(ge=100.0, le=2_000_000.0)]
     assist_min_throttle: Fraction
-    regen_min_speed_kmh: NonNegative
+    regen_min_speed_kmh: SpeedKmh
     regen_min_brake: Fraction
 
 
@@ -268,17 +277,17 @@ class HondaIMA(SocWindow):
     """Honda's IMA torque split, as fitted by ADVISOR (PTC_INSIGHT)."""
 
     strategy: Literal["honda_ima"]
-    assist_driveline_torque_threshold_nm: NonNegative
+    assist_driveline_torque_threshold_nm: TorqueNm
     assist_min_fraction_of_motor_torque: Fraction
     assist_slope: Fraction
     assist_max_fraction_of_motor_torque: Fraction
     regen_driveline_torque_threshold_nm: Annotated[float, Field(le=0.0)]
     regen_slope: Fraction
     regen_max_fraction_of_motor_torque: Fraction
-    regen_min_speed_mph: NonNegative
-    engine_off_below_speed_mps: NonNegative
+    regen_min_speed_mph: SpeedMph
+    engine_off_below_speed_mps: SpeedMps
     charge_below_soc: Fraction
-    charge_torque_per_soc_nm: NonNegative
+    charge_torque_per_soc_nm: TorqueNm
     engine_warm_fraction_of_thermostat: Fraction = 0.0
     # Full assist where the driveline asks more than this share of the engine's full-load torque.
     full_assist_above_engine_load: Fraction = 1.0
@@ -677,7 +686,7 @@ class RegenShareCurve(Strict):
     """Share of a braking request regenerated through MG2 against speed, linear between points
     (ADVISOR's driveline braking fraction); the friction brakes take the rest."""
 
-    regen_share_speeds_mps: Annotated[list[NonNegative], Field(min_length=2, max_length=50)]
+    regen_share_speeds_mps: Annotated[list[CurveSpeedMps], Field(min_length=2, max_length=50)]
     regen_shares: Annotated[list[Fraction], Field(min_length=2, max_length=50)]
 
     @model_validator(mode="after")
@@ -696,8 +705,8 @@ class ToyotaRules(Strict):
     soc_low: Fraction
     soc_high: Fraction
     soc_target: Fraction
-    electric_launch_speed_mps: NonNegative
-    engine_off_below_power_w: NonNegative
+    electric_launch_speed_mps: SpeedMps
+    engine_off_below_power_w: PowerW
     engine_must_run_below_soc: Fraction
     charge_power_per_soc_w: Annotated[float, Field(ge=0.0, le=1e7)]
     engine_min_on_s: Annotated[float, Field(ge=0.0, le=600.0)]
