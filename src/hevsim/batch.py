@@ -12,6 +12,7 @@ however many there are.
 
 from __future__ import annotations
 
+import typing
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
@@ -31,6 +32,7 @@ from .powertrains import TOPOLOGIES
 from .simulate import (as_cycle, as_vehicle, check_dt, check_strategy, initial_soc, prepared_cycle, simulate,
                        summary_of)
 from .vehicles import Vehicle
+from .vehicles.tables import MAX_BRAKE_EFFICIENCY
 from .vehicles.kinds import SLOTS
 
 SOURCE = "simulate_batch"
@@ -132,8 +134,20 @@ def variant(vehicle: Vehicle | str | Path, overrides: dict[str, object], index: 
     if not (isinstance(index, int | np.integer) and not isinstance(index, bool) and 0 <= index < variants.count):
         raise InputError(SOURCE, "index", f"a variant from 0 to {variants.count - 1}", index)
     chosen = {path: float(column[index]) for path, column in variants.columns.items()}
-    spec = type(vehicle.spec).model_validate(with_values(vehicle.spec.model_dump(), chosen))
-    return Vehicle(spec, parameter_rows(vehicle, variants, index, index + 1)[0], vehicle.maps, vehicle.source)
+    return Vehicle(variant_spec(vehicle, chosen), parameter_rows(vehicle, variants, index, index + 1)[0],
+                   vehicle.maps, vehicle.source)
+
+
+def variant_spec(vehicle: Vehicle, chosen: dict[str, float]) -> BaseModel:
+    """The vehicle's schema with the ``chosen`` values, validated whole (the rules between its
+    parts too, such as control.soc_low above battery.soc_min); ``InputError`` naming the paths."""
+    values = {path: schema_value(owner_of(vehicle, path), path.rpartition(".")[2], value)
+              for path, value in chosen.items()}
+    try:
+        return type(vehicle.spec).model_validate(with_values(vehicle.spec.model_dump(), values))
+    except ValidationError as error:
+        rule = expectation(error.errors()[0]["msg"].removeprefix("Value error, "))
+        raise InputError(SOURCE, " and ".join(chosen), rule, list(chosen.values())) from None
 
 
 def checked_variants(vehicle: Vehicle, overrides: dict[str, object]) -> Variants:
@@ -153,7 +167,24 @@ def checked_variants(vehicle: Vehicle, overrides: dict[str, object]) -> Variants
     for owner_path in {path.rpartition(".")[0] for path in columns}:
         check_ranges(vehicle, owner_path, {p: c for p, c in variants.columns.items()
                                            if p.rpartition(".")[0] == owner_path})
+    for path, column in variants.columns.items():  # the rules between parts, at each path's extremes
+        for value in {float(column.min()), float(column.max())}:
+            variant_spec(vehicle, {path: value})
+    check_heating_value(vehicle, variants)
     return variants
+
+
+def check_heating_value(vehicle: Vehicle, variants: Variants) -> None:
+    """A fuel map gives grams: a lower heating value than its own makes each gram do more work,
+    and below some value the engine beats any combustion engine (``tables.MAX_BRAKE_EFFICIENCY``;
+    the loader holds a file's own value to it)."""
+    column = variants.columns.get("engine.fuel_lhv_j_per_g")
+    if column is None or getattr(vehicle.spec.engine, "model", "fuel_map") == "efficiency_curve":
+        return  # an efficiency curve gives the fuel's energy, and its grams follow the value
+    lowest = vehicle.spec.engine.fuel_lhv_j_per_g * vehicle.peak_brake_efficiency / MAX_BRAKE_EFFICIENCY
+    if column.min() < lowest:
+        raise InputError(SOURCE, "engine.fuel_lhv_j_per_g", f"at least {lowest:.0f} J/g: below it this engine's fuel "
+                         f"map would have a brake efficiency above {MAX_BRAKE_EFFICIENCY:.0%}", float(column.min()))
 
 
 def numeric_column(path: str, given: object, expected: str) -> np.ndarray:
@@ -246,10 +277,19 @@ def range_error(owner: BaseModel, owner_path: str, names: list[str], row: np.nda
 def limits(owner: BaseModel, path: str) -> dict[str, float]:
     """The schema's bounds on ``path``, by kind: ``{"gt": 100.0, "le": 50000.0}``."""
     found = {}
-    for rule in type(owner).model_fields[path.rpartition(".")[2]].metadata:
+    for rule in field_rules(type(owner).model_fields[path.rpartition(".")[2]]):
         found.update({kind: getattr(rule, kind) for kind in ("gt", "ge", "lt", "le")
                       if getattr(rule, kind, None) is not None})
     return found
+
+
+def field_rules(field) -> list:
+    """A schema field's bounds (``Gt(1.0)``, ``Le(1e5)``); of an optional one (``X | None``),
+    the bounds of its ``X``."""
+    if field.metadata:
+        return field.metadata
+    return [rule for arg in typing.get_args(field.annotation) for info in getattr(arg, "__metadata__", ())
+            for rule in getattr(info, "metadata", ())]
 
 
 def allowed(owner: BaseModel, path: str) -> str:

@@ -211,7 +211,7 @@ def published_comparison(vehicle: Vehicle, figures: dict[str, float], dt_s: floa
 def performance_table(figures: Performance) -> str:
     """The figures as aligned text, with the published ones where there are."""
     rows = [("vehicle", figures.vehicle), ("time step", f"{figures.dt_s:g} s")]
-    rows += [(f"{label}", f"{getattr(figures, field):.2f} {unit}") for field, (label, unit) in FIGURES.items()]
+    rows += [(f"{label}", figure_text(getattr(figures, field), unit)) for field, (label, unit) in FIGURES.items()]
     rows[-2] = (rows[-2][0], rows[-2][1] + f" ({figures.top_speed_limit}"
                 + ("" if figures.top_speed_settled else "; still accelerating: a lower bound") + ")")
     rows.append(("0-100 km/h, time at each limit", ", ".join(f"{k} {100 * v:.0f} %"
@@ -221,8 +221,15 @@ def performance_table(figures: Performance) -> str:
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
 
 
+def figure_text(value: float, unit: str) -> str:
+    """A figure and its unit; a time to a speed the car never reached (NaN) says so."""
+    return "not reached" if value != value else f"{value:.2f} {unit}"
+
+
 def published_text(row: dict) -> str:
     """One published figure beside the model's, in a line."""
+    if row["model"] != row["model"]:
+        return f"{row['published']:g} (the model does not reach it): {row['source']}"
     text = f"{row['published']:g} (model {row['model']:.2f}, {row['error_percent']:+.1f} %"
     low, high = row["error_percent_lightest"], row["error_percent_heaviest"]
     if low == low:

@@ -411,3 +411,39 @@ def test_figures_per_distance_of_a_car_that_did_not_move_read_n_a(tmp_path: Path
     code, out, err = in_process(["run", "--vehicle", "insight2000", "--cycle", str(path)], capsys)
     assert code == 0, err
     assert "n/a L/100 km, n/a mpg (US)" in out and "nan" not in out
+
+
+def test_a_batch_is_held_to_the_rules_between_a_vehicles_parts() -> None:
+    """battery.soc_min = 0.5 above the Volt's control.soc_low had run (SOC 0.9 → 0.833); variant()
+    of it raised pydantic's own many-line error."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate_batch("volt2016", "udds", {"battery.soc_min": [0.1, 0.5]})
+    one_line(error, "simulate_batch: battery.soc_min: expected control.soc_low and soc_high to lie inside")
+
+
+def test_a_variant_of_whole_numbers_is_a_vehicle() -> None:
+    """variant() had refused the power split's tooth counts, even at their own values (30.0 is no int)."""
+    vehicle = hevsim.variant("prius_jpn", {"planetary.sun_teeth": [30], "planetary.ring_teeth": [78]}, 0)
+    assert (vehicle.spec.planetary.sun_teeth, vehicle.spec.planetary.ring_teeth) == (30, 78)
+
+
+def test_an_optional_values_range_is_named() -> None:
+    """The Leaf's machine.max_torque_nm (optional) had been said to take "a value in (-inf, inf)"."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate_batch("leaf2016", "udds", {"machine.max_torque_nm": [-5.0]})
+    one_line(error, "machine.max_torque_nm: expected a value in (1, 100000], got -5.0")
+
+
+def test_a_batch_cannot_make_an_engine_better_than_any() -> None:
+    """A fuel map gives grams: at 10,000.00005 J/g the Insight's engine had converted 168 % of its fuel's heat."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate_batch("insight2000", "nycc", {"engine.fuel_lhv_j_per_g": [42600.0, 15000.0]})
+    one_line(error, "engine.fuel_lhv_j_per_g: expected at least", "brake efficiency above 60%", "got 15000.0")
+
+
+def test_a_speed_the_car_never_reaches_reads_not_reached(capsys) -> None:
+    """A 50-tonne Leaf's 0-60 mph had printed "nan s", and its published figure "+nan %"."""
+    code, out, err = in_process(["perf", "--vehicle", "leaf2016", "--set", "chassis.mass_kg=50000"], capsys)
+    assert code == 0, err
+    assert "0-60 mph                        not reached" in out and "the model does not reach it" in out
+    assert "nan" not in out

@@ -281,7 +281,7 @@ class HondaIMA(SocWindow):
     assist_min_fraction_of_motor_torque: Fraction
     assist_slope: Fraction
     assist_max_fraction_of_motor_torque: Fraction
-    regen_driveline_torque_threshold_nm: Annotated[float, Field(le=0.0)]
+    regen_driveline_torque_threshold_nm: Annotated[float, Field(ge=-1e5, le=0.0)]
     regen_slope: Fraction
     regen_max_fraction_of_motor_torque: Fraction
     regen_min_speed_mph: SpeedMph
