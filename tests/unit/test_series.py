@@ -163,3 +163,13 @@ def test_bad_series_file_is_one_line_naming_the_key(tmp_path, dotted: str, value
         load_vehicle(path)
     message = str(caught.value)
     assert "\n" not in message and named in message, message
+
+
+@pytest.mark.parametrize("vehicle", ["advisor_small_series", "volt2016"])
+def test_a_rotors_own_spin_is_not_regeneration(vehicle: str) -> None:
+    """With a mass factor's gear part on its rotor (0.1: J = 0.1·M·r²) the Volt had regenerated
+    22.6 MJ on UDDS where its wheels gave up 3.07 MJ braking: the rotor's spin, which the battery
+    had given it, was counted as braking's."""
+    heavy_rotor = hevsim.variant(vehicle, {"chassis.mass_factor_per_ratio_squared": [0.1]}, 0)
+    s = hevsim.simulate(heavy_rotor, "udds", trace=False).summary
+    assert 0.0 < s.energy_regen_braking_j <= s.wheel_energy_braking_j

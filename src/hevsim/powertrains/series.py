@@ -334,8 +334,10 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     point[Pt.BATTERY_CURRENT_A] = current
     point[Pt.BATTERY_VOLTAGE_V] = voc - (r_dis if terminal_w > 0.0 else r_chg) * current
     point[Pt.REGEN_SHARE] = share
-    # braking's share of the charge: what the machine regenerates, as far as the battery takes it
-    point[Pt.REGEN_TO_BATTERY_W] = min(max(-machine_w, 0.0), max(-terminal_w, 0.0))
+    # braking's share of the charge: what the machine regenerates, as far as the battery takes it and
+    # no more than the wheels give up (a rotor's own spin, which the battery gave it, is no braking)
+    point[Pt.REGEN_TO_BATTERY_W] = min(max(-machine_w, 0.0), max(-terminal_w, 0.0),
+                                       max(-wheel_nm * wheel_speed_rad_s, 0.0))
     point[Pt.ENGINE_LOSS_W] = fuel_w - engine_w
     point[Pt.GENERATOR_LOSS_W] = engine_w - generator_w
     point[Pt.CRANKING_LOSS_W] = cranking_w
