@@ -173,3 +173,15 @@ def test_a_rotors_own_spin_is_not_regeneration(vehicle: str) -> None:
     heavy_rotor = hevsim.variant(vehicle, {"chassis.mass_factor_per_ratio_squared": [0.1]}, 0)
     s = hevsim.simulate(heavy_rotor, "udds", trace=False).summary
     assert 0.0 < s.energy_regen_braking_j <= s.wheel_energy_braking_j
+
+
+def test_an_empty_battery_does_not_carry_the_accessories_past_its_floor() -> None:
+    """With 20 kW of accessories and the genset's 20.1 kW, the SOC had fallen to 0.197 below the
+    floor of 0.2 on UDDS (and a 50-tonne car under ECMS to 0.19998, which ended its run with an
+    error about an initial SOC no one had given): traction was cut to the window, the accessories
+    not."""
+    heavy_load = hevsim.variant(NAME, {"generator.max_power_w": [20099.0], "accessory.electrical_load_w": [20000.0],
+                                       "machine.torque_scale": [5.05]}, 0)
+    s = hevsim.simulate(heavy_load, "udds", trace=False).summary
+    assert s.soc_min >= load_vehicle(NAME).spec.battery.soc_min - 1e-12
+    assert abs(s.energy_balance_residual_j) <= 1e-9 * s.energy_throughput_j

@@ -294,6 +294,10 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
         input_nm = (shaft_w - inertia_w) / machine_speed if machine_speed > 0.0 else 0.0
         wheel_nm = wheel_torque_of(p, maps, input_nm, wheel_speed_rad_s, wheel_nm, cells)
     terminal_w = machine_w + accessory + cranking_w - generator_w
+    if terminal_w > discharge_max:  # an empty battery cannot carry the accessories either: they get what it leaves
+        accessory = max(discharge_max - machine_w - cranking_w + generator_w, 0.0)
+        limit = SOC_LOW if soc <= p[P.SOC_MIN] + 1e-12 else BATTERY_POWER
+        terminal_w = machine_w + accessory + cranking_w - generator_w
 
     if p[P.INTERNAL_RESISTANCE_BATTERY] > 0.0:
         current = battery.current(terminal_w, voc, r_dis if terminal_w > 0.0 else r_chg)
