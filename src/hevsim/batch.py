@@ -167,9 +167,9 @@ def checked_variants(vehicle: Vehicle, overrides: dict[str, object]) -> Variants
     for owner_path in {path.rpartition(".")[0] for path in columns}:
         check_ranges(vehicle, owner_path, {p: c for p, c in variants.columns.items()
                                            if p.rpartition(".")[0] == owner_path})
-    for path, column in variants.columns.items():  # the rules between parts, at each path's extremes
-        for value in {float(column.min()), float(column.max())}:
-            variant_spec(vehicle, {path: value})
+    for column in variants.columns.values():  # the rules between parts, in the variants at each path's extremes
+        for index in {int(np.argmin(column)), int(np.argmax(column))}:
+            variant_spec(vehicle, {path: float(values[index]) for path, values in variants.columns.items()})
     check_heating_value(vehicle, variants)
     return variants
 
