@@ -447,3 +447,15 @@ def test_a_speed_the_car_never_reaches_reads_not_reached(capsys) -> None:
     assert code == 0, err
     assert "0-60 mph                        not reached" in out and "the model does not reach it" in out
     assert "nan" not in out
+
+
+def test_belt_driven_accessories_beyond_the_engine_at_idle_are_refused(tmp_path: Path) -> None:
+    """20 kW on the belt had the Insight's idling engine give 228 N·m, where its curve gives 80,
+    and put the conventional car's energy balance 1.1e-4 of its throughput out."""
+    raw = edit(spec("insight2000"), "accessory.mechanical_load_w", 20000.0)
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, raw))
+    one_line(error, "car.json: accessory.mechanical_load_w: expected at most what the engine gives at idle, 7286 W")
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate_batch("advisor_small_conventional", "nycc", {"accessory.mechanical_load_w": [0.0, 20000.0]})
+    one_line(error, "simulate_batch: accessory.mechanical_load_w: expected at most", "got 20000.0")

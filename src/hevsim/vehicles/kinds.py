@@ -377,3 +377,22 @@ def build_power_split(spec: PowerSplitSpec, table: Table) -> tuple[np.ndarray, p
 
 BUILDERS = {"conventional": build_conventional, "bev": build_bev, "ima_parallel": build_ima_parallel,
             "series": build_series, "power_split": build_power_split}
+BELT_LOADED = {"conventional": conventional, "ima_parallel": ima_hybrid}  # accessories on the engine's belt
+
+
+def check_belt_load(source: str, kind: str, parameters: np.ndarray, maps) -> None:
+    """The belt-driven accessories (an A/C compressor, ``accessory.mechanical_load_w``) within what
+    the engine gives at idle, T_max(ω_idle)·ω_idle: an idling engine carries them, and beyond its
+    full load the model would run it past its curve (20 kW on the Insight had it give 228 N·m at
+    idle, where its curve gives 80). InputError otherwise. FASTSim's lumped engine has no idle."""
+    topology = BELT_LOADED.get(kind)
+    if topology is None or parameters[topology.P.ACCESSORY_MECHANICAL_W] <= 0.0:
+        return
+    P = topology.P
+    if "lumped" in topology.DECLARATION.parameters and parameters[P.LUMPED] > 0.0:
+        return
+    idle = parameters[P.ENGINE_IDLE_SPEED_RAD_S]
+    most_w = float(np.interp(idle, maps.engine_speed_rad_s[0], maps.engine_full_load_nm)) * idle
+    if parameters[P.ACCESSORY_MECHANICAL_W] > most_w:
+        raise InputError(source, "accessory.mechanical_load_w", f"at most what the engine gives at idle, {most_w:.0f} W "
+                         f"(its full load at {idle:.0f} rad/s)", float(parameters[P.ACCESSORY_MECHANICAL_W]))
