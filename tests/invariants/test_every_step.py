@@ -299,26 +299,19 @@ def test_regeneration_never_exceeds_braking_energy(vehicle: str, cycle: str, dt:
     assert regeneration_beyond_braking(run(vehicle, cycle, dt).summary) == []
 
 
-@pytest.mark.parametrize("vehicle, cycle, dt", FLOOR_CASES)
-def test_regeneration_never_exceeds_braking_energy_while_the_engine_charges(vehicle: str, cycle: str,
-                                                                              dt: float) -> None:
-    """Charge the engine gives while the car brakes is not regeneration (the power split from its
-    floor had counted 36.9 kJ more than its wheels gave up braking on UDDS)."""
-    assert regeneration_beyond_braking(started_at_soc_low(vehicle, cycle, dt).summary) == []
-
-
 @pytest.mark.parametrize("vehicle, cycle, dt", cases_of(has_battery))
 def test_battery_output_splits_into_machines_and_accessories(vehicle: str, cycle: str, dt: float) -> None:
     assert battery_output_split_wrong(run(vehicle, cycle, dt).summary) == []
 
 
 @pytest.mark.parametrize("vehicle, cycle, dt", FLOOR_CASES)
-def test_battery_output_splits_into_machines_and_accessories_from_the_floor(vehicle: str, cycle: str,
-                                                                            dt: float) -> None:
-    """(The Insight from SOC 0.05 had its machines draw −21.9 kJ from the battery on UDDS: all
-    the accessories' energy was counted out of the battery's output, the part its generating
-    machine carried too.)"""
-    assert battery_output_split_wrong(started_at_soc_low(vehicle, cycle, dt).summary) == []
+def test_the_batterys_energies_hold_from_the_floor(vehicle: str, cycle: str, dt: float) -> None:
+    """From its floor the engine charges, while the car brakes too. That charge is no regeneration
+    (the power split had counted 36.9 kJ more than its wheels gave up braking on UDDS), and what a
+    generating machine gives the accessories is none of the battery's output (the Insight from
+    SOC 0.05 had had its machines draw −21.9 kJ)."""
+    summary = started_at_soc_low(vehicle, cycle, dt).summary
+    assert regeneration_beyond_braking(summary) + battery_output_split_wrong(summary) == []
 
 
 @pytest.mark.parametrize("vehicle, cycle, dt", CASES)

@@ -61,10 +61,9 @@ class Vehicle:
         engine, maps = self.spec.engine, self.maps
         if getattr(engine, "model", "fuel_map") == "efficiency_curve":
             return float(np.max(maps.power_efficiency))
-        speed, torque = np.meshgrid(maps.fuel_speed_rad_s[0], maps.fuel_torque_nm[0], indexing="ij")
-        fuel_g_s = maps.fuel_rate_g_s
-        nodes = (torque > 0.0) & (fuel_g_s > 0.0)
-        return float(np.max(torque[nodes] * speed[nodes] / (fuel_g_s[nodes] * engine.fuel_lhv_j_per_g)))
+        efficiency = tables.node_brake_efficiency(maps.fuel_speed_rad_s[0], maps.fuel_torque_nm[0], maps.fuel_rate_g_s,
+                                                  engine.fuel_lhv_j_per_g)
+        return float(np.max(efficiency[np.isfinite(efficiency)]))
 
     def with_parameters(self, parameters: np.ndarray) -> Vehicle:
         return Vehicle(self.spec, parameters, self.maps, self.source)
@@ -124,9 +123,11 @@ class DuplicateKey(ValueError):
 
 def unique_keys(pairs: list[tuple[str, object]]) -> dict:
     """A JSON object's keys and values, each key once (``json``'s own parser keeps the last)."""
-    keys = dict(pairs)
-    if len(keys) < len(pairs):
-        raise DuplicateKey(next(key for i, (key, _) in enumerate(pairs) if key in dict(pairs[:i])))
+    keys = {}
+    for key, value in pairs:
+        if key in keys:
+            raise DuplicateKey(key)
+        keys[key] = value
     return keys
 
 

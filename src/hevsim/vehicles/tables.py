@@ -130,15 +130,22 @@ def plausible_fuel_map(path: Path, speed_rad_s: np.ndarray, torque_nm: np.ndarra
     combustion engine comes near beyond ``MAX_BRAKE_EFFICIENCY``, in every cell but those a
     caller replaces (``believed`` False): one-line InputError otherwise (a map of zeros had raised
     a traceback, a map of 1e-4 g/s ran an engine 13,398 times too good)."""
-    speed, torque = np.meshgrid(speed_rad_s, torque_nm, indexing="ij")
-    firing = (torque > 0.0) & (speed > 0.0) & believed
-    if not np.any(firing & (fuel_g_s > 0.0)):
+    efficiency = np.where(believed, node_brake_efficiency(speed_rad_s, torque_nm, fuel_g_s, lhv_j_per_g), 0.0)
+    if not np.any(np.isfinite(efficiency) & (efficiency > 0.0)):
         raise InputError(path, "fuel_rate_g_s", "some fuel burnt where the engine gives torque")
-    with np.errstate(divide="ignore"):
-        efficiency = np.where(firing, torque * speed / (fuel_g_s * lhv_j_per_g), 0.0)
     require(path, "fuel_rate_g_s", fuel_g_s, f"fuel rates whose brake efficiency T·ω/(ṁ·LHV) is at most "
             f"{MAX_BRAKE_EFFICIENCY:.0%} (this map's best: {np.max(efficiency):.3g})",
             efficiency <= MAX_BRAKE_EFFICIENCY)
+
+
+def node_brake_efficiency(speed_rad_s: np.ndarray, torque_nm: np.ndarray, fuel_g_s: np.ndarray,
+                          lhv_j_per_g: float) -> np.ndarray:
+    """T·ω/(ṁ·LHV) at each node of a fuel map [speed, torque]: 0 where the engine gives no
+    torque (or stands), inf where it gives torque on no fuel."""
+    speed, torque = np.meshgrid(speed_rad_s, torque_nm, indexing="ij")
+    firing = (torque > 0.0) & (speed > 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(firing, torque * speed / (fuel_g_s * lhv_j_per_g), 0.0)
 
 
 def gearbox_loss_from_efficiency(torque_nm: np.ndarray, efficiency: np.ndarray, path: Path | str = "gearbox map"
