@@ -11,7 +11,8 @@ import pytest
 import hevsim
 from hevsim.plots import soc_window
 
-CAPACITY = {"thesis": "battery.capacity_ah", "insight2000": "battery.capacity_ah", "leaf2016": "battery.capacity_kwh"}
+CAPACITY = {"thesis": "battery.capacity_ah", "insight2000": "battery.capacity_ah", "prius_jpn": "battery.capacity_ah",
+            "leaf2016": "battery.capacity_kwh"}
 SMALLEST = {"battery.capacity_ah": 0.05, "battery.capacity_kwh": 0.1}  # the schema's lower bounds
 CYCLES = ("us06", "nycc")
 
@@ -44,6 +45,16 @@ def test_soc_never_leaves_its_window() -> None:
             if minima.min() < low - 1e-9 or maxima.max() > high + 1e-9:
                 outside.append((vehicle, cycle, float(minima.min()), float(maxima.max()), low, high))
     assert not outside, outside
+
+
+def test_a_window_narrower_than_the_machines_reach_is_kept() -> None:
+    """prius_jpn with a 0.05 A·h pack and a final drive of 10 once fell to SOC -0.46 at 68 V (its
+    floor 240 V) on UDDS: braking at the window's top, MG2 motored to take the generator's charge,
+    and, its full torque overshooting the window's other edge, was left at it."""
+    frame = hevsim.simulate_batch("prius_jpn", "udds", {"battery.capacity_ah": 0.05,
+                                                        "planetary.final_drive_ratio": 10.0}, progress=False)
+    low, high = soc_window(hevsim.load_vehicle("prius_jpn").spec)
+    assert low - 1e-9 <= frame["soc_min"].iloc[0] and frame["soc_max"].iloc[0] <= high + 1e-9, frame.iloc[0]
 
 
 @pytest.mark.parametrize("vehicle, floor", [("thesis", "control.soc_low"), ("advisor_small_series", "battery.soc_min"),

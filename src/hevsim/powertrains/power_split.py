@@ -200,12 +200,32 @@ def motor_torque_beyond(maps, most_nm: float, least_nm: float, speed_rad_s: floa
     discharge_w]: generating, braking the car, if too much is drawn, but never below
     ``least_nm`` (braking more than the driver asks, which a stop could not deliver); motoring,
     the friction brakes taking its push, if too much is given; as far as it may go, ``most_nm``
-    or ``least_nm``, if even that does not."""
-    inner, outer = 0.0, max(-most_nm, min(least_nm, 0.0)) if other_w > discharge_w else most_nm  # ``inner`` breaks
+    or ``least_nm``, if even that does not; just past the window's near edge if that goes beyond its
+    far one (a small battery's window can be narrower than MG2's reach)."""
+    drawn = other_w > discharge_w
+    inner, outer = 0.0, max(-most_nm, min(least_nm, 0.0)) if drawn else most_nm  # ``inner`` breaks
     w = motor_electrical_w(maps, speed_rad_s, outer, cells) + other_w
-    if not -charge_w <= w <= discharge_w:
+    if -charge_w <= w <= discharge_w:
+        return edge_within(maps, outer, inner, speed_rad_s, other_w, discharge_w, charge_w, cells)
+    if (w > discharge_w) == drawn:
         return outer
-    return edge_within(maps, outer, inner, speed_rad_s, other_w, discharge_w, charge_w, cells)
+    return near_edge(maps, inner, outer, drawn, speed_rad_s, other_w, discharge_w, charge_w, cells)
+
+
+@compiled
+def near_edge(maps, short_nm: float, past_nm: float, drawn: bool, speed_rad_s: float, other_w: float,
+              discharge_w: float, charge_w: float, cells: np.ndarray) -> float:
+    """MG2's torque just past the edge of the battery's window [−charge_w, discharge_w] that
+    ``short_nm`` falls short of (too much drawn if ``drawn``, else too much given) on the way to
+    ``past_nm``, which overshoots the other edge (bisection: the power is monotonic in the torque)."""
+    for _ in range(BISECTIONS):
+        middle = 0.5 * (short_nm + past_nm)
+        w = motor_electrical_w(maps, speed_rad_s, middle, cells) + other_w
+        if (w > discharge_w) if drawn else (w < -charge_w):
+            short_nm = middle
+        else:
+            past_nm = middle
+    return past_nm
 
 
 # --- evaluate ----------------------------------------------------------------------------------
