@@ -33,7 +33,7 @@ from .simulate import (as_cycle, as_vehicle, check_dt, check_strategy, initial_s
                        summary_of)
 from .vehicles import Vehicle
 from .vehicles.tables import MAX_BRAKE_EFFICIENCY
-from .vehicles.kinds import SLOTS, check_belt_load
+from .vehicles.kinds import SLOTS, check_built
 
 SOURCE = "simulate_batch"
 CHUNK_VARIANTS = 1024   # variants per parallel pass: memory bound, one progress-bar tick each
@@ -170,7 +170,7 @@ def checked_variants(vehicle: Vehicle, overrides: dict[str, object]) -> Variants
     for column in variants.columns.values():  # the rules between parts, in the variants at each path's extremes
         for index in {int(np.argmin(column)), int(np.argmax(column))}:
             variant_spec(vehicle, {path: float(values[index]) for path, values in variants.columns.items()})
-            check_belt_load(SOURCE, vehicle.kind, parameter_rows(vehicle, variants, index, index + 1)[0], vehicle.maps)
+            check_built(SOURCE, vehicle.kind, parameter_rows(vehicle, variants, index, index + 1)[0], vehicle.maps)
     check_heating_value(vehicle, variants)
     return variants
 

@@ -103,6 +103,7 @@ def test_a_bev_cannot_be_started_outside_its_window() -> None:
     ("0,0\n1,2,3\n", "line 3: expected 2 values like the header"),
     # every row one value longer: pandas had taken the times as its index, the speeds as times
     ("100,0,0\n101,1,0.5\n", "line 2: expected 2 values like the header"),
+    ("0,0\n1,1_000\n", "speed_mps (line 3): expected a number, got '1_000'"),  # Python's grouping, no CSV's
 ])
 def test_a_bad_value_is_named_by_its_line(tmp_path: Path, rows: str, fragment: str) -> None:
     with pytest.raises(hevsim.InputError) as error:
@@ -459,3 +460,16 @@ def test_belt_driven_accessories_beyond_the_engine_at_idle_are_refused(tmp_path:
     with pytest.raises(hevsim.InputError) as error:
         hevsim.simulate_batch("advisor_small_conventional", "nycc", {"accessory.mechanical_load_w": [0.0, 20000.0]})
     one_line(error, "simulate_batch: accessory.mechanical_load_w: expected at most", "got 20000.0")
+
+
+def test_a_pack_beyond_its_own_voltage_limits_is_refused(tmp_path: Path) -> None:
+    """A maximum below the pack's open-circuit voltage (the Prius's reaches 312.3 V at its soc_max
+    of 0.8) would have the pack take no charge there; a minimum above it, give none."""
+    raw = edit(spec("prius_jpn"), "battery.max_voltage_v", 300.0)
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, raw))
+    one_line(error, "car.json: battery.max_voltage_v: expected at least the pack's open-circuit voltage over its "
+             "SOC window, 312.3 V at SOC 0.8, got 300.0")
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate_batch("insight2000", "nycc", {"battery.min_voltage_v": [120.0, 150.0]})
+    one_line(error, "simulate_batch: battery.min_voltage_v: expected at most", "144.7 V at SOC 0", "got 150.0")

@@ -216,8 +216,11 @@ def _columns(source: str, header: list[str]) -> tuple[str, str, str | None]:
 
 
 def _number(source: str, col: str, line: int, cell: str) -> float:
-    """A finite float, or an InputError naming the column and the line."""
+    """A finite float, or an InputError naming the column and the line. Python's own digit
+    grouping ("1_000") is no CSV number: a spreadsheet would not read it."""
     try:
+        if "_" in cell:
+            raise ValueError(cell)
         value = float(cell)
     except ValueError:
         raise InputError(source, f"{col} (line {line})", "a number", got=cell) from None

@@ -14,7 +14,7 @@ from ..components import transmission, vehicle
 from ..components.interpolation import grid
 from ..errors import InputError
 from ..components.engine import best_efficiency_line
-from ..powertrains import bev, conventional, ima_hybrid, power_split, series
+from ..powertrains import TOPOLOGIES, bev, conventional, ima_hybrid, power_split, series
 from ..powertrains.declaration import CHASSIS
 from ..units import J_PER_KWH, MPS_PER_KMH, MPS_PER_MPH
 from . import split_tables, tables
@@ -378,6 +378,39 @@ def build_power_split(spec: PowerSplitSpec, table: Table) -> tuple[np.ndarray, p
 BUILDERS = {"conventional": build_conventional, "bev": build_bev, "ima_parallel": build_ima_parallel,
             "series": build_series, "power_split": build_power_split}
 BELT_LOADED = {"conventional": conventional, "ima_parallel": ima_hybrid}  # accessories on the engine's belt
+
+
+def check_built(source: str, kind: str, parameters: np.ndarray, maps) -> None:
+    """The rules between parts that only the built parameters show (``check_belt_load``,
+    ``check_pack_voltage``); InputError naming the key otherwise."""
+    check_belt_load(source, kind, parameters, maps)
+    check_pack_voltage(source, kind, parameters, maps)
+
+
+def check_pack_voltage(source: str, kind: str, parameters: np.ndarray, maps) -> None:
+    """The pack's open-circuit voltage inside its own limits, [min_voltage_v, max_voltage_v], over
+    its SOC window (soc_min to soc_max; 0 to 1 where the pack has none): above its maximum it
+    could take no charge, below its minimum give none (a module count or a limit in the wrong
+    unit, not a battery)."""
+    topology = TOPOLOGIES[kind]
+    names = topology.DECLARATION.parameters
+    P = topology.P
+    if "battery_min_voltage_v" not in names or ("internal_resistance_battery" in names
+                                                 and parameters[P.INTERNAL_RESISTANCE_BATTERY] <= 0.0):
+        return  # no battery, or one of constant efficiency (FASTSim's), which has no voltage
+    low, high = (parameters[P.SOC_MIN], parameters[P.SOC_MAX]) if "soc_min" in names else (0.0, 1.0)
+    knots = maps.battery_soc[0]
+    socs = np.unique(np.concatenate([[low, high], knots[(knots > low) & (knots < high)]]))
+    pack_v = np.interp(socs, knots, maps.battery_open_circuit_v)
+    lowest, highest = int(np.argmin(pack_v)), int(np.argmax(pack_v))
+    if pack_v[highest] > parameters[P.BATTERY_MAX_VOLTAGE_V]:
+        raise InputError(source, "battery.max_voltage_v", f"at least the pack's open-circuit voltage over its SOC "
+                         f"window, {pack_v[highest]:.1f} V at SOC {socs[highest]:g}",
+                         float(parameters[P.BATTERY_MAX_VOLTAGE_V]))
+    if pack_v[lowest] < parameters[P.BATTERY_MIN_VOLTAGE_V]:
+        raise InputError(source, "battery.min_voltage_v", f"at most the pack's open-circuit voltage over its SOC "
+                         f"window, {pack_v[lowest]:.1f} V at SOC {socs[lowest]:g}",
+                         float(parameters[P.BATTERY_MIN_VOLTAGE_V]))
 
 
 def check_belt_load(source: str, kind: str, parameters: np.ndarray, maps) -> None:

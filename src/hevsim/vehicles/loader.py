@@ -255,7 +255,7 @@ def table_path(name: str, vehicle_dir: Path, field: str, source: str) -> Path:
 
 
 def build(spec: VehicleBase, vehicle_dir: Path, source: str, tables_read: list[Path]) -> Vehicle:
-    from .kinds import BUILDERS, check_belt_load
+    from .kinds import BUILDERS, check_built
 
     def table(field: str, name: str) -> Path:
         path = table_path(name, vehicle_dir, field, source)
@@ -263,7 +263,7 @@ def build(spec: VehicleBase, vehicle_dir: Path, source: str, tables_read: list[P
         return path
 
     parameters, maps = BUILDERS[spec.powertrain.kind](spec, table)
-    check_belt_load(source, spec.powertrain.kind, parameters, maps)
+    check_built(source, spec.powertrain.kind, parameters, maps)
     for array in (parameters, *maps):  # shared by every caller of the cache: nobody may change it
         array.flags.writeable = False
     return Vehicle(spec, parameters, maps, source)
