@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 import hevsim
@@ -55,3 +56,19 @@ def test_no_discharge_at_the_floor_and_no_charge_at_the_ceiling() -> None:
 def test_a_current_beyond_matched_load_leaves_the_voltage_limit_to_bind() -> None:
     """Discharging, (Voc − R·I)·I falls beyond I = Voc/2R: the window then does not bind."""
     assert math.isinf(battery.soc_window_power_limits(0.9, 0.2, 0.95, 6.5, 0.9, 144.0, 1.0, 1.0, 1e-3)[0])
+
+
+@pytest.mark.parametrize("vehicle", ["thesis", "insight2000"])
+def test_at_its_floor_the_engine_carries_the_accessories(vehicle: str) -> None:
+    """3 kW of accessories on a 1 A·h pack, most of UDDS at the floor. The machine's charge for
+    them had been given back whenever the car braked lightly (rather than fire the engine) and
+    cut to none where the battery still fell a few watts short: the thesis set served 1.1 of the
+    4.1 MJ they asked, and more load burnt less fuel. Now 4.085 MJ; what is still short is where
+    the engine is at full load, and the machine's efficiency guessed for the torque it ends at."""
+    loads = (1000.0, 2000.0, 3000.0)
+    frame = hevsim.simulate_batch(vehicle, "udds", {"accessory.electrical_load_w": loads,
+                                                    "battery.capacity_ah": [1.0] * 3}, progress=False)
+    asked = np.array(loads) * frame["duration_s"].to_numpy()
+    served = frame["energy_balance_j.accessory_j"].to_numpy()  # all they drew, the battery's share or not
+    assert np.all(served >= 0.99 * asked), served / asked
+    assert np.all(np.diff(frame["fuel_g"].to_numpy()) > 0.0), frame["fuel_g"].tolist()

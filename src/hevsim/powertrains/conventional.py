@@ -57,7 +57,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     gear = int(u[U.GEAR]) - 1
     no_machine = (maps.engine_speed_rad_s, maps.engine_full_load_nm, 0.0)  # a zero torque scale: none on the crank
     m = crank.motion(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, True, 0.0, no_machine, state, dt_s, cells)
-    return crank.operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, m, 0.0, state, dt_s, point,
+    return crank.operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, m, 0.0, 0.0, state, dt_s, point,
                                  cells)[0]
 
 

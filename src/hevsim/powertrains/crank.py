@@ -266,9 +266,12 @@ def restart_energy_j(p, maps, cells: np.ndarray) -> float:
 
 @inlined
 def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, m: Motion,
-                    machine_nm: float, state, dt_s: float, point: np.ndarray, cells: np.ndarray) -> tuple[bool, float]:
+                    machine_nm: float, kept_nm: float, state, dt_s: float, point: np.ndarray,
+                    cells: np.ndarray) -> tuple[bool, float]:
     """The crank's torques at mid-step, written to ``point`` (the crank's slots and the common
-    ones but the battery's): the machine gives ``machine_nm`` (N·m, motoring > 0), the engine
+    ones but the battery's): the machine gives ``machine_nm`` (N·m, motoring > 0; braking, what
+    it generates is given back before the engine is fired, but for ``kept_nm`` of it, ≤ 0: the
+    accessories' charge at the battery's floor), the engine
     the rest of what the gearbox input and the crank's own loads ask, within its curves
     (a restart's cranking is the caller's to draw: ``Motion.cranking_w``), burning the warm
     map's fuel times a cold engine's ``cold_multiplier``. Returns (the torque asked was
@@ -291,7 +294,7 @@ def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, g
     fuel_cut = m.fuel_cut and engine_nm <= 0.0  # running down, unless a generator's load needs it fired
     if mode == DRIVE and wheel_torque_nm < 0.0 and machine_nm < 0.0 and engine_nm > closed:
         # braking: regeneration is given back before the engine would be fired to brake less
-        give_back = min(engine_nm - closed, -machine_nm)
+        give_back = max(min(engine_nm - closed, kept_nm - machine_nm), 0.0)
         machine_nm, engine_nm = machine_nm + give_back, engine_nm - give_back
     feasible = True
     if engine_nm > full_load and mode != IDLE:  # idling, the engine carries only its own small load

@@ -136,12 +136,25 @@ def limited_motor_torque(p, maps, torque_nm: float, speed_rad_s: float, soc: flo
     if terminal_w > min(discharge_max, window_discharge_w):
         binding = BATTERY_POWER if discharge_max <= window_discharge_w else SOC_LOW
         most_w = min(discharge_max, window_discharge_w) - other_w
-        return max(torque_for_electrical_power(p, maps, most_w, speed_rad_s, eta, cells), 0.0), binding
+        torque = torque_for_electrical_power(p, maps, most_w, speed_rad_s, eta, cells)
+        # an assist is cut back to none at most; a machine already generating at the SOC floor
+        # (for the accessories) generates what the battery cannot give, within its curve
+        return (max(torque, -most) if torque_nm < 0.0 and binding == SOC_LOW else max(torque, 0.0)), binding
     if terminal_w < -min(charge_max, window_charge_w):
         binding = BATTERY_POWER if charge_max <= window_charge_w else SOC_HIGH
         most_w = -min(charge_max, window_charge_w) - other_w
         return min(torque_for_electrical_power(p, maps, most_w, speed_rad_s, eta, cells), 0.0), binding
     return torque_nm, limit
+
+
+@compiled
+def accessories_charge_nm(p, maps, motor_nm: float, speed_rad_s: float, short_w: float, cells: np.ndarray) -> float:
+    """Of a generating ``motor_nm``, the part, N·m (≤ 0), that gives the ``short_w`` the battery
+    cannot (the accessories and a restart's cranking at its floor); 0 if it gives it all."""
+    if short_w <= 0.0 or motor_nm >= 0.0 or speed_rad_s <= 0.0:
+        return 0.0
+    eta = motor_efficiency(p, maps, speed_rad_s, motor_nm, cells)
+    return max(motor_nm, torque_for_electrical_power(p, maps, -short_w, speed_rad_s, eta, cells))
 
 
 @inlined
@@ -168,8 +181,9 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
         r_chg, dt_s)
     motor_nm, motor_limit = limited_motor_torque(p, maps, request, crank_speed, soc, other_w, voc, r_dis, r_chg,
                                                  window_discharge, window_charge, cells)
-    feasible, motor_nm = crank.operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, m, motor_nm, state,
-                                               dt_s, point, cells)
+    kept_nm = accessories_charge_nm(p, maps, motor_nm, crank_speed, other_w - window_discharge, cells)
+    feasible, motor_nm = crank.operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, m, motor_nm,
+                                               kept_nm, state, dt_s, point, cells)
     eta = motor_efficiency(p, maps, crank_speed, motor_nm, cells) if motor_nm != 0.0 else 1.0
     cranking_electrical_w = m.cranking_w / cranking_eta
     motor_w = motor.electrical_power(motor_nm, crank_speed, eta) + cranking_electrical_w
