@@ -12,6 +12,8 @@ however many there are.
 
 from __future__ import annotations
 
+import itertools
+import math
 import typing
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
@@ -48,7 +50,7 @@ def factorial(values: dict[str, object]) -> dict[str, np.ndarray]:
     if not isinstance(values, dict):
         raise InputError("factorial", "values", "a dict of schema path -> values", type(values).__name__)
     columns = [np.atleast_1d(numeric_column(path, v, "finite numbers")) for path, v in values.items()]
-    check_variants("factorial", "values", int(np.prod([column.size for column in columns], dtype=float)))
+    check_variants("factorial", "values", math.prod(column.size for column in columns))  # exact: 10^400 too
     grids = np.meshgrid(*columns, indexing="ij")
     return {path: grid.ravel() for path, grid in zip(values, grids, strict=True)}
 
@@ -167,12 +169,33 @@ def checked_variants(vehicle: Vehicle, overrides: dict[str, object]) -> Variants
     for owner_path in {path.rpartition(".")[0] for path in columns}:
         check_ranges(vehicle, owner_path, {p: c for p, c in variants.columns.items()
                                            if p.rpartition(".")[0] == owner_path})
-    for column in variants.columns.values():  # the rules between parts, in the variants at each path's extremes
-        for index in {int(np.argmin(column)), int(np.argmax(column))}:
+    for index in rule_rows(variants):  # the rules between parts
+        try:
             variant_spec(vehicle, {path: float(values[index]) for path, values in variants.columns.items()})
             check_built(SOURCE, vehicle.kind, parameter_rows(vehicle, variants, index, index + 1)[0], vehicle.maps)
+        except InputError as error:
+            if variants.count == 1:
+                raise
+            raise InputError(SOURCE, f"variant {index}: {error.field}", error.expected, error.got) from None
     check_heating_value(vehicle, variants)
     return variants
+
+
+def rule_rows(variants: Variants) -> list[int]:
+    """The variants in which to check the rules between a vehicle's parts. Each rule holds or
+    fails monotonically in each value it reads (soc_low < soc_high, the pack's voltage within
+    its limits, ...), so on a full grid of the paths' values (``factorial``) it holds everywhere
+    if it holds at the grid's corners; otherwise (values varied together, row by row) each
+    distinct variant is checked: a pair in the middle of two sweeps may break a rule that
+    neither sweep's ends do."""
+    table = np.column_stack(list(variants.columns.values()))
+    distinct, first = np.unique(table, axis=0, return_index=True)
+    levels = [np.unique(column) for column in table.T]
+    if len(distinct) < np.prod([len(level) for level in levels], dtype=float):
+        return sorted(int(i) for i in first)
+    row_of = {tuple(row): int(i) for row, i in zip(distinct, first, strict=True)}
+    corners = itertools.product(*[{level[0], level[-1]} for level in levels])
+    return sorted({row_of[corner] for corner in corners})
 
 
 def check_heating_value(vehicle: Vehicle, variants: Variants) -> None:

@@ -88,11 +88,17 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         args.handler(args)
+        sys.stdout.flush()  # here, not at exit, where a full disk would print a traceback
     except InputError as error:
         print(f"hevsim: error: {error.on_command_line()}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # the reader left (``hevsim run ... | head``): no traceback at exit either
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
+    except OSError as error:  # the standard output cannot be written (a full disk: ``> /dev/full``)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        print(f"hevsim: error: standard output: expected a writable output ({error.strerror or error})",
+              file=sys.stderr)
         return 1
     return 0
 
@@ -113,6 +119,8 @@ def vehicle_of(args: argparse.Namespace):
             value = None
         if not path or value is None:
             raise InputError(ARGUMENT, "set", "PATH=VALUE with a number, such as chassis.mass_kg=936", item)
+        if path in overrides:
+            raise InputError(ARGUMENT, "set", f"each path once ({path} is given twice)", item)
         overrides[path] = [value]
     try:
         return variant(vehicle, overrides, 0)

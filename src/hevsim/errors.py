@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import errno
+import os
+
 ARGUMENT = "argument"  # the source of an error in a call's argument, named by the field
 MAX_GOT_CHARS = 80     # a 100,000-character cell or a whole DataFrame is shown by its start only
 
@@ -39,3 +42,16 @@ class InputError(ValueError):
         if self.source != ARGUMENT:
             return str(self)
         return str(self).replace(f"{ARGUMENT}: {self.field}", "--" + self.field.replace("_", "-"), 1)
+
+
+def check_path_name(path: str | os.PathLike) -> None:
+    """InputError unless the operating system accepts ``path`` as a name (whether or not the
+    file exists): not too long, no NUL, encodable in the file system's encoding."""
+    try:
+        os.stat(path)
+    except (ValueError, UnicodeError) as error:  # a NUL, or an unpaired surrogate
+        raise InputError(str(path).encode("utf-8", "backslashreplace").decode(), "file",
+                         "a path the file system accepts", got=str(error)) from None
+    except OSError as error:
+        if error.errno in (errno.ENAMETOOLONG, errno.ELOOP):
+            raise InputError(path, "file", f"a path the file system accepts ({error.strerror})") from None

@@ -5,6 +5,7 @@ for. A run that cannot save its result should fail in a second, not after the si
 from __future__ import annotations
 
 import os
+import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -41,13 +42,22 @@ def check_suffix(output: Output, suffixes: tuple[str, ...], what: str) -> None:
 def check_files(outputs: list[Output], force: bool, inputs: list[Output] = ()) -> None:
     """Each output a new (or, with ``force``, an existing) writable file in an existing folder,
     no two on one file and none on an input file."""
-    claimed = {same_file_key(given.path): given for given in inputs if given.path.is_file()}
+    claimed = {same_file_key(given.path): given for given in inputs if is_file(given.path)}
     for output in outputs:
         check_file(output, force)
         key = same_file_key(output.path)
         if key in claimed:
             raise InputError(output.path, output.option, f"a file of its own (it is also {claimed[key].option})")
         claimed[key] = output
+
+
+def is_file(path: Path) -> bool:
+    """Whether ``path`` is an existing file; False for a name the file system refuses (its
+    reader says why)."""
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False
 
 
 def check_file(output: Output, force: bool) -> None:
@@ -134,13 +144,26 @@ class TraceWriter:
     """Writes a trace chunk by chunk (DataFrames of the same columns) to CSV, or Parquet when the
     name ends in ``.parquet``: the file grows, the memory does not. The chunks go to a partial file
     beside the output, which replaces it only once the run has succeeded: a run that fails leaves
-    no half-written trace and, under ``--force``, the file it would have replaced as it was."""
+    no half-written trace and, under ``--force``, the file it would have replaced as it was. The
+    partial file is a new one (``tempfile.mkstemp``): no file of the user's, nor one a link
+    points to, is written in its place."""
 
     def __init__(self, output: Output):
         self.output = output
-        self.partial = output.path.with_name(f".{output.path.name}.partial")
+        self.partial: Path | None = None
         self.parquet = output.path.suffix.lower() == ".parquet"
         self.file = self.writer = None
+
+    def open_partial(self) -> int:
+        """A new, empty partial file beside the output, with the permissions a file created
+        there would have (``mkstemp`` makes it private); its descriptor."""
+        path = self.output.path
+        descriptor, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
+        self.partial = Path(name)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(self.partial, 0o666 & ~umask)
+        return descriptor
 
     def write(self, frame) -> None:
         with writing(self.output):
@@ -150,11 +173,12 @@ class TraceWriter:
 
                 table = pa.Table.from_pandas(frame, preserve_index=False)
                 if self.writer is None:
+                    os.close(self.open_partial())
                     self.writer = pq.ParquetWriter(self.partial, table.schema)
                 self.writer.write_table(table)
                 return
             if self.file is None:
-                self.file = open(self.partial, "w", encoding="utf-8", newline="")  # noqa: SIM115
+                self.file = os.fdopen(self.open_partial(), "w", encoding="utf-8", newline="")
                 frame.to_csv(self.file, index=False)
             else:
                 frame.to_csv(self.file, index=False, header=False)
@@ -169,9 +193,8 @@ class TraceWriter:
         return self
 
     def __exit__(self, kind, error, traceback) -> None:
-        started = self.file is not None or self.writer is not None
         self.close()
-        if not started:
+        if self.partial is None:  # nothing written
             return
         if error is not None:
             self.partial.unlink(missing_ok=True)

@@ -104,6 +104,7 @@ def test_a_bev_cannot_be_started_outside_its_window() -> None:
     # every row one value longer: pandas had taken the times as its index, the speeds as times
     ("100,0,0\n101,1,0.5\n", "line 2: expected 2 values like the header"),
     ("0,0\n1,1_000\n", "speed_mps (line 3): expected a number, got '1_000'"),  # Python's grouping, no CSV's
+    ("0,0\n1,\u0661\n", "speed_mps (line 3): expected a number"),  # an Arabic-Indic one, read as 1
 ])
 def test_a_bad_value_is_named_by_its_line(tmp_path: Path, rows: str, fragment: str) -> None:
     with pytest.raises(hevsim.InputError) as error:
@@ -211,6 +212,7 @@ def with_fuel_map(tmp_path: Path, change) -> Path:
 @pytest.mark.parametrize("fuel_g_s, fragment", [
     (0.0, "some fuel burnt where the engine gives torque"),  # had raised a traceback in --compare-optimal
     (1e-4, "brake efficiency T·ω/(ṁ·LHV) is at most 60%"),  # had run an engine 13,398 times too good
+    (100.0, "best brake efficiency T·ω/(ṁ·LHV) is at least 10%"),  # a wrong unit had run at 0.4 %
 ])
 def test_a_fuel_map_no_engine_could_have(tmp_path: Path, fuel_g_s: float, fragment: str) -> None:
     path = with_fuel_map(tmp_path, lambda table: table.__setitem__("fuel_rate_g_s", fuel_g_s))
@@ -419,7 +421,15 @@ def test_a_batch_is_held_to_the_rules_between_a_vehicles_parts() -> None:
     of it raised pydantic's own many-line error."""
     with pytest.raises(hevsim.InputError) as error:
         hevsim.simulate_batch("volt2016", "udds", {"battery.soc_min": [0.1, 0.5]})
-    one_line(error, "simulate_batch: battery.soc_min: expected control.soc_low and soc_high to lie inside")
+    one_line(error, "simulate_batch: variant 1: battery.soc_min: expected control.soc_low and soc_high to lie inside")
+
+
+def test_a_batch_checks_each_pair_varied_together() -> None:
+    """Neither sweep's ends break soc_min < soc_low, the pair in the middle does: it had run."""
+    overrides = {"battery.soc_min": [0.10, 0.30, 0.35], "control.soc_low": [0.20, 0.25, 0.40]}
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate_batch("advisor_small_series", "nycc", overrides)
+    one_line(error, "simulate_batch: variant 1: battery.soc_min and control.soc_low: expected", "got [0.3, 0.25]")
 
 
 def test_a_variant_of_whole_numbers_is_a_vehicle() -> None:
@@ -459,7 +469,7 @@ def test_belt_driven_accessories_beyond_the_engine_at_idle_are_refused(tmp_path:
     one_line(error, "car.json: accessory.mechanical_load_w: expected at most what the engine gives at idle, 7286 W")
     with pytest.raises(hevsim.InputError) as error:
         hevsim.simulate_batch("advisor_small_conventional", "nycc", {"accessory.mechanical_load_w": [0.0, 20000.0]})
-    one_line(error, "simulate_batch: accessory.mechanical_load_w: expected at most", "got 20000.0")
+    one_line(error, "simulate_batch: variant 1: accessory.mechanical_load_w: expected at most", "got 20000.0")
 
 
 def test_a_pack_beyond_its_own_voltage_limits_is_refused(tmp_path: Path) -> None:
@@ -472,4 +482,81 @@ def test_a_pack_beyond_its_own_voltage_limits_is_refused(tmp_path: Path) -> None
              "SOC window, 312.3 V at SOC 0.8, got 300.0")
     with pytest.raises(hevsim.InputError) as error:
         hevsim.simulate_batch("insight2000", "nycc", {"battery.min_voltage_v": [120.0, 150.0]})
-    one_line(error, "simulate_batch: battery.min_voltage_v: expected at most", "144.7 V at SOC 0", "got 150.0")
+    one_line(error, "simulate_batch: variant 1: battery.min_voltage_v: expected at most", "144.7 V at SOC 0",
+             "got 150.0")
+
+
+def test_a_file_with_no_line_ends_is_not_read_whole(tmp_path: Path) -> None:
+    """/dev/zero was read as one endless line until the memory ran out."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_cycle("/dev/zero")
+    one_line(error, "/dev/zero: file: expected a regular CSV file")
+    long_line = write_cycle(tmp_path, "time_s,speed_mps\n0,0\n" + "1" * (csv_reader.MAX_LINE_CHARS + 1))
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_cycle(long_line)
+    one_line(error, "line 3: expected a row of at most 1,048,576 characters")
+
+
+@pytest.mark.parametrize("name", ["a" * 300 + ".csv", "a\0.csv", "\ud800.csv"])
+def test_a_name_the_file_system_refuses(name: str, capsys) -> None:
+    """OSError (name too long), ValueError (NUL) and UnicodeEncodeError (a lone surrogate) had
+    come out of the readers as tracebacks."""
+    for load in (hevsim.load_cycle, lambda n: hevsim.load_vehicle(n.replace(".csv", ".json"))):
+        with pytest.raises(hevsim.InputError) as error:
+            load(name)
+        one_line(error, "file: expected a path the file system accepts")
+    if "\0" not in name:  # (no NUL can reach a command line)
+        code, _, err = in_process(["run", "--vehicle", "insight2000", "--cycle", name], capsys)
+        assert code == 2 and "expected a path the file system accepts" in err and "Traceback" not in err
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
+def test_a_full_standard_output_is_one_line_not_a_traceback() -> None:
+    import subprocess
+    import sys
+
+    with open("/dev/full", "w") as full:
+        done = subprocess.run([sys.executable, "-m", "hevsim", "cycles"], stdout=full, stderr=subprocess.PIPE,
+                              text=True, check=False)
+    assert done.returncode == 1 and "Traceback" not in done.stderr
+    assert done.stderr.strip() == "hevsim: error: standard output: expected a writable output (No space left on device)"
+
+
+def test_a_path_set_twice_is_refused(capsys) -> None:
+    """The last of two had run without a word."""
+    code, _, err = in_process(["run", "--vehicle", "insight2000", "--cycle", "nycc", "--set", "chassis.mass_kg=5000",
+                               "--set", "chassis.mass_kg=900"], capsys)
+    assert code == 2 and "--set: expected each path once (chassis.mass_kg is given twice)" in err
+
+
+def test_gearbox_pages_numbered_other_than_one_to_n_are_refused(tmp_path: Path) -> None:
+    """Gears -1..-5 had been sorted and run as the gearbox's five gears reversed."""
+    table = pd.read_csv(SHIPPED / "data" / "insight_transmission_efficiency_map.csv")
+    table["gear"] = -table["gear"]
+    table.to_csv(tmp_path / "gearbox.csv", index=False)
+    raw = edit(spec("insight2000"), "transmission.efficiency_map_file", "gearbox.csv")
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, raw))
+    one_line(error, "gearbox.csv: gear: expected pages numbered 1 to 5, got [-5, -4, -3, -2, -1]")
+
+
+@pytest.mark.parametrize("change, fragment", [
+    (lambda text: text.replace("fuel_rate_g_s", "fuel_rate_g_s,fuel_rate_g_s", 1).replace("\n", ",999\n")[:-4] + "\n",
+     "fuel_rate_g_s: expected each column once"),  # pandas had read the second as 'fuel_rate_g_s.1', unread
+])
+def test_a_column_given_twice_is_refused(tmp_path: Path, change, fragment: str) -> None:
+    text = (SHIPPED / "data" / "insight_engine_fuel_map.csv").read_text()
+    (tmp_path / "fuel.csv").write_text(change(text))
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec("insight2000"), "engine.fuel_map_file", "fuel.csv")))
+    one_line(error, "fuel.csv", fragment)
+
+
+def test_a_column_of_true_is_no_number(tmp_path: Path) -> None:
+    """pandas reads a column of True as booleans, which had run as an efficiency of 1.0."""
+    table = pd.read_csv(SHIPPED / "data" / "insight_motor_efficiency_map.csv")
+    table["efficiency"] = True
+    table.to_csv(tmp_path / "motor.csv", index=False)
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec("insight2000"), "motor.efficiency_map_file", "motor.csv")))
+    one_line(error, "motor.csv: efficiency: expected numbers, not True or False")

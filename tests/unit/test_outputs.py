@@ -137,3 +137,20 @@ def test_a_failed_run_leaves_the_file_it_would_have_replaced(tmp_path: Path) -> 
         writer.write(pd.DataFrame({"time_s": [2.0]}))
     assert pd.read_csv(path)["time_s"].tolist() == [0.0, 1.0, 2.0]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["trace.csv"]
+
+
+def test_the_partial_file_is_a_new_one(tmp_path: Path) -> None:
+    """A file of the user's under the old fixed name '.trace.csv.partial' was truncated and
+    vanished, and a link there had the trace written into the file it pointed to."""
+    path, kept, notes = tmp_path / "trace.csv", tmp_path / "keep.txt", tmp_path / ".other.csv.partial"
+    kept.write_text("precious\n", encoding="utf-8")
+    (tmp_path / ".trace.csv.partial").symlink_to(kept.name)
+    notes.write_text("notes\n", encoding="utf-8")
+    for output in (path, tmp_path / "other.csv"):
+        with TraceWriter(Output("--trace", output)) as writer:
+            writer.write(pd.DataFrame({"time_s": [0.0, 1.0]}))
+    assert kept.read_text(encoding="utf-8") == "precious\n" and notes.read_text(encoding="utf-8") == "notes\n"
+    assert not path.is_symlink() and pd.read_csv(path)["time_s"].tolist() == [0.0, 1.0]
+    umask = os.umask(0)
+    os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask  # as a file made there: not mkstemp's private 0600

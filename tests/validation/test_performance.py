@@ -177,3 +177,4 @@ def test_time_to_interpolates_within_the_step() -> None:
     assert perf.time_to(trace, 3.0, 0.0) == pytest.approx(1.5)
     assert perf.time_to(trace, 3.0, 0.5) == pytest.approx(1.0)
     assert math.isnan(perf.time_to(trace, 7.0, 0.0))
+

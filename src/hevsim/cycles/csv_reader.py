@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from hevsim.cycles.drive_cycle import DriveCycle
-from hevsim.errors import ARGUMENT, InputError
+from hevsim.errors import ARGUMENT, InputError, check_path_name
 from hevsim.file_stamp import file_stamp
 from hevsim.limits import MAX_GRADE
 from hevsim.units import MPS_PER_KMH, MPS_PER_MPH
@@ -58,6 +58,7 @@ def load_cycle(name_or_path: str | Path) -> DriveCycle:
     text = str(name_or_path)
     if isinstance(name_or_path, os.PathLike) or "/" in text or "\\" in text or text.lower().endswith(".csv"):
         path = Path(name_or_path)
+        check_path_name(path)
         return _cached(path, lambda: _parse(str(path), path.stem, path))
     name = text.strip().lower()
     if name not in _SHIPPED:
@@ -107,8 +108,10 @@ def _reading(source: str, path: Path) -> Iterator[csv.reader]:
     limit), as InputError naming the line."""
     reader = None
     try:
+        if path.exists() and not path.is_file():  # a device or a pipe: /dev/zero is one endless line
+            raise InputError(source, "file", "a regular CSV file", got="not a regular file")
         with open(path, encoding="utf-8-sig", newline="") as file:  # -sig: spreadsheet exports often start with a BOM
-            reader = csv.reader(file)
+            reader = csv.reader(_bounded_lines(source, file))
             yield reader
     except FileNotFoundError:
         raise InputError(source, "file", "an existing CSV file", got="no such file") from None
@@ -116,6 +119,20 @@ def _reading(source: str, path: Path) -> Iterator[csv.reader]:
         raise InputError(source, f"line {reader.line_num}", f"a well-formed CSV row ({error})") from None
     except (OSError, UnicodeDecodeError) as error:
         raise InputError(source, "file", "a readable UTF-8 CSV file", got=str(error)) from None
+
+
+MAX_LINE_CHARS = 1 << 20  # a cycle's row is a few dozen characters; a file with no line ends is no cycle
+
+
+def _bounded_lines(source: str, file) -> Iterator[str]:
+    """The file's lines, each read no further than ``MAX_LINE_CHARS`` (a file without line ends
+    would otherwise be read whole into one line); longer is an InputError naming the line."""
+    number = 0
+    while line := file.readline(MAX_LINE_CHARS):
+        number += 1
+        if len(line) == MAX_LINE_CHARS and not line.endswith(("\n", "\r")):
+            raise InputError(source, f"line {number}", f"a row of at most {MAX_LINE_CHARS:,} characters")
+        yield line
 
 
 def _blank(row: list[str]) -> bool:
@@ -217,9 +234,10 @@ def _columns(source: str, header: list[str]) -> tuple[str, str, str | None]:
 
 def _number(source: str, col: str, line: int, cell: str) -> float:
     """A finite float, or an InputError naming the column and the line. Python's own digit
-    grouping ("1_000") is no CSV number: a spreadsheet would not read it."""
+    grouping ("1_000") and other scripts' digits ("١") are no CSV number: a spreadsheet would
+    not read them."""
     try:
-        if "_" in cell:
+        if "_" in cell or not cell.isascii():
             raise ValueError(cell)
         value = float(cell)
     except ValueError:

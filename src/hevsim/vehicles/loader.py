@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from ..errors import ARGUMENT, InputError, expectation
+from ..errors import ARGUMENT, InputError, check_path_name, expectation
 from ..file_stamp import file_stamp
 from . import tables
 from .schema import SPECS, ConstantVoltageBattery, VehicleBase
@@ -174,6 +174,7 @@ def resolve_vehicle_path(name_or_path: str | Path) -> Path:
     text = str(name_or_path)
     if isinstance(name_or_path, os.PathLike) or "/" in text or "\\" in text or text.endswith(".json"):
         path = Path(name_or_path)
+        check_path_name(path)
         if not path.is_file():
             raise InputError(path, "file", "an existing vehicle JSON file")
         return path

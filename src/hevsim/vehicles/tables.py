@@ -20,6 +20,9 @@ UNIT_RANGES = (("rad_s", "a speed", -3000.0, 3000.0), ("_nm", "a torque", -1e5, 
 # No combustion engine converts more of its fuel's heat: the most efficient, large two-stroke
 # marine diesels, come to a little over 50 % (light-duty engines, about 40 %).
 MAX_BRAKE_EFFICIENCY = 0.6
+# Nor does one peak below this: the least efficient production engines peak near 0.25; a map's
+# fuel in the wrong unit (mg/s, or g/s × 100) peaked at 0.004 and ran.
+MIN_PEAK_BRAKE_EFFICIENCY = 0.1
 
 
 def unit_range(column: str) -> tuple[str, float, float] | None:
@@ -41,9 +44,14 @@ def read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
         raise InputError(path, "file", f"a readable CSV ({str(error).splitlines()[0]})") from None
     if not isinstance(frame.index, pd.RangeIndex):  # rows one value longer: pandas made their first an index
         raise InputError(path, "file", "as many values on each row as the header has columns")
+    header = pd.read_csv(path, encoding="utf-8-sig", header=None, nrows=1).iloc[0].astype(str).str.strip()
+    if header.duplicated().any():  # pandas renames the second 'a' 'a.1', and it went unread
+        raise InputError(path, str(header[header.duplicated()].iloc[0]), "each column once (this one is given twice)")
     for column in columns:
         if column not in frame.columns:
             raise InputError(path, column, f"a column named {column!r} (columns needed: {', '.join(columns)})")
+        if pd.api.types.is_bool_dtype(frame[column]):  # pandas reads a column of True as booleans, 1.0 as numbers
+            raise InputError(path, column, "numbers, not True or False", frame[column].iloc[0])
         values = pd.to_numeric(frame[column], errors="coerce")
         if not np.all(np.isfinite(values)):
             row = int(np.flatnonzero(~np.isfinite(values))[0]) + 2
@@ -108,6 +116,9 @@ def grid_map(path: Path, x: str, y: str, value: str, *, by: str | None = None) -
     y_grid = increasing_grid(path, y, frame[y].to_numpy())
     if by is not None:
         require(path, by, frame[by].to_numpy(), "whole numbers", frame[by].to_numpy() % 1.0 == 0.0)
+        labels = np.unique(frame[by])
+        if not np.array_equal(labels, np.arange(1, labels.size + 1)):  # -1..-5 had run as 5..1, reversed
+            raise InputError(path, by, f"pages numbered 1 to {labels.size}", [int(b) for b in labels])
     pages = [frame] if by is None else [frame[frame[by] == b] for b in np.unique(frame[by])]
     tables = []
     for page in pages:
@@ -128,14 +139,19 @@ def plausible_fuel_map(path: Path, speed_rad_s: np.ndarray, torque_nm: np.ndarra
                        lhv_j_per_g: float, believed: np.ndarray | bool = True) -> None:
     """A fuel map's engine burns fuel where it gives torque, at a brake efficiency T·ω/(ṁ·LHV) no
     combustion engine comes near beyond ``MAX_BRAKE_EFFICIENCY``, in every cell but those a
-    caller replaces (``believed`` False): one-line InputError otherwise (a map of zeros had raised
-    a traceback, a map of 1e-4 g/s ran an engine 13,398 times too good)."""
+    caller replaces (``believed`` False), peaking at ``MIN_PEAK_BRAKE_EFFICIENCY`` at least:
+    one-line InputError otherwise (a map of zeros had raised a traceback, a map of 1e-4 g/s ran
+    an engine 13,398 times too good)."""
     efficiency = np.where(believed, node_brake_efficiency(speed_rad_s, torque_nm, fuel_g_s, lhv_j_per_g), 0.0)
     if not np.any(np.isfinite(efficiency) & (efficiency > 0.0)):
         raise InputError(path, "fuel_rate_g_s", "some fuel burnt where the engine gives torque")
     require(path, "fuel_rate_g_s", fuel_g_s, f"fuel rates whose brake efficiency T·ω/(ṁ·LHV) is at most "
             f"{MAX_BRAKE_EFFICIENCY:.0%} (this map's best: {np.max(efficiency):.3g})",
             efficiency <= MAX_BRAKE_EFFICIENCY)
+    best = float(np.max(efficiency[np.isfinite(efficiency)]))
+    if best < MIN_PEAK_BRAKE_EFFICIENCY:
+        raise InputError(path, "fuel_rate_g_s", f"fuel rates at which the engine's best brake efficiency "
+                         f"T·ω/(ṁ·LHV) is at least {MIN_PEAK_BRAKE_EFFICIENCY:.0%} (grams per second?)", round(best, 4))
 
 
 def node_brake_efficiency(speed_rad_s: np.ndarray, torque_nm: np.ndarray, fuel_g_s: np.ndarray,
