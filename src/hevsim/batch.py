@@ -31,8 +31,8 @@ from .cycles import DriveCycle
 from .errors import InputError, expectation
 from .limits import check_variants
 from .powertrains import TOPOLOGIES
-from .simulate import (as_cycle, as_vehicle, check_dt, check_strategy, initial_soc, prepared_cycle, simulate,
-                       summary_of)
+from .simulate import (as_cycle, as_vehicle, check_dt, check_flag, check_strategy, initial_soc, prepared_cycle,
+                       simulate, summary_of)
 from .vehicles import Vehicle
 from .vehicles.tables import MAX_BRAKE_EFFICIENCY
 from .vehicles.kinds import SLOTS, check_built
@@ -83,6 +83,7 @@ def simulate_batch(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path
     sweep of optimal fuel; those run one after another, each optimiser on every core.
     """
     vehicle, cycle, dt = as_vehicle(vehicle), as_cycle(cycle), check_dt(dt)
+    progress = None if progress is None else check_flag("progress", progress)
     variants = checked_variants(vehicle, overrides)
     if check_strategy(vehicle, strategy) != vehicle.strategy:
         return optimised_batch(vehicle, cycle, variants, dt, workers, progress, strategy)
@@ -362,9 +363,10 @@ def with_values(data: dict, values: dict[str, float]) -> dict:
 def thread_count(workers: int | None) -> int:
     """``workers`` checked: a number of threads from 1 to one per core (None: one per core)."""
     most = numba.config.NUMBA_NUM_THREADS
-    if workers is not None and not (isinstance(workers, int) and 1 <= workers <= most):
+    whole = isinstance(workers, int | np.integer) and not isinstance(workers, bool | np.bool_)
+    if workers is not None and not (whole and 1 <= workers <= most):
         raise InputError(SOURCE, "workers", f"a number of threads from 1 to {most}", workers)
-    return most if workers is None else workers
+    return most if workers is None else int(workers)
 
 
 @contextmanager

@@ -27,6 +27,12 @@ MAX_VARIANTS_VARIABLE = "HEVSIM_MAX_VARIANTS"
 BYTES_PER_VARIANT = 1300
 
 
+# The dynamic programme's tables (``optimal.stages``, ``optimal.solve``) grow with steps × candidates
+# × SOC nodes: about 10 kB a step at its default grid, 13 GB for UDDS at a 1 ms step.
+DEFAULT_MAX_DP_GB = 4
+MAX_DP_GB_VARIABLE = "HEVSIM_MAX_DP_GB"
+
+
 def max_steps() -> int:
     """The most samples a cycle and steps a run may have: ``DEFAULT_MAX_STEPS`` unless the
     environment variable ``HEVSIM_MAX_STEPS`` raises (or lowers) it."""
@@ -68,3 +74,13 @@ def check_steps(source: str, field: str, count: int) -> None:
     if count > limit:
         raise InputError(source, field, f"at most {limit:,} (about {limit * BYTES_PER_STEP / 1e9:.1g} GB; set "
                                         f"{MAX_STEPS_VARIABLE} to allow more)", count)
+
+
+def check_dp_memory(source: str, field: str, bytes_needed: float) -> None:
+    """The dynamic programme's tables within ``HEVSIM_MAX_DP_GB`` (``DEFAULT_MAX_DP_GB`` unset),
+    checked before they are made; the message says how to raise it."""
+    limit_gb = limit_from(MAX_DP_GB_VARIABLE, DEFAULT_MAX_DP_GB, 1, "GB")
+    if bytes_needed > limit_gb * 1e9:
+        raise InputError(source, field, f"a dynamic programme within {limit_gb} GB (this one needs "
+                                        f"{bytes_needed / 1e9:.3g} GB: a longer step or a shorter cycle; set "
+                                        f"{MAX_DP_GB_VARIABLE} to allow more)")

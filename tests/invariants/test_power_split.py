@@ -149,3 +149,14 @@ def test_the_smallest_pack_loses_nothing_and_balances(cycle: str, rotor_kg_m2: f
     assert step_balance_residual(result.trace) == []
     low, high = soc_window(hevsim.load_vehicle("prius_jpn").spec)
     assert low - 1e-9 <= result.summary.soc_min and result.summary.soc_max <= high + 1e-9
+
+
+def test_the_rules_start_the_engine_for_a_climb_mg2_cannot_make_alone() -> None:
+    """0 → 12 m/s up a 30 % grade: the power the rules ask for at rest is next to none, so the
+    engine was never started, and the car stood the whole cycle with MG2 at its torque limit.
+    Now it climbs 1,264 m of 4,980 (ECMS on the same car: 1,269 m)."""
+    time = np.arange(441.0)
+    speed = np.interp(time, [0, 5, 20, 420, 435, 440], [0, 0, 12, 12, 0, 0])
+    s = hevsim.simulate("prius_jpn", hevsim.DriveCycle("climb", time, speed, np.full(time.size, 0.30)),
+                        trace=False).summary
+    assert s.distance_m > 1000.0 and s.fuel_g > 0.0, (s.distance_m, s.fuel_g)

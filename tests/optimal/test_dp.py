@@ -78,3 +78,4 @@ def test_cost_to_go_never_leaks_out_of_an_infeasible_node():
     assert dp.interpolated(row, 1.5) == math.inf
     assert dp.interpolated(row, 2.0) == 1.0
     assert dp.future_cost(row, -0.5, 0.1, PENALTY_G) == pytest.approx(0.05 * PENALTY_G)
+

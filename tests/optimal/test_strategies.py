@@ -192,3 +192,13 @@ def test_no_loss_is_negative_at_any_step_of_an_optimised_run(vehicle, strategy):
     trace = hevsim.simulate(vehicle, "udds", DT, strategy=strategy).trace
     for column in (c for c in trace.columns if c.endswith("_loss_w")):
         assert trace[column].min() >= -1e-6, (column, trace[column].min())
+
+
+def test_a_dynamic_programme_too_large_for_memory_is_refused_before_it_is_made(monkeypatch):
+    """UDDS at a 1 ms step would need 14.8 GB of tables (about 10 kB a step): the limit,
+    HEVSIM_MAX_DP_GB (4 GB unset), is checked before any is made. At 1 GB, a 10 ms step (1.5 GB)."""
+    monkeypatch.setenv("HEVSIM_MAX_DP_GB", "1")
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate("insight2000", "udds", 0.01, strategy="dp", trace=False)
+    assert "dynamic programme: steps of 0.01 s: expected a dynamic programme within 1 GB" in str(error.value)
+    assert "HEVSIM_MAX_DP_GB" in str(error.value)

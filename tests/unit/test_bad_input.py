@@ -560,3 +560,34 @@ def test_a_column_of_true_is_no_number(tmp_path: Path) -> None:
     with pytest.raises(hevsim.InputError) as error:
         hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec("insight2000"), "motor.efficiency_map_file", "motor.csv")))
     one_line(error, "motor.csv: efficiency: expected numbers, not True or False")
+
+
+@pytest.mark.parametrize("call", [
+    lambda c: c.segment(None, 5.0), lambda c: c.segment("a", 5.0), lambda c: c.segment([1, 2], 5.0),
+    lambda c: c.resample("1"), lambda c: c.resample(True), lambda c: c.speed_at("x"),
+    lambda c: hevsim.cycles.concatenate("x", ["udds"]), lambda c: hevsim.cycles.concatenate("x", "udds"),
+])
+def test_a_cycles_methods_refuse_wrong_types(call) -> None:
+    """TypeError, UFuncTypeError, ValueError and AttributeError had come out of numpy."""
+    with pytest.raises(hevsim.InputError) as error:
+        call(hevsim.load_cycle("udds"))
+    one_line(error, "expected a")
+
+
+def test_a_factorial_past_any_integer_is_refused() -> None:
+    """10^400 combinations had raised OverflowError converting an infinite float."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.factorial({f"chassis.mass_kg{i}": range(10) for i in range(400)})
+    one_line(error, "factorial: values: expected at most")
+
+
+def test_a_batchs_workers_and_progress_are_checked() -> None:
+    """True had run as one thread and 'no' as a progress bar; numpy's integers were refused."""
+    frame = hevsim.simulate_batch("insight2000", "nycc", {"chassis.mass_kg": [1000.0]}, workers=np.int64(1),
+                                  progress=False)
+    assert len(frame) == 1
+    for keywords, fragment in ((dict(workers=True), "workers: expected a number of threads"),
+                               (dict(progress="no"), "progress: expected True or False")):
+        with pytest.raises(hevsim.InputError) as error:
+            hevsim.simulate_batch("insight2000", "nycc", {"chassis.mass_kg": [1000.0]}, **keywords)
+        one_line(error, fragment)

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hevsim.errors import InputError
+from hevsim.errors import ARGUMENT, InputError
 from hevsim.limits import MAX_ACCELERATION_MPS2, MAX_GRADE_ANY, MAX_SPEED_MPS, check_steps
 
 
@@ -24,6 +24,13 @@ def _frozen(name: str, field: str, values: object) -> np.ndarray:
     array = np.array(values, dtype=np.float64, copy=True)
     array.flags.writeable = False
     return array
+
+
+def _seconds(origin: str, field: str, value: object) -> float:
+    """A time in s given as a real number (not text, not True), as a float; InputError otherwise."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | float | np.integer | np.floating):
+        raise InputError(origin, field, "a number of seconds", type(value).__name__)
+    return float(value)
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
@@ -108,6 +115,8 @@ class DriveCycle:
 
     def speed_at(self, t_s: float | np.ndarray) -> float | np.ndarray:
         """Speed (m/s) at time(s) ``t_s`` (s), linear between samples and held at the ends."""
+        if np.asarray(t_s).dtype.kind not in "iuf":
+            raise InputError(self.origin, "t_s", "a number of seconds or an array of them", type(t_s).__name__)
         speed = np.interp(t_s, self.time_s, self.speed_mps)
         return float(speed) if np.ndim(speed) == 0 else speed
 
@@ -116,6 +125,7 @@ class DriveCycle:
 
         The last time is kept when it falls on the grid; otherwise the grid stops just before it.
         """
+        dt_s = _seconds(self.origin, "dt_s", dt_s)
         if not (np.isfinite(dt_s) and dt_s > 0):
             raise InputError(self.origin, "dt_s", "a positive finite time step in s", got=dt_s)
         steps = self.duration_s / dt_s
@@ -142,6 +152,7 @@ class DriveCycle:
         Samples inside the interval are kept; the two ends are interpolated when they fall between samples.
         """
         first, last = self.time_s[0], self.time_s[-1]
+        t_start_s, t_end_s = _seconds(self.origin, "t_start_s", t_start_s), _seconds(self.origin, "t_end_s", t_end_s)
         if not (first <= t_start_s < t_end_s <= last):
             raise InputError(self.origin, "segment", f"{first:g} <= t_start_s < t_end_s <= {last:g}",
                              got=(t_start_s, t_end_s))
@@ -160,8 +171,11 @@ class DriveCycle:
         starting at 1370 s), so no time repeats. Speeds are joined as they are: parts that end
         and start at rest, as standard phases do, join smoothly.
         """
-        if not parts:
-            raise InputError(name, "parts", "at least one drive cycle")
+        if not isinstance(name, str):
+            raise InputError(ARGUMENT, "name", "the joined cycle's name, as text", type(name).__name__)
+        if isinstance(parts, str) or not isinstance(parts, Sequence) or not parts \
+                or not all(isinstance(part, DriveCycle) for part in parts):
+            raise InputError(name, "parts", "a sequence of at least one DriveCycle", type(parts).__name__)
         times, end = [parts[0].time_s], parts[0].time_s[-1]
         for part in parts[1:]:
             first_step = part.time_s[1] - part.time_s[0]

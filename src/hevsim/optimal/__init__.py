@@ -17,6 +17,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import InputError
+from ..limits import check_dp_memory
 from ..powertrains import TOPOLOGIES
 from . import dp
 from .guided import Guide, guide, guided_loops, standstill_charge_factor
@@ -146,9 +147,12 @@ def stages(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.nda
                          "(Voc and R against SOC, its capacity in A·h)", vehicle.spec.battery.model)
     speed = np.ascontiguousarray(prepared.uniform.speed_mps if speed_mps is None else speed_mps)
     n = speed.size - 1
+    candidates = int(topology.candidate_count(parameters, maps, splits))
+    per_step = 8 * (2 * soc_grid(parameters, P, soc_step)[1] + 4 * candidates + lay.n_state + lay.n_controls
+                    + lay.n_point + topology.CELLS + 3) + 2 * candidates  # cost to go; stage tables; working rows
+    check_dp_memory("dynamic programme", f"steps of {dt_s:g} s", n * per_step)
     demand = np.zeros((3, n))
     dp.stage_demand(parameters, speed, prepared.grade_distance_m, prepared.grade, dt_s, *demand)
-    candidates = int(topology.candidate_count(parameters, maps, splits))
     fuel_g, terminal_w = np.zeros((n, 2, candidates)), np.zeros((n, 2, candidates))
     runs_after, beyond = np.zeros((n, 2, candidates), dtype=np.int8), np.zeros(n, dtype=np.int8)
     tables = stage_tables(topology)

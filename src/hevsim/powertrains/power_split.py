@@ -717,13 +717,16 @@ def strategy(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, d
             return
         limit = int(point[Pt.LIMIT])
         gap_w = (wheel_torque_nm - point[Pt.WHEEL_TORQUE_NM]) * wheel_speed_rad_s
-        if limit in (BATTERY_POWER, SOC_LOW, SOC_HIGH) and wheel_torque_nm > 0.0:
-            if gap_w > 0.0 and not engine_on:  # the battery cannot drive the car alone: start the engine,
-                engine_on = True               # however short a time ago it stopped
-                u[U.ENGINE_ON], u[U.ENGINE_POWER_KW] = 1.0, 1e-3 * max(power_w, gap_w)
-            else:  # more engine power for a shortfall, less for an excess the battery cannot take
-                u[U.ENGINE_POWER_KW] = max(u[U.ENGINE_POWER_KW] + 1e-3 * (1.15 * gap_w + (200.0 if gap_w > 0.0
-                                                                                          else -200.0)), 0.0)
+        if (limit in (BATTERY_POWER, SOC_LOW, SOC_HIGH, MOTOR_TORQUE) and wheel_torque_nm > 0.0 and gap_w > 0.0
+                and not engine_on):
+            # the battery, or MG2's torque (a steep climb from rest, whose power is next to none),
+            # cannot drive the car alone: start the engine, however short a time ago it stopped
+            engine_on = True
+            u[U.ENGINE_ON], u[U.ENGINE_POWER_KW] = 1.0, 1e-3 * max(power_w, gap_w)
+        elif limit in (BATTERY_POWER, SOC_LOW, SOC_HIGH) and wheel_torque_nm > 0.0:
+            # more engine power for a shortfall, less for an excess the battery cannot take
+            u[U.ENGINE_POWER_KW] = max(u[U.ENGINE_POWER_KW] + 1e-3 * (1.15 * gap_w + (200.0 if gap_w > 0.0
+                                                                                      else -200.0)), 0.0)
         elif limit == GENERATOR_SPEED and not engine_on:
             engine_on = True
             u[U.ENGINE_ON], u[U.ENGINE_POWER_KW] = 1.0, 0.0
