@@ -540,16 +540,14 @@ def test_gearbox_pages_numbered_other_than_one_to_n_are_refused(tmp_path: Path) 
     one_line(error, "gearbox.csv: gear: expected pages numbered 1 to 5, got [-5, -4, -3, -2, -1]")
 
 
-@pytest.mark.parametrize("change, fragment", [
-    (lambda text: text.replace("fuel_rate_g_s", "fuel_rate_g_s,fuel_rate_g_s", 1).replace("\n", ",999\n")[:-4] + "\n",
-     "fuel_rate_g_s: expected each column once"),  # pandas had read the second as 'fuel_rate_g_s.1', unread
-])
-def test_a_column_given_twice_is_refused(tmp_path: Path, change, fragment: str) -> None:
-    text = (SHIPPED / "data" / "insight_engine_fuel_map.csv").read_text()
-    (tmp_path / "fuel.csv").write_text(change(text))
+def test_a_column_given_twice_is_refused(tmp_path: Path) -> None:
+    """pandas had read the second 'fuel_rate_g_s' (999 g/s) as 'fuel_rate_g_s.1', and left it unread."""
+    table = pd.read_csv(SHIPPED / "data" / "insight_engine_fuel_map.csv")
+    table["second"] = 999.0
+    table.to_csv(tmp_path / "fuel.csv", index=False, header=[*table.columns[:-1], "fuel_rate_g_s"])
     with pytest.raises(hevsim.InputError) as error:
         hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec("insight2000"), "engine.fuel_map_file", "fuel.csv")))
-    one_line(error, "fuel.csv", fragment)
+    one_line(error, "fuel.csv: fuel_rate_g_s: expected each column once")
 
 
 def test_a_column_of_true_is_no_number(tmp_path: Path) -> None:
@@ -558,7 +556,8 @@ def test_a_column_of_true_is_no_number(tmp_path: Path) -> None:
     table["efficiency"] = True
     table.to_csv(tmp_path / "motor.csv", index=False)
     with pytest.raises(hevsim.InputError) as error:
-        hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec("insight2000"), "motor.efficiency_map_file", "motor.csv")))
+        hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec("insight2000"), "motor.efficiency_map_file",
+                                                         "motor.csv")))
     one_line(error, "motor.csv: efficiency: expected numbers, not True or False")
 
 
