@@ -92,13 +92,11 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as error:
         print(f"hevsim: error: {error.on_command_line()}", file=sys.stderr)
         return 2
-    except BrokenPipeError:  # the reader left (``hevsim run ... | head``): no traceback at exit either
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 1
-    except OSError as error:  # the standard output cannot be written (a full disk: ``> /dev/full``)
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        print(f"hevsim: error: standard output: expected a writable output ({error.strerror or error})",
-              file=sys.stderr)
+    except OSError as error:  # the reader left (``| head``) or the output cannot be written (``> /dev/full``)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no traceback at exit either
+        if not isinstance(error, BrokenPipeError):
+            print(f"hevsim: error: standard output: expected a writable output ({error.strerror or error})",
+                  file=sys.stderr)
         return 1
     return 0
 

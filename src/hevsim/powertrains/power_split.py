@@ -173,23 +173,31 @@ def motor_torque_within(maps, torque_nm: float, speed_rad_s: float, other_w: flo
                         charge_w: float, cells: np.ndarray) -> float:
     """MG2's torque cut back towards zero until the battery's terminal power (MG2's plus
     ``other_w``) is within [−charge_w, discharge_w]; zero if even that is not."""
-    return edge_within(maps, 0.0, torque_nm, speed_rad_s, other_w, discharge_w, charge_w, cells)
+    drawn = motor_electrical_w(maps, speed_rad_s, torque_nm, cells) + other_w > discharge_w
+    return edge(maps, 0.0, torque_nm, drawn, speed_rad_s, other_w, discharge_w, charge_w, cells)
 
 
 @compiled
-def edge_within(maps, keeps_nm: float, breaks_nm: float, speed_rad_s: float, other_w: float, discharge_w: float,
-                charge_w: float, cells: np.ndarray) -> float:
-    """MG2's torque between ``keeps_nm``, at which the battery's terminal power (MG2's plus
-    ``other_w``) is within [−charge_w, discharge_w], and ``breaks_nm``, at which it is not,
-    nearest the second that still keeps it (bisection: the power is monotonic in the torque)."""
+def beyond(w: float, drawn: bool, discharge_w: float, charge_w: float) -> bool:
+    """Whether the battery's terminal power ``w`` lies beyond its window's edge on the side
+    ``drawn`` names: above ``discharge_w`` if drawn, below −``charge_w`` if not."""
+    return w > discharge_w if drawn else w < -charge_w
+
+
+@compiled
+def edge(maps, short_nm: float, past_nm: float, drawn: bool, speed_rad_s: float, other_w: float,
+         discharge_w: float, charge_w: float, cells: np.ndarray) -> float:
+    """MG2's torque between ``short_nm``, at which the battery's terminal power (MG2's plus
+    ``other_w``) is not ``beyond`` the window's edge on the side ``drawn`` names, and
+    ``past_nm``, at which it is, nearest the second that is not (bisection: the power is
+    monotonic in the torque)."""
     for _ in range(BISECTIONS):
-        middle = 0.5 * (keeps_nm + breaks_nm)
-        w = motor_electrical_w(maps, speed_rad_s, middle, cells) + other_w
-        if -charge_w <= w <= discharge_w:
-            keeps_nm = middle
+        middle = 0.5 * (short_nm + past_nm)
+        if beyond(motor_electrical_w(maps, speed_rad_s, middle, cells) + other_w, drawn, discharge_w, charge_w):
+            past_nm = middle
         else:
-            breaks_nm = middle
-    return keeps_nm
+            short_nm = middle
+    return short_nm
 
 
 @compiled
@@ -203,29 +211,10 @@ def motor_torque_beyond(maps, most_nm: float, least_nm: float, speed_rad_s: floa
     or ``least_nm``, if even that does not; just past the window's near edge if that goes beyond its
     far one (a small battery's window can be narrower than MG2's reach)."""
     drawn = other_w > discharge_w
-    inner, outer = 0.0, max(-most_nm, min(least_nm, 0.0)) if drawn else most_nm  # ``inner`` breaks
-    w = motor_electrical_w(maps, speed_rad_s, outer, cells) + other_w
-    if -charge_w <= w <= discharge_w:
-        return edge_within(maps, outer, inner, speed_rad_s, other_w, discharge_w, charge_w, cells)
-    if (w > discharge_w) == drawn:
+    outer = max(-most_nm, min(least_nm, 0.0)) if drawn else most_nm
+    if beyond(motor_electrical_w(maps, speed_rad_s, outer, cells) + other_w, drawn, discharge_w, charge_w):
         return outer
-    return near_edge(maps, inner, outer, drawn, speed_rad_s, other_w, discharge_w, charge_w, cells)
-
-
-@compiled
-def near_edge(maps, short_nm: float, past_nm: float, drawn: bool, speed_rad_s: float, other_w: float,
-              discharge_w: float, charge_w: float, cells: np.ndarray) -> float:
-    """MG2's torque just past the edge of the battery's window [−charge_w, discharge_w] that
-    ``short_nm`` falls short of (too much drawn if ``drawn``, else too much given) on the way to
-    ``past_nm``, which overshoots the other edge (bisection: the power is monotonic in the torque)."""
-    for _ in range(BISECTIONS):
-        middle = 0.5 * (short_nm + past_nm)
-        w = motor_electrical_w(maps, speed_rad_s, middle, cells) + other_w
-        if (w > discharge_w) if drawn else (w < -charge_w):
-            short_nm = middle
-        else:
-            past_nm = middle
-    return past_nm
+    return edge(maps, outer, 0.0, drawn, speed_rad_s, other_w, discharge_w, charge_w, cells)
 
 
 # --- evaluate ----------------------------------------------------------------------------------
