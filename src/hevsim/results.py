@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field, fields, is_dataclass
 
@@ -229,9 +228,11 @@ class Result:
     trace: pd.DataFrame | None
 
 
-def per_mode_sum(t: dict, total: str, declaration) -> float:
-    """A total the loop keeps per mode (``total.<mode>``), over every mode."""
-    return fsum(t[f"{total}.{m}"] for m in declaration.modes)
+def block(totals: np.ndarray, at: int, names) -> dict[str, float]:
+    """The run totals the loop keeps side by side from ``at`` (one per mode, per gear), named:
+    numbers of one run, or arrays of a batch's (``totals`` a row per total)."""
+    values = totals[at:at + len(names)]
+    return dict(zip(names, values.tolist() if values.ndim == 1 else values, strict=True))
 
 
 def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters: np.ndarray, cycle_name: str,
@@ -248,6 +249,10 @@ def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters:
     charged from the grid; NaN for one that is not. ``coast_down``: its file gives the road load
     as coast-down coefficients, and the summary does too."""
     t = dict(zip(declaration.totals, totals.tolist() if totals.ndim == 1 else totals, strict=True))
+    lay, modes = declaration.layout, declaration.modes
+    time_in_mode = block(totals, lay.mode_at, modes)
+    traction_in_mode = block(totals, lay.wheel_positive_at, modes)
+    braking_in_mode = block(totals, lay.wheel_braking_at, modes)
     distance = t["distance_m"]
     fuel_l = where(t["fuel_g"] > 0.0, t["fuel_g"] / fuel_density_g_per_l, 0.0)
     l_per_100km, mpg = fuel_economy(fuel_l, distance)
@@ -278,56 +283,50 @@ def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters:
         energy_assist_j=t["battery_terminal_out_j"] - battery_accessory, energy_accessory_j=battery_accessory,
         battery_net_energy_j=battery_net,
         soc_start=soc_start if has_battery else nan, soc_end=t.get("soc_end", nan), soc_min=t.get("soc_min", nan),
-        soc_max=t.get("soc_max", nan), wheel_energy_positive_j=per_mode_sum(t, "wheel_energy_positive_j", declaration),
-        wheel_energy_braking_j=per_mode_sum(t, "wheel_energy_braking_j", declaration),
+        soc_max=t.get("soc_max", nan), wheel_energy_positive_j=fsum(traction_in_mode.values()),
+        wheel_energy_braking_j=fsum(braking_in_mode.values()),
         speed_error_max_mps=t["speed_error_max_mps"],
         speed_error_rms_mps=(t["speed_error_squared_m2_s"] * per_second) ** 0.5,
         time_outside_epa_band_s=t["time_outside_band_s"], share_outside_epa_band=t["time_outside_band_s"] * per_second,
         trace_followed=t["time_outside_band_s"] <= FOLLOWED_MAX_TIME_OUTSIDE_BAND_S + 1e-9,
-        engine_on_s=sum(t[f"time_in_mode_s.{m}"] for m in declaration.engine_on_modes),
+        engine_on_s=sum(time_in_mode[m] for m in declaration.engine_on_modes),
         engine_temperature_start_c=temperature_start, engine_temperature_end_c=temperature_end,
         cold_engine_extra_fuel_g=t.get("cold_extra_fuel_g", 0.0),
-        time_in_mode_s={m: t[f"time_in_mode_s.{m}"] for m in declaration.modes},
-        behaviour=run_behaviour(t, declaration, parameters, gears),
+        time_in_mode_s=time_in_mode,
+        behaviour=run_behaviour(t, totals, declaration, parameters, gears, traction_in_mode, braking_in_mode),
         energy_balance_j=balance,
         energy_balance_residual_j=sum(sources.values()) - sum(t[term] for term in declaration.balance_terms),
         energy_throughput_j=sum(abs(v) for v in balance.values()), powertrain_kind=declaration.kind,
         **per_distance(battery_net if has_battery else nan, distance, "battery_net"),
         wall_energy_j=wall_j, **per_distance(wall_j, distance, "wall"),
-        vehicle=road_load(parameters, declaration.P, coast_down), strategy=strategy)
+        vehicle=road_load(parameters, coast_down), strategy=strategy)
 
 
-def run_behaviour(t: dict[str, float], declaration, parameters: np.ndarray, gears: int) -> Behaviour:
-    """The Behaviour of one run from its named totals ``t``."""
+def run_behaviour(t: dict[str, float], totals: np.ndarray, declaration, parameters: np.ndarray, gears: int,
+                  traction_in_mode_j: dict[str, float], braking_in_mode_j: dict[str, float]) -> Behaviour:
+    """The Behaviour of one run from its named totals ``t`` (``totals`` as the loop keeps them)."""
     has_battery = "soc" in declaration.state
     # a constant-efficiency battery's point has a current slot it leaves at zero
     constant_efficiency = ("internal_resistance_battery" in declaration.parameters
                            and parameters[declaration.P.INTERNAL_RESISTANCE_BATTERY] <= 0.0)
     charge = where(constant_efficiency, False, has_battery and "battery_current_a" in declaration.point)
-    geared = gears > 0 and any(positive(t[f"time_in_gear_s.{g}"]) for g in range(1, declaration.gear_slots))
+    lay = declaration.layout
+    in_gear = block(totals, lay.gear_at + 1, [str(g) for g in range(1, lay.n_gear_slots)]) if gears > 0 else {}
+    geared = any(positive(time) for time in in_gear.values())
     nan = float("nan")
     return behaviour(
-        {m: t[f"time_in_mode_s.{m}"] for m in declaration.modes},
-        {m: t[f"wheel_energy_positive_j.{m}"] for m in declaration.modes},
-        {m: t[f"wheel_energy_braking_j.{m}"] for m in declaration.modes},
-        {str(g): t[f"time_in_gear_s.{g}"] for g in range(1, gears + 1)} if geared else {},
+        block(totals, lay.mode_at, declaration.modes), traction_in_mode_j, braking_in_mode_j,
+        {str(g): in_gear[str(g)] for g in range(1, gears + 1)} if geared else {},
         where(charge, t["battery_out_ah"], nan), where(charge, t["battery_in_ah"], nan),
         t["battery_terminal_out_j"] if has_battery else nan, t["battery_terminal_in_j"] if has_battery else nan,
         count(t["engine_starts"]))
 
 
-@functools.cache
-def chassis_slots(P) -> list[int]:
-    """The slots of ``CHASSIS``'s parameters in a topology's ``P``."""
-    return [int(P[name.upper()]) for name in CHASSIS]
-
-
-def road_load(parameters: np.ndarray, P, coast_down: bool) -> dict[str, float]:
+def road_load(parameters: np.ndarray, coast_down: bool) -> dict[str, float]:
     """The mass and road load a run had, in the form its vehicle file gives them: f_r, C_d and
     A_front, or a coast-down's A, B, C in SI (``vehicle.coast_down_coefficients``)."""
-    c = dict(zip(CHASSIS, parameters[chassis_slots(P)], strict=True))
-    if not isinstance(c["mass_kg"], np.ndarray):
-        c = {name: float(value) for name, value in c.items()}
+    chassis = parameters[:len(CHASSIS)]  # every topology's parameters open with the chassis's
+    c = dict(zip(CHASSIS, chassis.tolist() if chassis.ndim == 1 else chassis, strict=True))
     if coast_down:
         return {"mass_kg": c["mass_kg"], **vehicle.coast_down_coefficients(
             c["mass_kg"], c["gravity_m_s2"], c["air_density_kg_m3"], c["drag_coefficient"], c["frontal_area_m2"],

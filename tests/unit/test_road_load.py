@@ -12,7 +12,6 @@ import pytest
 import hevsim
 from hevsim.batch import checked_variants, parameter_rows
 from hevsim.components import vehicle
-from hevsim.powertrains import TOPOLOGIES
 from hevsim.results import road_load
 from hevsim.units import N_PER_LBF, polynomial_in_si
 from hevsim.vehicles.schema import CoastDownLbfMph
@@ -136,7 +135,7 @@ def test_mass_override_scales_the_constant_term_with_the_normal_force(tmp_path: 
     mass = car.spec.chassis.mass_kg
     row = parameter_rows(car, checked_variants(car, {"chassis.mass_kg": [1.25 * mass]}), 0, 1)[0]
     a, b, c = car.spec.chassis.coast_down.in_si()
-    assert road_load(row, TOPOLOGIES["bev"].DECLARATION.P, coast_down=True) == pytest.approx(
+    assert road_load(row, coast_down=True) == pytest.approx(
         {"mass_kg": 1.25 * mass, "road_load_a_n": 1.25 * a, "road_load_b_n_per_mps": b,
          "road_load_c_n_per_mps2": c}, rel=1e-12)
 
