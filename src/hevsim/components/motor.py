@@ -27,11 +27,16 @@ def efficiency(speed_rad_s: float, torque_nm: float, speed_grid: np.ndarray, tor
 
 @compiled
 def efficiency_at_full_torque(speed_rad_s: float, limit_speed_grid: np.ndarray, max_torque_nm: np.ndarray,
-                              speed_grid: np.ndarray, torque_grid: np.ndarray, efficiency_map: np.ndarray) -> float:
-    """η at the machine's largest torque at this speed (a starter cranking an engine): read from
-    fresh cells, so that a look-up at a speed of its own leaves a running point's cells alone."""
-    most, _ = torque_limit(speed_rad_s, limit_speed_grid, max_torque_nm, 0)
-    return efficiency(speed_rad_s, most, speed_grid, torque_grid, efficiency_map, (0, 0))[0]
+                              speed_grid: np.ndarray, torque_grid: np.ndarray, efficiency_map: np.ndarray,
+                              cells: np.ndarray, at: int) -> float:
+    """η at the machine's largest torque at this speed (a starter cranking an engine), read from
+    cells of its own, ``cells[at]`` (the torque curve's) and the two after it (the map's): a
+    look-up at a speed of its own leaves a running point's cells alone, and one at the same speed
+    every step finds its cells at once, where fresh ones had bisected each grid every time."""
+    most, cells[at] = torque_limit(speed_rad_s, limit_speed_grid, max_torque_nm, cells[at])
+    eta, (cells[at + 1], cells[at + 2]) = efficiency(speed_rad_s, most, speed_grid, torque_grid, efficiency_map,
+                                                     (cells[at + 1], cells[at + 2]))
+    return eta
 
 
 @compiled

@@ -40,8 +40,8 @@ DECLARATION = crank.extends_crank(Declaration(
 ), Maps)
 P, Pt, S, U = DECLARATION.P, DECLARATION.Pt, DECLARATION.S, DECLARATION.U
 ENGINE_POWER = DECLARATION.limits.index("engine_power")
-CELLS = 6  # the crank's five look-ups, then the lumped engine's efficiency curve
-POWER_CURVE_CELL = 5
+POWER_CURVE_CELL = crank.CRANK_CELLS  # the crank's look-ups, then the lumped engine's efficiency curve
+CELLS = POWER_CURVE_CELL + 1
 
 
 @inlined

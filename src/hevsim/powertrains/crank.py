@@ -59,8 +59,10 @@ Pt = slots("Pt", COMMON_POINT + CRANK_POINT, __name__)
 S = slots("S", CRANK_STATE, __name__)
 IDLE, LAUNCH, DRIVE, FUEL_CUT, ENGINE_OFF = range(5)
 NO_LIMIT, ENGINE_TORQUE, ENGINE_SPEED, ENGINE_STOPPED = range(4)
-# Warm-start cells of the crank's look-ups: torque curves, fuel map (2), gearbox map (2).
-CURVE_CELL, FUEL_CELLS, GEARBOX_CELLS = 0, (1, 2), (3, 4)
+# Warm-start cells of the crank's look-ups: torque curves, fuel map (2), gearbox map (2), and the
+# torque curves at idle (a restart's drag); a topology's own cells follow from CRANK_CELLS.
+CURVE_CELL, FUEL_CELLS, GEARBOX_CELLS, IDLE_CELL = 0, (1, 2), (3, 4), 5
+CRANK_CELLS = 6
 GEARBOX_ITERATIONS = 4  # T_w = N·T_in − T_loss(T_w): the loss map's slope is far below 1, a few suffice
 
 
@@ -246,8 +248,9 @@ def restart_friction_j(p, maps, cells: np.ndarray) -> float:
     """The engine's drag over the angle it turns while cranked to idle at its rev rate, J:
     |T_ct(ω_idle)|·ω_idle²/(2·rev rate)."""
     idle = p[P.ENGINE_IDLE_SPEED_RAD_S]
-    closed = engine.torque_curves(idle, maps.engine_speed_rad_s, maps.engine_full_load_nm,
-                                  maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S], cells[0])[1]
+    _, closed, cells[IDLE_CELL] = engine.torque_curves(idle, maps.engine_speed_rad_s, maps.engine_full_load_nm,
+                                                       maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S],
+                                                       cells[IDLE_CELL])
     return engine.cranking_drag_j(closed, idle, p[P.ENGINE_REV_RATE_RAD_S2])
 
 

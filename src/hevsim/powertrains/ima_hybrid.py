@@ -54,8 +54,10 @@ P, Pt, S, U = DECLARATION.P, DECLARATION.Pt, DECLARATION.S, DECLARATION.U
 IDLE_STOP, ASSIST, CHARGE, REGEN = (DECLARATION.modes.index(m) for m in ("idle_stop", "assist", "charge", "regen"))
 MOTOR_TORQUE, BATTERY_POWER, SOC_LOW, SOC_HIGH = (DECLARATION.limits.index(m) for m in
                                                   ("motor_torque", "battery_power", "soc_low", "soc_high"))
-CELLS = 9  # the crank's five look-ups, then the machine's torque curve and map (2), the battery's SOC
-MOTOR_LIMIT_CELL, MOTOR_MAP_CELLS, SOC_CELL = 5, (6, 7), 8
+# warm-start cells after the crank's six: the machine's torque curve and map (2), the battery's SOC,
+# and the machine's curve and map (2) as it cranks the engine
+MOTOR_LIMIT_CELL, MOTOR_MAP_CELLS, SOC_CELL, CRANKING_CELLS = 6, (7, 8), 9, 10
+CELLS = 13
 TORQUE_FOR_POWER_ITERATIONS = 12  # the map's efficiency changes little with torque: a few settle it
 
 
@@ -171,7 +173,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     crank_speed = 0.5 * (m.start_rad_s + m.end_rad_s)
     soc = state[S.SOC]
     voc, r_dis, r_chg = battery_state(p, maps, soc, cells)
-    cranking_eta = cranking_efficiency(p, maps) if m.cranking_w > 0.0 else 1.0
+    cranking_eta = cranking_efficiency(p, maps, cells) if m.cranking_w > 0.0 else 1.0
     other_w = p[P.ACCESSORY_ELECTRICAL_W] + m.cranking_w / cranking_eta
     request = u[U.MOTOR_TORQUE_NM]
     if m.mode == crank.IDLE:
@@ -244,12 +246,13 @@ def carry_accessories(p, maps, motor_nm: float, speed_rad_s: float, cells: np.nd
 
 
 @compiled
-def cranking_efficiency(p, maps) -> float:
+def cranking_efficiency(p, maps, cells: np.ndarray) -> float:
     """The machine's efficiency as it cranks the engine: at its full torque at half idle speed
-    (read every step: with the running point's cells it had sent their next look-up searching)."""
+    (read every step, from cells of its own: with the running point's it had sent their next
+    look-up searching)."""
     return motor.efficiency_at_full_torque(0.5 * p[P.ENGINE_IDLE_SPEED_RAD_S], maps.motor_limit_speed_rad_s,
                                            maps.motor_max_torque_nm, maps.motor_speed_rad_s, maps.motor_torque_nm,
-                                           maps.motor_efficiency)
+                                           maps.motor_efficiency, cells, CRANKING_CELLS)
 
 
 @compiled
@@ -271,7 +274,7 @@ def restart_soc(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> float:
     cranking through the machine, drawn as ``evaluate`` draws it (``battery.event_draw``).
     Within this of its floor the engine is kept running, since it could not be started again."""
     voc, r_discharge, _ = battery_state(p, maps, soc, cells)
-    cranking_w = crank.restart_energy_j(p, maps, cells) / cranking_efficiency(p, maps) / dt_s
+    cranking_w = crank.restart_energy_j(p, maps, cells) / cranking_efficiency(p, maps, cells) / dt_s
     _, cranking_a = battery.event_draw(cranking_w, voc, r_discharge, dt_s, crank.run_up_s(p))
     accessories_a = battery.current(2.0 * p[P.ACCESSORY_ELECTRICAL_W], voc, r_discharge)
     return (cranking_a + accessories_a) * dt_s / (3600.0 * p[P.BATTERY_CAPACITY_AH])

@@ -65,10 +65,10 @@ P, Pt, S, U = DECLARATION.P, DECLARATION.Pt, DECLARATION.S, DECLARATION.U
 STOPPED, ELECTRIC, REGEN, HYBRID, HYBRID_BRAKING, STANDSTILL_CHARGE = range(6)
 NO_LIMIT, MOTOR_TORQUE, GENERATOR_SPEED, ENGINE_POWER, BATTERY_POWER, SOC_LOW, SOC_HIGH, MOTOR_SPEED = range(8)
 # warm-start cells: engine curve, fuel map (2), best line, MG1 curve and map (2), MG2 curve and
-# map (2), battery SOC, regenerative share
-CELLS = 12
-ENGINE_CELL, FUEL_CELLS, LINE_CELL, MG1_CELL, MG1_MAP, MG2_CELL, MG2_MAP, SOC_CELL, REGEN_CELL = (
-    0, (1, 2), 3, 4, (5, 6), 7, (8, 9), 10, 11)
+# map (2), battery SOC, regenerative share, MG1's curve and map (2) as it cranks, the engine's curve at idle
+CELLS = 16
+ENGINE_CELL, FUEL_CELLS, LINE_CELL, MG1_CELL, MG1_MAP, MG2_CELL, MG2_MAP, SOC_CELL, REGEN_CELL, CRANKING_CELLS, \
+    IDLE_CELL = 0, (1, 2), 3, 4, (5, 6), 7, (8, 9), 10, 11, 12, 15
 BISECTIONS = 40  # a machine torque cut back to a battery limit: 40 halvings leave 1e-12 of it
 REQUEST_SHARE_BISECTIONS = 30  # where the power request crosses its threshold: to 1e-9 of the step
 # The longest piece over which the engine's speed ramps (``ramp_share``): with 0.25 s a 1 s step was
@@ -243,14 +243,14 @@ def engine_speed_for(p, maps, power_w: float, ring_rad_s: float, before_rad_s: f
 
 
 @compiled
-def cranking_efficiency(p, maps) -> float:
+def cranking_efficiency(p, maps, cells: np.ndarray) -> float:
     """MG1's efficiency as it cranks: at its full torque, at the sun speed of an engine at half its
-    idle speed with the car standing (read on every evaluation: with the running point's cells
-    it had sent MG1's next look-up searching)."""
+    idle speed with the car standing (read on every evaluation, from cells of its own: with the
+    running point's it had sent MG1's next look-up searching)."""
     speed = planetary.sun_speed(0.5 * p[P.ENGINE_IDLE_SPEED_RAD_S], 0.0, p[P.SUN_TEETH], p[P.RING_TEETH])
     return motor.efficiency_at_full_torque(speed, maps.generator_limit_speed_rad_s, maps.generator_max_torque_nm,
                                            maps.generator_speed_rad_s, maps.generator_torque_nm,
-                                           maps.generator_efficiency)
+                                           maps.generator_efficiency, cells, CRANKING_CELLS)
 
 
 @compiled
@@ -333,7 +333,7 @@ def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, c
 
     # the rotating parts' energy; MG1's part of it at its cranking efficiency
     spin_w, ring_spin_w, continuous_w, event_w, friction_w = spinning(p, carrier, sun, state, dt_s, closed)
-    eta_crank = cranking_efficiency(p, maps)
+    eta_crank = cranking_efficiency(p, maps, cells)
     generator_w = generator_electrical_w(maps, sun, generator_nm, cells) + motor.electrical_power(continuous_w, 1.0,
                                                                                                   eta_crank)
     event_elec_w = event_w / eta_crank
@@ -590,14 +590,15 @@ def start_soc(p, maps, soc: float, ring_rad_s: float, dt_s: float, cells: np.nda
     + |T_ct|·ω_idle²/(2·ω̇) (MG1 from −(Zr/Zs)·ω_r to its speed with the engine at idle), through
     MG1 at its cranking efficiency and drawn as ``event_battery`` draws it."""
     zs, zr, idle = p[P.SUN_TEETH], p[P.RING_TEETH], p[P.ENGINE_IDLE_SPEED_RAD_S]
-    _, closed, _ = engine.torque_curves(idle, maps.engine_speed_rad_s, maps.engine_full_load_nm,  # cells left
-                                        maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S], 0)
+    _, closed, cells[IDLE_CELL] = engine.torque_curves(idle, maps.engine_speed_rad_s, maps.engine_full_load_nm,
+                                                       maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S],
+                                                       cells[IDLE_CELL])
     sun_before, sun_after = planetary.sun_speed(0.0, ring_rad_s, zs, zr), planetary.sun_speed(idle, ring_rad_s, zs, zr)
     drag_j = engine.cranking_drag_j(closed, idle, p[P.ENGINE_REV_RATE_RAD_S2])
     energy_j = (0.5 * p[P.ENGINE_INERTIA_KG_M2] * idle * idle + drag_j
                 + 0.5 * p[P.GENERATOR_INERTIA_KG_M2] * (sun_after * sun_after - sun_before * sun_before))
     voc, r_discharge, _ = battery_state(p, maps, soc, cells)
-    _, stored_a = event_battery(p, max(energy_j, 0.0) / cranking_efficiency(p, maps) / dt_s, voc, r_discharge,
+    _, stored_a = event_battery(p, max(energy_j, 0.0) / cranking_efficiency(p, maps, cells) / dt_s, voc, r_discharge,
                                 dt_s)
     stored_a += battery.current(2.0 * p[P.ACCESSORY_ELECTRICAL_W], voc, r_discharge)
     return stored_a * dt_s / (3600.0 * p[P.BATTERY_CAPACITY_AH])
