@@ -7,6 +7,7 @@ import json
 import math
 import os
 import sys
+import warnings
 from functools import partial
 from pathlib import Path
 
@@ -44,6 +45,8 @@ def build_parser() -> Parser:
     run.add_argument("--dt", type=float, default=None,
                      help="time step, s (default 1 s, the largest at which results converge)")
     run.add_argument("--soc-initial", type=float, default=None, help="initial state of charge, 0..1")
+    run.add_argument("--smooth", type=float, default=None, metavar="SECONDS",
+                     help="drive the cycle's speed averaged over this many seconds (a logged speed's noise)")
     run.add_argument("--format", choices=("table", "json"), default="table")
     run.add_argument("--trace", type=Path,
                      help="write the per-step trace to this file: .csv, or .parquet (needs pyarrow)")
@@ -87,7 +90,9 @@ def build_parser() -> Parser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        args.handler(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = show_warning
+            args.handler(args)
         sys.stdout.flush()  # here, not at exit, where a full disk would print a traceback
     except InputError as error:
         print(f"hevsim: error: {error.on_command_line()}", file=sys.stderr)
@@ -99,6 +104,22 @@ def main(argv: list[str] | None = None) -> int:
                   file=sys.stderr)
         return 1
     return 0
+
+
+def show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as one line, as errors are."""
+    print(f"hevsim: warning: {message}", file=sys.stderr)
+
+
+def cycle_of(args: argparse.Namespace):
+    """The cycle ``--cycle`` names, averaged over ``--smooth`` seconds if given."""
+    cycle = load_cycle(args.cycle)
+    if args.smooth is None:
+        return cycle
+    try:
+        return cycle.smoothed(args.smooth)
+    except InputError as error:  # the cycle names itself; here the option is the source
+        raise InputError("--smooth", error.field, error.expected, error.got) from None
 
 
 def vehicle_of(args: argparse.Namespace):
@@ -165,10 +186,12 @@ def command_run(args: argparse.Namespace) -> None:
                          args.strategy)
     if (args.strategy or args.compare_optimal) and name is not None:
         raise InputError(ARGUMENT, "cycle", "a single cycle for an optimiser (it has no cold-start model)", name)
+    if args.smooth is not None and name is not None:
+        raise InputError(ARGUMENT, "smooth", "a single cycle to smooth (a test procedure drives its own)", name)
     if args.compare_optimal:
-        return compare_optimal(vehicle, load_cycle(args.cycle), args.dt, args.format)
+        return compare_optimal(vehicle, cycle_of(args), args.dt, args.format)
     run = (partial(procedures.TESTS[name], vehicle, args.dt) if name is not None else
-           partial(procedures.single_cycle, vehicle, load_cycle(args.cycle), args.dt, strategy=args.strategy))
+           partial(procedures.single_cycle, vehicle, cycle_of(args), args.dt, strategy=args.strategy))
     if trace is not None and not plots:  # the trace goes to disk as it is made
         with TraceWriter(trace) as writer:
             test = run(trace=False, soc_initial=args.soc_initial, trace_to=partial(write_phase, writer, name == "ftp75"))

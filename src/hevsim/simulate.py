@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numbers
 import sys
+import warnings
 import weakref
 from dataclasses import replace
 from collections.abc import Callable
@@ -16,6 +17,7 @@ from numpy.lib.stride_tricks import sliding_window_view
 
 from . import chunked
 from .cycles import DriveCycle, load_cycle
+from .cycles.drive_cycle import FLUCTUATION_WARNING, FLUCTUATION_WINDOW_S, FluctuatingCycleWarning
 from .errors import ARGUMENT, InputError
 from .powertrains import TOPOLOGIES
 from .powertrains.loop import grade_by_distance
@@ -72,13 +74,33 @@ _PREPARED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 def prepared_cycle(cycle: DriveCycle, dt_s: float) -> PreparedCycle:
     """The cycle resampled at ``dt_s`` with its EPA band, computed once per cycle and step: at
-    dt = 1 s these cost as much as the run itself."""
-    per_step = _PREPARED.setdefault(cycle, {})
+    dt = 1 s these cost as much as the run itself. A cycle seen for the first time is checked for
+    fluctuation (``warn_if_fluctuating``)."""
+    per_step = _PREPARED.get(cycle)
+    if per_step is None:
+        warn_if_fluctuating(cycle)
+        per_step = _PREPARED[cycle] = {}
     if dt_s not in per_step:
         uniform = cycle.resample(dt_s)
         per_step[dt_s] = PreparedCycle(uniform, *epa_band(uniform.speed_mps, dt_s), uniform.distance_m,
                                        *grade_grid(uniform))
     return per_step[dt_s]
+
+
+def warn_if_fluctuating(cycle: DriveCycle) -> None:
+    """A ``FluctuatingCycleWarning`` for a cycle sampled finer than a second whose changes within
+    a second ask much more kinetic energy than its means over a second (``DriveCycle.fluctuation``).
+    A cycle sampled a second apart or more has no changes within a second (a sharp peak is all
+    there is to tell apart)."""
+    if np.median(np.diff(cycle.time_s)) >= FLUCTUATION_WINDOW_S:
+        return
+    fluctuation = cycle.fluctuation
+    if fluctuation > FLUCTUATION_WARNING:
+        warnings.warn(FluctuatingCycleWarning(
+            f"{cycle.origin}: speed: its changes within each second ask {fluctuation:.0%} more kinetic energy "
+            "than its means over a second: noise a driver would not follow? A step below 1 s drives them; "
+            "smooth the log first (DriveCycle.smoothed, hevsim run --smooth SECONDS) unless the car drove them"),
+            stacklevel=4)
 
 
 def grade_grid(uniform: DriveCycle) -> tuple[np.ndarray, np.ndarray]:
@@ -169,7 +191,9 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
     does not grow the run's memory; the Result then has no trace. ``strategy`` replaces the
     vehicle's own by an optimising one (``optimal``): "dp" (the dynamic programme's optimum,
     replayed through this model), "ecms" (adaptive) or "ecms_tuned" (the equivalence factor that
-    ends the cycle charge-balanced); the summary's ``optimum`` says what it found.
+    ends the cycle charge-balanced); the summary's ``optimum`` says what it found. A logged
+    cycle with noise a driver would not follow gives a ``FluctuatingCycleWarning``
+    (``warn_if_fluctuating``; ``DriveCycle.smoothed`` removes it).
     """
     vehicle, cycle, dt, trace = as_vehicle(vehicle), as_cycle(cycle), check_dt(dt), check_flag("trace", trace)
     parameters = run_parameters(vehicle, soc_initial, engine_temperature_c, ambient_c)

@@ -40,6 +40,18 @@ def _read_only(array: np.ndarray) -> np.ndarray:
 
 
 INTEGRAL_PIECE = 1 << 16  # samples a piece of a long integral
+# Fluctuation is judged against the trace's means over a second: a driver follows the trace with a
+# response of about a second (the loop's CATCH_UP_S), and the standard cycles are given at 1 s.
+FLUCTUATION_WINDOW_S = 1.0
+# Above this, a trace's changes within a second add more kinetic energy than any shipped cycle's
+# (at most 0.074, US06; UDDS sampled at 10 Hz with 0.02 m/s of noise: 0.28).
+FLUCTUATION_WARNING = 0.15
+
+
+class FluctuatingCycleWarning(UserWarning):
+    """A cycle whose speed changes within each second ask much more kinetic energy than its means
+    over a second (``DriveCycle.fluctuation``): a logged speed's noise, which a run at a step
+    below a second drives as if the car had."""
 # A speed below a micrometre a week is no measurement: it is zero (a subnormal one would
 # overflow the cycle's distance grid).
 NEGLIGIBLE_SPEED_MPS = 1e-12
@@ -112,6 +124,58 @@ class DriveCycle:
     def max_speed_mps(self) -> float:
         """Highest speed, m/s."""
         return float(self.speed_mps.max())
+
+    @property
+    def positive_kinetic_energy_mps2(self) -> float:
+        """The positive kinetic energy the trace asks per unit of distance, PKE = Σ max(v²ᵢ₊₁ − v²ᵢ, 0)/x,
+        m/s² (Ericsson, "Independent driving pattern factors and their influence on fuel-use and
+        exhaust emission factors", Transp. Res. D 6(5), 2001: twice the kinetic energy per kg the
+        accelerations add, per metre); 0 for a cycle that does not move."""
+        distance = self.distance_m
+        if distance <= 0.0:
+            return 0.0
+        gains = np.diff(self.speed_mps * self.speed_mps)
+        return float(gains[gains > 0.0].sum() / distance)
+
+    @property
+    def fluctuation(self) -> float:
+        """How much kinetic energy the trace's changes within a second add: its PKE over the PKE of
+        its means over a second (``smoothed(FLUCTUATION_WINDOW_S)``), less 1. 0 to 0.074 for the
+        shipped cycles; a logged speed's noise at 10 Hz makes it large (0.02 m/s of noise on UDDS,
+        0.28; 0.15 m/s, 3.6)."""
+        smooth = self.smoothed(min(FLUCTUATION_WINDOW_S, self.duration_s)).positive_kinetic_energy_mps2
+        return self.positive_kinetic_energy_mps2 / smooth - 1.0 if smooth > 0.0 else 0.0
+
+    def distance_at(self, t_s: np.ndarray) -> np.ndarray:
+        """Distance driven from the first time to each time of ``t_s`` (s, clamped to the cycle), m:
+        the exact integral of the piecewise-linear trace."""
+        time, speed = self.time_s, self.speed_mps
+        steps = np.diff(time)
+        before = np.concatenate(([0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * steps)))
+        t = np.clip(t_s, time[0], time[-1])
+        i = np.clip(np.searchsorted(time, t, side="right") - 1, 0, time.size - 2)
+        h = t - time[i]
+        return before[i] + h * (speed[i] + 0.5 * h * (speed[i + 1] - speed[i]) / steps[i])
+
+    def smoothed(self, window_s: float, name: str | None = None) -> DriveCycle:
+        """The cycle with each speed its mean over ``window_s`` s centred on its time: the distance
+        the trace covers in the window over the window's length, at the cycle's own times, the
+        window narrowed near the ends to stay centred (the first and last speeds are kept: a cycle
+        that starts or ends at rest still does). For a logged speed with noise a driver would not
+        follow (a GPS or wheel-speed log at 10 Hz): a step below a second drives every wiggle of
+        it. A stop longer than the window stays a stop in its middle; a steady speed or a steady
+        acceleration is unchanged. Grade is kept."""
+        window_s = _seconds(self.origin, "window_s", window_s)
+        if not (np.isfinite(window_s) and 0.0 < window_s <= self.duration_s):
+            raise InputError(self.origin, "window_s", f"a smoothing window of seconds, above 0 and at most the "
+                             f"cycle's {self.duration_s:g} s", window_s)
+        time = self.time_s
+        half = np.minimum(np.minimum(time - time[0], time[-1] - time), 0.5 * window_s)
+        inside = half > 0.0
+        speed = self.speed_mps.copy()
+        t, h = time[inside], half[inside]
+        speed[inside] = np.maximum((self.distance_at(t + h) - self.distance_at(t - h)) / (2.0 * h), 0.0)
+        return DriveCycle(name or self.name, time, speed, self.grade, self.source)
 
     def speed_at(self, t_s: float | np.ndarray) -> float | np.ndarray:
         """Speed (m/s) at time(s) ``t_s`` (s), linear between samples and held at the ends."""

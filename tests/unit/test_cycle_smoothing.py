@@ -1,0 +1,112 @@
+"""A logged speed's noise: the fluctuation measure that warns of it, and the smoothing that removes it."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import hevsim
+from hevsim.cycles import DriveCycle, FluctuatingCycleWarning, list_cycles, load_cycle
+from hevsim.cycles.drive_cycle import FLUCTUATION_WARNING
+from hevsim.errors import InputError
+from tests.helpers import in_process
+
+VEHICLE = "insight2000"
+
+
+def noisy_udds(sigma_mps: float, seed: int = 1) -> DriveCycle:
+    """UDDS sampled at 10 Hz with white noise of ``sigma_mps`` on its speed, as a GPS log has."""
+    udds = load_cycle("udds")
+    time = np.arange(0.0, udds.time_s[-1], 0.1)
+    speed = np.interp(time, udds.time_s, udds.speed_mps) + np.random.default_rng(seed).normal(0.0, sigma_mps, time.size)
+    return DriveCycle(f"udds_noise_{sigma_mps:g}", time, np.clip(speed, 0.0, None))
+
+
+# --- the measure ---------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", list_cycles())
+def test_no_shipped_cycle_is_taken_for_noise(name: str) -> None:
+    assert load_cycle(name).fluctuation < FLUCTUATION_WARNING
+
+
+def test_noise_of_two_centimetres_a_second_at_10_hz_is() -> None:
+    assert noisy_udds(0.02).fluctuation > FLUCTUATION_WARNING
+
+
+def test_positive_kinetic_energy_of_one_acceleration() -> None:
+    """0 → 10 m/s over 10 s, held 10 s: PKE = v²/x = 100 / (50 + 100) m/s²."""
+    cycle = DriveCycle("launch", np.array([0.0, 10.0, 20.0]), np.array([0.0, 10.0, 10.0]))
+    assert cycle.positive_kinetic_energy_mps2 == pytest.approx(100.0 / 150.0, rel=1e-12)
+    assert DriveCycle("parked", np.array([0.0, 5.0]), np.zeros(2)).fluctuation == 0.0
+
+
+# --- smoothing -----------------------------------------------------------------------------------
+
+def test_a_steady_speed_and_a_steady_acceleration_are_left_as_they_are() -> None:
+    time = np.arange(0.0, 20.0, 0.1)
+    for speed in (np.full(time.size, 7.0), 0.5 * time):
+        np.testing.assert_allclose(DriveCycle("steady", time, speed).smoothed(1.0).speed_mps, speed, rtol=0,
+                                   atol=1e-12)
+
+
+def test_smoothing_keeps_the_stops_the_ends_and_the_distance() -> None:
+    cycle = noisy_udds(0.15)
+    smooth = cycle.smoothed(1.0)
+    assert np.array_equal(smooth.time_s, cycle.time_s)
+    assert smooth.speed_mps[0] == cycle.speed_mps[0] and smooth.speed_mps[-1] == cycle.speed_mps[-1]
+    assert (smooth.speed_mps >= 0.0).all()
+    assert smooth.distance_m == pytest.approx(cycle.distance_m, rel=1e-4)
+    stop = DriveCycle("stop", np.arange(0.0, 30.0), np.r_[np.full(10, 5.0), np.zeros(10), np.full(10, 5.0)])
+    assert (stop.smoothed(2.0).speed_mps[11:19] == 0.0).all()
+
+
+def test_the_smoothed_log_gives_the_same_fuel_at_any_step() -> None:
+    """The log's noise at 10 Hz (0.15 m/s) quadruples the fuel at a 0.1 s step; smoothed over a
+    second, a 0.1 s and a 1 s step agree within 2 % (1.0 % measured)."""
+    noisy = noisy_udds(0.15)
+    fuel = {dt: hevsim.simulate(VEHICLE, noisy.smoothed(1.0), dt, trace=False).summary.fuel_g for dt in (0.1, 1.0)}
+    assert fuel[0.1] == pytest.approx(fuel[1.0], rel=0.02)
+    with pytest.warns(FluctuatingCycleWarning):
+        raw = hevsim.simulate(VEHICLE, noisy, 0.1, trace=False).summary.fuel_g
+    assert raw > 2.0 * fuel[0.1]
+
+
+def test_a_run_warns_once_per_fluctuating_cycle() -> None:
+    noisy = noisy_udds(0.05)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        for _ in range(2):
+            hevsim.simulate(VEHICLE, noisy, trace=False)
+        hevsim.simulate(VEHICLE, load_cycle("nycc"), trace=False)
+    assert [w.category for w in caught] == [FluctuatingCycleWarning]
+    assert "udds_noise_0.05: speed:" in str(caught[0].message)
+
+
+@pytest.mark.parametrize("window", [0.0, -1.0, np.nan, np.inf, 2000.0, "1", None])
+def test_a_window_that_is_no_time_is_refused(window) -> None:
+    with pytest.raises(InputError, match="window_s"):
+        load_cycle("udds").smoothed(window)
+
+
+# --- the command line ----------------------------------------------------------------------------
+
+def test_the_command_line_warns_in_one_line_and_smooths(tmp_path: Path, capsys) -> None:
+    noisy = noisy_udds(0.05)
+    log = tmp_path / "log.csv"
+    log.write_text("time_s,speed_mps\n" + "".join(f"{t:.1f},{v:.4f}\n" for t, v in zip(noisy.time_s, noisy.speed_mps)))
+    code, out, err = in_process(["run", "--vehicle", VEHICLE, "--cycle", str(log)], capsys)
+    assert code == 0 and out
+    assert err.startswith("hevsim: warning: ") and err.count("\n") == 1 and str(log) in err
+    code, out, err = in_process(["run", "--vehicle", VEHICLE, "--cycle", str(log), "--smooth", "1"], capsys)
+    assert code == 0 and out and err == ""
+
+
+@pytest.mark.parametrize("args, field", [(["--cycle", "udds", "--smooth", "0"], "--smooth"),
+                                         (["--cycle", "ftp75", "--smooth", "1"], "smooth")])
+def test_a_bad_smoothing_is_one_line_and_exit_2(args: list[str], field: str, capsys) -> None:
+    code, out, err = in_process(["run", "--vehicle", VEHICLE, *args], capsys)
+    assert code == 2 and out == ""
+    assert err.startswith("hevsim: error:") and field in err and err.count("\n") == 1
