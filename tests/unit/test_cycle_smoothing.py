@@ -63,6 +63,16 @@ def test_smoothing_keeps_the_stops_the_ends_and_the_distance() -> None:
     assert (stop.smoothed(2.0).speed_mps[11:19] == 0.0).all()
 
 
+def test_a_noisy_grade_is_smoothed_and_a_steady_one_kept() -> None:
+    time = np.arange(0.0, 60.0, 0.1)
+    ramp = 0.001 * time
+    noisy = ramp + np.random.default_rng(2).normal(0.0, 0.02, time.size)
+    cycle = DriveCycle("hill", time, np.full(time.size, 10.0), noisy).smoothed(1.0)
+    assert np.std(cycle.grade - ramp) < 0.4 * np.std(noisy - ramp)  # a mean of ten: 1/√10 of the noise
+    steady = DriveCycle("hill", time, np.full(time.size, 10.0), ramp).smoothed(1.0)
+    np.testing.assert_allclose(steady.grade, ramp, rtol=0, atol=1e-12)
+
+
 def test_the_smoothed_log_gives_the_same_fuel_at_any_step() -> None:
     """The log's noise at 10 Hz (0.15 m/s) quadruples the fuel at a 0.1 s step; smoothed over a
     second, a 0.1 s and a 1 s step agree within 2 % (1.0 % measured)."""

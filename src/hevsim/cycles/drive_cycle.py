@@ -146,25 +146,15 @@ class DriveCycle:
         smooth = self.smoothed(min(FLUCTUATION_WINDOW_S, self.duration_s)).positive_kinetic_energy_mps2
         return self.positive_kinetic_energy_mps2 / smooth - 1.0 if smooth > 0.0 else 0.0
 
-    def distance_at(self, t_s: np.ndarray) -> np.ndarray:
-        """Distance driven from the first time to each time of ``t_s`` (s, clamped to the cycle), m:
-        the exact integral of the piecewise-linear trace."""
-        time, speed = self.time_s, self.speed_mps
-        steps = np.diff(time)
-        before = np.concatenate(([0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * steps)))
-        t = np.clip(t_s, time[0], time[-1])
-        i = np.clip(np.searchsorted(time, t, side="right") - 1, 0, time.size - 2)
-        h = t - time[i]
-        return before[i] + h * (speed[i] + 0.5 * h * (speed[i + 1] - speed[i]) / steps[i])
-
     def smoothed(self, window_s: float, name: str | None = None) -> DriveCycle:
-        """The cycle with each speed its mean over ``window_s`` s centred on its time: the distance
-        the trace covers in the window over the window's length, at the cycle's own times, the
-        window narrowed near the ends to stay centred (the first and last speeds are kept: a cycle
-        that starts or ends at rest still does). For a logged speed with noise a driver would not
-        follow (a GPS or wheel-speed log at 10 Hz): a step below a second drives every wiggle of
-        it. A stop longer than the window stays a stop in its middle; a steady speed or a steady
-        acceleration is unchanged. Grade is kept."""
+        """The cycle with each speed and grade its mean over ``window_s`` s centred on its time
+        (for the speed: the distance the trace covers in the window over the window's length), at
+        the cycle's own times, the window narrowed near the ends to stay centred (the first and
+        last samples are kept: a cycle that starts or ends at rest still does). For a log whose
+        noise a driver would not follow (a GPS or wheel-speed log at 10 Hz, a grade from its
+        altitude): a step below a second drives every wiggle of it. A stop longer than the window
+        stays a stop in its middle; a steady speed or acceleration, a constant grade or a steady
+        change of it are unchanged."""
         window_s = _seconds(self.origin, "window_s", window_s)
         if not (np.isfinite(window_s) and 0.0 < window_s <= self.duration_s):
             raise InputError(self.origin, "window_s", f"a smoothing window of seconds, above 0 and at most the "
@@ -172,10 +162,9 @@ class DriveCycle:
         time = self.time_s
         half = np.minimum(np.minimum(time - time[0], time[-1] - time), 0.5 * window_s)
         inside = half > 0.0
-        speed = self.speed_mps.copy()
-        t, h = time[inside], half[inside]
-        speed[inside] = np.maximum((self.distance_at(t + h) - self.distance_at(t - h)) / (2.0 * h), 0.0)
-        return DriveCycle(name or self.name, time, speed, self.grade, self.source)
+        speed = np.maximum(_window_means(time, self.speed_mps, inside, half), 0.0)
+        grade = _window_means(time, self.grade, inside, half) if self.grade.any() else None
+        return DriveCycle(name or self.name, time, speed, grade, self.source)
 
     def speed_at(self, t_s: float | np.ndarray) -> float | np.ndarray:
         """Speed (m/s) at time(s) ``t_s`` (s), linear between samples and held at the ends."""
@@ -261,6 +250,23 @@ class DriveCycle:
 
 
 concatenate = DriveCycle.concatenate
+
+
+def _window_means(time: np.ndarray, values: np.ndarray, inside: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """``values``, piecewise linear in ``time``, with each sample where ``inside`` replaced by
+    their exact mean over ``half`` s either side of it (the integral over the window, over its length)."""
+    steps = np.diff(time)
+    integral = np.concatenate(([0.0], np.cumsum(0.5 * (values[1:] + values[:-1]) * steps)))
+
+    def integral_to(t: np.ndarray) -> np.ndarray:
+        i = np.clip(np.searchsorted(time, t, side="right") - 1, 0, time.size - 2)
+        h = t - time[i]
+        return integral[i] + h * (values[i] + 0.5 * h * (values[i + 1] - values[i]) / steps[i])
+
+    means = values.copy()
+    t, h = time[inside], half[inside]
+    means[inside] = (integral_to(t + h) - integral_to(t - h)) / (2.0 * h)
+    return means
 
 
 def _check_plausible(name: str, time: np.ndarray, speed: np.ndarray, grade: np.ndarray) -> None:
