@@ -40,6 +40,9 @@ def _read_only(array: np.ndarray) -> np.ndarray:
 
 
 INTEGRAL_PIECE = 1 << 16  # samples a piece of a long integral
+# A speed below a micrometre a week is no measurement: it is zero (a subnormal one would
+# overflow the cycle's distance grid).
+NEGLIGIBLE_SPEED_MPS = 1e-12
 # Fluctuation is judged against the trace's means over a second: a driver follows the trace with a
 # response of about a second (the loop's CATCH_UP_S), and the standard cycles are given at 1 s.
 FLUCTUATION_WINDOW_S = 1.0
@@ -52,9 +55,6 @@ class FluctuatingCycleWarning(UserWarning):
     """A cycle whose speed changes within each second ask much more kinetic energy than its means
     over a second (``DriveCycle.fluctuation``): a logged speed's noise, which a run at a step
     below a second drives as if the car had."""
-# A speed below a micrometre a week is no measurement: it is zero (a subnormal one would
-# overflow the cycle's distance grid).
-NEGLIGIBLE_SPEED_MPS = 1e-12
 
 
 @dataclass(frozen=True, eq=False)  # eq=False: element-wise array comparison has no single truth value
