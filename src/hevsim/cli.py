@@ -97,6 +97,9 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as error:
         print(f"hevsim: error: {error.on_command_line()}", file=sys.stderr)
         return 2
+    except Warning as warning:  # a warning made an error (python -W error, PYTHONWARNINGS=error)
+        print(f"hevsim: error: {warning}", file=sys.stderr)
+        return 2
     except OSError as error:  # the reader left (``| head``) or the output cannot be written (``> /dev/full``)
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no traceback at exit either
         if not isinstance(error, BrokenPipeError):
@@ -119,7 +122,7 @@ def cycle_of(args: argparse.Namespace):
     try:
         return cycle.smoothed(args.smooth)
     except InputError as error:  # the cycle names itself; here the option is the source
-        raise InputError("--smooth", error.field, error.expected, error.got) from None
+        raise InputError(ARGUMENT, "smooth", error.expected, error.got) from None
 
 
 def vehicle_of(args: argparse.Namespace):

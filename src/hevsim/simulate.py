@@ -17,7 +17,7 @@ from numpy.lib.stride_tricks import sliding_window_view
 
 from . import chunked
 from .cycles import DriveCycle, load_cycle
-from .cycles.drive_cycle import FLUCTUATION_WARNING, FLUCTUATION_WINDOW_S, FluctuatingCycleWarning
+from .cycles.drive_cycle import FLUCTUATION_WARNING, FLUCTUATION_WARNING_MPS2, FluctuatingCycleWarning
 from .errors import ARGUMENT, InputError
 from .powertrains import TOPOLOGIES
 from .powertrains.loop import grade_by_distance
@@ -70,37 +70,37 @@ class PreparedCycle(NamedTuple):
 
 # Per cycle object (cycles are immutable) and step; an entry goes when its cycle does.
 _PREPARED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_CHECKED: weakref.WeakSet = weakref.WeakSet()  # the cycles checked for fluctuation
 
 
 def prepared_cycle(cycle: DriveCycle, dt_s: float) -> PreparedCycle:
     """The cycle resampled at ``dt_s`` with its EPA band, computed once per cycle and step: at
-    dt = 1 s these cost as much as the run itself. A cycle seen for the first time is checked for
-    fluctuation (``warn_if_fluctuating``)."""
-    per_step = _PREPARED.get(cycle)
-    if per_step is None:
-        warn_if_fluctuating(cycle)
-        per_step = _PREPARED[cycle] = {}
+    dt = 1 s these cost as much as the run itself. A cycle prepared for the first time is then
+    checked for fluctuation (``warn_if_fluctuating``)."""
+    per_step = _PREPARED.setdefault(cycle, {})
     if dt_s not in per_step:
         uniform = cycle.resample(dt_s)
         per_step[dt_s] = PreparedCycle(uniform, *epa_band(uniform.speed_mps, dt_s), uniform.distance_m,
                                        *grade_grid(uniform))
+    if cycle not in _CHECKED:
+        _CHECKED.add(cycle)
+        warn_if_fluctuating(cycle)
     return per_step[dt_s]
 
 
 def warn_if_fluctuating(cycle: DriveCycle) -> None:
-    """A ``FluctuatingCycleWarning`` for a cycle sampled finer than a second whose changes within
-    a second ask much more kinetic energy than its means over a second (``DriveCycle.fluctuation``).
-    A cycle sampled a second apart or more has no changes within a second (a sharp peak is all
-    there is to tell apart)."""
-    if np.median(np.diff(cycle.time_s)) >= FLUCTUATION_WINDOW_S:
-        return
+    """A ``FluctuatingCycleWarning`` for a cycle whose changes within each second ask much more
+    kinetic energy than its means over a second (``DriveCycle.fluctuation``), by a share and by
+    an amount (``FLUCTUATION_WARNING``, ``FLUCTUATION_WARNING_MPS2``)."""
     fluctuation = cycle.fluctuation
-    if fluctuation > FLUCTUATION_WARNING:
+    extra_mps2 = cycle.positive_kinetic_energy_mps2 * fluctuation / (1.0 + fluctuation)
+    if fluctuation > FLUCTUATION_WARNING and extra_mps2 > FLUCTUATION_WARNING_MPS2:
+        named = cycle.origin if cycle.name in cycle.origin else f"{cycle.origin} ({cycle.name})"
         warnings.warn(FluctuatingCycleWarning(
-            f"{cycle.origin}: speed: its changes within each second ask {fluctuation:.0%} more kinetic energy "
-            "than its means over a second: noise a driver would not follow? A step below 1 s drives them; "
-            "smooth the log first (DriveCycle.smoothed, hevsim run --smooth SECONDS) unless the car drove them"),
-            stacklevel=4)
+            f"{named}: speed: its changes within each second ask {fluctuation:.0%} more kinetic energy than "
+            "its means over a second: noise a driver would not follow? A run drives it, every wiggle at a step "
+            "below 1 s; unless the car drove them, smooth the log first (hevsim run --smooth SECONDS, "
+            "DriveCycle.smoothed; over a second or more)"), stacklevel=4)
 
 
 def grade_grid(uniform: DriveCycle) -> tuple[np.ndarray, np.ndarray]:

@@ -10,7 +10,7 @@ import pytest
 
 import hevsim
 from hevsim.cycles import DriveCycle, FluctuatingCycleWarning, list_cycles, load_cycle
-from hevsim.cycles.drive_cycle import FLUCTUATION_WARNING
+from hevsim.cycles.drive_cycle import FLUCTUATION_WARNING, FLUCTUATION_WARNING_MPS2
 from hevsim.errors import InputError
 from tests.helpers import in_process
 
@@ -34,6 +34,13 @@ def test_no_shipped_cycle_is_taken_for_noise(name: str) -> None:
 
 def test_noise_of_two_centimetres_a_second_at_10_hz_is() -> None:
     assert noisy_udds(0.02).fluctuation > FLUCTUATION_WARNING
+
+
+def test_a_steady_speed_or_a_coarse_or_short_cycle_has_none() -> None:
+    """No changes within a second to tell apart: 0, not the ratio of rounding errors."""
+    assert DriveCycle("steady", np.arange(0.0, 100.0, 0.1), np.full(1000, 20.0)).fluctuation == 0.0
+    assert load_cycle("japan_10_15").fluctuation == 0.0  # given at its breakpoints, seconds apart
+    assert DriveCycle("short", np.array([0.0, 0.3, 0.6]), np.array([0.0, 1.0, 0.0])).fluctuation == 0.0
 
 
 def test_positive_kinetic_energy_of_one_acceleration() -> None:
@@ -60,7 +67,21 @@ def test_smoothing_keeps_the_stops_the_ends_and_the_distance() -> None:
     assert (smooth.speed_mps >= 0.0).all()
     assert smooth.distance_m == pytest.approx(cycle.distance_m, rel=1e-4)
     stop = DriveCycle("stop", np.arange(0.0, 30.0), np.r_[np.full(10, 5.0), np.zeros(10), np.full(10, 5.0)])
-    assert (stop.smoothed(2.0).speed_mps[11:19] == 0.0).all()
+    stop = stop.smoothed(2.0)  # at rest from 10 to 19 s: a window of 2 s sees only rest from 11 to 18 s
+    assert (stop.speed_mps[(stop.time_s >= 11.0) & (stop.time_s <= 18.0)] == 0.0).all()
+    assert smooth.name == "udds_noise_0.15 smoothed over 1 s"
+
+
+def test_a_cycle_given_at_its_breakpoints_keeps_its_stops_and_cruises() -> None:
+    """Samples tens of seconds apart: the stops and the cruise keep their speed but within half a
+    window of their ends (a breakpoint's mean spread over the whole piece had made them crawls)."""
+    cycle = DriveCycle("breakpoints", np.array([0.0, 10.0, 20.0, 60.0, 70.0, 100.0]),
+                       np.array([0.0, 0.0, 15.0, 15.0, 0.0, 0.0]))
+    smooth = cycle.smoothed(1.0)
+    time, speed = smooth.time_s, smooth.speed_mps
+    assert (speed[(time < 9.5) | (time > 70.5)] == 0.0).all()
+    np.testing.assert_allclose(speed[(time > 20.5) & (time < 59.5)], 15.0, rtol=0, atol=1e-9)
+    assert smooth.distance_m == pytest.approx(cycle.distance_m, rel=1e-12)
 
 
 def test_a_noisy_grade_is_smoothed_and_a_steady_one_kept() -> None:
@@ -84,6 +105,18 @@ def test_the_smoothed_log_gives_the_same_fuel_at_any_step() -> None:
     assert raw > 2.0 * fuel[0.1]
 
 
+def test_negligible_noise_on_a_cruise_is_no_warning() -> None:
+    """A cruise's own PKE is next to none: 1 mm/s of noise at 10 Hz is 13 times it, but adds only
+    0.01 m/s² (the warning asks for 0.05 too)."""
+    time = np.arange(0.0, 600.0, 0.1)
+    cruise = DriveCycle("cruise", time, 25.0 + np.random.default_rng(3).normal(0.0, 0.001, time.size))
+    assert cruise.fluctuation > FLUCTUATION_WARNING
+    assert cruise.positive_kinetic_energy_mps2 < FLUCTUATION_WARNING_MPS2
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        hevsim.simulate(VEHICLE, cruise, trace=False)
+
+
 def test_a_run_warns_once_per_fluctuating_cycle() -> None:
     noisy = noisy_udds(0.05)
     with warnings.catch_warnings(record=True) as caught:
@@ -95,8 +128,9 @@ def test_a_run_warns_once_per_fluctuating_cycle() -> None:
     assert "udds_noise_0.05: speed:" in str(caught[0].message)
 
 
-@pytest.mark.parametrize("window", [0.0, -1.0, np.nan, np.inf, 2000.0, "1", None])
+@pytest.mark.parametrize("window", [0.0, 1e-12, 0.009, -1.0, np.nan, np.inf, 2000.0, "1", None])
 def test_a_window_that_is_no_time_is_refused(window) -> None:
+    """Over less than 0.01 s a mean of the running distance loses its digits (1e-12 s: UDDS lost 467 m)."""
     with pytest.raises(InputError, match="window_s"):
         load_cycle("udds").smoothed(window)
 
@@ -111,11 +145,21 @@ def test_the_command_line_warns_in_one_line_and_smooths(tmp_path: Path, capsys) 
     assert code == 0 and out
     assert err.startswith("hevsim: warning: ") and err.count("\n") == 1 and str(log) in err
     code, out, err = in_process(["run", "--vehicle", VEHICLE, "--cycle", str(log), "--smooth", "1"], capsys)
-    assert code == 0 and out and err == ""
+    assert code == 0 and "log smoothed over 1 s" in out and err == ""
 
 
-@pytest.mark.parametrize("args, field", [(["--cycle", "udds", "--smooth", "0"], "--smooth"),
-                                         (["--cycle", "ftp75", "--smooth", "1"], "smooth")])
+def test_a_warning_made_an_error_is_one_line_and_exit_2(tmp_path: Path, capsys) -> None:
+    noisy = noisy_udds(0.05)
+    log = tmp_path / "log.csv"
+    log.write_text("time_s,speed_mps\n" + "".join(f"{t:.1f},{v:.4f}\n" for t, v in zip(noisy.time_s, noisy.speed_mps)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        code, out, err = in_process(["run", "--vehicle", VEHICLE, "--cycle", str(log)], capsys)
+    assert code == 2 and out == "" and err.startswith("hevsim: error: ") and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("args, field", [(["--cycle", "udds", "--smooth", "0"], "--smooth: expected"),
+                                         (["--cycle", "ftp75", "--smooth", "1"], "--smooth: expected")])
 def test_a_bad_smoothing_is_one_line_and_exit_2(args: list[str], field: str, capsys) -> None:
     code, out, err = in_process(["run", "--vehicle", VEHICLE, *args], capsys)
     assert code == 2 and out == ""

@@ -46,9 +46,15 @@ NEGLIGIBLE_SPEED_MPS = 1e-12
 # Fluctuation is judged against the trace's means over a second: a driver follows the trace with a
 # response of about a second (the loop's CATCH_UP_S), and the standard cycles are given at 1 s.
 FLUCTUATION_WINDOW_S = 1.0
-# Above this, a trace's changes within a second add more kinetic energy than any shipped cycle's
-# (at most 0.074, US06; UDDS sampled at 10 Hz with 0.02 m/s of noise: 0.28).
+# A trace whose changes within a second add more than this share and this much to the kinetic
+# energy it asks (its PKE, m/s²) is taken for noise: the shipped cycles' add at most 0.062 and
+# 0.024 m/s² (US06); 0.02 m/s of noise at 10 Hz adds 0.27 and 0.094 m/s² to UDDS, 0.2 m/s² to a
+# cruise at 25 m/s (where the share is 13), 0.005 m/s of it 0.05 m/s² to the cruise.
 FLUCTUATION_WARNING = 0.15
+FLUCTUATION_WARNING_MPS2 = 0.05
+# A mean over a window is the difference of two running distances over the window: over less than
+# this the difference loses the digits that matter (over 1e-12 s, UDDS lost 467 m).
+MIN_SMOOTHING_WINDOW_S = 0.01
 
 
 class FluctuatingCycleWarning(UserWarning):
@@ -140,31 +146,43 @@ class DriveCycle:
     @property
     def fluctuation(self) -> float:
         """How much kinetic energy the trace's changes within a second add: its PKE over the PKE of
-        its means over a second (``smoothed(FLUCTUATION_WINDOW_S)``), less 1. 0 to 0.074 for the
-        shipped cycles; a logged speed's noise at 10 Hz makes it large (0.02 m/s of noise on UDDS,
-        0.28; 0.15 m/s, 3.6)."""
-        smooth = self.smoothed(min(FLUCTUATION_WINDOW_S, self.duration_s)).positive_kinetic_energy_mps2
-        return self.positive_kinetic_energy_mps2 / smooth - 1.0 if smooth > 0.0 else 0.0
+        its means over a second (``smoothed(FLUCTUATION_WINDOW_S)``), less 1; 0 where the means
+        ask as much, and for a cycle too short or too coarsely sampled to have means over a
+        second. 0 to 0.062 for the shipped cycles; a logged speed's noise at 10 Hz makes it large
+        (0.02 m/s of noise on UDDS, 0.27; 0.15 m/s, 3.6)."""
+        if self.duration_s < 2.0 * FLUCTUATION_WINDOW_S or self.sample_spacing_s > FLUCTUATION_WINDOW_S:
+            return 0.0
+        raw, smooth = self.positive_kinetic_energy_mps2, self.smoothed(FLUCTUATION_WINDOW_S).positive_kinetic_energy_mps2
+        return max(raw / smooth - 1.0, 0.0) if smooth > 0.0 else 0.0
+
+    @property
+    def sample_spacing_s(self) -> float:
+        """The median time between samples, s."""
+        return float(np.median(np.diff(self.time_s)))
 
     def smoothed(self, window_s: float, name: str | None = None) -> DriveCycle:
         """The cycle with each speed and grade its mean over ``window_s`` s centred on its time
-        (for the speed: the distance the trace covers in the window over the window's length), at
-        the cycle's own times, the window narrowed near the ends to stay centred (the first and
-        last samples are kept: a cycle that starts or ends at rest still does). For a log whose
-        noise a driver would not follow (a GPS or wheel-speed log at 10 Hz, a grade from its
-        altitude): a step below a second drives every wiggle of it. A stop longer than the window
-        stays a stop in its middle; a steady speed or acceleration, a constant grade or a steady
-        change of it are unchanged."""
+        (for the speed: the distance the trace covers in the window over the window's length),
+        the window narrowed near the ends to stay centred (the first and last samples are kept: a
+        cycle that starts or ends at rest still does). At the cycle's own times, and where two
+        samples lie more than a quarter of the window apart (a trace given at its breakpoints),
+        at times between them, so that a stop or a cruise between breakpoints keeps its speed
+        but within half a window of its ends. For a log whose noise a driver would not follow (a
+        GPS or wheel-speed log at 10 Hz, a grade from its altitude): a step below a second drives
+        every wiggle of it. A steady speed or acceleration, a constant grade or a steady change of
+        it are unchanged. The window is at least ``MIN_SMOOTHING_WINDOW_S`` and at most the cycle.
+        Named ``name``, else after the cycle and the window."""
         window_s = _seconds(self.origin, "window_s", window_s)
-        if not (np.isfinite(window_s) and 0.0 < window_s <= self.duration_s):
-            raise InputError(self.origin, "window_s", f"a smoothing window of seconds, above 0 and at most the "
-                             f"cycle's {self.duration_s:g} s", window_s)
-        time = self.time_s
+        if not (np.isfinite(window_s) and MIN_SMOOTHING_WINDOW_S <= window_s <= self.duration_s):
+            raise InputError(self.origin, "window_s", f"a smoothing window of seconds from {MIN_SMOOTHING_WINDOW_S:g} "
+                             f"to the cycle's {self.duration_s:g} s", window_s)
+        time = _refined(self.origin, self.time_s, 0.25 * window_s)
+        speed, grade = (np.interp(time, self.time_s, values) for values in (self.speed_mps, self.grade))
         half = np.minimum(np.minimum(time - time[0], time[-1] - time), 0.5 * window_s)
         inside = half > 0.0
-        speed = np.maximum(_window_means(time, self.speed_mps, inside, half), 0.0)
-        grade = _window_means(time, self.grade, inside, half) if self.grade.any() else None
-        return DriveCycle(name or self.name, time, speed, grade, self.source)
+        speed = np.maximum(_window_means(time, speed, inside, half), 0.0)
+        grade = _window_means(time, grade, inside, half) if self.grade.any() else None
+        return DriveCycle(name or f"{self.name} smoothed over {window_s:g} s", time, speed, grade, self.source)
 
     def speed_at(self, t_s: float | np.ndarray) -> float | np.ndarray:
         """Speed (m/s) at time(s) ``t_s`` (s), linear between samples and held at the ends."""
@@ -250,6 +268,19 @@ class DriveCycle:
 
 
 concatenate = DriveCycle.concatenate
+
+
+def _refined(origin: str, time: np.ndarray, spacing_s: float) -> np.ndarray:
+    """``time`` with times added, evenly, between any two more than ``spacing_s`` apart."""
+    steps = np.diff(time)
+    pieces = np.maximum(np.ceil(steps / spacing_s), 1.0).astype(np.int64)
+    if (pieces == 1).all():
+        return time
+    count = int(pieces.sum())
+    check_steps(origin, f"time_s (samples {spacing_s:g} s apart at most)", count)
+    step = np.repeat(np.arange(steps.size), pieces)  # the step each new time lies in
+    within = np.arange(count) - np.repeat(np.cumsum(pieces) - pieces, pieces)  # 0 .. its pieces − 1
+    return np.append(time[step] + within * (steps[step] / pieces[step]), time[-1])
 
 
 def _window_means(time: np.ndarray, values: np.ndarray, inside: np.ndarray, half: np.ndarray) -> np.ndarray:
