@@ -121,7 +121,9 @@ def cycle_of(args: argparse.Namespace):
         return cycle
     try:
         return cycle.smoothed(args.smooth)
-    except InputError as error:  # the cycle names itself; here the option is the source
+    except InputError as error:  # a window out of range is the option's; anything else, the cycle's
+        if error.field != "window_s":
+            raise
         raise InputError(ARGUMENT, "smooth", error.expected, error.got) from None
 
 

@@ -28,8 +28,10 @@ def noisy_udds(sigma_mps: float, seed: int = 1) -> DriveCycle:
 # --- the measure ---------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("name", list_cycles())
-def test_no_shipped_cycle_is_taken_for_noise(name: str) -> None:
-    assert load_cycle(name).fluctuation < FLUCTUATION_WARNING
+@pytest.mark.parametrize("step", [0.1, 0.5])
+def test_no_shipped_cycle_is_taken_for_noise(name: str, step: float) -> None:
+    """Sampled finer than a second (their own samples are 1 s apart or more): at most 0.067 (US06)."""
+    assert load_cycle(name).resample(step).fluctuation < FLUCTUATION_WARNING
 
 
 def test_noise_of_two_centimetres_a_second_at_10_hz_is() -> None:
@@ -41,6 +43,22 @@ def test_a_steady_speed_or_a_coarse_or_short_cycle_has_none() -> None:
     assert DriveCycle("steady", np.arange(0.0, 100.0, 0.1), np.full(1000, 20.0)).fluctuation == 0.0
     assert load_cycle("japan_10_15").fluctuation == 0.0  # given at its breakpoints, seconds apart
     assert DriveCycle("short", np.array([0.0, 0.3, 0.6]), np.array([0.0, 1.0, 0.0])).fluctuation == 0.0
+    assert load_cycle("udds").fluctuation == 0.0  # sampled at 1 s
+
+
+def test_the_check_adds_no_samples_to_a_long_cycle(monkeypatch) -> None:
+    """Judged at the cycle's own samples: a cycle within the step limit is not refused for it,
+    nor for a gap of a year in a 10 Hz log."""
+    monkeypatch.setenv("HEVSIM_MAX_STEPS", "20000")
+    time = np.r_[np.arange(0.0, 1000.0, 0.1), 3.2e7 + np.arange(0.0, 900.0, 0.1)]
+    log = DriveCycle("gap", time, np.full(time.size, 10.0) + np.random.default_rng(4).normal(0.0, 0.1, time.size))
+    assert log.fluctuation > FLUCTUATION_WARNING
+
+
+def test_a_gap_past_any_integer_is_refused_in_one_line() -> None:
+    cycle = DriveCycle("huge_gap", np.array([0.0, 10.0, 1e18, 2e18]), np.zeros(4))
+    with pytest.raises(InputError, match="huge_gap: time_s"):
+        cycle.smoothed(0.01)
 
 
 def test_positive_kinetic_energy_of_one_acceleration() -> None:
@@ -128,7 +146,7 @@ def test_a_run_warns_once_per_fluctuating_cycle() -> None:
     assert "udds_noise_0.05: speed:" in str(caught[0].message)
 
 
-@pytest.mark.parametrize("window", [0.0, 1e-12, 0.009, -1.0, np.nan, np.inf, 2000.0, "1", None])
+@pytest.mark.parametrize("window", [0.0, 1e-12, 0.009, -1.0, np.nan, np.inf, 137.0, "1", None])
 def test_a_window_that_is_no_time_is_refused(window) -> None:
     """Over less than 0.01 s a mean of the running distance loses its digits (1e-12 s: UDDS lost 467 m)."""
     with pytest.raises(InputError, match="window_s"):

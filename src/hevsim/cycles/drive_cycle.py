@@ -47,9 +47,9 @@ NEGLIGIBLE_SPEED_MPS = 1e-12
 # response of about a second (the loop's CATCH_UP_S), and the standard cycles are given at 1 s.
 FLUCTUATION_WINDOW_S = 1.0
 # A trace whose changes within a second add more than this share and this much to the kinetic
-# energy it asks (its PKE, m/s²) is taken for noise: the shipped cycles' add at most 0.062 and
-# 0.024 m/s² (US06); 0.02 m/s of noise at 10 Hz adds 0.27 and 0.094 m/s² to UDDS, 0.2 m/s² to a
-# cruise at 25 m/s (where the share is 13), 0.005 m/s of it 0.05 m/s² to the cruise.
+# energy it asks (its PKE, m/s²) is taken for noise: the shipped cycles, sampled at 0.1 to 0.5 s,
+# add at most 0.067 and 0.026 m/s² (US06); 0.02 m/s of noise at 10 Hz adds 0.27 and 0.094 m/s² to
+# UDDS, 0.2 m/s² to a cruise at 25 m/s (where the share is 13), 0.005 m/s of it 0.05 m/s².
 FLUCTUATION_WARNING = 0.15
 FLUCTUATION_WARNING_MPS2 = 0.05
 # A mean over a window is the difference of two running distances over the window: over less than
@@ -137,23 +137,19 @@ class DriveCycle:
         m/s² (Ericsson, "Independent driving pattern factors and their influence on fuel-use and
         exhaust emission factors", Transp. Res. D 6(5), 2001: twice the kinetic energy per kg the
         accelerations add, per metre); 0 for a cycle that does not move."""
-        distance = self.distance_m
-        if distance <= 0.0:
-            return 0.0
-        gains = np.diff(self.speed_mps * self.speed_mps)
-        return float(gains[gains > 0.0].sum() / distance)
+        return _positive_kinetic_energy(self.time_s, self.speed_mps)
 
     @property
     def fluctuation(self) -> float:
         """How much kinetic energy the trace's changes within a second add: its PKE over the PKE of
-        its means over a second (``smoothed(FLUCTUATION_WINDOW_S)``), less 1; 0 where the means
-        ask as much, and for a cycle too short or too coarsely sampled to have means over a
-        second. 0 to 0.062 for the shipped cycles; a logged speed's noise at 10 Hz makes it large
-        (0.02 m/s of noise on UDDS, 0.27; 0.15 m/s, 3.6)."""
-        if self.duration_s < 2.0 * FLUCTUATION_WINDOW_S or self.sample_spacing_s > FLUCTUATION_WINDOW_S:
+        its means over a second at its own samples, less 1; 0 where the means ask as much, and for
+        a cycle shorter than ten seconds or sampled a second apart or more (it has no changes
+        within a second). 0 to 0.067 for the shipped cycles sampled at 0.1 to 0.5 s; a logged
+        speed's noise at 10 Hz makes it large (0.02 m/s of noise on UDDS, 0.27; 0.15 m/s, 3.6)."""
+        if self.duration_s < 10.0 * FLUCTUATION_WINDOW_S or self.sample_spacing_s >= FLUCTUATION_WINDOW_S:
             return 0.0
-        raw, smooth = self.positive_kinetic_energy_mps2, self.smoothed(FLUCTUATION_WINDOW_S).positive_kinetic_energy_mps2
-        return max(raw / smooth - 1.0, 0.0) if smooth > 0.0 else 0.0
+        smooth = _positive_kinetic_energy(self.time_s, _window_means(self.time_s, self.speed_mps, FLUCTUATION_WINDOW_S))
+        return max(self.positive_kinetic_energy_mps2 / smooth - 1.0, 0.0) if smooth > 0.0 else 0.0
 
     @property
     def sample_spacing_s(self) -> float:
@@ -170,18 +166,18 @@ class DriveCycle:
         but within half a window of its ends. For a log whose noise a driver would not follow (a
         GPS or wheel-speed log at 10 Hz, a grade from its altitude): a step below a second drives
         every wiggle of it. A steady speed or acceleration, a constant grade or a steady change of
-        it are unchanged. The window is at least ``MIN_SMOOTHING_WINDOW_S`` and at most the cycle.
-        Named ``name``, else after the cycle and the window."""
+        it are unchanged. The window is at least ``MIN_SMOOTHING_WINDOW_S`` and at most a tenth
+        of the cycle (a longer one, narrowed at both ends, no longer keeps its distance: UDDS
+        smoothed over all of it lost 5 %). Named ``name``, else after the cycle and the window."""
         window_s = _seconds(self.origin, "window_s", window_s)
-        if not (np.isfinite(window_s) and MIN_SMOOTHING_WINDOW_S <= window_s <= self.duration_s):
+        longest = 0.1 * self.duration_s
+        if not (np.isfinite(window_s) and MIN_SMOOTHING_WINDOW_S <= window_s <= longest):
             raise InputError(self.origin, "window_s", f"a smoothing window of seconds from {MIN_SMOOTHING_WINDOW_S:g} "
-                             f"to the cycle's {self.duration_s:g} s", window_s)
+                             f"to a tenth of the cycle, {longest:g} s", window_s)
         time = _refined(self.origin, self.time_s, 0.25 * window_s)
         speed, grade = (np.interp(time, self.time_s, values) for values in (self.speed_mps, self.grade))
-        half = np.minimum(np.minimum(time - time[0], time[-1] - time), 0.5 * window_s)
-        inside = half > 0.0
-        speed = np.maximum(_window_means(time, speed, inside, half), 0.0)
-        grade = _window_means(time, grade, inside, half) if self.grade.any() else None
+        speed = np.maximum(_window_means(time, speed, window_s), 0.0)
+        grade = _window_means(time, grade, window_s) if self.grade.any() else None
         return DriveCycle(name or f"{self.name} smoothed over {window_s:g} s", time, speed, grade, self.source)
 
     def speed_at(self, t_s: float | np.ndarray) -> float | np.ndarray:
@@ -270,22 +266,36 @@ class DriveCycle:
 concatenate = DriveCycle.concatenate
 
 
+def _positive_kinetic_energy(time: np.ndarray, speed: np.ndarray) -> float:
+    """PKE, m/s², of a piecewise-linear trace (``DriveCycle.positive_kinetic_energy_mps2``)."""
+    distance = float(np.sum(0.5 * (speed[1:] + speed[:-1]) * np.diff(time)))
+    if distance <= 0.0:
+        return 0.0
+    gains = np.diff(speed * speed)
+    return float(gains[gains > 0.0].sum() / distance)
+
+
 def _refined(origin: str, time: np.ndarray, spacing_s: float) -> np.ndarray:
     """``time`` with times added, evenly, between any two more than ``spacing_s`` apart."""
     steps = np.diff(time)
-    pieces = np.maximum(np.ceil(steps / spacing_s), 1.0).astype(np.int64)
-    if (pieces == 1).all():
+    pieces = np.maximum(np.ceil(steps / spacing_s), 1.0)
+    if (pieces == 1.0).all():
         return time
-    count = int(pieces.sum())
-    check_steps(origin, f"time_s (samples {spacing_s:g} s apart at most)", count)
+    count = float(pieces.sum())  # counted in floats: a gap of 1e18 s is past any integer's reach
+    check_steps(origin, f"time_s (samples {spacing_s:g} s apart at most, a quarter of the window)",
+                int(count) if count < 2.0 ** 62 else count)
+    pieces = pieces.astype(np.int64)
     step = np.repeat(np.arange(steps.size), pieces)  # the step each new time lies in
-    within = np.arange(count) - np.repeat(np.cumsum(pieces) - pieces, pieces)  # 0 .. its pieces − 1
+    within = np.arange(int(count)) - np.repeat(np.cumsum(pieces) - pieces, pieces)  # 0 .. its pieces − 1
     return np.append(time[step] + within * (steps[step] / pieces[step]), time[-1])
 
 
-def _window_means(time: np.ndarray, values: np.ndarray, inside: np.ndarray, half: np.ndarray) -> np.ndarray:
-    """``values``, piecewise linear in ``time``, with each sample where ``inside`` replaced by
-    their exact mean over ``half`` s either side of it (the integral over the window, over its length)."""
+def _window_means(time: np.ndarray, values: np.ndarray, window_s: float) -> np.ndarray:
+    """``values``, piecewise linear in ``time``, each replaced by their exact mean over ``window_s``
+    centred on its time (the integral over the window, over its length), the window narrowed near
+    the ends to stay centred: the first and last values are kept."""
+    half = np.minimum(np.minimum(time - time[0], time[-1] - time), 0.5 * window_s)
+    inside = half > 0.0
     steps = np.diff(time)
     integral = np.concatenate(([0.0], np.cumsum(0.5 * (values[1:] + values[:-1]) * steps)))
 
