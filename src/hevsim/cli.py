@@ -46,7 +46,7 @@ def build_parser() -> Parser:
                      help="time step, s (default 1 s, the largest at which results converge)")
     run.add_argument("--soc-initial", type=float, default=None, help="initial state of charge, 0..1")
     run.add_argument("--smooth", type=float, default=None, metavar="SECONDS",
-                     help="drive the cycle's speed averaged over this many seconds (a logged speed's noise)")
+                     help="drive the cycle's speed and grade averaged over this many seconds (a log's noise)")
     run.add_argument("--format", choices=("table", "json"), default="table")
     run.add_argument("--trace", type=Path,
                      help="write the per-step trace to this file: .csv, or .parquet (needs pyarrow)")
