@@ -9,11 +9,12 @@ import numpy as np
 import pandas as pd
 
 from .components import vehicle
-from .powertrains.declaration import CHASSIS
+from .powertrains.declaration import CHASSIS, MAX_GEARS
 from .units import J_PER_KWH, L_PER_US_GALLON, M_PER_MILE
 
 # A run "follows the trace" when it leaves the EPA band (±2 mph, ±1 s) for at most this long in all.
 FOLLOWED_MAX_TIME_OUTSIDE_BAND_S = 1.0
+GEAR_NAMES = tuple(str(g) for g in range(1, MAX_GEARS + 1))  # a Behaviour's, counted from 1
 
 
 def where(condition, if_true, if_false):
@@ -293,9 +294,10 @@ def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters:
         engine_temperature_start_c=temperature_start, engine_temperature_end_c=temperature_end,
         cold_engine_extra_fuel_g=t.get("cold_extra_fuel_g", 0.0),
         time_in_mode_s=time_in_mode,
-        behaviour=run_behaviour(t, totals, declaration, parameters, gears, traction_in_mode, braking_in_mode),
+        behaviour=run_behaviour(t, totals, declaration, parameters, gears, time_in_mode, traction_in_mode,
+                                braking_in_mode),
         energy_balance_j=balance,
-        energy_balance_residual_j=sum(sources.values()) - sum(t[term] for term in declaration.balance_terms),
+        energy_balance_residual_j=sum(sources.values()) - sum(balance[term] for term in declaration.balance_terms),
         energy_throughput_j=sum(abs(v) for v in balance.values()), powertrain_kind=declaration.kind,
         **per_distance(battery_net if has_battery else nan, distance, "battery_net"),
         wall_energy_j=wall_j, **per_distance(wall_j, distance, "wall"),
@@ -303,7 +305,8 @@ def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters:
 
 
 def run_behaviour(t: dict[str, float], totals: np.ndarray, declaration, parameters: np.ndarray, gears: int,
-                  traction_in_mode_j: dict[str, float], braking_in_mode_j: dict[str, float]) -> Behaviour:
+                  time_in_mode_s: dict[str, float], traction_in_mode_j: dict[str, float],
+                  braking_in_mode_j: dict[str, float]) -> Behaviour:
     """The Behaviour of one run from its named totals ``t`` (``totals`` as the loop keeps them)."""
     has_battery = "soc" in declaration.state
     # a constant-efficiency battery's point has a current slot it leaves at zero
@@ -311,12 +314,12 @@ def run_behaviour(t: dict[str, float], totals: np.ndarray, declaration, paramete
                            and parameters[declaration.P.INTERNAL_RESISTANCE_BATTERY] <= 0.0)
     charge = where(constant_efficiency, False, has_battery and "battery_current_a" in declaration.point)
     lay = declaration.layout
-    in_gear = block(totals, lay.gear_at + 1, [str(g) for g in range(1, lay.n_gear_slots)]) if gears > 0 else {}
+    in_gear = block(totals, lay.gear_at + 1, GEAR_NAMES[:lay.n_gear_slots - 1]) if gears > 0 else {}
     geared = any(positive(time) for time in in_gear.values())
     nan = float("nan")
     return behaviour(
-        block(totals, lay.mode_at, declaration.modes), traction_in_mode_j, braking_in_mode_j,
-        {str(g): in_gear[str(g)] for g in range(1, gears + 1)} if geared else {},
+        time_in_mode_s, traction_in_mode_j, braking_in_mode_j,
+        {name: in_gear[name] for name in GEAR_NAMES[:gears]} if geared else {},
         where(charge, t["battery_out_ah"], nan), where(charge, t["battery_in_ah"], nan),
         t["battery_terminal_out_j"] if has_battery else nan, t["battery_terminal_in_j"] if has_battery else nan,
         count(t["engine_starts"]))
