@@ -70,21 +70,20 @@ class PreparedCycle(NamedTuple):
 
 # Per cycle object (cycles are immutable) and step; an entry goes when its cycle does.
 _PREPARED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_CHECKED: weakref.WeakSet = weakref.WeakSet()  # the cycles checked for fluctuation
 
 
 def prepared_cycle(cycle: DriveCycle, dt_s: float) -> PreparedCycle:
     """The cycle resampled at ``dt_s`` with its EPA band, computed once per cycle and step: at
     dt = 1 s these cost as much as the run itself. A cycle prepared for the first time is then
     checked for fluctuation (``warn_if_fluctuating``)."""
-    per_step = _PREPARED.setdefault(cycle, {})
-    if dt_s not in per_step:
+    per_step = _PREPARED.get(cycle)
+    if per_step is None or dt_s not in per_step:
         uniform = cycle.resample(dt_s)
-        per_step[dt_s] = PreparedCycle(uniform, *epa_band(uniform.speed_mps, dt_s), uniform.distance_m,
-                                       *grade_grid(uniform))
-    if cycle not in _CHECKED:
-        _CHECKED.add(cycle)
-        warn_if_fluctuating(cycle)
+        prepared = PreparedCycle(uniform, *epa_band(uniform.speed_mps, dt_s), uniform.distance_m, *grade_grid(uniform))
+        if per_step is None:
+            per_step = _PREPARED[cycle] = {}
+            warn_if_fluctuating(cycle)
+        per_step[dt_s] = prepared
     return per_step[dt_s]
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import functools
 from pathlib import Path
 
@@ -44,9 +45,11 @@ def read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
         raise InputError(path, "file", f"a readable CSV ({str(error).splitlines()[0]})") from None
     if not isinstance(frame.index, pd.RangeIndex):  # rows one value longer: pandas made their first an index
         raise InputError(path, "file", "as many values on each row as the header has columns")
-    header = pd.read_csv(path, encoding="utf-8-sig", header=None, nrows=1).iloc[0].astype(str).str.strip()
-    if header.duplicated().any():  # pandas renames the second 'a' 'a.1', and it went unread
-        raise InputError(path, str(header[header.duplicated()].iloc[0]), "each column once (this one is given twice)")
+    with open(path, encoding="utf-8-sig", newline="") as file:  # as written: pandas renames a second 'a' 'a.1'
+        header = [name.strip() for name in next(csv.reader(file))]
+    repeated = [name for i, name in enumerate(header) if name in header[:i]]
+    if repeated:
+        raise InputError(path, repeated[0], "each column once (this one is given twice)")
     for column in columns:
         if column not in frame.columns:
             raise InputError(path, column, f"a column named {column!r} (columns needed: {', '.join(columns)})")
