@@ -162,19 +162,35 @@ def test_speed_never_negative_and_distance_grows(trace):
 
 
 def test_engine_turns_at_or_above_idle_whenever_it_runs(trace_and_vehicle):
-    """Stopped at the end of a step only when the mode says so; running, at idle or faster;
-    slipping the clutch at launch, at the launch speed."""
+    """Stopped at the end of a step only when the mode says so; running, at idle or faster."""
     trace, vehicle = trace_and_vehicle
-    idle, launch = vehicle.spec.engine.idle_speed_rad_s, vehicle.spec.engine.launch_speed_rad_s
+    idle = vehicle.spec.engine.idle_speed_rad_s
     stopped = trace["mode"].isin(STOPPED).to_numpy()
     assert stopped.sum() > 0
     assert (stopped == (trace.engine_speed_end_rad_s == 0).to_numpy()).all()
     running = trace[~stopped]
     assert (running.engine_speed_rad_s >= idle * (1.0 - ROUND_OFF)).all()
     assert (running.engine_speed_end_rad_s >= idle * (1.0 - ROUND_OFF)).all()
-    launching = in_mode(trace, "launch")
+
+
+def test_a_launch_slips_at_the_launch_speed_or_no_faster_than_the_torque_asks(trace_and_vehicle, points):
+    """The clutch slips with the engine at its launch speed, or above it only where that speed
+    cannot give the torque: the engine is then at its full load, or the clutch barely slips (the
+    crank, able to give the torque, cannot also accelerate with the car)."""
+    trace, vehicle = trace_and_vehicle
+    launch = vehicle.spec.engine.launch_speed_rad_s
+    launching = in_mode(points, "launch")
     assert len(launching) > 0
-    np.testing.assert_allclose(launching.engine_speed_rad_s, launch, rtol=1e-12)
+    speed = launching.engine_speed_rad_s.to_numpy()
+    assert (speed >= launch * (1.0 - ROUND_OFF)).all()
+    raised = launching[speed > launch * (1.0 + ROUND_OFF)]
+    m, r = vehicle.maps, vehicle.spec.chassis.wheel_radius_m
+    full_load = np.interp(raised.engine_speed_rad_s, m.engine_speed_rad_s[0], m.engine_full_load_nm)
+    ratio = m.overall_ratios[raised.gear.to_numpy().astype(int) - 1] * parameter(vehicle, "final_drive_scale")
+    input_speed = (raised.speed_mps + 0.5 * raised.acceleration_mps2 * DT).to_numpy() / r * ratio
+    at_full_load = raised.engine_torque_nm.to_numpy() >= full_load * (1.0 - 1e-6)
+    barely_slipping = np.isclose(raised.engine_speed_rad_s.to_numpy(), input_speed, rtol=1e-6)
+    assert (at_full_load | barely_slipping).all()
 
 
 def turning_with_the_wheels(trace, vehicle) -> np.ndarray:

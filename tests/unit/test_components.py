@@ -161,13 +161,32 @@ NO_MACHINE = (MAPS.engine_speed_rad_s, MAPS.engine_full_load_nm, 0.0)  # a zero 
 @pytest.mark.parametrize("torque, expected_rpm", [
     (60.0, 1000.0),    # the curve gives it at the launch speed: launched there
     (77.8, 1000.0),
-    (78.0, 4582.0),    # more than that: floored, at the speed of the curve's peak (90.8 N·m)
-    (200.0, 4582.0),   # beyond the curve's peak: still there, the most a slipping clutch passes
+    (200.0, 4582.0),   # beyond the curve's peak (90.8 N·m): there, the most a slipping clutch passes
 ])
 def test_launch_speed_is_the_launch_speed_or_the_peak_torque_speed(torque: float, expected_rpm: float) -> None:
     """FC_INSIGHT's full-load curve: 77.89 N·m at 1000 rpm, peaking at 90.84 N·m at 4582 rpm."""
     launch = crank.launch_speed(INSIGHT.parameters, MAPS, torque, 0.0, NO_MACHINE, 1000.0 * RAD_S_PER_RPM)
     assert launch == pytest.approx(expected_rpm * RAD_S_PER_RPM, rel=1e-4)
+
+
+@pytest.mark.parametrize("torque", [78.0, 80.0, 85.0, 90.0, 90.8])
+def test_a_launch_between_rises_just_as_far_as_the_torque_asks(torque: float) -> None:
+    """Between the launch speed's 77.89 N·m and the peak's 90.84: the lowest speed at which the
+    full-load curve gives the torque, so that the speed rises continuously with the torque."""
+    p, lowest = INSIGHT.parameters, 1000.0 * RAD_S_PER_RPM
+    speed = crank.launch_speed(p, MAPS, torque, 0.0, NO_MACHINE, lowest)
+    assert lowest < speed < 4582.0 * RAD_S_PER_RPM
+    assert crank.crank_most_nm(p, MAPS, speed, 0.0, NO_MACHINE) == pytest.approx(torque, abs=1e-5)
+    slower = np.linspace(lowest, speed * (1.0 - 1e-6), 200)
+    assert all(crank.crank_most_nm(p, MAPS, w, 0.0, NO_MACHINE) < torque for w in slower)
+
+
+def test_launch_speed_is_continuous_in_the_torque() -> None:
+    p, lowest = INSIGHT.parameters, 1000.0 * RAD_S_PER_RPM
+    torques = np.linspace(70.0, 90.8, 2000)
+    speeds = np.array([crank.launch_speed(p, MAPS, t, 0.0, NO_MACHINE, lowest) for t in torques])
+    assert (np.diff(speeds) >= 0.0).all()
+    assert np.abs(np.diff(speeds)).max() < 5.0  # rad/s per 0.01 N·m: no jump (the old rule's was 375)
 
 
 def test_launch_speed_never_reaches_the_governed_speed() -> None:
@@ -184,14 +203,15 @@ def test_a_machine_on_the_crank_launches_at_the_cranks_peak_torque() -> None:
     """MC_INSIGHT_draft gives its 46.5 N·m up to about 2,000 rpm and 10 kW above: with its full
     torque asked, the crank (engine + machine) gives the most at 1,745 rpm (80.7 + 46.5 N·m),
     where the engine alone peaks, at 4,582 rpm (90.8 + 20.9). Asked less than the crank gives at
-    the launch speed, it launches there; asked to load the crank, the machine adds nothing."""
+    the launch speed, it launches there; asked to load the crank (charging), the machine takes
+    its torque from what the crank gives the clutch."""
     p = INSIGHT.parameters
     most = ima_hybrid.motor_torque_limit(p, MAPS, 0.0, np.zeros(ima_hybrid.CELLS, dtype=np.int64))
     machine = ima_hybrid.machine_curve(p, MAPS)
     lowest = 1000.0 * RAD_S_PER_RPM
     full = crank.crank_most_nm(p, MAPS, lowest, 0.0, NO_MACHINE)
     assert crank.crank_most_nm(p, MAPS, lowest, most, machine) == pytest.approx(full + most, rel=1e-12)
-    assert crank.crank_most_nm(p, MAPS, lowest, -most, machine) == full
+    assert crank.crank_most_nm(p, MAPS, lowest, -most, machine) == pytest.approx(full - most, rel=1e-12)
     assert crank.launch_speed(p, MAPS, full + 0.5 * most, most, machine, lowest) == lowest
     peak = crank.launch_speed(p, MAPS, 500.0, most, machine, lowest)
     assert peak < 2500.0 * RAD_S_PER_RPM

@@ -63,6 +63,7 @@ NO_LIMIT, ENGINE_TORQUE, ENGINE_SPEED, ENGINE_STOPPED = range(4)
 # torque curves at idle (a restart's drag); a topology's own cells follow from CRANK_CELLS.
 CURVE_CELL, FUEL_CELLS, GEARBOX_CELLS, IDLE_CELL = 0, (1, 2), (3, 4), 5
 CRANK_CELLS = 6
+LAUNCH_BISECTIONS = 30  # a knot interval of the engine map (≤ 100 rad/s) to below 1e-6 rad/s
 GEARBOX_ITERATIONS = 4  # T_w = N·T_in − T_loss(T_w): the loss map's slope is far below 1, a few suffice
 
 
@@ -161,9 +162,9 @@ def motion(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int,
                                                               maps.gearbox_loss_nm, (cells[3], cells[4]))
     input_nm = transmission.input_torque(wheel_torque_nm, ratio, loss)
     start, heat_w, blip_w, fuel_cut = previous, 0.0, 0.0, False
-    target = launch_target(p, maps, input_speed, input_nm, assist_nm, machine, previous,
-                           (wheel_end - wheel_start) * ratio / dt_s, state[S.ENGAGED_GEAR] <= 0.0) \
-        if wheel_torque_nm > 0.0 else 0.0
+    input_acceleration = (wheel_end - wheel_start) * ratio / dt_s
+    target = launch_target(p, maps, input_speed, input_nm, assist_nm, machine, previous, input_acceleration,
+                           state[S.ENGAGED_GEAR] <= 0.0) if wheel_torque_nm > 0.0 else 0.0
     if input_speed < target:
         mode = LAUNCH  # the driver blips the engine to its launch speed (a rev-match, as below) and slips the clutch
         start, heat_w, blip_w = synchronise(p, previous, target, dt_s)
@@ -188,16 +189,15 @@ def launch_target(p, maps, input_speed: float, input_nm: float, assist_nm: float
     """The engine speed, rad/s, at which the clutch slips for the crank to give the gearbox
     input's ``input_nm``, the machine ``assist_nm`` of it where its curve allows, or 0 where the
     clutch is let in (engaged). Below the launch speed a launch slips at that speed, raised as
-    the torque asks (``launch_speed``: at full throttle, to the speed of the crank's peak
-    torque). Above it, a clutch not engaged last step (``declutched``) is let in once the crank,
-    turning with the gearbox input, gives what is asked and accelerates its own inertia with the
-    car's (``input_acceleration``, rad/s²). Until the clutch is in, the engine is kept no slower
-    than it turns: a driver does not let a raised engine fall back and rev it again within one
-    launch."""
+    far as the torque asks (``launch_speed``: at full throttle, to the speed of the crank's peak
+    torque), and lowered again as the torque asked falls. Above it, a clutch not engaged last
+    step (``declutched``) is let in once the crank, turning with the gearbox input, gives what
+    is asked and accelerates its own inertia with the car's (``input_acceleration``, rad/s²);
+    until then the engine is kept no slower than it turns (``previous``), for the input to
+    catch it up."""
     launch = p[P.ENGINE_LAUNCH_SPEED_RAD_S]
-    if input_speed < launch:  # the engine carries the belt's accessories as well as the clutch's torque
-        lowest = max(launch, previous) if declutched else launch
-        return launch_speed(p, maps, input_nm + p[P.ACCESSORY_MECHANICAL_W] / lowest, assist_nm, machine, lowest)
+    if input_speed < launch:
+        return launch_speed(p, maps, input_nm, assist_nm, machine, launch)
     if not declutched or input_speed < p[P.ENGINE_IDLE_SPEED_RAD_S]:
         return 0.0
     engaged_nm = input_nm + inertia_kg_m2(p) * input_acceleration + p[P.ACCESSORY_MECHANICAL_W] / input_speed
@@ -210,10 +210,13 @@ def launch_target(p, maps, input_speed: float, input_nm: float, assist_nm: float
 def crank_most_nm(p, maps, speed_rad_s: float, assist_nm: float, machine: tuple) -> float:
     """The most torque the crank gives at ``speed_rad_s``, N·m: the engine's full load (zero at
     and above the governed speed) and, of the ``assist_nm`` asked of the machine, what its curve
-    allows there (a machine asked to load the crank adds nothing to what it can give)."""
+    allows there; a machine asked to load the crank (``assist_nm`` < 0, charging) takes its torque
+    from it, as ``operating_point`` has the engine carry it."""
     most = engine.torque_curves(speed_rad_s, maps.engine_speed_rad_s, maps.engine_full_load_nm,
                                 maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S], 0)[0]
     speed_grid, machine_nm, scale = machine
+    if assist_nm < 0.0:
+        return most + assist_nm
     if assist_nm > 0.0 and scale > 0.0:
         most += min(assist_nm, scale * motor.torque_limit(speed_rad_s, speed_grid, machine_nm, 0)[0])
     return most
@@ -222,25 +225,52 @@ def crank_most_nm(p, maps, speed_rad_s: float, assist_nm: float, machine: tuple)
 @compiled
 def launch_speed(p, maps, clutch_nm: float, assist_nm: float, machine: tuple, lowest_rad_s: float) -> float:
     """The engine speed, rad/s, at which a driver slips the clutch to launch with ``clutch_nm``
-    at the clutch: ``lowest_rad_s`` if the crank gives that much there (``crank_most_nm``), else
-    the speed, of the engine map's knots between it and the governed speed, where the crank gives
-    the most, which a clutch slipping at a steady engine speed passes on. The engine alone peaks
-    at its peak-torque speed; a machine whose torque falls with speed puts the crank's peak lower
-    (the Insight's engine and IMA machine: 127 N·m at 1,745 rpm, against the engine's 90.8 at
-    4,582; Honda gives 123 N·m at 2,000 rpm). Two speeds, not the lowest that would do: a launch
-    held exactly at full load would fail on any extra load on the crank, and a driver who needs
-    more than the launch speed gives floors it."""
+    at the clutch: the lowest from ``lowest_rad_s`` up at which the crank has that much to spare
+    (``spare_nm``), or, if it has it nowhere below the governed speed, the speed, of the engine
+    map's knots, where it has the most, which a clutch slipping at a steady engine speed passes
+    on. The engine alone peaks near its peak-torque speed; a machine whose torque falls with speed
+    puts the crank's peak lower (the Insight's engine and IMA machine: 127 N·m at 1,745 rpm,
+    against the engine's 90.8 at 4,582; Honda gives 123 N·m at 2,000 rpm). The speed rises
+    continuously with the torque asked, so that neither a gram more of the car nor a shorter step
+    turns a launch at one speed into one at another."""
     speed_grid = maps.engine_speed_rad_s
-    peak, best = lowest_rad_s, crank_most_nm(p, maps, lowest_rad_s, assist_nm, machine)
+    below, peak = lowest_rad_s, lowest_rad_s
+    best = spare_nm(p, maps, lowest_rad_s, assist_nm, machine)
     if best >= clutch_nm:
         return lowest_rad_s
     for k in range(speed_grid.shape[1]):
         speed = speed_grid[KNOTS, k]
-        if lowest_rad_s < speed < p[P.ENGINE_MAX_SPEED_RAD_S]:
-            most = crank_most_nm(p, maps, speed, assist_nm, machine)
-            if most > best:
-                peak, best = speed, most
+        if not lowest_rad_s < speed < p[P.ENGINE_MAX_SPEED_RAD_S]:
+            continue
+        most = spare_nm(p, maps, speed, assist_nm, machine)
+        if most >= clutch_nm:
+            return lowest_speed_sparing(p, maps, clutch_nm, assist_nm, machine, below, speed)
+        below = speed
+        if most > best:
+            peak, best = speed, most
     return peak
+
+
+@compiled
+def spare_nm(p, maps, speed_rad_s: float, assist_nm: float, machine: tuple) -> float:
+    """What the crank has for the clutch at ``speed_rad_s``, N·m: its most (``crank_most_nm``)
+    less the belt's accessories, P_acc/ω."""
+    return crank_most_nm(p, maps, speed_rad_s, assist_nm, machine) - p[P.ACCESSORY_MECHANICAL_W] / speed_rad_s
+
+
+@compiled
+def lowest_speed_sparing(p, maps, clutch_nm: float, assist_nm: float, machine: tuple, short_rad_s: float,
+                         enough_rad_s: float) -> float:
+    """The speed between ``short_rad_s``, where the crank spares less than ``clutch_nm``
+    (``spare_nm``), and ``enough_rad_s``, where it spares that much, at which it first does,
+    rad/s, by bisection to a millionth of a rad/s (the speed returned spares it)."""
+    for _ in range(LAUNCH_BISECTIONS):
+        middle = 0.5 * (short_rad_s + enough_rad_s)
+        if spare_nm(p, maps, middle, assist_nm, machine) >= clutch_nm:
+            enough_rad_s = middle
+        else:
+            short_rad_s = middle
+    return enough_rad_s
 
 
 @compiled
