@@ -159,6 +159,9 @@ def checked_variants(vehicle: Vehicle, overrides: dict[str, object]) -> Variants
     naming the path otherwise."""
     if not isinstance(overrides, dict):
         raise InputError(SOURCE, "overrides", "a dict of schema path -> values", type(overrides).__name__)
+    if not overrides:
+        raise InputError(SOURCE, "overrides", "at least one schema path and its values, such as "
+                                              "{'chassis.mass_kg': [900.0, 1000.0]}", {})
     columns = {}
     for path, given in overrides.items():
         if not isinstance(path, str):

@@ -19,7 +19,7 @@ from .outputs import (TRACE_SUFFIXES, Output, TraceWriter, check_files, check_fo
 from .results import Summary
 from .units import J_PER_KWH
 from .vehicles import list_vehicles, load_vehicle
-from .vehicles.loader import resolve_vehicle_path
+from .vehicles.loader import resolve_vehicle_path, tables_of
 
 
 class Parser(argparse.ArgumentParser):
@@ -132,7 +132,7 @@ def vehicle_of(args: argparse.Namespace):
     vehicle = load_vehicle(args.vehicle)
     if not args.set:
         return vehicle
-    from .batch import variant
+    from .batch import SOURCE as BATCH, variant
 
     overrides = {}
     for item in args.set:
@@ -149,6 +149,8 @@ def vehicle_of(args: argparse.Namespace):
     try:
         return variant(vehicle, overrides, 0)
     except InputError as error:  # the batch names itself; here the option is the source
+        if error.source != BATCH:
+            raise
         raise InputError("--set", error.field, error.expected, error.got) from None
 
 
@@ -173,7 +175,8 @@ def checked_outputs(args: argparse.Namespace) -> tuple[Output | None, list[Outpu
         check_suffix(Output("--plot", args.plot), plot_suffixes(), "plot")
         phases = TEST_PHASES.get(test_name(args.cycle) or "", ())
         plots = [Output("--plot", path) for path in phase_paths(args.plot, phases)]
-    inputs = [Output("--cycle", Path(args.cycle)), Output("--vehicle", Path(args.vehicle))]
+    inputs = [Output("--cycle", Path(args.cycle)), Output("--vehicle", Path(args.vehicle)),
+              *(Output("a table of --vehicle", path) for path in tables_of(args.vehicle))]
     check_files(([trace] if trace else []) + plots, args.force, inputs)
     return trace, plots
 

@@ -31,7 +31,8 @@ def plot_suffixes() -> tuple[str, ...]:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    return tuple(sorted("." + suffix for suffix in FigureCanvasAgg(Figure()).get_supported_filetypes()))
+    types = FigureCanvasAgg(Figure()).get_supported_filetypes()
+    return tuple(sorted("." + suffix for suffix in types if suffix != "pgf"))  # pgf needs LaTeX installed
 
 
 def check_suffix(output: Output, suffixes: tuple[str, ...], what: str) -> None:
@@ -65,7 +66,7 @@ def check_file(output: Output, force: bool) -> None:
     with file_system_errors(output):
         if path.is_dir():
             raise InputError(path, option, "a file name, not a folder")
-        if path.exists() and not force:
+        if (path.exists() or path.is_symlink()) and not force:  # a link to nothing would be replaced
             raise InputError(path, option, "a file that does not exist yet (use --force to overwrite it)")
         if path.exists() and not os.access(path, os.W_OK):
             raise InputError(path, option, "a file you may write (it is read-only)")

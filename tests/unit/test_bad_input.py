@@ -590,3 +590,86 @@ def test_a_batchs_workers_and_progress_are_checked() -> None:
         with pytest.raises(hevsim.InputError) as error:
             hevsim.simulate_batch("insight2000", "nycc", {"chassis.mass_kg": [1000.0]}, **keywords)
         one_line(error, fragment)
+
+
+# --- tables that would run an impossible car ------------------------------------------------------
+def with_table(tmp_path: Path, vehicle: str, key: str, shipped: str, change) -> Path:
+    """``vehicle`` with the table under ``key`` (shipped as ``shipped``) edited by ``change(table)``."""
+    table = pd.read_csv(SHIPPED / "data" / shipped)
+    change(table)
+    table.to_csv(tmp_path / "table.csv", index=False)
+    return write_vehicle(tmp_path, edit(spec(vehicle), key, "table.csv"))
+
+
+def refused(path: Path, *fragments: str) -> None:
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(path)
+    one_line(error, "table.csv", *fragments)
+
+
+def test_a_fuel_map_short_of_the_governed_speed_is_refused(tmp_path: Path) -> None:
+    """Cut at 200 rad/s of an engine turning to 628, the map's last row had run at every speed
+    above it: 113 % brake efficiency, 85 mpg on US06 against 58."""
+    table = pd.read_csv(SHIPPED / "data" / "insight_engine_fuel_map.csv")
+    table[table.speed_rad_s <= 200.0].to_csv(tmp_path / "table.csv", index=False)
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec("insight2000"), "engine.fuel_map_file", "table.csv")))
+    one_line(error, "car.json: engine.max_speed_rad_s: expected at most the fuel map's last speed, 182.736 rad/s")
+    with pytest.raises(hevsim.InputError) as error:  # nor may a batch govern it faster
+        hevsim.simulate_batch("insight2000", "nycc", {"engine.max_speed_rad_s": [600.0, 700.0]})
+    one_line(error, "engine.max_speed_rad_s: expected at most the fuel map's last speed, 628.319 rad/s")
+
+
+@pytest.mark.parametrize("scale", [0.5, 0.01])
+def test_a_gearbox_map_that_loses_most_of_each_newton_metre_is_refused(tmp_path: Path, scale: float) -> None:
+    """At 1 % its loss grew 99 N·m per N·m of output, past what the loop's fixed-point solution of
+    T_w = N·T_in − T_loss(T_w) converges on: the energy balance was off by 1.5 MJ on UDDS."""
+    path = with_table(tmp_path, "insight2000", "transmission.efficiency_map_file",
+                      "insight_transmission_efficiency_map.csv",
+                      lambda table: table.__setitem__("efficiency", table.efficiency * scale))
+    refused(path, "efficiency", "a loss that grows by at most 0.5 N·m per N·m")
+
+
+def test_a_machine_map_in_hundredths_is_refused(tmp_path: Path) -> None:
+    """prius_jpn's MG1 at 1 % of its efficiency had run its battery to a SOC of −1.1."""
+    path = with_table(tmp_path, "prius_jpn", "generator.efficiency_map_file", "prius_jpn_generator_efficiency_map.csv",
+                      lambda table: table.__setitem__("efficiency", table.efficiency * 0.01))
+    refused(path, "efficiency", "a machine whose best efficiency is at least 50%")
+
+
+def test_a_generating_limit_unlike_the_motoring_one_is_refused(tmp_path: Path) -> None:
+    """The column had been ignored: a limit of −1 N·m still regenerated at −46.5 N·m."""
+    path = with_table(tmp_path, "insight2000", "motor.torque_limits_file", "insight_motor_torque_limits.csv",
+                      lambda table: table.__setitem__("max_generating_torque_Nm", -1.0))
+    refused(path, "max_generating_torque_Nm", "the motoring limit's mirror")
+
+
+# --- files and names ---------------------------------------------------------------------------
+@pytest.mark.parametrize("encoding", ["utf-16", "latin-1"])
+def test_a_vehicle_file_not_in_utf8_is_told_so(tmp_path: Path, encoding: str) -> None:
+    """A UTF-16 file (Notepad's "Unicode") had been reported as a number of thousands of digits."""
+    path = tmp_path / "car.json"
+    path.write_text(json.dumps(spec("insight2000")).replace("insight2000", "insight2000 é"), encoding=encoding)
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(path)
+    one_line(error, "car.json", "a JSON file in UTF-8 text")
+
+
+def test_an_escape_that_stands_for_no_character_is_refused(tmp_path: Path) -> None:
+    """A name of "\\ud800" had run, then raised a traceback printing the report."""
+    text = json.dumps(spec("insight2000")).replace('"name": "insight2000"', '"name": "\\ud800"')
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, text))
+    one_line(error, "name", "a \\ud800-\\udfff escape alone stands for no character")
+
+
+def test_a_copy_saved_under_a_shipped_name_is_named_by_its_path(tmp_path: Path) -> None:
+    path = write_vehicle(tmp_path, edit(spec("insight2000"), "chassis.mass_kg", 1500.0), "insight2000.json")
+    assert hevsim.load_vehicle(path).name == str(path)
+
+
+def test_a_batch_of_no_overrides_is_refused() -> None:
+    for call in (lambda: hevsim.simulate_batch("insight2000", "nycc", {}), lambda: hevsim.variant("insight2000", {}, 0)):
+        with pytest.raises(hevsim.InputError) as error:
+            call()
+        one_line(error, "overrides", "at least one schema path and its values")

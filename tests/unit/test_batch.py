@@ -145,7 +145,7 @@ def test_factorial_every_combination_first_path_slowest() -> None:
 
 def perturbed(owner, name: str, value: float) -> float:
     """A value other than ``value`` that the schema accepts for this key."""
-    steps = (value + 1, value - 1) if isinstance(value, int) else (value * 1.05, value * 0.95, value + 0.01, value - 0.01)
+    steps = (value + 1, value - 1) if isinstance(value, int) else (value * 0.95, value * 1.05, value - 0.01, value + 0.01)
     for candidate in steps:
         try:
             type(owner).model_validate({**owner.model_dump(), name: candidate})

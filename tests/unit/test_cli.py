@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -16,8 +17,9 @@ import pandas as pd
 import pytest
 
 import hevsim
+from hevsim.limits import MAX_VARIANTS_VARIABLE
 
-from ..helpers import in_process
+from ..helpers import SHIPPED, in_process, spec
 
 SRC = Path(hevsim.__file__).resolve().parents[1]
 SHIPPED = SRC / "hevsim" / "vehicles"
@@ -202,6 +204,41 @@ def test_trace_is_not_overwritten_without_force(tmp_path: Path, capsys, short_cy
     code, _, _ = runner(base + ["--dt", "0.2", "--force"], capsys)
     assert code == 0
     assert len(pd.read_csv(trace)) == 100
+
+
+def test_no_output_is_written_onto_a_table_the_vehicle_reads(tmp_path: Path, capsys, short_cycle: Path) -> None:
+    """Even with --force: the trace had replaced the battery table beside the vehicle file, and the
+    vehicle then failed to load."""
+    vehicle = tmp_path / "car.json"
+    vehicle.write_text(json.dumps(spec("insight2000")))
+    table = tmp_path / "insight_battery_module.csv"
+    shutil.copy(SHIPPED / "data" / table.name, table)
+    before = table.read_bytes()
+    code, out, err = in_process(["run", "--vehicle", str(vehicle), "--cycle", str(short_cycle), "--trace", str(table),
+                                 "--force"], capsys)
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert "a file of its own (it is also a table of --vehicle)" in err
+    assert table.read_bytes() == before
+
+
+def test_a_link_to_nothing_is_not_replaced_without_force(tmp_path: Path, capsys, short_cycle: Path) -> None:
+    link = tmp_path / "trace.csv"
+    link.symlink_to(tmp_path / "missing" / "target.csv")
+    code, _, err = in_process(["run", "--vehicle", "thesis", "--cycle", str(short_cycle), "--trace", str(link)], capsys)
+    assert code == 2 and "--force" in err and link.is_symlink()
+
+
+def test_a_limit_set_in_the_environment_is_named_as_such(capsys, monkeypatch) -> None:
+    """The variable's error had been put down to --set."""
+    monkeypatch.setenv(MAX_VARIANTS_VARIABLE, "0")
+    code, _, err = in_process(["run", "--vehicle", "insight2000", "--cycle", "nycc", "--set", "chassis.mass_kg=900"],
+                              capsys)
+    assert code == 2 and err.startswith(f"hevsim: error: {MAX_VARIANTS_VARIABLE}: ")
+
+
+def test_a_plot_format_that_needs_latex_is_not_offered(capsys) -> None:
+    code, _, err = in_process(["run", "--vehicle", "insight2000", "--cycle", "nycc", "--plot", "run.pgf"], capsys)
+    assert code == 2 and "--plot: expected a plot file name ending in one of" in err and ".png" in err
 
 
 # --- listings -----------------------------------------------------------------------------------

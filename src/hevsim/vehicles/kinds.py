@@ -40,6 +40,7 @@ class Slot:
 UNUSED_GRID = grid([0.0, 1.0])
 UNUSED_CURVE = np.ones(2)
 UNUSED_MAP = np.ones((2, 2))
+GENERATING = "max_generating_torque_Nm"  # a torque-limit file's optional column
 
 
 def slots(enum, paths: dict[str, str | tuple[str, ...]], relative: tuple[str, ...] = (),
@@ -217,6 +218,7 @@ def gearbox(spec: ConventionalSpec, table: Table) -> tuple[np.ndarray, ...]:
         if efficiency.shape[0] != len(t.gear_ratios):
             raise InputError(path, "gear", f"one page per gear ({len(t.gear_ratios)})", efficiency.shape[0])
         loss = tables.gearbox_loss_from_efficiency(torque, efficiency, path)
+        tables.gearbox_loss_grows_slowly(path, torque, loss)
     ratios = np.asarray(t.gear_ratios) * t.final_drive_ratio
     upshift = np.asarray(t.upshift_speeds_kmh) * MPS_PER_KMH
     downshift = np.asarray(t.downshift_speeds_kmh) * MPS_PER_KMH if t.downshift_speeds_kmh is not None else \
@@ -246,10 +248,22 @@ def machine_tables(machine: MapMachine | Motor, table: Table, key: str = "machin
     limits = table(f"{key}.torque_limits_file", machine.torque_limits_file)
     limit_speed, max_torque = tables.curve(limits, "speed_rad_s", ("max_motoring_torque_Nm",))
     tables.require(limits, "max_motoring_torque_Nm", max_torque, "values ≥ 0", max_torque >= 0.0)
+    mirrored_generating_limit(limits, max_torque)
     path = table(f"{key}.efficiency_map_file", machine.efficiency_map_file)
     speed, torque, efficiency = tables.grid_map(path, "speed_rad_s", "torque_Nm", "efficiency")
-    tables.require(path, "efficiency", efficiency, "values in (0, 1]", (efficiency > 0.0) & (efficiency <= 1.0))
+    tables.plausible_machine_map(path, efficiency)
     return grid(limit_speed), max_torque, grid(speed), grid(torque), efficiency
+
+
+def mirrored_generating_limit(path: Path, max_torque: np.ndarray) -> None:
+    """A torque-limit file's optional ``max_generating_torque_Nm``: hevsim's machines generate
+    up to the torque they motor at, so a column that says otherwise is refused, not ignored."""
+    if GENERATING not in tables.read_table(path, ()).columns:
+        return
+    generating = tables.curve(path, "speed_rad_s", (GENERATING,))[1]
+    tables.require(path, GENERATING, generating, "the motoring limit's mirror, −max_motoring_torque_Nm (a machine "
+                   "here generates up to the torque it motors at)",
+                   np.isclose(generating, -max_torque, rtol=1e-9, atol=1e-9))
 
 
 def build_bev(spec: BevSpec, table: Table) -> tuple[np.ndarray, bev.Maps]:
@@ -313,7 +327,9 @@ def reduction_loss(spec: SeriesSpec, table: Table) -> tuple[np.ndarray, ...]:
     tables.require(path, "efficiency", efficiency, "values in [0, 1]", (efficiency >= 0.0) & (efficiency <= 1.0))
     if efficiency.shape[0] != 1:
         raise InputError(path, "gear", "one gear (a single reduction)", efficiency.shape[0])
-    return grid(speed), grid(torque), tables.gearbox_loss_from_efficiency(torque, efficiency)
+    loss = tables.gearbox_loss_from_efficiency(torque, efficiency, path)
+    tables.gearbox_loss_grows_slowly(path, torque, loss)
+    return grid(speed), grid(torque), loss
 
 
 def build_series(spec: SeriesSpec, table: Table) -> tuple[np.ndarray, series.Maps]:
@@ -385,6 +401,22 @@ def check_built(source: str, kind: str, parameters: np.ndarray, maps) -> None:
     ``check_pack_voltage``); InputError naming the key otherwise."""
     check_belt_load(source, kind, parameters, maps)
     check_pack_voltage(source, kind, parameters, maps)
+    check_fuel_map_reach(source, kind, parameters, maps)
+
+
+def check_fuel_map_reach(source: str, kind: str, parameters: np.ndarray, maps) -> None:
+    """An engine on a fuel map governed no faster than the map's last speed: beyond it a look-up
+    holds that speed's fuel while the power T·ω grows (a map cut at 200 rad/s of an engine
+    turning to 628 ran it at 113 % brake efficiency)."""
+    names, P = TOPOLOGIES[kind].DECLARATION.parameters, TOPOLOGIES[kind].P
+    if "engine_max_speed_rad_s" not in names or any(flag in names and parameters[getattr(P, flag.upper())] > 0.0
+                                                    for flag in ("lumped", "power_curve_engine")):
+        return  # no engine, or one whose efficiency is a curve of its power
+    top = float(maps.fuel_speed_rad_s[0][-1])
+    if parameters[P.ENGINE_MAX_SPEED_RAD_S] > top * (1.0 + 1e-9):
+        raise InputError(source, "engine.max_speed_rad_s", f"at most the fuel map's last speed, {top:.6g} rad/s (beyond "
+                         f"it the map's fuel would not grow with the engine's power)",
+                         float(parameters[P.ENGINE_MAX_SPEED_RAD_S]))
 
 
 def check_pack_voltage(source: str, kind: str, parameters: np.ndarray, maps) -> None:

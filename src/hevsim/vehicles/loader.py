@@ -38,10 +38,13 @@ class Vehicle:
     @cached_property
     def name(self) -> str:
         """The file's ``name``; but a copy of a shipped vehicle, edited or not, is named by its
-        own file (``my_insight``): results must never pass it off as the shipped car. (Found
+        own file (``my_insight``), or by its path where the file bears a shipped name too
+        (``copies/insight2000.json``): results must never pass it off as the shipped car. (Found
         once: it resolves paths, which would cost every run a quarter of a millisecond.)"""
-        if self.spec.name in list_vehicles() and not is_shipped(self.source):
-            return Path(self.source).stem
+        shipped = list_vehicles()
+        if self.spec.name in shipped and not is_shipped(self.source):
+            stem = Path(self.source).stem
+            return stem if stem not in shipped else self.source
         return self.spec.name
 
     @property
@@ -106,6 +109,12 @@ def load_vehicle(name_or_path: str | Path) -> Vehicle:
     return cached[1]
 
 
+def tables_of(name_or_path: str | Path) -> list[Path]:
+    """The table files a vehicle is built from (loading it if it is not yet)."""
+    load_vehicle(name_or_path)
+    return [Path(path) for path, _ in _LOADED[os.path.abspath(resolve_vehicle_path(name_or_path))][0][1:]]
+
+
 def stamps(paths) -> tuple[tuple[str, tuple[int, int, int]], ...]:
     """(path, ``file_stamp``) of each file; (-1, -1, -1) for one that is gone."""
     def stamp(path: str) -> tuple[int, int, int]:
@@ -139,18 +148,44 @@ def read_vehicle(path: Path, tables_read: list[Path]) -> Vehicle:
         raise InputError(path, f"line {error.lineno}", f"valid JSON ({error.msg})") from None
     except DuplicateKey as error:
         raise InputError(path, str(error), "each key once in its object (this one is given twice)") from None
+    except UnicodeDecodeError:  # a ValueError too: before the next clause
+        raise InputError(path, "file", "a JSON file in UTF-8 text (saved as UTF-16, or in a legacy code page?)") \
+            from None
     except ValueError:  # an integer of thousands of digits, past Python's limit for converting one
         raise InputError(path, "a number", "numbers of a few digits, not thousands") from None
     except RecursionError:
         raise InputError(path, "(top level)", "a vehicle file nested a few levels deep, not thousands") from None
-    except (OSError, UnicodeDecodeError) as error:
+    except OSError as error:
         raise InputError(path, "file", f"a readable JSON file ({error.__class__.__name__})") from None
+    broken = not_text(raw)
+    if broken is not None:
+        raise InputError(path, broken, "text (a \\ud800-\\udfff escape alone stands for no character)")
     spec_type = spec_for_kind(path, raw)
     try:
         spec = spec_type.model_validate(raw)
     except ValidationError as error:
         raise schema_error(path, raw, error) from None
     return build(spec, Path(path).parent, str(path), tables_read)
+
+
+def not_text(raw: object, at: str = "") -> str | None:
+    """The dotted key of the first string (or key) of a parsed JSON file that no file or terminal
+    can hold: an unpaired surrogate from a \\udXXX escape, which ``json`` lets through. None if
+    there is none."""
+    if isinstance(raw, str):
+        try:
+            raw.encode("utf-8")
+        except UnicodeEncodeError:
+            return at or "(top level)"
+        return None
+    items = raw.items() if isinstance(raw, dict) else enumerate(raw) if isinstance(raw, list) else ()
+    for key, value in items:
+        where = f"{at}.{key}" if at else str(key)
+        broken = not_text(key, at) if isinstance(key, str) else None
+        broken = broken or not_text(value, where)
+        if broken is not None:
+            return broken
+    return None
 
 
 def spec_for_kind(path: Path, raw: object) -> type[VehicleBase]:

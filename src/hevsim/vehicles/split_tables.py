@@ -93,5 +93,5 @@ def torque_curve(path: Path) -> tuple[np.ndarray, np.ndarray]:
 def efficiency_map(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(speed grid, torque grid, efficiency [speed, torque]) of a machine's map."""
     speed, torque, efficiency = tables.grid_map(path, "speed_rad_s", "torque_Nm", "efficiency")
-    tables.require(path, "efficiency", efficiency, "values in (0, 1]", (efficiency > 0.0) & (efficiency <= 1.0))
+    tables.plausible_machine_map(path, efficiency)
     return grid(speed), grid(torque), efficiency

@@ -24,6 +24,14 @@ MAX_BRAKE_EFFICIENCY = 0.6
 # Nor does one peak below this: the least efficient production engines peak near 0.25; a map's
 # fuel in the wrong unit (mg/s, or g/s × 100) peaked at 0.004 and ran.
 MIN_PEAK_BRAKE_EFFICIENCY = 0.1
+# Nor does an electric machine's efficiency map peak below this (production machines peak at
+# 0.85-0.97); an MG1 map at 1 % ran the power split's battery to a SOC of -1.1.
+MIN_PEAK_MACHINE_EFFICIENCY = 0.5
+# The most a gearbox's loss may grow per N·m of output torque: the loop solves
+# T_w = N·T_in − T_loss(T_w) by fixed-point iteration (``crank.output_torque``), each pass
+# shrinking the error by this slope; a map at 1 % had one of 99 (and lost gigajoules). Shipped
+# maps: at most 0.11.
+MAX_GEARBOX_LOSS_SLOPE = 0.5
 
 
 def unit_range(column: str) -> tuple[str, float, float] | None:
@@ -157,6 +165,16 @@ def plausible_fuel_map(path: Path, speed_rad_s: np.ndarray, torque_nm: np.ndarra
                          f"T·ω/(ṁ·LHV) is at least {MIN_PEAK_BRAKE_EFFICIENCY:.0%} (grams per second?)", round(best, 4))
 
 
+def plausible_machine_map(path: Path, efficiency: np.ndarray) -> None:
+    """An electric machine's efficiency map: values in (0, 1], peaking at
+    ``MIN_PEAK_MACHINE_EFFICIENCY`` at least (a fraction, not percent)."""
+    require(path, "efficiency", efficiency, "values in (0, 1]", (efficiency > 0.0) & (efficiency <= 1.0))
+    best = float(np.max(efficiency))
+    if best < MIN_PEAK_MACHINE_EFFICIENCY:
+        raise InputError(path, "efficiency", f"a machine whose best efficiency is at least "
+                                             f"{MIN_PEAK_MACHINE_EFFICIENCY:.0%} (a fraction of 1)", best)
+
+
 def node_brake_efficiency(speed_rad_s: np.ndarray, torque_nm: np.ndarray, fuel_g_s: np.ndarray,
                           lhv_j_per_g: float) -> np.ndarray:
     """T·ω/(ṁ·LHV) at each node of a fuel map [speed, torque]: 0 where the engine gives no
@@ -195,6 +213,18 @@ def gearbox_loss_from_efficiency(torque_nm: np.ndarray, efficiency: np.ndarray, 
         for j in range(gear_loss.shape[1]):
             gear_loss[:, j] = np.interp(index, index[rows_ok], gear_loss[rows_ok, j])
     return loss
+
+
+def gearbox_loss_grows_slowly(path: Path, torque_nm: np.ndarray, loss_nm: np.ndarray) -> None:
+    """A gearbox loss map [gear, speed, torque] whose loss grows by at most
+    ``MAX_GEARBOX_LOSS_SLOPE`` N·m per N·m of output torque (a marginal efficiency of 2/3 or more)."""
+    if torque_nm.size < 2:
+        return
+    slope = float(np.max(np.abs(np.diff(loss_nm, axis=-1)) / np.diff(torque_nm)))
+    if slope > MAX_GEARBOX_LOSS_SLOPE:
+        raise InputError(path, "efficiency", f"a loss that grows by at most {MAX_GEARBOX_LOSS_SLOPE:g} N·m per N·m "
+                                             f"of output torque (efficiencies in percent? a gearbox passes most of "
+                                             f"each extra N·m)", round(slope, 3))
 
 
 def constant_gearbox_loss(efficiency: float, gears: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
