@@ -19,7 +19,7 @@ import pytest
 import hevsim
 from hevsim.limits import MAX_VARIANTS_VARIABLE
 
-from ..helpers import SHIPPED, in_process, spec
+from ..helpers import in_process, spec
 
 SRC = Path(hevsim.__file__).resolve().parents[1]
 SHIPPED = SRC / "hevsim" / "vehicles"
