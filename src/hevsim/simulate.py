@@ -17,7 +17,8 @@ from numpy.lib.stride_tricks import sliding_window_view
 
 from . import chunked
 from .cycles import DriveCycle, load_cycle
-from .cycles.drive_cycle import FLUCTUATION_WARNING, FLUCTUATION_WARNING_MPS2, FluctuatingCycleWarning
+from .cycles.drive_cycle import (FLUCTUATION_WARNING, FLUCTUATION_WARNING_MPS2, FluctuatingCycleWarning,
+                                 OffSampleStepWarning)
 from .errors import ARGUMENT, InputError
 from .powertrains import TOPOLOGIES
 from .powertrains.loop import grade_by_distance
@@ -31,6 +32,9 @@ EPA_TIME_TOLERANCE_S = 1.0                   # ... of the highest and lowest poi
 # of a 0.01 s step's on UDDS, HWFET, NYCC and US06: benchmarks/convergence.py prints the table.
 # The loop cuts a step into pieces where a choice changes within it, so a step this long holds.
 CONVERGED_STEP_S = 1.0
+# The share of a cycle's positive kinetic energy a step between its samples may lose before a run
+# warns (``warn_if_off_samples``): the tolerance the default step is held to.
+OFF_SAMPLE_WARNING = 0.005
 
 
 def epa_band(speed_mps: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -75,7 +79,8 @@ _PREPARED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 def prepared_cycle(cycle: DriveCycle, dt_s: float) -> PreparedCycle:
     """The cycle resampled at ``dt_s`` with its EPA band, computed once per cycle and step: at
     dt = 1 s these cost as much as the run itself. A cycle prepared for the first time is then
-    checked for fluctuation (``warn_if_fluctuating``)."""
+    checked for fluctuation (``warn_if_fluctuating``), and each new step for where it falls
+    (``warn_if_off_samples``)."""
     per_step = _PREPARED.get(cycle)
     if per_step is None or dt_s not in per_step:
         uniform = cycle.resample(dt_s)
@@ -83,6 +88,7 @@ def prepared_cycle(cycle: DriveCycle, dt_s: float) -> PreparedCycle:
         if per_step is None:
             per_step = _PREPARED[cycle] = {}
             warn_if_fluctuating(cycle)
+        warn_if_off_samples(cycle, uniform, dt_s)
         per_step[dt_s] = prepared
     return per_step[dt_s]
 
@@ -100,6 +106,31 @@ def warn_if_fluctuating(cycle: DriveCycle) -> None:
             "its means over a second: noise a driver would not follow? A run drives it, every wiggle at a step "
             "below 1 s; unless the car drove them, smooth the log first (hevsim run --smooth SECONDS, "
             "DriveCycle.smoothed; over a second or more)"), stacklevel=4)
+
+
+def warn_if_off_samples(cycle: DriveCycle, uniform: DriveCycle, dt_s: float) -> None:
+    """An ``OffSampleStepWarning`` for a step that neither lands on every sample of the cycle nor
+    steps over whole numbers of them (a log's own, whose noise ``warn_if_fluctuating`` tells),
+    where the cycle on the step's grid asks ``OFF_SAMPLE_WARNING`` less positive kinetic energy
+    than the cycle: a step of 0.999 s on US06's 1 s samples lost 7 % of it, and the thesis car
+    burnt 6.6 % less than at 1 s."""
+    steps = (cycle.time_s - cycle.time_s[0]) / dt_s
+    per_sample = dt_s / cycle.sample_spacing_s
+    if np.allclose(steps, np.round(steps), rtol=0.0, atol=1e-6) or \
+            (per_sample >= 1.0 and abs(per_sample - round(per_sample)) <= 1e-6):
+        return
+    given = cycle.positive_kinetic_energy_mps2
+    lost = 1.0 - uniform.positive_kinetic_energy_mps2 / given if given > 0.0 else 0.0
+    if lost > OFF_SAMPLE_WARNING:
+        named = cycle.origin if cycle.name in cycle.origin else f"{cycle.origin} ({cycle.name})"
+        spacing = cycle.sample_spacing_s
+        uniform_samples = np.allclose(np.diff(cycle.time_s), spacing, rtol=1e-6, atol=0.0)
+        landing = f"a step that divides {spacing:g} s" if uniform_samples else \
+            "a step of which every sample's time is a whole multiple"
+        warnings.warn(OffSampleStepWarning(
+            f"{named}: time_s: a step of {dt_s:g} s falls between its samples ({spacing:g} s apart"
+            f"{'' if uniform_samples else ' at the median'}), cutting across them: the run asks {lost:.1%} less "
+            f"kinetic energy than the cycle; {landing} lands on them"), stacklevel=4)
 
 
 def grade_grid(uniform: DriveCycle) -> tuple[np.ndarray, np.ndarray]:
@@ -192,7 +223,8 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
     replayed through this model), "ecms" (adaptive) or "ecms_tuned" (the equivalence factor that
     ends the cycle charge-balanced); the summary's ``optimum`` says what it found. A logged
     cycle with noise a driver would not follow gives a ``FluctuatingCycleWarning``
-    (``warn_if_fluctuating``; ``DriveCycle.smoothed`` removes it).
+    (``warn_if_fluctuating``; ``DriveCycle.smoothed`` removes it), a step that cuts across the
+    cycle's samples an ``OffSampleStepWarning`` (``warn_if_off_samples``).
     """
     vehicle, cycle, dt, trace = as_vehicle(vehicle), as_cycle(cycle), check_dt(dt), check_flag("trace", trace)
     parameters = run_parameters(vehicle, soc_initial, engine_temperature_c, ambient_c)

@@ -11,6 +11,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import event, given
 from hypothesis import strategies as st
 
@@ -85,6 +86,7 @@ def cycle_files(draw) -> str:
 
 
 @given(cycle_files())
+@pytest.mark.filterwarnings("ignore::hevsim.OffSampleStepWarning")  # generated samples fall anywhere
 def test_cycle_reader_refuses_cleanly_or_reads_a_cycle_that_simulates(text: str) -> None:
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "generated.csv"

@@ -63,6 +63,12 @@ class FluctuatingCycleWarning(UserWarning):
     below a second drives as if the car had."""
 
 
+class OffSampleStepWarning(UserWarning):
+    """A time step that falls between a cycle's samples: each step is a straight line from one
+    point of the trace to the next, across the samples between, and the run drives a gentler
+    cycle than the one given."""
+
+
 @dataclass(frozen=True, eq=False)  # eq=False: element-wise array comparison has no single truth value
 class DriveCycle:
     """Speed (m/s) and grade (rise/run) sampled at strictly increasing times (s).
