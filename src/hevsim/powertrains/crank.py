@@ -330,9 +330,12 @@ def operating_point(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, g
         give_back = max(min(engine_nm - closed, kept_nm - machine_nm), 0.0)
         machine_nm, engine_nm = machine_nm + give_back, engine_nm - give_back
     feasible = True
+    over_revved = mode == DRIVE and m.end_rad_s > p[P.ENGINE_MAX_SPEED_RAD_S] * (1.0 + 1e-9)
+    if over_revved:
+        full_load = 0.0  # a step that ends past the governed speed: the governor gives nothing past it
     if engine_nm > full_load and mode != IDLE:  # idling, the engine carries only its own small load
         feasible = False
-        limit = ENGINE_SPEED if engine_speed >= p[P.ENGINE_MAX_SPEED_RAD_S] else ENGINE_TORQUE
+        limit = ENGINE_SPEED if engine_speed >= p[P.ENGINE_MAX_SPEED_RAD_S] or over_revved else ENGINE_TORQUE
         engine_nm = full_load
     elif engine_nm <= closed and mode == DRIVE:
         engine_nm = closed  # braking harder than the engine drags: fuel cut, friction brakes do the rest
@@ -481,16 +484,27 @@ def schedule_gear(p, maps, speed_mps: float, engaged: int) -> int:
     """The speed schedule's gear (0-based) at ``speed_mps`` from the gear engaged (−1: none): up
     from a gear's upshift speed, down below its downshift speed, kept in between (so a car at a
     steady speed does not hunt between two gears); with no gear engaged, the gear for the speed
-    by the upshift speeds (1st from rest)."""
+    by the upshift speeds (1st from rest). Up, too, from a gear that would turn the engine at its
+    governed speed or faster, as a driver shifts at the rev limit (``gear_boundary`` ends a
+    piece of the step where it is reached)."""
     up = maps.upshift_speeds_mps
     if engaged < 0:
-        return transmission.gear_for_speed(speed_mps, up)
-    gear = engaged
-    while gear < up.shape[0] and speed_mps >= up[gear]:
+        gear = transmission.gear_for_speed(speed_mps, up)
+    else:
+        gear = engaged
+        while gear < up.shape[0] and speed_mps >= up[gear]:
+            gear += 1
+        while gear > 0 and speed_mps < maps.downshift_speeds_mps[gear - 1]:
+            gear -= 1
+    while gear < up.shape[0] and governed_speed_mps(p, maps, gear) <= speed_mps:
         gear += 1
-    while gear > 0 and speed_mps < maps.downshift_speeds_mps[gear - 1]:
-        gear -= 1
     return gear
+
+
+@compiled
+def governed_speed_mps(p, maps, gear: int) -> float:
+    """The car's speed, m/s, at which ``gear`` (0-based) turns the engine at its governed speed."""
+    return p[P.ENGINE_MAX_SPEED_RAD_S] * p[P.WHEEL_RADIUS_M] / (maps.overall_ratios[gear] * p[P.FINAL_DRIVE_SCALE])
 
 
 @compiled
@@ -542,8 +556,8 @@ def crossing(v: float, v_next: float, candidate: float, best: float) -> float:
 @compiled
 def gear_boundary(p, maps, state, v: float, v_next: float) -> float:
     """The first speed between ``v`` and ``v_next`` where the schedule changes gear (an upshift
-    or a downshift speed) or the clutch changes state (the input shaft at the engine's idle or
-    launch speed), NaN if none."""
+    or a downshift speed, or the engine's governed speed in a gear) or the clutch changes state
+    (the input shaft at the engine's idle or launch speed), NaN if none."""
     edge = np.nan
     for k in range(maps.upshift_speeds_mps.shape[0]):
         edge = crossing(v, v_next, maps.upshift_speeds_mps[k], edge)
@@ -556,6 +570,7 @@ def gear_boundary(p, maps, state, v: float, v_next: float) -> float:
                 ratio = maps.overall_ratios[gear] * p[P.FINAL_DRIVE_SCALE]
                 edge = crossing(v, v_next, p[P.ENGINE_IDLE_SPEED_RAD_S] * r / ratio, edge)
                 edge = crossing(v, v_next, p[P.ENGINE_LAUNCH_SPEED_RAD_S] * r / ratio, edge)
+                edge = crossing(v, v_next, governed_speed_mps(p, maps, gear), edge)
     return edge
 
 
