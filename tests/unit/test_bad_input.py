@@ -617,7 +617,9 @@ def test_a_fuel_map_short_of_the_governed_speed_is_refused(tmp_path: Path) -> No
     one_line(error, "car.json: engine.max_speed_rad_s: expected at most the fuel map's last speed, 182.736 rad/s")
     with pytest.raises(hevsim.InputError) as error:  # nor may a batch govern it faster
         hevsim.simulate_batch("insight2000", "nycc", {"engine.max_speed_rad_s": [600.0, 700.0]})
-    one_line(error, "engine.max_speed_rad_s: expected at most the fuel map's last speed, 628.319 rad/s")
+    one_line(error, "engine.max_speed_rad_s: expected at most the fuel map's last speed, 628.3185 rad/s")
+    # within a map's rounding, accepted: 5,700 rpm where the Geo map's column says 596.9 rad/s
+    hevsim.simulate_batch("advisor_small_conventional", "nycc", {"engine.max_speed_rad_s": [5700 * np.pi / 30]})
 
 
 @pytest.mark.parametrize("scale", [0.5, 0.01])
@@ -661,6 +663,14 @@ def test_an_escape_that_stands_for_no_character_is_refused(tmp_path: Path) -> No
     with pytest.raises(hevsim.InputError) as error:
         hevsim.load_vehicle(write_vehicle(tmp_path, text))
     one_line(error, "name", "a \\ud800-\\udfff escape alone stands for no character")
+
+
+def test_an_escape_in_a_key_is_named_by_its_path(tmp_path: Path) -> None:
+    text = json.dumps(spec("insight2000")).replace('"idle_speed_rad_s"', '"idle_\\udc00speed_rad_s"')
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, text))
+    one_line(error, "engine.idle_\\udc00speed_rad_s: expected text")
+    str(error.value).encode("utf-8")  # printable: the command line prints it
 
 
 def test_a_copy_saved_under_a_shipped_name_is_named_by_its_path(tmp_path: Path) -> None:

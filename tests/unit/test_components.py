@@ -203,15 +203,15 @@ def test_a_machine_on_the_crank_launches_at_the_cranks_peak_torque() -> None:
     """MC_INSIGHT_draft gives its 46.5 N·m up to about 2,000 rpm and 10 kW above: with its full
     torque asked, the crank (engine + machine) gives the most at 1,745 rpm (80.7 + 46.5 N·m),
     where the engine alone peaks, at 4,582 rpm (90.8 + 20.9). Asked less than the crank gives at
-    the launch speed, it launches there; asked to load the crank (charging), the machine takes
-    its torque from what the crank gives the clutch."""
+    the launch speed, it launches there; asked to load the crank (charging), the machine adds
+    nothing, and its charge gives way to the launch."""
     p = INSIGHT.parameters
     most = ima_hybrid.motor_torque_limit(p, MAPS, 0.0, np.zeros(ima_hybrid.CELLS, dtype=np.int64))
     machine = ima_hybrid.machine_curve(p, MAPS)
     lowest = 1000.0 * RAD_S_PER_RPM
     full = crank.crank_most_nm(p, MAPS, lowest, 0.0, NO_MACHINE)
     assert crank.crank_most_nm(p, MAPS, lowest, most, machine) == pytest.approx(full + most, rel=1e-12)
-    assert crank.crank_most_nm(p, MAPS, lowest, -most, machine) == pytest.approx(full - most, rel=1e-12)
+    assert crank.crank_most_nm(p, MAPS, lowest, -most, machine) == full
     assert crank.launch_speed(p, MAPS, full + 0.5 * most, most, machine, lowest) == lowest
     peak = crank.launch_speed(p, MAPS, 500.0, most, machine, lowest)
     assert peak < 2500.0 * RAD_S_PER_RPM

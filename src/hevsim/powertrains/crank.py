@@ -210,13 +210,11 @@ def launch_target(p, maps, input_speed: float, input_nm: float, assist_nm: float
 def crank_most_nm(p, maps, speed_rad_s: float, assist_nm: float, machine: tuple) -> float:
     """The most torque the crank gives at ``speed_rad_s``, N·m: the engine's full load (zero at
     and above the governed speed) and, of the ``assist_nm`` asked of the machine, what its curve
-    allows there; a machine asked to load the crank (``assist_nm`` < 0, charging) takes its torque
-    from it, as ``operating_point`` has the engine carry it."""
+    allows there (a machine asked to load the crank adds nothing: a charge gives way to a launch,
+    its strategy dropping it where the engine cannot carry both)."""
     most = engine.torque_curves(speed_rad_s, maps.engine_speed_rad_s, maps.engine_full_load_nm,
                                 maps.engine_closed_throttle_nm, p[P.ENGINE_MAX_SPEED_RAD_S], 0)[0]
     speed_grid, machine_nm, scale = machine
-    if assist_nm < 0.0:
-        return most + assist_nm
     if assist_nm > 0.0 and scale > 0.0:
         most += min(assist_nm, scale * motor.torque_limit(speed_rad_s, speed_grid, machine_nm, 0)[0])
     return most

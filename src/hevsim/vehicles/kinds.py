@@ -40,6 +40,9 @@ class Slot:
 UNUSED_GRID = grid([0.0, 1.0])
 UNUSED_CURVE = np.ones(2)
 UNUSED_MAP = np.ones((2, 2))
+# How far a governed speed may lie past a fuel map's last speed: a map in rpm converted to rad/s,
+# or a speed given to a few digits (5,700 rpm is 596.9026 rad/s; the Geo map's column says 596.9).
+FUEL_MAP_SPEED_ROUNDING = 1e-4
 GENERATING = "max_generating_torque_Nm"  # a torque-limit file's optional column
 
 
@@ -260,10 +263,13 @@ def mirrored_generating_limit(path: Path, max_torque: np.ndarray) -> None:
     up to the torque they motor at, so a column that says otherwise is refused, not ignored."""
     if GENERATING not in tables.read_table(path, ()).columns:
         return
-    generating = tables.curve(path, "speed_rad_s", (GENERATING,))[1]
-    tables.require(path, GENERATING, generating, "the motoring limit's mirror, −max_motoring_torque_Nm (a machine "
-                   "here generates up to the torque it motors at)",
-                   np.isclose(generating, -max_torque, rtol=1e-9, atol=1e-9))
+    speed, generating = tables.curve(path, "speed_rad_s", (GENERATING,))
+    unlike = np.flatnonzero(~np.isclose(generating, -max_torque, rtol=1e-6, atol=1e-6))
+    if unlike.size:
+        k = int(unlike[0])
+        raise InputError(path, f"{GENERATING} at {speed[k]:g} rad/s", f"the motoring limit's mirror, "
+                         f"{-max_torque[k]:.9g} N·m (a machine here generates up to the torque it motors at)",
+                         float(generating[k]))
 
 
 def build_bev(spec: BevSpec, table: Table) -> tuple[np.ndarray, bev.Maps]:
@@ -413,8 +419,8 @@ def check_fuel_map_reach(source: str, kind: str, parameters: np.ndarray, maps) -
                                                     for flag in ("lumped", "power_curve_engine")):
         return  # no engine, or one whose efficiency is a curve of its power
     top = float(maps.fuel_speed_rad_s[0][-1])
-    if parameters[P.ENGINE_MAX_SPEED_RAD_S] > top * (1.0 + 1e-9):
-        raise InputError(source, "engine.max_speed_rad_s", f"at most the fuel map's last speed, {top:.6g} rad/s (beyond "
+    if parameters[P.ENGINE_MAX_SPEED_RAD_S] > top * (1.0 + FUEL_MAP_SPEED_ROUNDING):
+        raise InputError(source, "engine.max_speed_rad_s", f"at most the fuel map's last speed, {top:.7g} rad/s (beyond "
                          f"it the map's fuel would not grow with the engine's power)",
                          float(parameters[P.ENGINE_MAX_SPEED_RAD_S]))
 

@@ -170,8 +170,8 @@ def read_vehicle(path: Path, tables_read: list[Path]) -> Vehicle:
 
 def not_text(raw: object, at: str = "") -> str | None:
     """The dotted key of the first string (or key) of a parsed JSON file that no file or terminal
-    can hold: an unpaired surrogate from a \\udXXX escape, which ``json`` lets through. None if
-    there is none."""
+    can hold: an unpaired surrogate from a \\udXXX escape, which ``json`` lets through (in the
+    key named, written as its escape). None if there is none."""
     if isinstance(raw, str):
         try:
             raw.encode("utf-8")
@@ -180,8 +180,9 @@ def not_text(raw: object, at: str = "") -> str | None:
         return None
     items = raw.items() if isinstance(raw, dict) else enumerate(raw) if isinstance(raw, list) else ()
     for key, value in items:
-        where = f"{at}.{key}" if at else str(key)
-        broken = not_text(key, at) if isinstance(key, str) else None
+        shown = str(key).encode("utf-8", "backslashreplace").decode("utf-8")
+        where = f"{at}.{shown}" if at else shown
+        broken = not_text(key, where) if isinstance(key, str) else None
         broken = broken or not_text(value, where)
         if broken is not None:
             return broken

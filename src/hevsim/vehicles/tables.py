@@ -223,8 +223,8 @@ def gearbox_loss_grows_slowly(path: Path, torque_nm: np.ndarray, loss_nm: np.nda
     slope = float(np.max(np.abs(np.diff(loss_nm, axis=-1)) / np.diff(torque_nm)))
     if slope > MAX_GEARBOX_LOSS_SLOPE:
         raise InputError(path, "efficiency", f"a loss that grows by at most {MAX_GEARBOX_LOSS_SLOPE:g} N·m per N·m "
-                                             f"of output torque (efficiencies in percent? a gearbox passes most of "
-                                             f"each extra N·m)", round(slope, 3))
+                                             f"of output torque (a gearbox passes most of each extra N·m)",
+                         round(slope, 3))
 
 
 def constant_gearbox_loss(efficiency: float, gears: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
