@@ -100,12 +100,16 @@ def warn_if_fluctuating(cycle: DriveCycle) -> None:
     fluctuation = cycle.fluctuation
     extra_mps2 = cycle.positive_kinetic_energy_mps2 * fluctuation / (1.0 + fluctuation)
     if fluctuation > FLUCTUATION_WARNING and extra_mps2 > FLUCTUATION_WARNING_MPS2:
-        named = cycle.origin if cycle.name in cycle.origin else f"{cycle.origin} ({cycle.name})"
         warnings.warn(FluctuatingCycleWarning(
-            f"{named}: speed: its changes within each second ask {fluctuation:.0%} more kinetic energy than "
+            f"{warned_as(cycle)}: speed: its changes within each second ask {fluctuation:.0%} more kinetic energy than "
             "its means over a second: noise a driver would not follow? A run drives it, every wiggle at a step "
             "below 1 s; unless the car drove them, smooth the log first (hevsim run --smooth SECONDS, "
             "DriveCycle.smoothed; over a second or more)"), stacklevel=4)
+
+
+def warned_as(cycle: DriveCycle) -> str:
+    """How a warning names a cycle: its file, and its name where the file does not say it."""
+    return cycle.origin if cycle.name in cycle.origin else f"{cycle.origin} ({cycle.name})"
 
 
 def warn_if_off_samples(cycle: DriveCycle, uniform: DriveCycle, dt_s: float) -> None:
@@ -115,20 +119,19 @@ def warn_if_off_samples(cycle: DriveCycle, uniform: DriveCycle, dt_s: float) -> 
     than the cycle: a step of 0.999 s on US06's 1 s samples lost 7 % of it, and the thesis car
     burnt 6.6 % less than at 1 s."""
     steps = (cycle.time_s - cycle.time_s[0]) / dt_s
-    per_sample = dt_s / cycle.sample_spacing_s
+    spacing = cycle.sample_spacing_s
+    per_sample = dt_s / spacing
     if np.allclose(steps, np.round(steps), rtol=0.0, atol=1e-6) or \
             (per_sample >= 1.0 and abs(per_sample - round(per_sample)) <= 1e-6):
         return
     given = cycle.positive_kinetic_energy_mps2
     lost = 1.0 - uniform.positive_kinetic_energy_mps2 / given if given > 0.0 else 0.0
     if lost > OFF_SAMPLE_WARNING:
-        named = cycle.origin if cycle.name in cycle.origin else f"{cycle.origin} ({cycle.name})"
-        spacing = cycle.sample_spacing_s
         uniform_samples = np.allclose(np.diff(cycle.time_s), spacing, rtol=1e-6, atol=0.0)
         landing = f"a step that divides {spacing:g} s" if uniform_samples else \
             "a step of which every sample's time is a whole multiple"
         warnings.warn(OffSampleStepWarning(
-            f"{named}: time_s: a step of {dt_s:g} s falls between its samples ({spacing:g} s apart"
+            f"{warned_as(cycle)}: time_s: a step of {dt_s:g} s falls between its samples ({spacing:g} s apart"
             f"{'' if uniform_samples else ' at the median'}), cutting across them: the run asks {lost:.1%} less "
             f"kinetic energy than the cycle; {landing} lands on them"), stacklevel=4)
 

@@ -221,7 +221,6 @@ def gearbox(spec: ConventionalSpec, table: Table) -> tuple[np.ndarray, ...]:
         if efficiency.shape[0] != len(t.gear_ratios):
             raise InputError(path, "gear", f"one page per gear ({len(t.gear_ratios)})", efficiency.shape[0])
         loss = tables.gearbox_loss_from_efficiency(torque, efficiency, path)
-        tables.gearbox_loss_grows_slowly(path, torque, loss)
     ratios = np.asarray(t.gear_ratios) * t.final_drive_ratio
     upshift = np.asarray(t.upshift_speeds_kmh) * MPS_PER_KMH
     downshift = np.asarray(t.downshift_speeds_kmh) * MPS_PER_KMH if t.downshift_speeds_kmh is not None else \
@@ -333,9 +332,7 @@ def reduction_loss(spec: SeriesSpec, table: Table) -> tuple[np.ndarray, ...]:
     tables.require(path, "efficiency", efficiency, "values in [0, 1]", (efficiency >= 0.0) & (efficiency <= 1.0))
     if efficiency.shape[0] != 1:
         raise InputError(path, "gear", "one gear (a single reduction)", efficiency.shape[0])
-    loss = tables.gearbox_loss_from_efficiency(torque, efficiency, path)
-    tables.gearbox_loss_grows_slowly(path, torque, loss)
-    return grid(speed), grid(torque), loss
+    return grid(speed), grid(torque), tables.gearbox_loss_from_efficiency(torque, efficiency, path)
 
 
 def build_series(spec: SeriesSpec, table: Table) -> tuple[np.ndarray, series.Maps]:

@@ -193,7 +193,8 @@ def gearbox_loss_from_efficiency(torque_nm: np.ndarray, efficiency: np.ndarray, 
     braking (T < 0) delivers |T|·η, so the loss is |T|·(1 − η). Cells at exactly 0 or 1 are
     the map's clipped placeholders (a loss larger than the torque, or a loss model gone
     negative at crawling speed); they are filled from their row by linear interpolation in
-    torque, and rows with too few valid cells from the nearest valid speeds.
+    torque, and rows with too few valid cells from the nearest valid speeds. The loss may grow
+    by at most ``MAX_GEARBOX_LOSS_SLOPE`` per N·m (``gearbox_loss_grows_slowly``).
     """
     with np.errstate(divide="ignore", invalid="ignore"):
         loss = np.where(torque_nm > 0.0, torque_nm * (1.0 / efficiency - 1.0), -torque_nm * (1.0 - efficiency))
@@ -212,6 +213,7 @@ def gearbox_loss_from_efficiency(torque_nm: np.ndarray, efficiency: np.ndarray, 
         index = np.arange(gear_loss.shape[0])
         for j in range(gear_loss.shape[1]):
             gear_loss[:, j] = np.interp(index, index[rows_ok], gear_loss[rows_ok, j])
+    gearbox_loss_grows_slowly(path, torque_nm, loss)
     return loss
 
 
