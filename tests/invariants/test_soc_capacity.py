@@ -71,3 +71,17 @@ def test_a_bev_at_its_floor_stays_there() -> None:
     frame = hevsim.simulate_batch("leaf2016", "nycc", {"battery.soc_min": 0.0, "battery.soc_initial": 0.0},
                                   progress=False)
     assert frame["soc_min"].iloc[0] >= 0.0, frame["soc_min"].iloc[0]
+
+
+@pytest.mark.parametrize("dt", [1.0, 0.5])
+@pytest.mark.parametrize("cycle", ["udds", "nycc"])
+def test_heavy_accessories_keep_the_floor(cycle: str, dt: float) -> None:
+    """An IMA engine stopped near the floor is restarted before the accessories take the pack
+    past it. Reckoned over a few-millisecond piece of a step, the reserve for that had shrunk to
+    the cranking alone: 3 kW of accessories ended UDDS at SOC 0.19996 on the shipped pack and
+    0.196 on a 0.05 A·h one, 1 kW on a 0.05 A·h pack NYCC at 0.197 (0.5 s)."""
+    grid = hevsim.factorial({"accessory.electrical_load_w": [1000.0, 3000.0],
+                             "battery.capacity_ah": [0.05, 0.3, 1.0, 6.0]})
+    frame = hevsim.simulate_batch("insight2000", cycle, grid, dt, progress=False)
+    low, _ = soc_window(hevsim.load_vehicle("insight2000").spec)
+    assert frame["soc_min"].min() >= low - 1e-9, frame.loc[frame["soc_min"].idxmin()]

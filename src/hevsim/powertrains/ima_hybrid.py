@@ -267,17 +267,25 @@ def may_stop(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: in
                                                             or crank_rad_s < p[P.ENGINE_IDLE_SPEED_RAD_S]))
 
 
+# How long the accessories draw on a stopped engine's battery before the floor restarts it, s:
+# the rest of the step it stopped in and the next one, two of the longest step a run takes (1 s).
+# Reckoned over the piece of a step the strategy is asked for, a few milliseconds long where a
+# step is cut, the reserve had shrunk to the cranking alone: a 3 kW load on the shipped pack had
+# ended UDDS below its floor (0.19996), a 0.05 A·h pack at 0.196.
+ACCESSORIES_RESERVE_S = 2.0
+
+
 @inlined
 def restart_soc(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> float:
-    """The SOC a restart within a step of ``dt_s`` draws, with the accessories' over that step
-    and the one before (a stopped engine is restarted a step after SOC comes this near): the
-    cranking through the machine, drawn as ``evaluate`` draws it (``battery.event_draw``).
+    """The SOC a restart within a step of ``dt_s`` draws, with the accessories' over
+    ``ACCESSORIES_RESERVE_S`` (a stopped engine is restarted a step after SOC comes this near):
+    the cranking through the machine, drawn as ``evaluate`` draws it (``battery.event_draw``).
     Within this of its floor the engine is kept running, since it could not be started again."""
     voc, r_discharge, _ = battery_state(p, maps, soc, cells)
     cranking_w = crank.restart_energy_j(p, maps, cells) / cranking_efficiency(p, maps, cells) / dt_s
     _, cranking_a = battery.event_draw(cranking_w, voc, r_discharge, dt_s, crank.run_up_s(p))
-    accessories_a = battery.current(2.0 * p[P.ACCESSORY_ELECTRICAL_W], voc, r_discharge)
-    return (cranking_a + accessories_a) * dt_s / (3600.0 * p[P.BATTERY_CAPACITY_AH])
+    accessories_a = battery.current(p[P.ACCESSORY_ELECTRICAL_W], voc, r_discharge)
+    return (cranking_a * dt_s + accessories_a * ACCESSORIES_RESERVE_S) / (3600.0 * p[P.BATTERY_CAPACITY_AH])
 
 
 def strategy_of(rule):
