@@ -202,9 +202,10 @@ def test_a_gearbox_map_with_a_gear_without_valid_cells(tmp_path: Path) -> None:
 
 
 def with_fuel_map(tmp_path: Path, change) -> Path:
-    """insight2000 with its fuel map edited by ``change(table)``."""
+    """insight2000 with its fuel map edited by ``change(table)`` (in place, or returned)."""
     table = pd.read_csv(SHIPPED / "data" / "insight_engine_fuel_map.csv")
-    change(table)
+    changed = change(table)
+    table = table if changed is None else changed
     table.to_csv(tmp_path / "fuel.csv", index=False)
     return write_vehicle(tmp_path, edit(spec("insight2000"), "engine.fuel_map_file", "fuel.csv"))
 
@@ -219,6 +220,23 @@ def test_a_fuel_map_no_engine_could_have(tmp_path: Path, fuel_g_s: float, fragme
     with pytest.raises(hevsim.InputError) as error:
         hevsim.load_vehicle(path)
     one_line(error, "fuel.csv", "fuel_rate_g_s", fragment)
+
+
+def test_a_fuel_map_short_of_full_load_is_refused(tmp_path: Path) -> None:
+    """Above its last torque a look-up extends the map's last two columns, unbounded: a map of
+    7.6 and 15.2 N·m had run the Insight at 191 % brake efficiency over US06 (318 mpg)."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(with_fuel_map(tmp_path, lambda table: table[table["torque_Nm"] <= 50.0]))
+    one_line(error, "fuel.csv", "torque_Nm", "torques up to the full-load curve's 90.83981 N·m", "got 45.4199")
+
+
+def test_gear_ratios_out_of_order_are_refused(tmp_path: Path) -> None:
+    """[3.46, 1.75, 0.86, 1.1, 0.71] had run, the schedule shifting up into a higher ratio."""
+    ratios = spec("insight2000")["transmission"]["gear_ratios"]
+    ratios[2], ratios[3] = ratios[3], ratios[2]
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec("insight2000"), "transmission.gear_ratios", ratios)))
+    one_line(error, "car.json: transmission", "expected gear_ratios to decrease from first gear to top")
 
 
 def test_a_map_point_given_twice_is_refused(tmp_path: Path) -> None:

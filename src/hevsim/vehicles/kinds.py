@@ -203,6 +203,7 @@ def engine_tables(engine: FuelMapEngine, table: Table) -> tuple[np.ndarray, ...]
     fuel_speed, fuel_torque, fuel = tables.grid_map(fuel_file, "speed_rad_s", "torque_Nm", "fuel_rate_g_s")
     tables.require(fuel_file, "fuel_rate_g_s", fuel, "values ≥ 0", fuel >= 0.0)
     tables.plausible_fuel_map(fuel_file, fuel_speed, fuel_torque, fuel, engine.fuel_lhv_j_per_g)
+    tables.fuel_map_reaches_full_load(fuel_file, fuel_torque, full_load)
     return grid(speed), full_load, closed, grid(fuel_speed), grid(fuel_torque), fuel
 
 
@@ -378,8 +379,9 @@ def build_power_split(spec: PowerSplitSpec, table: Table) -> tuple[np.ndarray, p
     best-efficiency line (``split_tables``), both machines' curves and maps, the battery's."""
     e = spec.engine
     speed, full_load, closed = split_tables.engine_curves(table("engine.torque_curves_file", e.torque_curves_file))
-    fuel_speed, fuel_torque, fuel = split_tables.masked_fuel_map(table("engine.fuel_map_file", e.fuel_map_file),
-                                                                 speed, full_load, e.fuel_lhv_j_per_g)
+    fuel_file = table("engine.fuel_map_file", e.fuel_map_file)
+    fuel_speed, fuel_torque, fuel = split_tables.masked_fuel_map(fuel_file, speed, full_load, e.fuel_lhv_j_per_g)
+    tables.fuel_map_reaches_full_load(fuel_file, fuel_torque, full_load)
     line_power, line_speed = split_tables.best_efficiency_line(speed, full_load, fuel_speed, fuel_torque, fuel,
                                                                e.idle_speed_rad_s, e.max_speed_rad_s)
     g = spec.generator

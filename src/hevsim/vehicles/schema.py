@@ -230,6 +230,8 @@ class Transmission(Strict):
             raise ValueError("upshift_speeds_kmh needs one speed per gear change (len(gear_ratios) - 1)")
         if any(b <= a for a, b in pairwise(self.upshift_speeds_kmh)):
             raise ValueError("upshift_speeds_kmh must increase")
+        if any(b >= a for a, b in pairwise(self.gear_ratios)):  # the schedule shifts up into a lower ratio
+            raise ValueError("gear_ratios must decrease from first gear to top")
         down = self.downshift_speeds_kmh
         if down is not None and len(down) != len(self.upshift_speeds_kmh):
             raise ValueError("downshift_speeds_kmh needs one speed per gear change, as upshift_speeds_kmh")

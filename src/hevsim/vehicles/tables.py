@@ -27,6 +27,8 @@ MIN_PEAK_BRAKE_EFFICIENCY = 0.1
 # Nor does an electric machine's efficiency map peak below this (production machines peak at
 # 0.85-0.97); an MG1 map at 1 % ran the power split's battery to a SOC of -1.1.
 MIN_PEAK_MACHINE_EFFICIENCY = 0.5
+# A fuel map's last torque may fall this share short of the full-load curve's peak (a map's rounding).
+FUEL_MAP_TORQUE_ROUNDING = 1e-4
 # The most a gearbox's loss may grow per N·m of output torque: the loop solves
 # T_w = N·T_in − T_loss(T_w) by fixed-point iteration (``crank.output_torque``), each pass
 # shrinking the error by this slope; a map at 1 % had one of 99 (and lost gigajoules). Shipped
@@ -163,6 +165,16 @@ def plausible_fuel_map(path: Path, speed_rad_s: np.ndarray, torque_nm: np.ndarra
     if best < MIN_PEAK_BRAKE_EFFICIENCY:
         raise InputError(path, "fuel_rate_g_s", f"fuel rates at which the engine's best brake efficiency "
                          f"T·ω/(ṁ·LHV) is at least {MIN_PEAK_BRAKE_EFFICIENCY:.0%} (grams per second?)", round(best, 4))
+
+
+def fuel_map_reaches_full_load(path: Path, torque_nm: np.ndarray, full_load_nm: np.ndarray) -> None:
+    """A fuel map whose torques reach the engine's full-load curve: above its last torque a
+    look-up extends its last two columns, with no bound on the efficiency that gives (a map of
+    7.6 and 15.2 N·m had run the Insight at 191 % brake efficiency over US06, 318 mpg)."""
+    most = float(np.max(full_load_nm))
+    if torque_nm[-1] < most * (1.0 - FUEL_MAP_TORQUE_ROUNDING):
+        raise InputError(path, "torque_Nm", f"torques up to the full-load curve's {most:.7g} N·m",
+                         float(torque_nm[-1]))
 
 
 def plausible_machine_map(path: Path, efficiency: np.ndarray) -> None:
