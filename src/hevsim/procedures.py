@@ -26,7 +26,7 @@ from .cycles import DriveCycle, load_cycle
 from .errors import InputError
 from .powertrains import TOPOLOGIES
 from .results import Result, Summary, fuel_economy
-from .simulate import as_cycle, as_vehicle, simulate
+from .simulate import as_cycle, as_vehicle, initial_soc_range, simulate
 from .units import L_PER_US_GALLON, M_PER_MILE
 from .vehicles import Vehicle
 
@@ -104,11 +104,13 @@ def fuel_energy_j(results: tuple[Result, ...]) -> float:
     return sum(r.summary.fuel_energy_j for r in results)
 
 
-def charge_balance(run, soc_initial: float) -> tuple[list[tuple[Result, ...]], SocCorrection]:
+def charge_balance(run, soc_initial: float, soc_range: tuple[float, float]) -> tuple[list[tuple[Result, ...]],
+                                                                                     SocCorrection]:
     """Repeat ``run(soc)`` (a tuple of phase results) from the SOC where the previous repetition
     ended until its net battery energy is within tolerance; at least twice, so the last two
     repetitions bracket or approach balance for the correction to zero net energy. If they never
-    get there, search between the repetitions that bracket balance (``search_between``)."""
+    get there, search between the repetitions that bracket balance (``search_between``). A probe
+    starts inside ``soc_range``, the SOCs a run may start from."""
     soc, repetitions = soc_initial, []
     for count in range(1, MAX_REPETITIONS + 1):
         results = run(soc)
@@ -125,7 +127,7 @@ def charge_balance(run, soc_initial: float) -> tuple[list[tuple[Result, ...]], S
     if len(repetitions) >= 2 and abs(net - net_battery_j(repetitions[-2])) < 0.1 * CHARGE_BALANCE_TOLERANCE * fuel:
         # The car has settled where it neither recovers nor loses charge faster: the last two
         # repetitions give no slope for the correction. A probe from a SOC nearer balance does.
-        probe_soc = min(max(soc + (PROBE_SOC_STEP if net > 0.0 else -PROBE_SOC_STEP), 0.0), 1.0)
+        probe_soc = min(max(soc + (PROBE_SOC_STEP if net > 0.0 else -PROBE_SOC_STEP), soc_range[0]), soc_range[1])
         repetitions.append(run(probe_soc))
         corr = replace(corr, probed=True)
     return repetitions, corr
@@ -182,6 +184,8 @@ def at_zero_net_energy(repetitions: list[tuple[Result, ...]], figures) -> np.nda
     a, b = repetitions[-2:]
     net_a, net_b = net_battery_j(a), net_battery_j(b)
     at_a, at_b = figures(a), figures(b)
+    if fuel_energy_j(a) == fuel_energy_j(b) == 0.0 and net_b != 0.0:
+        return np.full_like(at_b, np.nan)  # no fuel burnt, the battery drawn on: no line to what balance costs
     if net_a == net_b:
         return at_b
     rate = (fuel_energy_j(b) - fuel_energy_j(a)) / (net_a - net_b)  # fuel saved per joule drawn
@@ -212,7 +216,7 @@ def single_cycle(vehicle: Vehicle | str, cycle: DriveCycle | str, dt: float | No
         corr = SocCorrection("not_applicable", 1, results[0].summary.soc_start, net_battery_j(results), 0.0)
         return assemble(cycle.name, vehicle, [results], corr, weights=None)
     soc0 = parameter(vehicle, "soc_initial") if soc_initial is None else soc_initial
-    repetitions, corr = charge_balance(run, soc0)
+    repetitions, corr = charge_balance(run, soc0, initial_soc_range(vehicle))
     return assemble(cycle.name, vehicle, repetitions, corr, weights=None)
 
 
@@ -253,7 +257,8 @@ def ftp75(vehicle: Vehicle | str, dt: float | None = None, *, warm_up_model: boo
         results = run(soc_initial)
         corr = SocCorrection("not_applicable", 1, results[0].summary.soc_start, net_battery_j(results), 0.0)
         return assemble(name, vehicle, [results], corr, weights=FTP_WEIGHTS)
-    repetitions, corr = charge_balance(run, parameter(vehicle, "soc_initial") if soc_initial is None else soc_initial)
+    repetitions, corr = charge_balance(run, parameter(vehicle, "soc_initial") if soc_initial is None else soc_initial,
+                                      initial_soc_range(vehicle))
     return assemble(name, vehicle, repetitions, corr, weights=FTP_WEIGHTS)
 
 
@@ -337,9 +342,14 @@ def assemble(name: str, vehicle: Vehicle, repetitions, corr: SocCorrection, weig
     if len(repetitions) == 1:
         return Test(name, tuple(repetitions[0]), tuple(repetitions[0]), corr, *raw, *raw)
     fuel_l, l_per_100km, _ = at_zero_net_energy(repetitions, figures)
-    mpg = L_PER_US_GALLON / (l_per_100km / 1e5 * M_PER_MILE)  # from the corrected L/100 km, not interpolated
+    mpg = us_mpg(l_per_100km)  # from the corrected L/100 km, not interpolated
     balanced = repetitions[-2] if corr.probed else repetitions[-1]
     return Test(name, tuple(repetitions[0]), tuple(balanced), corr, *raw, fuel_l, l_per_100km, mpg)
+
+
+def us_mpg(l_per_100km: float) -> float:
+    """US miles per gallon of a consumption in L/100 km: infinite where none is burnt, NaN where unknown."""
+    return L_PER_US_GALLON / (l_per_100km / 1e5 * M_PER_MILE) if l_per_100km != 0.0 else np.inf
 
 
 def economy(results, density_g_per_l: float, weights) -> tuple[float, float, float]:

@@ -180,6 +180,12 @@ def check_flag(field: str, value: object) -> bool:
     return bool(value)
 
 
+def initial_soc_range(vehicle: Vehicle) -> tuple[float, float]:
+    """The SOCs a run of ``vehicle`` may start from: its battery's window (0 to 1 where it has none)."""
+    battery = vehicle.spec.battery
+    return getattr(battery, "soc_min", 0.0), getattr(battery, "soc_max", 1.0)
+
+
 def run_parameters(vehicle: Vehicle, soc_initial: float | None, engine_temperature_c: float | None,
                    ambient_c: float | None) -> np.ndarray:
     """The vehicle's parameter vector with this run's initial state and conditions."""
@@ -189,8 +195,7 @@ def run_parameters(vehicle: Vehicle, soc_initial: float | None, engine_temperatu
         if "soc" not in declaration.state:
             raise InputError(vehicle.source, "soc_initial", "no initial SOC: this vehicle has no traction battery",
                              soc_initial)
-        battery = vehicle.spec.battery
-        low, high = getattr(battery, "soc_min", 0.0), getattr(battery, "soc_max", 1.0)  # a BEV's own window
+        low, high = initial_soc_range(vehicle)
         parameters[declaration.P.SOC_INITIAL] = check_number("soc_initial", soc_initial, low, high,
                                                               f"a state of charge between {low:g} and {high:g}")
     thermal = "thermal_model" in declaration.parameters  # the others have no warm-up model: nothing to set

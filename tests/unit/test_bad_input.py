@@ -239,6 +239,33 @@ def test_gear_ratios_out_of_order_are_refused(tmp_path: Path) -> None:
     one_line(error, "car.json: transmission", "expected gear_ratios to decrease from first gear to top")
 
 
+@pytest.mark.parametrize("vehicle, key, table, scale, fragment", [
+    ("fusion2012", "engine.efficiency_file", "fastsim_fusion2012_engine_efficiency.csv", 0.01, "at least 10%"),
+    ("leaf2016", "machine.efficiency_file", "fastsim_leaf2016_motor_efficiency.csv", 0.3, "at least 50%"),
+])
+def test_an_efficiency_curve_no_part_could_have(tmp_path: Path, vehicle: str, key: str, table: str, scale: float,
+                                                fragment: str) -> None:
+    """A curve scaled by 0.01 (per cent read as a fraction's hundredth) had run the Fusion at 686 L/100 km."""
+    curve = pd.read_csv(SHIPPED / "data" / table)
+    curve["efficiency"] *= scale
+    curve.to_csv(tmp_path / "curve.csv", index=False)
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec(vehicle), key, "curve.csv")))
+    one_line(error, "curve.csv", "efficiency", fragment)
+
+
+@pytest.mark.parametrize("vehicle, path, value", [
+    ("advisor_small_series", "engine.max_speed_rad_s", 300.0), ("prius_jpn", "engine.idle_speed_rad_s", 110.0),
+    ("prius_jpn", "engine.max_speed_rad_s", 400.0)])
+def test_a_batch_cannot_vary_what_shapes_a_loaded_table(vehicle: str, path: str, value: float) -> None:
+    """The engine's best-efficiency line is drawn when the vehicle is loaded: a series engine
+    governed at 300 rad/s in a batch had fired up to 572 along the old line (4.7 g on US06, its
+    vehicle file 298 g)."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.variant(vehicle, {path: [value]}, 0)
+    one_line(error, path, "not one that shapes the tables made when it is loaded")
+
+
 def test_a_map_point_given_twice_is_refused(tmp_path: Path) -> None:
     """Which of its two fuel rates was meant cannot be told (the first had been taken)."""
     def repeat_first(table: pd.DataFrame) -> None:

@@ -17,7 +17,7 @@ import hevsim
 from hevsim.batch import checked_variants, parameter_rows, schema_owner
 from hevsim.errors import InputError
 from hevsim.powertrains.ima_hybrid import P
-from hevsim.vehicles.kinds import SLOTS
+from hevsim.vehicles.kinds import SHAPE_TABLES, SLOTS
 from hevsim.vehicles.loader import build
 
 DT = 1.0
@@ -161,7 +161,8 @@ def test_every_slot_sets_what_the_loader_sets(name: str) -> None:
     the vehicle file with that value changed (the final drive: the same overall ratios); a count
     (the planet's teeth) as a whole number."""
     vehicle = hevsim.load_vehicle(name)
-    paths = [path for path in SLOTS[vehicle.kind] if schema_owner(vehicle.spec, path) is not None]
+    paths = [path for path in SLOTS[vehicle.kind] if schema_owner(vehicle.spec, path) is not None
+             and path not in SHAPE_TABLES.get(vehicle.kind, ())]  # refused: test_bad_input
     assert "chassis.mass_kg" in paths
     if vehicle.kind == "ima_parallel":
         assert {"battery.capacity_ah", "control.soc_low", "transmission.final_drive_ratio",

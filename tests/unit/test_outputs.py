@@ -102,6 +102,9 @@ def test_ftp75_plots_are_named_per_phase_checked_and_announced(tmp_path: Path, c
     ("afile", "afile: --out: expected a folder, not an existing file"),
     ("afile/report", "--out: expected a path through folders only"),
     ("full", "--out: expected an empty or new folder (use --force"),
+    # a folder that cannot be made (the checks' permission bits pass for root) had been found
+    # only after the study, its error blamed on standard output
+    ("/proc/hevsim_report", "/proc/hevsim_report: --out: expected a writable path"),
 ])
 def test_study_folder_checked_before_the_study_runs(tmp_path: Path, capsys, out: str, fragment: str) -> None:
     (tmp_path / "afile").write_text("", encoding="utf-8")

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import warnings
+from types import SimpleNamespace
+from typing import NamedTuple
+
 import numpy as np
 import pytest
 
@@ -168,3 +172,34 @@ def test_the_epa_tests_run_every_hybrid_without_a_warm_up_model(vehicle, test_na
     assert test.correction.method == "charge_balanced"
     assert np.isfinite(test.mpg_us_soc_corrected) and test.mpg_us_soc_corrected > 0.0
     assert test.mpg_us > 0.0
+
+
+def test_no_fuel_burnt_gives_no_corrected_figure(tmp_path) -> None:
+    """A hybrid that burns nothing while drawing on its battery has no line to what balance costs:
+    its corrected figure had read 0 L/100 km (inf mpg), with a divide-by-zero warning."""
+    udds = hevsim.load_cycle("udds")
+    start = hevsim.DriveCycle("udds_start", udds.time_s[:121], udds.speed_mps[:121])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        test = procedures.single_cycle("advisor_small_series", start, trace=False)
+    assert test.fuel_l == 0.0 and test.mpg_us == np.inf
+    assert np.isnan(test.fuel_l_per_100km_soc_corrected) and np.isnan(test.mpg_us_soc_corrected)
+
+
+class Repetition(NamedTuple):
+    summary: SimpleNamespace
+
+
+def test_a_probe_for_the_slope_starts_inside_the_window() -> None:
+    """A car settled 0.03 above its floor stores the same every repetition; the probe for the
+    correction's slope, from a lower SOC, had started 0.05 below, outside the window, and been
+    refused."""
+    starts = []
+
+    def run(soc: float) -> tuple:
+        starts.append(soc)
+        return (Repetition(SimpleNamespace(soc_start=soc, soc_end=soc, fuel_energy_j=1e4,
+                                           energy_balance_j={"battery_j": -1e3})),)
+
+    procedures.charge_balance(run, 0.23, (0.2, 0.95))
+    assert starts[-1] == 0.2 and min(starts) == 0.2

@@ -177,17 +177,24 @@ def road_load_slots(chassis: Chassis) -> dict[str, float]:
                                     chassis.air_density_kg_m3)
 
 
-def efficiency_curve(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """An efficiency against the fraction of maximum power: ``power_fraction``, ``efficiency``."""
+def efficiency_curve(path: Path, least_peak: float = tables.MIN_PEAK_MACHINE_EFFICIENCY) -> tuple[np.ndarray,
+                                                                                                    np.ndarray]:
+    """An efficiency against the fraction of maximum power: ``power_fraction``, ``efficiency``,
+    peaking at ``least_peak`` at least (a machine's by default: a curve in per cent, or scaled by
+    0.01, had run a Fusion at 686 L/100 km)."""
     fraction, efficiency = tables.curve(path, "power_fraction", ("efficiency",))
     tables.require(path, "power_fraction", fraction, "values in [0, 1]", (fraction >= 0.0) & (fraction <= 1.0))
     tables.require(path, "efficiency", efficiency, "values in (0, 1]", (efficiency > 0.0) & (efficiency <= 1.0))
+    if np.max(efficiency) < least_peak:
+        raise InputError(path, "efficiency", f"a curve whose best efficiency is at least {least_peak:.0%} "
+                                             "(a fraction of 1)", float(np.max(efficiency)))
     return grid(fraction), efficiency
 
 
 def engine_efficiency_curve(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """An engine's ``efficiency_curve``, no better than any combustion engine (``tables.MAX_BRAKE_EFFICIENCY``)."""
-    fraction, efficiency = efficiency_curve(path)
+    """An engine's ``efficiency_curve``, no better than any combustion engine (``tables.MAX_BRAKE_EFFICIENCY``)
+    and at best as good as a map's (``tables.MIN_PEAK_BRAKE_EFFICIENCY``)."""
+    fraction, efficiency = efficiency_curve(path, tables.MIN_PEAK_BRAKE_EFFICIENCY)
     tables.require(path, "efficiency", efficiency, f"brake efficiencies of at most {tables.MAX_BRAKE_EFFICIENCY:.0%}",
                    efficiency <= tables.MAX_BRAKE_EFFICIENCY)
     return fraction, efficiency
@@ -398,6 +405,12 @@ def build_power_split(spec: PowerSplitSpec, table: Table) -> tuple[np.ndarray, p
 
 BUILDERS = {"conventional": build_conventional, "bev": build_bev, "ima_parallel": build_ima_parallel,
             "series": build_series, "power_split": build_power_split}
+# Values that shape a table made when the vehicle is loaded (the engine's best-efficiency line,
+# drawn up to its governed speed, from its idle in the power split): a batch changing only their
+# parameter slot would run a car of other tables (a series engine governed at 300 rad/s had fired
+# up to 572 along its old line, 4.7 g on US06 against its file's 298 g).
+SHAPE_TABLES = {"series": ("engine.max_speed_rad_s",),
+                "power_split": ("engine.idle_speed_rad_s", "engine.max_speed_rad_s")}
 BELT_LOADED = {"conventional": conventional, "ima_parallel": ima_hybrid}  # accessories on the engine's belt
 
 
