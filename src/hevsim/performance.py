@@ -160,10 +160,11 @@ def holds(vehicle: Vehicle, speed_mps: float, grade: float, dt_s: float) -> bool
 
 
 def gradeability(vehicle: Vehicle, speed_mps: float, dt_s: float) -> float:
-    """The steepest grade (rise/run) held at ``speed_mps``, by bisection; 0 if not even the flat."""
+    """The steepest grade (rise/run) held at ``speed_mps``, by bisection; NaN if not even the
+    flat (a car slower than that has no gradeability there: 0 % had read as a figure)."""
     low, high = GRADE_BRACKET
     if not holds(vehicle, speed_mps, low, dt_s):
-        return 0.0
+        return math.nan
     if holds(vehicle, speed_mps, high, dt_s):
         return high
     while high - low > GRADE_RESOLUTION:

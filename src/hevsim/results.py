@@ -86,9 +86,13 @@ def positive(value) -> bool:
 
 
 def fsum(values) -> float:
-    """The exact sum of numbers (``math.fsum``); of arrays (a batch's runs), element by element."""
+    """The exact sum of numbers (``math.fsum``); of arrays (a batch's runs), element by element,
+    exactly too: a batch's variant then sums as its run does, whatever the chunk it is in
+    (NumPy's sum had differed in the last bit between a chunk of 3 variants and one of 7)."""
     values = list(values)
-    return np.sum(values, axis=0) if isinstance(values[0], np.ndarray) else math.fsum(values)
+    if isinstance(values[0], np.ndarray):
+        return np.array([math.fsum(run) for run in zip(*values, strict=True)])
+    return math.fsum(values)
 
 
 def count(value):

@@ -6,6 +6,9 @@ on these cycles); a choice that jumps with the load, as a launch that slipped th
 two engine speeds did, had put +0.8 % (the small conventional car, NYCC) and +1.3 % (insight2000,
 US06) between two masses 0.5 kg apart. At the default 1 s step, masses 0.5 kg apart over 20 kg.
 What is left is an upshift that comes in one step or the next (insight2000 on US06: up to +0.24 %).
+Just outside the window, insight2000's US06 still jumps by up to 0.57 % (994 to 997 kg, 1,017 kg):
+at one mass second gear falls short of a step by a hair and the driver kicks down to first, the
+engine at 543 rad/s instead of 274 for that second; a discrete choice, not a launch rule.
 """
 
 from __future__ import annotations

@@ -172,6 +172,13 @@ def test_gradeability_is_the_edge_between_held_and_not() -> None:
     assert not perf.holds(vehicle, speed, edge + 3 * perf.GRADE_RESOLUTION, perf.PERFORMANCE_STEP_S)
 
 
+def test_no_gradeability_where_the_flat_is_not_held() -> None:
+    """A car that cannot hold 55 mph on the flat has no gradeability at 55 mph (it had read 0 %)."""
+    heavy = hevsim.variant("insight2000", {"chassis.mass_kg": [50000.0]}, 0)
+    assert not perf.holds(heavy, 55.0 * hevsim.units.MPS_PER_MPH, 0.0, perf.PERFORMANCE_STEP_S)
+    assert math.isnan(perf.gradeability(heavy, 55.0 * hevsim.units.MPS_PER_MPH, perf.PERFORMANCE_STEP_S))
+
+
 def test_time_to_interpolates_within_the_step() -> None:
     trace = pd.DataFrame({"time_s": [0.0, 1.0, 2.0, 3.0], "speed_mps": [0.0, 2.0, 4.0, 6.0]})
     assert perf.time_to(trace, 3.0, 0.0) == pytest.approx(1.5)

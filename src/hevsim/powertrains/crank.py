@@ -192,18 +192,22 @@ def launch_target(p, maps, input_speed: float, input_nm: float, assist_nm: float
     far as the torque asks (``launch_speed``: at full throttle, to the speed of the crank's peak
     torque), and lowered again as the torque asked falls. Above it, a clutch not engaged last
     step (``declutched``) is let in once the crank, turning with the gearbox input, gives what
-    is asked and accelerates its own inertia with the car's (``input_acceleration``, rad/s²);
-    until then the engine is kept no slower than it turns (``previous``), for the input to
-    catch it up."""
+    is asked and accelerates its own inertia with the car's (``input_acceleration``, rad/s²),
+    or once the input has caught up with the engine (``previous``), which until then keeps its
+    speed: the engine is not revved past both to slip on. A clutch let in the moment the input
+    reached the engine stays in, the car falling behind where the crank cannot keep up, and a
+    whole 1 s step whose input passed the engine had instead slipped at 332 rad/s, the engine
+    revved for the few N·m of its own inertia (an Insight of 1,500 kg on a stop-and-go trace
+    burnt 120.7 g at 1 s against 102.3 g at 0.01 s; now 101.0 g)."""
     launch = p[P.ENGINE_LAUNCH_SPEED_RAD_S]
     if input_speed < launch:
         return launch_speed(p, maps, input_nm, assist_nm, machine, launch)
     if not declutched or input_speed < p[P.ENGINE_IDLE_SPEED_RAD_S]:
         return 0.0
     engaged_nm = input_nm + inertia_kg_m2(p) * input_acceleration + p[P.ACCESSORY_MECHANICAL_W] / input_speed
-    if crank_most_nm(p, maps, input_speed, assist_nm, machine) >= engaged_nm:
+    if crank_most_nm(p, maps, input_speed, assist_nm, machine) >= engaged_nm or previous <= input_speed:
         return 0.0
-    return launch_speed(p, maps, input_nm, assist_nm, machine, max(previous, input_speed))
+    return previous
 
 
 @compiled
