@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import functools
 
+import numpy as np
 import pytest
 
 import hevsim
@@ -52,3 +53,19 @@ def test_a_boundary_a_rounding_error_away_cuts_no_piece() -> None:
     the engine stopped and the car fell 2.1 m/s behind the trace (``loop.MIN_PIECE_S``)."""
     s = hevsim.simulate("insight2000", "sc03", 0.01, trace=False).summary
     assert s.trace_followed and s.speed_error_max_mps < 0.1
+
+
+def test_a_heavy_launch_does_not_depend_on_the_step() -> None:
+    """A 1,500 kg Insight launched at 2 m/s² twenty times (0 to 8 m/s in 4 s, back in 4 s, 1 s
+    parked): where the crank cannot keep up once the clutch is in, a whole 1 s step had slipped
+    it on at 332 rad/s, 120.7 g against 102.3 g at 0.01 s (+18 %). The car falls behind the trace
+    at every step (626 of its 640 m), so the step moves where it catches up: 2 % at most."""
+    time_s, speed_mps = [0.0], [0.0]
+    for _ in range(20):
+        start = time_s[-1]
+        time_s += [start + 4.0, start + 8.0, start + 9.0]
+        speed_mps += [8.0, 0.0, 0.0]
+    cycle = hevsim.DriveCycle("launches", np.array(time_s), np.array(speed_mps))
+    heavy = hevsim.variant("insight2000", {"chassis.mass_kg": [1500.0]}, 0)
+    coarse, fine = (hevsim.simulate(heavy, cycle, dt, trace=False).summary.fuel_g for dt in (1.0, 0.01))
+    assert coarse == pytest.approx(fine, rel=0.02)
