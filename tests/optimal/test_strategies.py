@@ -135,6 +135,19 @@ def test_ecms_stops_the_imas_engine_only_where_the_cars_rules_would():
     assert ima_hybrid.may_stop(p, maps, 10.0 / r, -50.0, 4)  # 10 m/s in 5th: the crank would turn below idle
 
 
+def test_adaptive_ecms_never_draws_the_battery_into_the_brakes():
+    """Down a 5 % hill for ten minutes at 54 km/h, then as long on the flat: the SOC above its
+    target for minutes had wound the factor below zero, and the car assisted through 52 steps
+    of friction braking (441 kJ), 18.8 % above the DP; the factor's floor keeps a stored joule
+    worth more than nothing, and the integral stops winding there."""
+    speed = np.concatenate([[0.0], np.linspace(0.0, 15.0, 10), np.full(1400, 15.0), np.linspace(15.0, 0.0, 10), [0.0]])
+    grade = np.where(np.arange(speed.size) < 611, -0.05, 0.0)
+    hill = hevsim.DriveCycle("hill", np.arange(speed.size, dtype=float), speed, grade)
+    trace = hevsim.simulate(VEHICLE, hill, DT, strategy="ecms").trace
+    assert not ((trace.motor_torque_nm > 0.0) & (trace.friction_brake_loss_w > 100.0)).any()
+    assert compare(VEHICLE, hill, DT).loc["ecms", "gap_to_dp_percent"] <= 5.0  # the issue's floor for A-ECMS
+
+
 def test_a_trace_beyond_the_car_is_reported_not_hidden():
     # The Insight cannot keep to WVU 5-peak's steepest accelerations: the DP counts those steps
     # and the replay shows the car falling behind.

@@ -149,14 +149,22 @@ def untracked_store(topology):
     return getattr(topology, "stored_w", nothing_stored)
 
 
+# The least ECMS's factor falls to: a stored joule is worth more than nothing, so that drawing the
+# battery for no gain (motoring against the friction brakes) is never the cheaper choice. Down a
+# long hill, the SOC above its target for minutes, the integral had wound the factor below zero:
+# insight2000 assisted through 52 braking steps of a 5 % descent (441 kJ into the brakes), 18.8 %
+# above the DP.
+EQUIVALENCE_FLOOR = 0.01
+
+
 @compiled
 def equivalence_factor(g, soc: float) -> tuple[float, float]:
-    """(s, e): ECMS's factor, s₀ + k_p·e + k_i·∫e dt up to its ceiling, and
-    e = SOC_target − credit − SOC (``kinetic_credit``)."""
+    """(s, e): ECMS's factor, s₀ + k_p·e + k_i·∫e dt between ``EQUIVALENCE_FLOOR`` and its
+    ceiling, and e = SOC_target − credit − SOC (``kinetic_credit``)."""
     s0, gain, target, integral_gain, ceiling = (g.equivalence[0], g.equivalence[1], g.equivalence[2],
                                                 g.equivalence[3], g.equivalence[4])
     e = target - g.clock[CREDIT] - soc
-    return min(s0 + gain * e + integral_gain * g.clock[INTEGRAL], ceiling), e
+    return min(max(s0 + gain * e + integral_gain * g.clock[INTEGRAL], EQUIVALENCE_FLOOR), ceiling), e
 
 
 def ecms_price(topology):
@@ -243,7 +251,7 @@ def nearest_reachable(row: np.ndarray, x: float) -> float:
 
 def clocked(topology):
     """The topology's ``boundary`` and ``advance`` on a ``Guide``; ``advance`` also moves its clock,
-    the integral of the SOC's distance from the ECMS target (but while ``s`` is at its ceiling
+    the integral of the SOC's distance from the ECMS target (but while ``s`` is at its ceiling or floor
     and that distance would raise it further: conditional integration) and, while the wheels
     brake, the kinetic energy the car gives up, −M_eff·a·v·dt = (−T_w/r + level road load)·v·dt (a grade's
     share is taken as the road's, not the car's motion), and the chemical energy stored meanwhile."""
@@ -260,7 +268,7 @@ def clocked(topology):
         advance_of(p, g.vehicle, state, point, dt_s)
         g.clock[TIME] += dt_s
         s, e = equivalence_factor(g, state[soc_slot])
-        if not (s >= g.equivalence[4] and e > 0.0):
+        if not (s >= g.equivalence[4] and e > 0.0) and not (s <= EQUIVALENCE_FLOOR and e < 0.0):
             g.clock[INTEGRAL] += e * dt_s
         if g.clock[ASKED] < 0.0:
             r, speed_mps = p[radius_slot], g.clock[SPEED] * p[radius_slot]
