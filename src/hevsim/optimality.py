@@ -22,7 +22,7 @@ from .vehicles import Vehicle
 def compare(vehicle: Vehicle | str, cycle: DriveCycle | str, dt: float | None = None) -> pd.DataFrame:
     """A row per strategy (the vehicle's own first, the DP's last): fuel at the SOC it started at
     (g, L/100 km, mpg), the raw fuel and final SOC, whether it kept to the trace, and the gap to
-    the DP's in per cent."""
+    the DP's in per cent (of the fuel per distance, or of the grams on a cycle that goes nowhere)."""
     vehicle, cycle = as_vehicle(vehicle), as_cycle(cycle)
     optimum = simulate(vehicle, cycle, dt, trace=False, strategy="dp").summary
     price = optimum.optimum["dp_fuel_per_soc_g"]
@@ -37,7 +37,9 @@ def compare(vehicle: Vehicle | str, cycle: DriveCycle | str, dt: float | None = 
                      "trace_followed": s.trace_followed,
                      "steps_beyond_the_car": s.optimum.get("dp_steps_beyond_the_car", float("nan"))})
     table = pd.DataFrame(rows).set_index("strategy")
-    table["gap_to_dp_percent"] = 100.0 * (table["fuel_l_per_100km"] / table["fuel_l_per_100km"].iloc[-1] - 1.0)
+    # per distance, each run over what it drove; a car that did not move, in grams
+    figure = table["fuel_l_per_100km"] if table["fuel_l_per_100km"].notna().all() else table["fuel_g_at_start_soc"]
+    table["gap_to_dp_percent"] = 100.0 * (figure / figure.iloc[-1] - 1.0)
     table.attrs["fuel_per_soc_g"] = price
     return table
 

@@ -148,6 +148,16 @@ def test_adaptive_ecms_never_draws_the_battery_into_the_brakes():
     assert compare(VEHICLE, hill, DT).loc["ecms", "gap_to_dp_percent"] <= 5.0  # the issue's floor for A-ECMS
 
 
+def test_a_cycle_that_goes_nowhere_is_compared_in_grams():
+    """A minute parked: no fuel per distance, so the gaps (they had all read nan) are of the grams
+    burnt, each brought to the SOC it started at."""
+    parked = hevsim.DriveCycle("parked", np.arange(61.0), np.zeros(61))
+    table = compare(VEHICLE, parked, DT)
+    grams = table["fuel_g_at_start_soc"]
+    np.testing.assert_allclose(table["gap_to_dp_percent"], 100.0 * (grams / grams["dp"] - 1.0))
+    assert np.isfinite(table["gap_to_dp_percent"]).all()
+
+
 def test_a_trace_beyond_the_car_is_reported_not_hidden():
     # The Insight cannot keep to WVU 5-peak's steepest accelerations: the DP counts those steps
     # and the replay shows the car falling behind.
