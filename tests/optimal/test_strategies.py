@@ -11,6 +11,7 @@ import pytest
 import hevsim
 from hevsim.cli import main
 from hevsim.errors import InputError
+from hevsim.optimal import TUNED_SOC_TOLERANCE, UnbalancedChargeWarning
 from hevsim.optimality import compare, optimisable_hybrids
 
 VEHICLE = "insight2000"  # the tests below but the last few, which name their own
@@ -225,3 +226,15 @@ def test_a_dynamic_programme_too_large_for_memory_is_refused_before_it_is_made(m
         hevsim.simulate("insight2000", "udds", 0.01, strategy="dp", trace=False)
     assert "dynamic programme: steps of 0.01 s: expected a dynamic programme within 1 GB" in str(error.value)
     assert "HEVSIM_MAX_DP_GB" in str(error.value)
+
+
+def test_tuned_ecms_says_when_no_factor_balances_the_charge():
+    """On a steady cruise the choice is all or nothing: no constant factor ends it at its
+    initial SOC (the Insight ends 0.044 short at s = 2.5978, 0.19 over just below), and the run
+    had said nothing of it."""
+    speed = np.concatenate([[0.0], np.linspace(0.0, 20.0, 15), np.full(600, 20.0), np.linspace(20.0, 0.0, 15), [0.0]])
+    cruise = hevsim.DriveCycle("cruise", np.arange(speed.size, dtype=float), speed)
+    with pytest.warns(UnbalancedChargeWarning, match="no constant equivalence factor ends cruise"):
+        summary = hevsim.simulate(VEHICLE, cruise, DT, strategy="ecms_tuned", trace=False).summary
+    assert summary.optimum["soc_balance_error"] == pytest.approx(summary.soc_end - summary.soc_start)
+    assert abs(summary.optimum["soc_balance_error"]) > TUNED_SOC_TOLERANCE

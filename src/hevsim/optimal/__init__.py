@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import time
+import warnings
 from dataclasses import dataclass, replace
 from typing import NamedTuple
 
@@ -38,6 +39,14 @@ DP_SPLITS = 21
 # begins to pay, and the integral does not grow while it is held there.
 ECMS_SOC_GAIN = 20.0
 ECMS_INTEGRAL_TIME_S = 300.0
+# How far from its initial SOC tuned ECMS may end before a run warns that no constant factor
+# balances the cycle (on a steady cruise the choice is all or nothing: the Insight ended 0.044
+# short at s = 2.5978, 0.19 over at 2.5977).
+TUNED_SOC_TOLERANCE = 0.005
+
+
+class UnbalancedChargeWarning(UserWarning):
+    """Tuned ECMS found no constant equivalence factor that ends the cycle where it began."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -239,8 +248,17 @@ def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_
             "equivalence_factor": s0, "soc_gain": gain, "soc_integral_gain": integral_gain,
             "equivalence_ceiling": ceiling}
     soc_end = declaration.totals.index("soc_end")
-    s0 = tuned_equivalence(lambda s: trial(loops, ecms_guide(s), False)[0][soc_end] - soc_target)
-    return loops, ecms_guide(s0), {"equivalence_factor": s0}
+
+    def soc_error(s: float) -> float:
+        return trial(loops, ecms_guide(s), False)[0][soc_end] - soc_target
+
+    s0 = tuned_equivalence(soc_error)
+    error = soc_error(s0)
+    if abs(error) > TUNED_SOC_TOLERANCE:
+        warnings.warn(UnbalancedChargeWarning(
+            f"tuned ECMS: no constant equivalence factor ends {prepared.uniform.name} at its initial SOC "
+            f"{soc_target:g}; at s = {s0:.5g} it ends {error:+.3f} from it"), stacklevel=2)
+    return loops, ecms_guide(s0), {"equivalence_factor": s0, "soc_balance_error": float(error)}
 
 
 def optimum_replayed(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndarray, trial,
