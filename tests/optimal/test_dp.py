@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+import hevsim
 from hevsim.optimal import dp
 
 PENALTY_G = 1e3
@@ -79,3 +80,15 @@ def test_cost_to_go_never_leaks_out_of_an_infeasible_node():
     assert dp.interpolated(row, 2.0) == 1.0
     assert dp.future_cost(row, -0.5, 0.1, PENALTY_G) == pytest.approx(0.05 * PENALTY_G)
 
+
+
+def test_an_optimum_from_the_edge_of_the_window_is_the_one_beside_it():
+    """A stage is costed at the initial SOC; at the window's floor evaluate's limit had forbidden
+    every discharge of the cycle: the Insight's DP burnt 277.3 g on UDDS from SOC 0.2 against
+    265.8 g from 0.201, and from 0.8, the top, it found no control at all."""
+    optimum = {soc: hevsim.simulate("insight2000", "udds", 1.0, soc_initial=soc, strategy="dp", trace=False).summary
+               for soc in (0.2, 0.201, 0.799, 0.8)}
+    for edge, beside in ((0.2, 0.201), (0.8, 0.799)):
+        assert optimum[edge].fuel_g == pytest.approx(optimum[beside].fuel_g, rel=0.005)
+        assert optimum[edge].optimum["dp_fuel_g"] == pytest.approx(optimum[beside].optimum["dp_fuel_g"], rel=0.005)
+    assert 0.2 - 1e-9 <= optimum[0.2].soc_min and optimum[0.8].soc_max <= 0.8 + 1e-9

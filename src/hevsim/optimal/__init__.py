@@ -78,6 +78,24 @@ def optimisable(vehicle) -> object:
     return topology
 
 
+# How far inside its window the stage tables' SOC is kept, as a share of the window: a stage is
+# costed once, at the initial SOC, and at an edge of the window evaluate's battery limit for that
+# SOC forbids every discharge (or charge) of the whole cycle. From SOC 0.2, the floor, the
+# Insight's DP had burnt 277.3 g on UDDS, from 0.201 265.8 g; from 0.8 it had found no control.
+# The grid's own edges, not the tables', keep the SOC in its window.
+TABLES_INSIDE_WINDOW = 0.05
+
+
+def tables_parameters(parameters: np.ndarray, P) -> np.ndarray:
+    """The parameters the stage tables are costed with: the initial SOC at least
+    ``TABLES_INSIDE_WINDOW`` of the window inside it."""
+    low, high = parameters[P.SOC_LOW], parameters[P.SOC_HIGH]
+    margin = TABLES_INSIDE_WINDOW * (high - low)
+    inside = parameters.copy()
+    inside[P.SOC_INITIAL] = min(max(parameters[P.SOC_INITIAL], low + margin), high - margin)
+    return inside
+
+
 def soc_grid(parameters: np.ndarray, P, soc_step: float) -> tuple[float, int]:
     """(lowest node, node count): the window from its floor in ``soc_step``, the initial SOC on a
     node (the window's ceiling may fall just short of the last)."""
@@ -162,11 +180,12 @@ def stages(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.nda
     check_dp_memory("dynamic programme", f"steps of {dt_s:g} s", n * per_step)
     demand = np.zeros((3, n))
     dp.stage_demand(parameters, speed, prepared.grade_distance_m, prepared.grade, dt_s, *demand)
+    inside = tables_parameters(parameters, P)
     fuel_g, terminal_w = np.zeros((n, 2, candidates)), np.zeros((n, 2, candidates))
     runs_after, beyond = np.zeros((n, 2, candidates), dtype=np.int8), np.zeros(n, dtype=np.int8)
     tables = stage_tables(topology)
     started = time.perf_counter()
-    tables(parameters, maps, *demand, np.ascontiguousarray(gears, dtype=np.int64), dt_s, splits, fuel_g, terminal_w,
+    tables(inside, maps, *demand, np.ascontiguousarray(gears, dtype=np.int64), dt_s, splits, fuel_g, terminal_w,
            runs_after, beyond, np.zeros((n, lay.n_state)), np.zeros((n, lay.n_controls)), np.zeros((n, lay.n_point)),
            np.zeros((n, topology.CELLS), dtype=np.int64))
     tables_s = time.perf_counter() - started
