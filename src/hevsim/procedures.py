@@ -368,7 +368,7 @@ def ftp_weighted(fuel_l, distance_m, weights=FTP_WEIGHTS) -> tuple[float, float]
     (yc, ys, yh), (dc, ds, dh) = fuel_l, distance_m
     cold_w, hot_w = weights
     l_per_m = cold_w * (yc + ys) / (dc + ds) + hot_w * (yh + ys) / (dh + ds)
-    return l_per_m * 1e5, L_PER_US_GALLON / (l_per_m * M_PER_MILE) if l_per_m > 0.0 else np.inf  # no fuel burnt
+    return l_per_m * 1e5, us_mpg(l_per_m * 1e5)
 
 
 TESTS = {"ftp75": ftp75, "hwfet_epa": hwfet_epa}
