@@ -149,6 +149,14 @@ def test_adaptive_ecms_never_draws_the_battery_into_the_brakes():
     assert compare(VEHICLE, hill, DT).loc["ecms", "gap_to_dp_percent"] <= 5.0  # the issue's floor for A-ECMS
 
 
+@pytest.mark.parametrize("strategy", ["ecms", "ecms_tuned"])
+def test_ecms_keeps_a_restart_above_the_floor(strategy):
+    """From SOC 0.201 adaptive ECMS had left the engine stopped at rest below the floor's restart
+    reserve, and its restart took UDDS to 0.19955 (the floor 0.2); the car's own rules run it there."""
+    summary = hevsim.simulate(VEHICLE, "udds", DT, soc_initial=0.201, strategy=strategy, trace=False).summary
+    assert summary.soc_min >= 0.2 - 1e-9
+
+
 def test_a_cycle_that_goes_nowhere_is_compared_in_grams():
     """A minute parked: no fuel per distance, so the gaps (they had all read nan) are of the grams
     burnt, each brought to the SOC it started at."""

@@ -87,6 +87,7 @@ def guided_strategy(topology, price, credit, minimum_times: bool):
     running_slot = int(topology.DECLARATION.S.ENGINE_RUNNING)
     evaluate, candidate, candidate_count = called(topology.evaluate), topology.candidate, topology.candidate_count
     may_switch, engine_runs, may_stop = topology.engine_may_switch, topology.engine_runs, stop_rule(topology)
+    soc_slot, stop_floor = int(topology.DECLARATION.S.SOC), getattr(topology, "stop_floor_soc", no_stop_floor)
 
     @compiled
     def strategy(p, g, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
@@ -107,6 +108,8 @@ def guided_strategy(topology, price, credit, minimum_times: bool):
                         may_switch(p, state, runs) != runs
                         or not (runs or may_stop(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear))):
                     continue
+                if not runs and state[soc_slot] <= stop_floor(p, maps, state[soc_slot], dt_s, cells):
+                    continue  # no restart left in the battery: the engine runs, as the car's own rules run it
                 delivered = point[wheel_slot]
                 if feasible and delivered >= wheel_torque_nm - tolerance:
                     cost = point[fuel_slot] * dt_s + price(p, g, state, point, dt_s)
@@ -122,6 +125,12 @@ def guided_strategy(topology, price, credit, minimum_times: bool):
         evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
 
     return strategy
+
+
+@compiled
+def no_stop_floor(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> float:
+    """A topology that keeps no restart in reserve (its own loop limits what a start draws): −inf."""
+    return -math.inf
 
 
 @compiled

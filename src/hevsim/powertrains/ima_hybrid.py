@@ -288,6 +288,14 @@ def restart_soc(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> float:
     return (cranking_a * dt_s + accessories_a * ACCESSORIES_RESERVE_S) / (3600.0 * p[P.BATTERY_CAPACITY_AH])
 
 
+@compiled
+def stop_floor_soc(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> float:
+    """The SOC at or below which the engine runs: its floor and a restart's reserve
+    (``restart_soc``). An optimiser keeps it too: adaptive ECMS from SOC 0.201 had left the
+    engine stopped at rest below it, and the restart ended UDDS at 0.19955."""
+    return p[P.SOC_LOW] + restart_soc(p, maps, soc, dt_s, cells)
+
+
 def strategy_of(rule):
     """The strategy that uses ``rule`` (engine on?, machine torque, the most torque the rule lets
     the machine give where the engine cannot deliver the rest) with the gear of the schedule
@@ -343,7 +351,7 @@ def strategy_of(rule):
     def strategy(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
                  point: np.ndarray, cells: np.ndarray) -> None:
         gear, settled, reason = crank.scheduled_gear(p, maps, wheel_speed_rad_s, wheel_torque_nm, state)
-        floor = state[S.SOC] <= p[P.SOC_LOW] + restart_soc(p, maps, state[S.SOC], dt_s, cells)  # none beyond it
+        floor = state[S.SOC] <= stop_floor_soc(p, maps, state[S.SOC], dt_s, cells)  # none beyond it
         kick_down(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, settled, floor, state, dt_s, u, point, cells)
         crank.record_shift(state, gear, reason, point)
 
