@@ -204,8 +204,8 @@ def launch_target(p, maps, input_speed: float, input_nm: float, assist_nm: float
         return launch_speed(p, maps, input_nm, assist_nm, machine, launch)
     if not declutched or input_speed < p[P.ENGINE_IDLE_SPEED_RAD_S]:
         return 0.0
-    engaged_nm = input_nm + inertia_kg_m2(p) * input_acceleration + p[P.ACCESSORY_MECHANICAL_W] / input_speed
-    if crank_most_nm(p, maps, input_speed, assist_nm, machine) >= engaged_nm or previous <= input_speed:
+    engaged_nm = input_nm + inertia_kg_m2(p) * input_acceleration
+    if spare_nm(p, maps, input_speed, assist_nm, machine) >= engaged_nm or previous <= input_speed:
         return 0.0
     return previous
 

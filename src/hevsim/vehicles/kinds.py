@@ -40,9 +40,6 @@ class Slot:
 UNUSED_GRID = grid([0.0, 1.0])
 UNUSED_CURVE = np.ones(2)
 UNUSED_MAP = np.ones((2, 2))
-# How far a governed speed may lie past a fuel map's last speed: a map in rpm converted to rad/s,
-# or a speed given to a few digits (5,700 rpm is 596.9026 rad/s; the Geo map's column says 596.9).
-FUEL_MAP_SPEED_ROUNDING = 1e-4
 GENERATING = "max_generating_torque_Nm"  # a torque-limit file's optional column
 
 
@@ -431,7 +428,7 @@ def check_fuel_map_reach(source: str, kind: str, parameters: np.ndarray, maps) -
                                                     for flag in ("lumped", "power_curve_engine")):
         return  # no engine, or one whose efficiency is a curve of its power
     top = float(maps.fuel_speed_rad_s[0][-1])
-    if parameters[P.ENGINE_MAX_SPEED_RAD_S] > top * (1.0 + FUEL_MAP_SPEED_ROUNDING):
+    if parameters[P.ENGINE_MAX_SPEED_RAD_S] > top * (1.0 + tables.FUEL_MAP_ROUNDING):
         raise InputError(source, "engine.max_speed_rad_s", f"at most the fuel map's last speed, {top:.7g} rad/s (beyond "
                          f"it the map's fuel would not grow with the engine's power)",
                          float(parameters[P.ENGINE_MAX_SPEED_RAD_S]))

@@ -27,8 +27,10 @@ MIN_PEAK_BRAKE_EFFICIENCY = 0.1
 # Nor does an electric machine's efficiency map peak below this (production machines peak at
 # 0.85-0.97); an MG1 map at 1 % ran the power split's battery to a SOC of -1.1.
 MIN_PEAK_MACHINE_EFFICIENCY = 0.5
-# A fuel map's last torque may fall this share short of the full-load curve's peak (a map's rounding).
-FUEL_MAP_TORQUE_ROUNDING = 1e-4
+# How far a fuel map's last speed or torque may fall short of the engine's governed speed or
+# full-load peak: a map in rpm converted to rad/s, or a value given to a few digits (5,700 rpm
+# is 596.9026 rad/s; the Geo map's column says 596.9).
+FUEL_MAP_ROUNDING = 1e-4
 # The most a gearbox's loss may grow per N·m of output torque: the loop solves
 # T_w = N·T_in − T_loss(T_w) by fixed-point iteration (``crank.output_torque``), each pass
 # shrinking the error by this slope; a map at 1 % had one of 99 (and lost gigajoules). Shipped
@@ -172,7 +174,7 @@ def fuel_map_reaches_full_load(path: Path, torque_nm: np.ndarray, full_load_nm: 
     look-up extends its last two columns, with no bound on the efficiency that gives (a map of
     7.6 and 15.2 N·m had run the Insight at 191 % brake efficiency over US06, 318 mpg)."""
     most = float(np.max(full_load_nm))
-    if torque_nm[-1] < most * (1.0 - FUEL_MAP_TORQUE_ROUNDING):
+    if torque_nm[-1] < most * (1.0 - FUEL_MAP_ROUNDING):
         raise InputError(path, "torque_Nm", f"torques up to the full-load curve's {most:.7g} N·m",
                          float(torque_nm[-1]))
 
