@@ -162,9 +162,9 @@ def test_name(cycle: str) -> str | None:
     return name if name in TESTS else None
 
 
-def checked_outputs(args: argparse.Namespace) -> tuple[Output | None, list[Output]]:
+def checked_outputs(args: argparse.Namespace, vehicle) -> tuple[Output | None, list[Output]]:
     """The trace and the plot files of a run, every one checked before the run starts."""
-    from .procedures import TEST_PHASES
+    from .procedures import test_phases
 
     trace = None if args.trace is None else Output("--trace", args.trace)
     plots = []
@@ -173,7 +173,8 @@ def checked_outputs(args: argparse.Namespace) -> tuple[Output | None, list[Outpu
         require_parquet(trace)
     if args.plot is not None:
         check_suffix(Output("--plot", args.plot), plot_suffixes(), "plot")
-        phases = TEST_PHASES.get(test_name(args.cycle) or "", ())
+        test = test_name(args.cycle)
+        phases = test_phases(test, vehicle) if test is not None else ()
         plots = [Output("--plot", path) for path in phase_paths(args.plot, phases)]
     inputs = [Output("--cycle", Path(args.cycle)), Output("--vehicle", Path(args.vehicle)),
               *(Output("a table of --vehicle", path) for path in tables_of(args.vehicle))]
@@ -185,8 +186,8 @@ def command_run(args: argparse.Namespace) -> None:
     from . import procedures  # numba loads only when a simulation runs
     from .simulate import check_dt
 
-    trace, plots = checked_outputs(args)
     vehicle = vehicle_of(args)
+    trace, plots = checked_outputs(args, vehicle)
     check_dt(args.dt)
     name = test_name(args.cycle)
     if args.strategy and args.compare_optimal:
@@ -385,7 +386,8 @@ def command_cycles(args: argparse.Namespace) -> None:
 
 
 TEST_PROCEDURES = {
-    "ftp75": "EPA city test: UDDS bag 1 from a cold engine, bag 2, a 10-minute soak, bag 1 hot; weighted 0.43/0.57",
+    "ftp75": "EPA city test: UDDS bag 1 from a cold engine, bag 2, a 10-minute soak, bag 1 hot (and, for a hybrid, "
+             "bag 2 again); weighted 0.43/0.57",
     "hwfet_epa": "EPA highway test: one HWFET to precondition, then the measured HWFET",
 }
 

@@ -37,12 +37,21 @@ PROBE_SOC_STEP = 0.05             # how far from the settled SOC a probe for the
 # At most 5 J of fuel per J of net battery energy: an engine, generator and charge of 20 %
 # together, below any hybrid's; a correction's slope beyond it is round-off, not the car.
 MOST_FUEL_PER_BATTERY_J = 5.0
+# The share of a run's energy throughput below which its net battery energy moves no figure
+# hevsim prints: a car that burns nothing and ends where it began is balanced (the series hybrid
+# down a 10-minute descent, 3 J of its 12 MJ, had read as not converged).
+NEGLIGIBLE = 1e-6
 FTP_COLD_PHASE_S = (0.0, 505.0)   # 40 CFR 86.130/86.144: UDDS bag 1 (transient)
 FTP_STABILISED_PHASE_S = (505.0, 1369.0)
 FTP_SOAK_S = 600.0                # 10-minute hot soak before the hot-start repeat of bag 1
 FTP_WEIGHTS = (0.43, 0.57)        # 40 CFR 600.113: cold and hot weighting
 TraceSink = Callable[[str, pd.DataFrame], None]  # (the run's cycle or phase, a piece of its trace)
 FTP_PHASES = ("ftp75_cold", "ftp75_stabilised", "ftp75_hot")
+# A hybrid's FTP has a fourth bag, the stabilised phase driven again after the hot one (40 CFR
+# 600.116-12(b), SAE J1711): a hybrid's engine runs in each stabilised phase as its SOC has it, so
+# the 3-bag test's one stabilised bag, counted in both halves, would weigh that bag's engine
+# starts and charging twice.
+FTP_HYBRID_PHASES = (*FTP_PHASES, "ftp75_hot_stabilised")
 
 
 @dataclass(frozen=True)
@@ -112,10 +121,10 @@ def charge_balance(run, soc_initial: float, soc_range: tuple[float, float]) -> t
     get there, search between the repetitions that bracket balance (``search_between``). A probe
     starts inside ``soc_range``, the SOCs a run may start from."""
     soc, repetitions = soc_initial, []
-    for count in range(1, MAX_REPETITIONS + 1):
+    for _ in range(MAX_REPETITIONS):
         results = run(soc)
         repetitions.append(results)
-        if count >= 2 and balanced(results):
+        if len(repetitions) >= 2 and all(balanced(r) for r in repetitions[-2:]):
             break
         soc = results[-1].summary.soc_end
     searched = not balanced(results) and search_between(run, repetitions)
@@ -123,19 +132,21 @@ def charge_balance(run, soc_initial: float, soc_range: tuple[float, float]) -> t
     soc, net, fuel = results[0].summary.soc_start, net_battery_j(results), fuel_energy_j(results)
     method = "charge_balanced" if balanced(results) else "not_converged"
     share = float(net / fuel) if fuel else 0.0
-    corr = SocCorrection(method, len(repetitions), float(soc), float(net), share, searched=searched)
+    corr = SocCorrection(method, 0, float(soc), float(net), share, searched=searched)
     if len(repetitions) >= 2 and abs(net - net_battery_j(repetitions[-2])) < 0.1 * CHARGE_BALANCE_TOLERANCE * fuel:
         # The car has settled where it neither recovers nor loses charge faster: the last two
         # repetitions give no slope for the correction. A probe from a SOC nearer balance does.
         probe_soc = min(max(soc + (PROBE_SOC_STEP if net > 0.0 else -PROBE_SOC_STEP), soc_range[0]), soc_range[1])
         repetitions.append(run(probe_soc))
         corr = replace(corr, probed=True)
-    return repetitions, corr
+    return repetitions, replace(corr, repetitions=len({id(r) for r in repetitions}))  # the search re-lists two
 
 
 def balanced(results: tuple[Result, ...]) -> bool:
-    """SAE J1711's criterion: the net battery energy within 1 % of the fuel energy."""
-    return abs(net_battery_j(results)) <= CHARGE_BALANCE_TOLERANCE * fuel_energy_j(results)
+    """SAE J1711's criterion: the net battery energy within 1 % of the fuel energy; or, where no
+    fuel is burnt, a negligible share of the run's energy throughput (``NEGLIGIBLE``)."""
+    return abs(net_battery_j(results)) <= max(CHARGE_BALANCE_TOLERANCE * fuel_energy_j(results),
+                                              NEGLIGIBLE * sum(r.summary.energy_throughput_j for r in results))
 
 
 def search_between(run, repetitions: list[tuple[Result, ...]]) -> bool:
@@ -184,15 +195,14 @@ def at_zero_net_energy(repetitions: list[tuple[Result, ...]], figures) -> np.nda
     a, b = repetitions[-2:]
     net_a, net_b = net_battery_j(a), net_battery_j(b)
     at_a, at_b = figures(a), figures(b)
-    if fuel_energy_j(a) == fuel_energy_j(b) == 0.0 and net_b != 0.0:
-        return np.full_like(at_b, np.nan)  # no fuel burnt, the battery drawn on: no line to what balance costs
-    if net_a == net_b:
-        return at_b
-    rate = (fuel_energy_j(b) - fuel_energy_j(a)) / (net_a - net_b)  # fuel saved per joule drawn
+    rate = (fuel_energy_j(b) - fuel_energy_j(a)) / (net_a - net_b) if net_a != net_b else np.nan
+    if not 0.0 < rate < np.inf:
+        # No line to what balance costs (the same fuel or the same net energy twice, or drawing
+        # more cost fuel): the balanced repetition's own figure, which J1711 accepts, else none.
+        within = [results for results in (b, a) if balanced(results)]
+        return figures(within[0]) if within else np.full_like(at_b, np.nan)
     if rate > MOST_FUEL_PER_BATTERY_J:
         at_a = at_b + (at_a - at_b) * (MOST_FUEL_PER_BATTERY_J / rate)
-    elif rate < 0.0:
-        return at_b  # drawing more cost fuel: no slope to correct by
     with np.errstate(invalid="ignore"):  # a repetition without fuel has infinite mpg; its L/100 km is what counts
         return at_b + (at_a - at_b) * (0.0 - net_b) / (net_a - net_b)
 
@@ -223,18 +233,19 @@ def single_cycle(vehicle: Vehicle | str, cycle: DriveCycle | str, dt: float | No
 def ftp75(vehicle: Vehicle | str, dt: float | None = None, *, warm_up_model: bool = True,
           trace: bool = True, soc_initial: float | None = None, trace_to: TraceSink | None = None) -> Test:
     """EPA city test (40 CFR 86 subpart B): UDDS bag 1 from a cold engine at the test-cell
-    temperature, bag 2, a 10-minute soak with the engine off, bag 1 again hot; weighted 0.43
-    cold / 0.57 hot. ``warm_up_model=False`` runs it with the engine always warm (as every
-    vehicle without an engine warm-up model runs it). ``soc_initial``: the raw test's first
-    SOC (default: the vehicle file's)."""
+    temperature, bag 2, a 10-minute soak with the engine off, bag 1 again hot, and for a hybrid
+    bag 2 again (``FTP_HYBRID_PHASES``); weighted 0.43 cold / 0.57 hot (``ftp_weighted``).
+    ``warm_up_model=False`` runs it with the engine always warm (as every vehicle without an
+    engine warm-up model runs it). ``soc_initial``: the raw test's first SOC (default: the
+    vehicle file's)."""
     vehicle = engine_tested(as_vehicle(vehicle), "ftp75")
     udds = load_cycle("udds")
-    cold_name, stabilised_name, hot_name = FTP_PHASES
-    cold, stabilised = (udds.segment(*FTP_COLD_PHASE_S, name=cold_name),
-                        udds.segment(*FTP_STABILISED_PHASE_S, name=stabilised_name))
-    hot = udds.segment(*FTP_COLD_PHASE_S, name=hot_name)
+    phases = ftp_phases(vehicle)
+    cold, stabilised, hot, *hot_stabilised = (
+        udds.segment(*(FTP_STABILISED_PHASE_S if "stabilised" in phase else FTP_COLD_PHASE_S), name=phase)
+        for phase in phases)
     name = "ftp75" if warm_up_model else "ftp75_always_warm"
-    raw_sink = first_run_only(trace_to, phases=3)
+    raw_sink = first_run_only(trace_to, phases=len(phases))
     if not warm_up_model and has_warm_up_model(vehicle):
         vehicle = with_parameter(vehicle, "thermal_model", 0.0)
     thermal = has_warm_up_model(vehicle)
@@ -251,7 +262,10 @@ def ftp75(vehicle: Vehicle | str, dt: float | None = None, *, warm_up_model: boo
                                   parameter(vehicle, "engine_heat_capacity_j_per_k"), FTP_SOAK_S) if thermal else None
         third = simulate(vehicle, hot, dt, soc_initial=carried(second.summary.soc_end), engine_temperature_c=soaked,
                          trace=trace, trace_to=raw_sink(hot.name))
-        return first, second, third
+        return (first, second, third, *(
+            simulate(vehicle, phase, dt, soc_initial=carried(third.summary.soc_end),
+                     engine_temperature_c=carried(third.summary.engine_temperature_end_c), trace=trace,
+                     trace_to=raw_sink(phase.name)) for phase in hot_stabilised))
 
     if not charge_sustaining(vehicle):  # no battery to balance
         results = run(soc_initial)
@@ -260,6 +274,11 @@ def ftp75(vehicle: Vehicle | str, dt: float | None = None, *, warm_up_model: boo
     repetitions, corr = charge_balance(run, parameter(vehicle, "soc_initial") if soc_initial is None else soc_initial,
                                       initial_soc_range(vehicle))
     return assemble(name, vehicle, repetitions, corr, weights=FTP_WEIGHTS)
+
+
+def ftp_phases(vehicle: Vehicle) -> tuple[str, ...]:
+    """The FTP-75's phases for ``vehicle``: four bags for a hybrid, three for any other car."""
+    return FTP_HYBRID_PHASES if charge_sustaining(vehicle) else FTP_PHASES
 
 
 def hwfet_epa(vehicle: Vehicle | str, dt: float | None = None, *, trace: bool = True,
@@ -363,14 +382,21 @@ def economy(results, density_g_per_l: float, weights) -> tuple[float, float, flo
 
 
 def ftp_weighted(fuel_l, distance_m, weights=FTP_WEIGHTS) -> tuple[float, float]:
-    """FTP composite: gal/mi = 0.43·(Y_c + Y_s)/(D_c + D_s) + 0.57·(Y_h + Y_s)/(D_h + D_s),
-    Y fuel and D distance of the cold, stabilised and hot phases. Returns (L/100 km, US mpg)."""
-    (yc, ys, yh), (dc, ds, dh) = fuel_l, distance_m
+    """FTP composite (40 CFR 600.113): gal/mi = 0.43·(Y_c + Y_s)/(D_c + D_s) + 0.57·(Y_h + Y_s)/(D_h + D_s),
+    Y fuel and D distance of the cold, stabilised and hot phases; for a hybrid's four
+    (40 CFR 600.116-12(b)), 0.43·(Y₁ + Y₂)/(D₁ + D₂) + 0.57·(Y₃ + Y₄)/(D₃ + D₄), its hot UDDS
+    with a stabilised phase of its own. Returns (L/100 km, US mpg)."""
+    if len(fuel_l) == 3:  # the stabilised bag stands in for both halves' second bag
+        fuel_l, distance_m = (*fuel_l, fuel_l[1]), (*distance_m, distance_m[1])
+    (y1, y2, y3, y4), (d1, d2, d3, d4) = fuel_l, distance_m
     cold_w, hot_w = weights
-    l_per_m = cold_w * (yc + ys) / (dc + ds) + hot_w * (yh + ys) / (dh + ds)
+    l_per_m = cold_w * (y1 + y2) / (d1 + d2) + hot_w * (y3 + y4) / (d3 + d4)
     return l_per_m * 1e5, us_mpg(l_per_m * 1e5)
 
 
 TESTS = {"ftp75": ftp75, "hwfet_epa": hwfet_epa}
-# The runs of each test whose traces a user gets (the raw ones), by name.
-TEST_PHASES = {"ftp75": FTP_PHASES, "hwfet_epa": ("hwfet",)}
+
+
+def test_phases(test: str, vehicle: Vehicle) -> tuple[str, ...]:
+    """The runs of a test whose traces a user gets (the raw ones), by name."""
+    return ftp_phases(vehicle) if test == "ftp75" else ("hwfet",)

@@ -362,7 +362,7 @@ def behaviour_text(behaviour: pd.DataFrame) -> str:
         return float(row.loc[name, test])
 
     return (
-        "insight2000 on the raw EPA tests (FTP-75: its three phases taken as one), in the model's own modes "
+        "insight2000 on the raw EPA tests (FTP-75: its four phases taken as one), in the model's own modes "
         "(`Summary.behaviour`, printed by `hevsim run` for every vehicle). Time at rest counts in first gear, the "
         "clutch open. The machine assists only while the car accelerates or climbs: on the highway test it "
         f"assists {figure('assist, % of time'):.0f} % of the time and drives on the engine alone "

@@ -65,12 +65,13 @@ def test_a_piece_ends_only_where_the_trace_stands_still() -> None:
 
 
 def test_trace_streamed_from_the_command_line(tmp_path, capsys, monkeypatch) -> None:
-    """ftp75's three phases, each streamed, named in a phase column, as a whole trace would be."""
+    """ftp75's four phases (a hybrid's), each streamed, named in a phase column, as a whole trace would be."""
     monkeypatch.setattr(chunked, "CHUNK_STEPS", 1000)
     path = tmp_path / "trace.csv"
     code, _, err = in_process(["run", "--vehicle", "insight2000", "--cycle", "ftp75", "--dt", "0.1", "--trace",
                                str(path)], capsys)
     assert code == 0, err
     frame = pd.read_csv(path)
-    assert frame["phase"].drop_duplicates().tolist() == ["ftp75_cold", "ftp75_stabilised", "ftp75_hot"]
-    assert len(frame) == 5050 + 8640 + 5050
+    assert frame["phase"].drop_duplicates().tolist() == ["ftp75_cold", "ftp75_stabilised", "ftp75_hot",
+                                                         "ftp75_hot_stabilised"]
+    assert len(frame) == 5050 + 8640 + 5050 + 8640

@@ -91,7 +91,7 @@ def test_ftp75_plots_are_named_per_phase_checked_and_announced(tmp_path: Path, c
     code, _, err = in_process(args, capsys)
     assert code == 0
     written = sorted(p.name for p in tmp_path.iterdir())
-    assert written == ["p_ftp75_cold.png", "p_ftp75_hot.png", "p_ftp75_stabilised.png"]
+    assert written == ["p_ftp75_cold.png", "p_ftp75_hot.png", "p_ftp75_hot_stabilised.png", "p_ftp75_stabilised.png"]
     assert "p_ftp75_cold.png" in err
     stamp = (tmp_path / "p_ftp75_hot.png").stat().st_mtime_ns
     refused(args, capsys, "p_ftp75_cold.png: --plot: expected a file that does not exist yet")

@@ -82,15 +82,61 @@ def test_ftp_weighting_reproduces_a_hand_computed_case():
     assert l_per_100km * mpg == pytest.approx(100 * L_PER_US_GALLON / (M_PER_MILE / 1000), rel=1e-12)
 
 
-def test_ftp75_phases_follow_the_regulation():
-    test = procedures.ftp75("insight2000", trace=False)
+def test_a_hybrids_ftp_weighting_reproduces_a_hand_computed_case():
+    """40 CFR 600.116-12(b), SAE J1711: a hybrid's four bags, gal/mi = 0.43·(Y₁+Y₂)/(D₁+D₂) +
+    0.57·(Y₃+Y₄)/(D₃+D₄). Bags of 0.2, 0.15, 0.18 and 0.05 gal over 3.6, 3.9, 3.6 and 3.9 mi:
+    0.43·0.35/7.5 + 0.57·0.23/7.5 = 0.020067 + 0.017480 = 0.037547 gal/mi → 26.633 mpg."""
+    fuel_l = [gallons * L_PER_US_GALLON for gallons in (0.2, 0.15, 0.18, 0.05)]
+    distance_m = [miles * M_PER_MILE for miles in (3.6, 3.9, 3.6, 3.9)]
+    _, mpg = procedures.ftp_weighted(fuel_l, distance_m)
+    assert mpg == pytest.approx(26.633, abs=1e-3)
+
+
+@pytest.mark.parametrize(("vehicle", "bags"), [("insight2000", 4), ("advisor_small_conventional", 3)])
+def test_ftp75_phases_follow_the_regulation(vehicle, bags):
+    """40 CFR 86.130 and 600.116-12(b): bag 1 cold, bag 2, a soak, bag 1 hot; and for a hybrid
+    bag 2 again, from where the hot bag left it (its own stabilised phase, not the cold half's)."""
+    test = procedures.ftp75(vehicle, trace=False)
     durations = [r.summary.duration_s for r in test.raw]
-    assert durations == pytest.approx([505.0, 864.0, 505.0], abs=0.11)
-    cold, stabilised, hot = (r.summary for r in test.raw)
+    assert durations == pytest.approx([505.0, 864.0, 505.0, 864.0][:bags], abs=0.11)
+    cold, stabilised, hot, *hot_stabilised = (r.summary for r in test.raw)
     assert cold.engine_temperature_start_c == pytest.approx(25.0)
     assert hot.engine_temperature_start_c < stabilised.engine_temperature_end_c  # cooled in the soak
     assert hot.engine_temperature_start_c > 80.0                                  # ... but only a little
     assert cold.cold_engine_extra_fuel_g > 0.0 and cold.fuel_g > hot.fuel_g
+    for bag in hot_stabilised:
+        assert bag.soc_start == hot.soc_end and bag.engine_temperature_start_c == hot.engine_temperature_end_c
+
+
+def test_a_hybrids_ftp_does_not_count_one_stabilised_bag_twice():
+    """The series hybrid's thermostat runs its genset in one stabilised bag and not the other: the
+    3-bag weighting had counted bag 2's charging in both halves, 9.4 L/100 km against its UDDS's
+    6.33. Its four bags give a figure within 5 % of a charge-balanced UDDS's."""
+    ftp = procedures.ftp75("advisor_small_series", trace=False).fuel_l_per_100km_soc_corrected
+    udds = procedures.single_cycle("advisor_small_series", "udds", trace=False).fuel_l_per_100km_soc_corrected
+    assert ftp == pytest.approx(udds, rel=0.05)
+
+
+def test_ftp75_corrected_figure_does_not_depend_on_the_initial_soc():
+    """The line to zero net energy runs through two repetitions both within J1711's 1 %: from
+    SOC 0.2 it had run through one 5.6 % off, and read 0.7 % below the default start's figure."""
+    figures = [procedures.ftp75("insight2000", trace=False, soc_initial=soc).fuel_l_per_100km_soc_corrected
+               for soc in (0.2, 0.6, 0.8)]
+    assert max(figures) / min(figures) - 1.0 <= 0.001
+
+
+def test_repetitions_count_every_run_once(monkeypatch):
+    """``SocCorrection.repetitions`` is the number of runs the balancing made, its probe too (it
+    had left the probe out)."""
+    starts, original = [], procedures.simulate
+
+    def counted(*args, **kwargs):
+        starts.append(kwargs.get("soc_initial"))
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(procedures, "simulate", counted)
+    test = procedures.single_cycle("insight2000", "hwfet", trace=False, soc_initial=0.3)
+    assert test.correction.probed and test.correction.repetitions == len(starts)
 
 
 def test_warm_up_costs_fuel_on_the_ftp75():
@@ -186,6 +232,28 @@ def test_no_fuel_burnt_gives_no_corrected_figure(tmp_path) -> None:
     assert np.isnan(test.fuel_l_per_100km_soc_corrected) and np.isnan(test.mpg_us_soc_corrected)
 
 
+def descent() -> hevsim.DriveCycle:
+    """600 s at 15 m/s (reached at 1 m/s²) down a 5 % grade."""
+    time = np.arange(601.0)
+    return hevsim.DriveCycle("descent", time, np.minimum(time, 15.0), grade=np.full(601, -0.05))
+
+
+def test_a_car_that_burns_nothing_and_ends_where_it_began_is_balanced() -> None:
+    """The series hybrid rolls down on its brakes and full battery, and ends where it began to
+    3 J of its 12 MJ: charge-balanced at 0 L/100 km, not "not converged"."""
+    test = procedures.single_cycle("advisor_small_series", descent(), trace=False, soc_initial=0.95)
+    assert test.correction.method == "charge_balanced"
+    assert test.fuel_l_per_100km_soc_corrected == 0.0
+
+
+def test_no_line_to_balance_gives_no_corrected_figure() -> None:
+    """The thesis set draws the same 36 kJ in every repetition of the descent: no line to balance,
+    and no repetition within 1 %. The raw figure had been passed off as the corrected one."""
+    test = procedures.single_cycle("thesis", descent(), trace=False)
+    assert test.correction.method == "not_converged"
+    assert np.isnan(test.fuel_l_per_100km_soc_corrected)
+
+
 class Repetition(NamedTuple):
     summary: SimpleNamespace
 
@@ -198,7 +266,7 @@ def test_a_probe_for_the_slope_starts_inside_the_window() -> None:
 
     def run(soc: float) -> tuple:
         starts.append(soc)
-        return (Repetition(SimpleNamespace(soc_start=soc, soc_end=soc, fuel_energy_j=1e4,
+        return (Repetition(SimpleNamespace(soc_start=soc, soc_end=soc, fuel_energy_j=1e4, energy_throughput_j=2e4,
                                            energy_balance_j={"battery_j": -1e3})),)
 
     procedures.charge_balance(run, 0.23, (0.2, 0.95))

@@ -64,9 +64,9 @@ def test_hwfet_predicted_within_5_percent_of_epa(validation):
     assert rows.loc["hwfet_epa", "mpg_us_soc_corrected"] == pytest.approx(calibration.EPA_HWFET_RAW_MPG, rel=0.05)
 
 
-@pytest.mark.xfail(strict=True, reason="72.3 mpg SOC-corrected, +6.6 % of 67.8: with every knob at its cited value "
+@pytest.mark.xfail(strict=True, reason="72.8 mpg SOC-corrected, +7.4 % of 67.8: with every knob at its cited value "
                                        "the car reads high on both tests (highway +6.5 %); the knob spread shows any "
-                                       "one knob matching the highway test brings the city within -4.4 to +4.7 %")
+                                       "one knob matching the highway test brings the city within -4.5 to +5.3 %")
 def test_ftp75_predicted_within_5_percent_of_epa(validation):
     rows, _ = validation
     assert rows.loc["ftp75", "mpg_us_soc_corrected"] == pytest.approx(calibration.EPA_FTP_RAW_MPG, rel=0.05)
