@@ -48,7 +48,7 @@ FTP_WEIGHTS = (0.43, 0.57)        # 40 CFR 600.113: cold and hot weighting
 TraceSink = Callable[[str, pd.DataFrame], None]  # (the run's cycle or phase, a piece of its trace)
 FTP_PHASES = ("ftp75_cold", "ftp75_stabilised", "ftp75_hot")
 # A hybrid's FTP has a fourth bag, the stabilised phase driven again after the hot one (40 CFR
-# 600.116-12(b), SAE J1711): a hybrid's engine runs in each stabilised phase as its SOC has it, so
+# 600.115-11(c), SAE J1711): a hybrid's engine runs in each stabilised phase as its SOC has it, so
 # the 3-bag test's one stabilised bag, counted in both halves, would weigh that bag's engine
 # starts and charging twice.
 FTP_HYBRID_PHASES = (*FTP_PHASES, "ftp75_hot_stabilised")
@@ -384,7 +384,7 @@ def economy(results, density_g_per_l: float, weights) -> tuple[float, float, flo
 def ftp_weighted(fuel_l, distance_m, weights=FTP_WEIGHTS) -> tuple[float, float]:
     """FTP composite (40 CFR 600.113): gal/mi = 0.43·(Y_c + Y_s)/(D_c + D_s) + 0.57·(Y_h + Y_s)/(D_h + D_s),
     Y fuel and D distance of the cold, stabilised and hot phases; for a hybrid's four
-    (40 CFR 600.116-12(b)), 0.43·(Y₁ + Y₂)/(D₁ + D₂) + 0.57·(Y₃ + Y₄)/(D₃ + D₄), its hot UDDS
+    (40 CFR 600.115-11(c)), 0.43·(Y₁ + Y₂)/(D₁ + D₂) + 0.57·(Y₃ + Y₄)/(D₃ + D₄), its hot UDDS
     with a stabilised phase of its own. Returns (L/100 km, US mpg)."""
     if len(fuel_l) == 3:  # the stabilised bag stands in for both halves' second bag
         fuel_l, distance_m = (*fuel_l, fuel_l[1]), (*distance_m, distance_m[1])

@@ -83,7 +83,7 @@ def test_ftp_weighting_reproduces_a_hand_computed_case():
 
 
 def test_a_hybrids_ftp_weighting_reproduces_a_hand_computed_case():
-    """40 CFR 600.116-12(b), SAE J1711: a hybrid's four bags, gal/mi = 0.43·(Y₁+Y₂)/(D₁+D₂) +
+    """40 CFR 600.115-11(c), SAE J1711: a hybrid's four bags, gal/mi = 0.43·(Y₁+Y₂)/(D₁+D₂) +
     0.57·(Y₃+Y₄)/(D₃+D₄). Bags of 0.2, 0.15, 0.18 and 0.05 gal over 3.6, 3.9, 3.6 and 3.9 mi:
     0.43·0.35/7.5 + 0.57·0.23/7.5 = 0.020067 + 0.017480 = 0.037547 gal/mi → 26.633 mpg."""
     fuel_l = [gallons * L_PER_US_GALLON for gallons in (0.2, 0.15, 0.18, 0.05)]
@@ -94,7 +94,7 @@ def test_a_hybrids_ftp_weighting_reproduces_a_hand_computed_case():
 
 @pytest.mark.parametrize(("vehicle", "bags"), [("insight2000", 4), ("advisor_small_conventional", 3)])
 def test_ftp75_phases_follow_the_regulation(vehicle, bags):
-    """40 CFR 86.130 and 600.116-12(b): bag 1 cold, bag 2, a soak, bag 1 hot; and for a hybrid
+    """40 CFR 86.130 and 600.115-11(c): bag 1 cold, bag 2, a soak, bag 1 hot; and for a hybrid
     bag 2 again, from where the hot bag left it (its own stabilised phase, not the cold half's)."""
     test = procedures.ftp75(vehicle, trace=False)
     durations = [r.summary.duration_s for r in test.raw]
