@@ -91,4 +91,5 @@ def test_an_optimum_from_the_edge_of_the_window_is_the_one_beside_it():
     for edge, beside in ((0.2, 0.201), (0.8, 0.799)):
         assert optimum[edge].fuel_g == pytest.approx(optimum[beside].fuel_g, rel=0.005)
         assert optimum[edge].optimum["dp_fuel_g"] == pytest.approx(optimum[beside].optimum["dp_fuel_g"], rel=0.005)
-    assert 0.2 - 1e-9 <= optimum[0.2].soc_min and optimum[0.8].soc_max <= 0.8 + 1e-9
+    for summary in optimum.values():  # from 0.201 a restart with assist at the floor had reached 0.19996
+        assert 0.2 - 1e-9 <= summary.soc_min and summary.soc_max <= 0.8 + 1e-9

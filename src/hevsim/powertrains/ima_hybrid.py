@@ -174,29 +174,33 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     soc = state[S.SOC]
     voc, r_dis, r_chg = battery_state(p, maps, soc, cells)
     cranking_eta = cranking_efficiency(p, maps, cells) if m.cranking_w > 0.0 else 1.0
-    other_w = p[P.ACCESSORY_ELECTRICAL_W] + m.cranking_w / cranking_eta
+    cranking_electrical_w = m.cranking_w / cranking_eta
+    # a restart's draw lasts the crank's run-up to idle, not the step (battery.event_draw)
+    cranking_chemical_w, cranking_stored = battery.event_draw(cranking_electrical_w, voc, r_dis, dt_s,
+                                                              crank.run_up_s(p))
+    other_w = p[P.ACCESSORY_ELECTRICAL_W] + cranking_electrical_w
     request = u[U.MOTOR_TORQUE_NM]
     if m.mode == crank.IDLE:
         request = min(request, 0.0)  # declutched: the machine can only load the engine
     window_discharge, window_charge = battery.soc_window_power_limits(
         soc, p[P.SOC_LOW], p[P.SOC_HIGH], p[P.BATTERY_CAPACITY_AH], p[P.BATTERY_COULOMBIC_EFFICIENCY], voc, r_dis,
         r_chg, dt_s)
+    # the window counts a restart's draw as the cells give it, its brief high current's loss too:
+    # counted as a steady draw, a restart with assist at the floor took SOC 4e-5 below it
+    window_discharge -= cranking_chemical_w - cranking_electrical_w
     motor_nm, motor_limit = limited_motor_torque(p, maps, request, crank_speed, soc, other_w, voc, r_dis, r_chg,
                                                  window_discharge, window_charge, cells)
     kept_nm = accessories_charge_nm(p, maps, motor_nm, crank_speed, other_w - window_discharge, cells)
     feasible, motor_nm = crank.operating_point(p, maps, wheel_speed_rad_s, wheel_torque_nm, gear, m, motor_nm,
                                                kept_nm, state, dt_s, point, cells)
     eta = motor_efficiency(p, maps, crank_speed, motor_nm, cells) if motor_nm != 0.0 else 1.0
-    cranking_electrical_w = m.cranking_w / cranking_eta
     motor_w = motor.electrical_power(motor_nm, crank_speed, eta) + cranking_electrical_w
     # a battery at its floor cannot carry the accessories either: they get what the window leaves
     accessory_w = min(p[P.ACCESSORY_ELECTRICAL_W], max(window_discharge - motor_w, 0.0))
     terminal_w = motor_w + accessory_w
-    # a restart's draw lasts the crank's run-up to idle, not the step (battery.event_draw)
     steady_w = terminal_w - cranking_electrical_w
     current = battery.current(steady_w, voc, r_dis if steady_w > 0.0 else r_chg)
     stored = battery.stored(current, p[P.BATTERY_COULOMBIC_EFFICIENCY])
-    _, cranking_stored = battery.event_draw(cranking_electrical_w, voc, r_dis, dt_s, crank.run_up_s(p))
     voltage = voc - (r_dis if steady_w > 0.0 else r_chg) * current
     stored += cranking_stored
     current = battery.terminal_current(stored, p[P.BATTERY_COULOMBIC_EFFICIENCY])  # what the cells store
