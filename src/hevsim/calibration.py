@@ -28,8 +28,8 @@ from .simulate import as_vehicle
 from .vehicles import Vehicle
 
 SOURCE = "calibrate"
-EPA_HWFET_RAW_MPG = 89.7   # SPEC.md §4: 70 mpg label / 0.78 (2000 Insight, 5-speed)
-EPA_FTP_RAW_MPG = 67.8     # SPEC.md §4: 61 mpg label / 0.90
+EPA_HWFET_RAW_MPG = 89.7   # EPA label, 2000 Insight 5-speed: 70 mpg highway / 0.78
+EPA_FTP_RAW_MPG = 67.8     # ... and 61 mpg city / 0.90
 # A label is rounded to a whole mpg: ±0.5 mpg, uniform, is a standard uncertainty of 0.5/√3 on
 # the label, divided by the label factor on the raw figure (the measurement's own repeatability
 # is not published for this car and is not included).

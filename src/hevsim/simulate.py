@@ -225,7 +225,7 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
     ``Result`` whose ``summary`` has the run totals and whose ``trace`` (unless
     ``trace=False``) has one row per step with every component's signals. ``trace_to``, a
     function, receives the trace instead, in pieces of at least ``chunked.CHUNK_STEPS`` rows
-    (DataFrames of the same columns) as the run makes them, so that a trace written to disk
+    (the last may be shorter; DataFrames of the same columns) as the run makes them, so that a trace written to disk
     does not grow the run's memory; the Result then has no trace. ``strategy`` replaces the
     vehicle's own by an optimising one (``optimal``): "dp" (the dynamic programme's optimum,
     replayed through this model), "ecms" (adaptive) or "ecms_tuned" (the equivalence factor that

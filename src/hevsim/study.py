@@ -31,7 +31,7 @@ THESIS = {"nycc": {"fuel_l": 0.06464, "l_per_100km": 3.42, "regen_kwh": 0.3992, 
           "wvu_5peak": {"fuel_l": 0.09908, "regen_kwh": 0.5994, "consumed_kwh": 0.7934}}
 # The "published" figures the thesis compares with (its Tables 4.1 and 4.3).
 PUBLISHED = {"nycc": {"l_per_100km": 3.9, "mpg_us": 60.0, "regen_kwh": 0.2425, "consumed_kwh": 0.2960}}
-# SPEC.md §4: fuel-economy ceiling of a 1000 kg Insight at 39.6 % engine efficiency, no regeneration.
+# The fuel-economy ceiling of a 1000 kg Insight (its backward-facing wheel energy on the trace) at 39.6 % engine efficiency, no regeneration.
 CEILING_MPG = {"nycc": 86.0, "udds": 118.0, "hwfet": 129.0, "wvu_5peak": 192.0}
 
 
@@ -124,7 +124,7 @@ def thesis_row(vehicle: str, cycle: str, test: procedures.Test) -> dict:
 
 
 # The Insight's uncertain single knobs, each with its plausible range and where that range comes
-# from (SPEC.md §3; /data/insight/ in the project's reference data). Nothing shipped is fitted.
+# from (vehicles/data/SOURCES.md). Nothing shipped is fitted.
 KNOBS = (
     ("chassis.rolling_resistance_coefficient", 0.0054, 0.009,
      "ADVISOR WH_INSIGHT: 0.0054 its low-rolling-resistance estimate, 0.009 the small-car tyre it starts from"),
@@ -227,8 +227,8 @@ def markdown(study: Study) -> str:
         "The thesis's 0.3992 kWh regenerated on NYCC exceeds all the braking energy at the wheels of that cycle "
         "(`wheel braking kWh` above), and its WVU 5-peak fuel (0.099 L, about 0.35 kWh at the shaft) plus its net "
         "battery energy cannot supply that cycle's wheel energy: its figures break energy conservation "
-        "(SPEC.md §2.7, docs/departures.md). hevsim shows them, never tuned to them. The ceiling is the fuel economy "
-        "of a 1000 kg Insight at the engine's best efficiency with no regeneration (SPEC.md §4).",
+        "(docs/departures.md, #12). hevsim shows them, never tuned to them. The ceiling is the fuel economy "
+        "of a 1000 kg Insight at the engine's best efficiency with no regeneration, from its backward-facing wheel energy on the trace.",
         table(study.thesis_table, COMPARISON_COLUMNS),
         "## The real car: insight2000 on the EPA tests",
         "SOC-corrected fuel economy against the 2000 Insight's EPA raw results (61/70 mpg label ÷ 0.90/0.78). "

@@ -1,6 +1,6 @@
 """Every combination of power management and battery runs, and stays physical.
 
-The choices are fields of the vehicle file (SPEC: "any combination runs"): here each of the
+The choices are fields of the vehicle file, and any combination runs: here each of the
 2 × 2 combinations is built from the shipped insight2000 file and driven over NYCC and HWFET.
 (Every car follows the trace with the same driver, powertrains/loop.py: there is no driver to choose.)
 """

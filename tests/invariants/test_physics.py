@@ -14,7 +14,7 @@ from hevsim.units import J_PER_KWH
 from ..conftest import CYCLES, VEHICLES, summary
 from .test_every_step import run as traced
 
-# SPEC.md §4: backward-facing road-load energies of a 1000 kg Insight on the cycle's trace, and
+# Backward-facing road-load energies of a 1000 kg Insight on the cycle's trace, and
 # the fuel-economy ceiling at the engine's best efficiency (39.6 %) with no regeneration.
 WHEEL_ENERGY_OUT_KWH_1000KG = {"nycc": 0.183, "udds": 0.838, "hwfet": 1.057, "wvu_5peak": 0.405}
 MPG_CEILING = {"nycc": 86.0, "udds": 118.0, "hwfet": 129.0, "wvu_5peak": 192.0}
@@ -66,7 +66,7 @@ def test_mode_times_cover_the_cycle(run):
 
 @pytest.mark.parametrize("cycle", sorted(WHEEL_ENERGY_OUT_KWH_1000KG))
 def test_wheels_deliver_at_least_the_road_load(cycle):
-    """Following the trace needs at least its backward-facing wheel energy (SPEC.md §4, 1000 kg)."""
+    """Following the trace needs at least its backward-facing wheel energy (1000 kg)."""
     run = summary("insight2000", cycle)
     assert run.wheel_energy_positive_j / J_PER_KWH >= 0.99 * WHEEL_ENERGY_OUT_KWH_1000KG[cycle]
 

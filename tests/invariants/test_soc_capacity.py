@@ -1,4 +1,4 @@
-"""SOC stays in its window whatever the battery's size (SPEC.md, DESIGN.md's invariants): the
+"""SOC stays in its window whatever the battery's size: the
 schema refuses a capacity below 0.05 Ah (0.1 kWh for a BEV); every capacity it accepts, from
 there up to the shipped one, and every start inside the window, must keep the SOC in [0, 1] and
 inside the strategy's (a BEV's battery's) window."""

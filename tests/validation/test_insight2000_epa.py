@@ -1,4 +1,4 @@
-"""insight2000 against the real 2000 Insight's EPA results (SPEC.md §4), SOC-corrected.
+"""insight2000 against the real 2000 Insight's EPA results, SOC-corrected.
 
 Nothing in the vehicle file is fitted to these results: both tests are predictions.
 
@@ -12,7 +12,7 @@ The uncertainty the tolerances come from:
   of predictions those ends give, widened by twice the rounding uncertainty.
 - the knob spread: each knob alone set to match the highway test predicts a city figure; the EPA
   city figure must lie within the spread of those predictions, widened likewise.
-- SPEC.md §4's peer: ANL's PSAT Insight within 5 % of measured fuel economy.
+- the peer: ANL's PSAT Insight within 5 % of measured fuel economy.
 """
 
 from __future__ import annotations

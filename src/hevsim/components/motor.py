@@ -44,7 +44,7 @@ def electrical_power(torque_nm: float, speed_rad_s: float, efficiency_: float) -
     """Electrical power at the machine's terminals, W (positive = drawn from the battery).
 
     Motoring P = T·ω/η; generating P = T·ω·η. The thesis's eq. 12, P = η·T·ω, is right only
-    for the generator: a motor draws more than its shaft power, not less (SPEC.md §2.4).
+    for the generator: a motor draws more than its shaft power, not less (docs/departures.md).
     """
     mechanical_w = torque_nm * speed_rad_s
     if mechanical_w > 0.0:

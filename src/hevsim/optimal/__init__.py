@@ -275,8 +275,8 @@ def loops_and_maps(strategy: str, vehicle, parameters: np.ndarray, prepared, dt_
     error = soc_error(s0)
     if abs(error) > TUNED_SOC_TOLERANCE:
         warnings.warn(UnbalancedChargeWarning(
-            f"tuned ECMS: no constant equivalence factor ends {prepared.uniform.name} at its initial SOC "
-            f"{soc_target:g}; at s = {s0:.5g} it ends {error:+.3f} from it"), stacklevel=2)
+            f"{vehicle.name}: tuned ECMS: no constant equivalence factor ends {prepared.uniform.name} at its "
+            f"initial SOC {soc_target:g}; at s = {s0:.5g} it ends {error:+.3f} from it"), stacklevel=2)
     return loops, ecms_guide(s0), {"equivalence_factor": s0, "soc_balance_error": float(error)}
 
 
