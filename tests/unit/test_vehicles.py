@@ -393,6 +393,19 @@ def test_bad_table_names_the_table_and_column(tmp_path: Path, key: str, shipped:
     assert message.startswith(str(table)) and fragment in message, message
 
 
+@pytest.mark.parametrize(("vehicle", "shipped"), [("insight2000", "insight_engine_torque_limits.csv"),
+                                                 ("prius_jpn", "prius_jpn_engine_torque_limits.csv")])
+@pytest.mark.parametrize("name", tables.CLOSED_THROTTLE)
+def test_closed_throttle_torque_by_either_name(tmp_path: Path, vehicle: str, shipped: str, name: str) -> None:
+    """A torque-curve file may name its closed-throttle torque as a user would, or as the shipped
+    tables do (``tables.CLOSED_THROTTLE``): the kinds had each asked for one of the two."""
+    renamed = bad_table(tmp_path, shipped, lambda ls: [",".join(name if c.startswith("closed_throttle") else c
+                                                                for c in ls[0].split(","))] + ls[1:])
+    path = write_vehicle(tmp_path, edit(spec(vehicle), "engine.torque_curves_file", renamed.name))
+    read, shipped_maps = load_vehicle(path).maps, load_vehicle(vehicle).maps
+    assert all(np.array_equal(a, b) for a, b in zip(read, shipped_maps, strict=True))
+
+
 def test_negative_battery_resistance_is_rejected(tmp_path: Path) -> None:
     """A negative internal resistance is unphysical (it would remove the battery power limits)."""
     table = bad_table(tmp_path, "insight_battery_module.csv", lambda ls: replace_cell(ls, 3, 2, "-0.0338"))

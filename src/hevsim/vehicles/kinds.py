@@ -200,8 +200,9 @@ def engine_efficiency_curve(path: Path) -> tuple[np.ndarray, np.ndarray]:
 def engine_tables(engine: FuelMapEngine, table: Table) -> tuple[np.ndarray, ...]:
     """Torque curves and fuel map of an engine on its map (the IMA hybrid's file layout)."""
     curves = table("engine.torque_curves_file", engine.torque_curves_file)
-    speed, full_load, closed = tables.curve(curves, "speed_rad_s", ("max_torque_Nm", "closed_throttle_torque_Nm_derived"))
-    tables.require(curves, "closed_throttle_torque_Nm_derived", closed, "values ≤ 0 (a drag torque)", closed <= 0.0)
+    closed_column = tables.closed_throttle_column(curves)
+    speed, full_load, closed = tables.curve(curves, "speed_rad_s", ("max_torque_Nm", closed_column))
+    tables.require(curves, closed_column, closed, "values ≤ 0 (a drag torque)", closed <= 0.0)
     tables.require(curves, "max_torque_Nm", full_load, "values ≥ 0", full_load >= 0.0)
     fuel_file = table("engine.fuel_map_file", engine.fuel_map_file)
     fuel_speed, fuel_torque, fuel = tables.grid_map(fuel_file, "speed_rad_s", "torque_Nm", "fuel_rate_g_s")

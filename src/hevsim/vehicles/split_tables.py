@@ -18,9 +18,10 @@ LINE_POWERS = 81    # powers of the line, from 0 to the torque curve's most
 
 def engine_curves(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(speed rad/s, full-load torque N·m ≥ 0, closed-throttle torque N·m ≤ 0)."""
-    speed, full_load, closed = tables.curve(path, "speed_rad_s", ("max_torque_Nm", "closed_throttle_torque_Nm"))
+    closed_column = tables.closed_throttle_column(path)
+    speed, full_load, closed = tables.curve(path, "speed_rad_s", ("max_torque_Nm", closed_column))
     tables.require(path, "max_torque_Nm", full_load, "values ≥ 0", full_load >= 0.0)
-    tables.require(path, "closed_throttle_torque_Nm", closed, "values ≤ 0 (a drag torque)", closed <= 0.0)
+    tables.require(path, closed_column, closed, "values ≤ 0 (a drag torque)", closed <= 0.0)
     return speed, full_load, closed
 
 

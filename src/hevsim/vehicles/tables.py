@@ -46,6 +46,18 @@ def unit_range(column: str) -> tuple[str, float, float] | None:
     return None
 
 
+# A closed-throttle torque column, by either name: the one a user writes, or the one hevsim's
+# shipped tables give it (derived from ADVISOR's motoring data, hence its suffix).
+CLOSED_THROTTLE = ("closed_throttle_torque_Nm", "closed_throttle_torque_Nm_derived")
+
+
+def closed_throttle_column(path: Path) -> str:
+    """The name a torque-curve file gives its closed-throttle torque (``CLOSED_THROTTLE``); the
+    first, for the error to name, where it has neither."""
+    columns = read_table(path, ()).columns
+    return next((name for name in CLOSED_THROTTLE if name in columns), CLOSED_THROTTLE[0])
+
+
 def read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
     """A CSV with at least ``columns``, all finite numbers within their unit's physical range
     (``UNIT_RANGES``); one-line InputError otherwise."""
