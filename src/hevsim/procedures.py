@@ -34,6 +34,7 @@ CHARGE_BALANCE_TOLERANCE = 0.01   # SAE J1711: |net battery energy| ≤ 1 % of t
 MAX_REPETITIONS = 12
 MAX_SEARCH_RUNS = 24              # runs of the search for a balanced start SOC between bracketing repetitions
 PROBE_SOC_STEP = 0.05             # how far from the settled SOC a probe for the correction's slope starts
+SLOPE_SHARE = 0.1                 # of the tolerance: two repetitions nearer in net energy give no slope
 # At most 5 J of fuel per J of net battery energy: an engine, generator and charge of 20 %
 # together, below any hybrid's; a correction's slope beyond it is round-off, not the car.
 MOST_FUEL_PER_BATTERY_J = 5.0
@@ -116,10 +117,11 @@ def fuel_energy_j(results: tuple[Result, ...]) -> float:
 def charge_balance(run, soc_initial: float, soc_range: tuple[float, float]) -> tuple[list[tuple[Result, ...]],
                                                                                      SocCorrection]:
     """Repeat ``run(soc)`` (a tuple of phase results) from the SOC where the previous repetition
-    ended until its net battery energy is within tolerance; at least twice, so the last two
-    repetitions bracket or approach balance for the correction to zero net energy. If they never
-    get there, search between the repetitions that bracket balance (``search_between``). A probe
-    starts inside ``soc_range``, the SOCs a run may start from."""
+    ended until two in a row are within tolerance, so that the correction to zero net energy
+    has two repetitions near balance to run through (``correction_pair``). If they never get
+    there, search between the repetitions that bracket balance (``search_between``). Where no
+    two give the correction a slope, probe from another SOC, inside ``soc_range``, the SOCs a
+    run may start from."""
     soc, repetitions = soc_initial, []
     for _ in range(MAX_REPETITIONS):
         results = run(soc)
@@ -128,18 +130,37 @@ def charge_balance(run, soc_initial: float, soc_range: tuple[float, float]) -> t
             break
         soc = results[-1].summary.soc_end
     searched = not balanced(results) and search_between(run, repetitions)
-    results = repetitions[-1]
+    results = nearest_balance(repetitions)
     soc, net, fuel = results[0].summary.soc_start, net_battery_j(results), fuel_energy_j(results)
     method = "charge_balanced" if balanced(results) else "not_converged"
     share = float(net / fuel) if fuel else 0.0
     corr = SocCorrection(method, 0, float(soc), float(net), share, searched=searched)
-    if len(repetitions) >= 2 and abs(net - net_battery_j(repetitions[-2])) < 0.1 * CHARGE_BALANCE_TOLERANCE * fuel:
-        # The car has settled where it neither recovers nor loses charge faster: the last two
-        # repetitions give no slope for the correction. A probe from a SOC nearer balance does.
+    if len(repetitions) >= 2 and correction_pair(repetitions) is None:
+        # The car has settled where it neither recovers nor loses charge faster: no two
+        # repetitions give the correction a slope. A probe from a SOC nearer balance does.
         probe_soc = min(max(soc + (PROBE_SOC_STEP if net > 0.0 else -PROBE_SOC_STEP), soc_range[0]), soc_range[1])
         repetitions.append(run(probe_soc))
         corr = replace(corr, probed=True)
     return repetitions, replace(corr, repetitions=len({id(r) for r in repetitions}))  # the search re-lists two
+
+
+def nearest_balance(repetitions: list[tuple[Result, ...]]) -> tuple[Result, ...]:
+    """The repetition nearest zero net battery energy: the test's charge-balanced one."""
+    return min(reversed(repetitions), key=lambda results: abs(net_battery_j(results)))
+
+
+def correction_pair(repetitions: list[tuple[Result, ...]]) -> tuple[tuple[Result, ...], tuple[Result, ...]] | None:
+    """(a, b) for the correction's line: b the repetition nearest balance, a the nearest of those
+    whose net energy differs from b's by ``SLOPE_SHARE`` of its fuel energy at least (nearer
+    ones give no slope but their fuel's round-off). A line through two repetitions near balance
+    is straight enough; through one far from it, not (insight2000's FTP-75 from SOC 0.2, through
+    one 5.6 % off, had read 0.7 % below the figure from any other start). None if none differs."""
+    b = nearest_balance(repetitions)
+    least = SLOPE_SHARE * CHARGE_BALANCE_TOLERANCE * fuel_energy_j(b)
+    others = [r for r in repetitions if r is not b and abs(net_battery_j(r) - net_battery_j(b)) >= least]
+    if not others or least <= 0.0:
+        return None
+    return min(others, key=lambda results: abs(net_battery_j(results))), b
 
 
 def balanced(results: tuple[Result, ...]) -> bool:
@@ -187,20 +208,20 @@ def search_between(run, repetitions: list[tuple[Result, ...]]) -> bool:
 
 def at_zero_net_energy(repetitions: list[tuple[Result, ...]], figures) -> np.ndarray:
     """``figures(results)`` (an array) corrected to zero net battery energy: J1711's linear
-    correction through the last two repetitions, which the charge balancing has brought close.
-    Its slope is held to what battery energy can cost in fuel: 0 to ``MOST_FUEL_PER_BATTERY_J``
-    of fuel energy per joule of net battery energy. Where the two repetitions draw nearly the
-    same net energy (a strategy that does not steer the SOC there) a line through them would
-    extrapolate the round-off of their fuel."""
-    a, b = repetitions[-2:]
-    net_a, net_b = net_battery_j(a), net_battery_j(b)
-    at_a, at_b = figures(a), figures(b)
-    rate = (fuel_energy_j(b) - fuel_energy_j(a)) / (net_a - net_b) if net_a != net_b else np.nan
+    correction through two repetitions near balance (``correction_pair``). Its slope is held to
+    what battery energy can cost in fuel: 0 to ``MOST_FUEL_PER_BATTERY_J`` of fuel energy per
+    joule of net battery energy."""
+    pair = correction_pair(repetitions)
+    a, b = pair if pair is not None else (None, nearest_balance(repetitions))
+    at_b = figures(b)
+    rate = np.nan
+    if a is not None:
+        net_a, net_b, at_a = net_battery_j(a), net_battery_j(b), figures(a)
+        rate = (fuel_energy_j(b) - fuel_energy_j(a)) / (net_a - net_b)
     if not 0.0 < rate < np.inf:
-        # No line to what balance costs (the same fuel or the same net energy twice, or drawing
-        # more cost fuel): the balanced repetition's own figure, which J1711 accepts, else none.
-        within = [results for results in (b, a) if balanced(results)]
-        return figures(within[0]) if within else np.full_like(at_b, np.nan)
+        # No line to what balance costs (no slope, or drawing more cost fuel): the balanced
+        # repetition's own figure, which J1711 accepts, else none.
+        return at_b if balanced(b) else np.full_like(at_b, np.nan)
     if rate > MOST_FUEL_PER_BATTERY_J:
         at_a = at_b + (at_a - at_b) * (MOST_FUEL_PER_BATTERY_J / rate)
     with np.errstate(invalid="ignore"):  # a repetition without fuel has infinite mpg; its L/100 km is what counts
@@ -362,8 +383,8 @@ def assemble(name: str, vehicle: Vehicle, repetitions, corr: SocCorrection, weig
         return Test(name, tuple(repetitions[0]), tuple(repetitions[0]), corr, *raw, *raw)
     fuel_l, l_per_100km, _ = at_zero_net_energy(repetitions, figures)
     mpg = us_mpg(l_per_100km)  # from the corrected L/100 km, not interpolated
-    balanced = repetitions[-2] if corr.probed else repetitions[-1]
-    return Test(name, tuple(repetitions[0]), tuple(balanced), corr, *raw, fuel_l, l_per_100km, mpg)
+    return Test(name, tuple(repetitions[0]), tuple(nearest_balance(repetitions)), corr, *raw, fuel_l, l_per_100km,
+                mpg)
 
 
 def us_mpg(l_per_100km: float) -> float:

@@ -26,11 +26,12 @@ def test_soc_correction_ends_within_its_tolerance(vehicle, cycle):
 
 
 @pytest.mark.parametrize("vehicle", ["thesis", "insight2000"])
-@pytest.mark.parametrize("cycle", ["udds", "hwfet"])
+@pytest.mark.parametrize("cycle", ["udds", "hwfet", "nycc"])
 def test_corrected_fuel_does_not_depend_on_the_initial_soc(vehicle, cycle):
-    """Starting at SOC 0.5, 0.6 or 0.7, the corrected fuel agrees within 1 %."""
+    """Starting at SOC 0.25, 0.5, 0.6 or 0.7, the corrected fuel agrees within 1 % (the thesis
+    set's NYCC, settled at its floor, had read 3 % apart through a probe's far slope)."""
     fuels = [procedures.single_cycle(vehicle, cycle, soc_initial=soc, trace=False).fuel_l_soc_corrected
-             for soc in (0.5, 0.6, 0.7)]
+             for soc in (0.25, 0.5, 0.6, 0.7)]
     assert max(fuels) / min(fuels) - 1.0 <= 0.01
 
 
@@ -135,7 +136,7 @@ def test_repetitions_count_every_run_once(monkeypatch):
         return original(*args, **kwargs)
 
     monkeypatch.setattr(procedures, "simulate", counted)
-    test = procedures.single_cycle("insight2000", "hwfet", trace=False, soc_initial=0.3)
+    test = procedures.single_cycle("thesis", "nycc", trace=False, soc_initial=0.2)  # settled at its floor: probed
     assert test.correction.probed and test.correction.repetitions == len(starts)
 
 
