@@ -35,7 +35,7 @@ from .simulate import (as_cycle, as_vehicle, check_dt, check_flag, check_strateg
                        simulate, summary_of)
 from .vehicles import Vehicle
 from .vehicles.tables import MAX_BRAKE_EFFICIENCY
-from .vehicles.kinds import SHAPE_TABLES, SLOTS, check_built
+from .vehicles.kinds import SLOTS, check_built, shaping_tables
 
 SOURCE = "simulate_batch"
 CHUNK_VARIANTS = 1024   # variants per parallel pass: memory bound, one progress-bar tick each
@@ -243,7 +243,7 @@ def variant_count(columns: dict[str, np.ndarray]) -> int:
 def owner_of(vehicle: Vehicle, path: str) -> BaseModel:
     """The part of the vehicle's schema that holds ``path`` (its ``control`` for
     ``control.soc_low``); ``InputError`` if a batch cannot vary ``path`` on this vehicle."""
-    slots, fixed = slots_of(vehicle), SHAPE_TABLES.get(vehicle.kind, ())
+    slots, fixed = slots_of(vehicle), shaping_tables(vehicle)
     if path in fixed:
         raise InputError(SOURCE, path, f"a value a batch can vary on {vehicle.name}, not one that shapes the "
                                        "tables made when it is loaded (give it in a vehicle file)")

@@ -17,7 +17,7 @@ import hevsim
 from hevsim.cycles import csv_reader
 from hevsim.limits import MAX_STEPS_VARIABLE
 
-from ..helpers import SHIPPED, edit, in_process, spec, write_vehicle
+from ..helpers import DELETE, SHIPPED, edit, in_process, spec, write_vehicle
 
 
 def one_line(error: pytest.ExceptionInfo, *fragments: str) -> None:
@@ -264,6 +264,18 @@ def test_a_batch_cannot_vary_what_shapes_a_loaded_table(vehicle: str, path: str,
     with pytest.raises(hevsim.InputError) as error:
         hevsim.variant(vehicle, {path: [value]}, 0)
     one_line(error, path, "not one that shapes the tables made when it is loaded")
+
+
+def test_a_batch_cannot_vary_a_gearbox_efficiency_made_into_its_loss_map(tmp_path: Path) -> None:
+    """A manual gearbox's constant efficiency becomes its loss map at load: a batch of the small
+    conventional car at 0.9 and 0.8 had run both at the file's (532.8 g on HWFET, where its file
+    at 0.8 burns 560.0 g). The lumped drivetrain, which reads it as a value, may vary it."""
+    data = edit(spec("advisor_small_conventional"), "transmission.efficiency_map_file", DELETE)
+    path = write_vehicle(tmp_path, edit(data, "transmission.efficiency", 0.9))
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.variant(path, {"transmission.efficiency": [0.8]}, 0)
+    one_line(error, "transmission.efficiency", "not one that shapes the tables made when it is loaded")
+    assert hevsim.variant("fusion2012", {"transmission.efficiency": [0.8]}, 0).parameters is not None
 
 
 def test_a_map_point_given_twice_is_refused(tmp_path: Path) -> None:

@@ -17,7 +17,7 @@ import hevsim
 from hevsim.batch import checked_variants, parameter_rows, schema_owner
 from hevsim.errors import InputError
 from hevsim.powertrains.ima_hybrid import P
-from hevsim.vehicles.kinds import SHAPE_TABLES, SLOTS
+from hevsim.vehicles.kinds import SLOTS, shaping_tables
 from hevsim.vehicles.loader import build
 
 DT = 1.0
@@ -159,10 +159,12 @@ def perturbed(owner, name: str, value: float) -> float:
 def test_every_slot_sets_what_the_loader_sets(name: str) -> None:
     """For each value a batch can vary: the batch's parameter row equals the loader's vector of
     the vehicle file with that value changed (the final drive: the same overall ratios); a count
-    (the planet's teeth) as a whole number."""
+    (the planet's teeth) as a whole number; and the tables the batch runs with are the ones the
+    loader builds from that file (a default downshift schedule had stayed the file's when the
+    final drive, a wheel or the launch speed changed)."""
     vehicle = hevsim.load_vehicle(name)
     paths = [path for path in SLOTS[vehicle.kind] if schema_owner(vehicle.spec, path) is not None
-             and path not in SHAPE_TABLES.get(vehicle.kind, ())]  # refused: test_bad_input
+             and path not in shaping_tables(vehicle)]  # refused: test_bad_input
     assert "chassis.mass_kg" in paths
     if vehicle.kind == "ima_parallel":
         assert {"battery.capacity_ah", "control.soc_low", "transmission.final_drive_ratio",
@@ -184,6 +186,10 @@ def test_every_slot_sets_what_the_loader_sets(name: str) -> None:
             row[P.FINAL_DRIVE_SCALE] = 1.0
         loaded = build(spec, Path(vehicle.source).parent, vehicle.source, [])
         np.testing.assert_array_equal(row, loaded.parameters, err_msg=path)
+        for field, batch_table, loaded_table in zip(vehicle.maps._fields, vehicle.maps, loaded.maps, strict=True):
+            if not (path == "transmission.final_drive_ratio" and field == "overall_ratios"):
+                # (the power split reads its fuel map through the heating value: round-off)
+                np.testing.assert_allclose(batch_table, loaded_table, rtol=1e-12, err_msg=f"{path}: {field}")
 
 
 @pytest.mark.parametrize(("overrides", "field", "expected"), [

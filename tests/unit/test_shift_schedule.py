@@ -11,6 +11,7 @@ import pytest
 
 import hevsim
 from hevsim.components import transmission
+from hevsim.powertrains import crank
 from hevsim.units import MPS_PER_KMH
 from tests.helpers import edit, spec, write_vehicle
 
@@ -105,11 +106,17 @@ def test_default_downshift_speeds():
     in the higher gear would fall below its launch speed there."""
     up = UP_KMH * MPS_PER_KMH
     ratios = np.array([13.45, 7.57, 5.01, 3.77, 2.84])
-    plain = transmission.default_downshift_speeds(up, ratios, 125.66, 0.282)
+
+    def defaults(launch_speed_rad_s: float) -> np.ndarray:
+        return np.array([transmission.default_downshift_speed(speed, ratio, launch_speed_rad_s, 0.282)
+                         for speed, ratio in zip(up, ratios[1:], strict=True)])
+
+    plain = defaults(125.66)
     np.testing.assert_allclose(plain / MPS_PER_KMH, UP_KMH - 5.0)
-    lugging = transmission.default_downshift_speeds(up, ratios, 300.0, 0.282)
-    np.testing.assert_allclose(lugging, np.minimum(up, 300.0 * 0.282 / ratios[1:]))
-    assert hevsim.load_vehicle(CAR).maps.downshift_speeds_mps == pytest.approx(plain, abs=2e-3)
+    np.testing.assert_allclose(defaults(300.0), np.minimum(up, 300.0 * 0.282 / ratios[1:]))
+    car = hevsim.load_vehicle(CAR)
+    assert [crank.downshift_speed_mps(car.parameters, car.maps, k) for k in range(up.size)] == \
+        pytest.approx(plain, abs=2e-3)
 
 
 @pytest.mark.parametrize(("speeds", "message"), [

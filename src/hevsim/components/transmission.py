@@ -21,14 +21,16 @@ from .interpolation import interp2_page
 DOWNSHIFT_HYSTERESIS_MPS = 5.0 * MPS_PER_KMH
 
 
-def default_downshift_speeds(upshift_speeds_mps: np.ndarray, overall_ratios: np.ndarray, launch_speed_rad_s: float,
-                             wheel_radius_m: float) -> np.ndarray:
-    """Speeds, m/s, below which gear k+1 is shifted down to gear k (hevsim choice): the upshift
-    speed less ``DOWNSHIFT_HYSTERESIS_MPS``, but not below where the engine in gear k+1 would
-    fall to its launch speed (the slowest it drives the car at without slipping the clutch), and
-    never above the upshift speed."""
-    lugging = launch_speed_rad_s * wheel_radius_m / overall_ratios[1:]
-    return np.minimum(upshift_speeds_mps, np.maximum(upshift_speeds_mps - DOWNSHIFT_HYSTERESIS_MPS, lugging))
+@compiled
+def default_downshift_speed(upshift_speed_mps: float, ratio_above: float, launch_speed_rad_s: float,
+                            wheel_radius_m: float) -> float:
+    """The speed, m/s, below which a gear of overall ratio ``ratio_above`` is shifted down to the
+    one below it (hevsim choice): its upshift speed less ``DOWNSHIFT_HYSTERESIS_MPS``, but not
+    below where its engine would fall to its launch speed (the slowest it drives the car at
+    without slipping the clutch), and never above the upshift speed. Worked out as the car
+    drives, from its parameters: a batch's final drive, wheel or launch speed moves it."""
+    lugging = launch_speed_rad_s * wheel_radius_m / ratio_above
+    return min(upshift_speed_mps, max(upshift_speed_mps - DOWNSHIFT_HYSTERESIS_MPS, lugging))
 
 
 @compiled

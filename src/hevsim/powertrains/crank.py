@@ -78,7 +78,7 @@ class CrankMaps(NamedTuple):
     fuel_rate_g_s: np.ndarray            # [speed, torque]
     overall_ratios: np.ndarray           # gear × final drive
     upshift_speeds_mps: np.ndarray       # len(overall_ratios) − 1: gear k → k+1 (0-based) from this speed
-    downshift_speeds_mps: np.ndarray     # the same length: gear k+1 → k below this speed
+    downshift_speeds_mps: np.ndarray     # the same length: gear k+1 → k below this speed (NaN: the default)
     gearbox_speed_rad_s: np.ndarray      # grid, wheel side
     gearbox_torque_nm: np.ndarray        # grid, wheel side
     gearbox_loss_nm: np.ndarray          # [gear, speed, torque], wheel side
@@ -496,11 +496,24 @@ def schedule_gear(p, maps, speed_mps: float, engaged: int) -> int:
         gear = engaged
         while gear < up.shape[0] and speed_mps >= up[gear]:
             gear += 1
-        while gear > 0 and speed_mps < maps.downshift_speeds_mps[gear - 1]:
+        while gear > 0 and speed_mps < downshift_speed_mps(p, maps, gear - 1):
             gear -= 1
     while gear < up.shape[0] and governed_speed_mps(p, maps, gear) <= speed_mps:
         gear += 1
     return gear
+
+
+@compiled
+def downshift_speed_mps(p, maps, k: int) -> float:
+    """The speed, m/s, below which gear k + 1 (0-based) is shifted down to gear k: the vehicle
+    file's, or where it gives none (NaN in the Maps) the default for this car's parameters
+    (``transmission.default_downshift_speed``)."""
+    given = maps.downshift_speeds_mps[k]
+    if given == given:  # not NaN
+        return given
+    return transmission.default_downshift_speed(maps.upshift_speeds_mps[k],
+                                                maps.overall_ratios[k + 1] * p[P.FINAL_DRIVE_SCALE],
+                                                p[P.ENGINE_LAUNCH_SPEED_RAD_S], p[P.WHEEL_RADIUS_M])
 
 
 @compiled
@@ -563,7 +576,7 @@ def gear_boundary(p, maps, state, v: float, v_next: float) -> float:
     edge = np.nan
     for k in range(maps.upshift_speeds_mps.shape[0]):
         edge = crossing(v, v_next, maps.upshift_speeds_mps[k], edge)
-        edge = crossing(v, v_next, maps.downshift_speeds_mps[k], edge)
+        edge = crossing(v, v_next, downshift_speed_mps(p, maps, k), edge)
     r = p[P.WHEEL_RADIUS_M]
     engaged = int(state[S.ENGAGED_GEAR]) - 1
     for speed in (v, v_next):

@@ -229,9 +229,9 @@ def gearbox(spec: ConventionalSpec, table: Table) -> tuple[np.ndarray, ...]:
         loss = tables.gearbox_loss_from_efficiency(torque, efficiency, path)
     ratios = np.asarray(t.gear_ratios) * t.final_drive_ratio
     upshift = np.asarray(t.upshift_speeds_kmh) * MPS_PER_KMH
+    # NaN: none in the file, the default worked out as the car drives (crank.downshift_speed_mps)
     downshift = np.asarray(t.downshift_speeds_kmh) * MPS_PER_KMH if t.downshift_speeds_kmh is not None else \
-        transmission.default_downshift_speeds(upshift, ratios, spec.engine.launch_speed_rad_s,
-                                              spec.chassis.wheel_radius_m)
+        np.full(upshift.size, np.nan)
     return ratios, upshift, downshift, grid(speed), grid(torque), loss
 
 
@@ -409,6 +409,16 @@ BUILDERS = {"conventional": build_conventional, "bev": build_bev, "ima_parallel"
 # up to 572 along its old line, 4.7 g on US06 against its file's 298 g).
 SHAPE_TABLES = {"series": ("engine.max_speed_rad_s",),
                 "power_split": ("engine.idle_speed_rad_s", "engine.max_speed_rad_s")}
+
+
+def shaping_tables(vehicle) -> tuple[str, ...]:
+    """The ``SHAPE_TABLES`` of the vehicle's kind; and a manual gearbox's constant efficiency,
+    which becomes its loss map when it is loaded (only a lumped drivetrain reads it as a value:
+    a batch of the small conventional car at 0.9 and 0.8 had run both at the file's)."""
+    fixed = SHAPE_TABLES.get(vehicle.kind, ())
+    if vehicle.kind == "conventional" and not isinstance(vehicle.spec.transmission, LumpedTransmission):
+        fixed += ("transmission.efficiency",)
+    return fixed
 BELT_LOADED = {"conventional": conventional, "ima_parallel": ima_hybrid}  # accessories on the engine's belt
 
 
