@@ -150,7 +150,8 @@ def variant_spec(vehicle: Vehicle, chosen: dict[str, float]) -> BaseModel:
         return type(vehicle.spec).model_validate(with_values(vehicle.spec.model_dump(), values))
     except ValidationError as error:
         rule = expectation(error.errors()[0]["msg"].removeprefix("Value error, "))
-        raise InputError(SOURCE, " and ".join(chosen), rule, list(chosen.values())) from None
+        raise InputError(SOURCE, " and ".join(chosen), rule, None if ", got " in rule else list(chosen.values())) \
+            from None
 
 
 def checked_variants(vehicle: Vehicle, overrides: dict[str, object]) -> Variants:
@@ -298,11 +299,15 @@ def range_error(owner: BaseModel, owner_path: str, names: list[str], row: np.nda
     path and its range (or, for a rule between values, the paths and the rule)."""
     first = error.errors()[0]
     name = str(first["loc"][0]) if first["loc"] else None
+    rule = first["msg"].removeprefix("Value error, ")
     if name in names:
         path = f"{owner_path}.{name}"
-        return InputError(SOURCE, path, allowed(owner, path), float(row[names.index(name)]))
+        # a bound, or a validator's own rule (5e-324 is inside (0, 0.05] but vanishingly small)
+        return InputError(SOURCE, path, rule if first["type"] == "value_error" else allowed(owner, path),
+                          float(row[names.index(name)]))
     paths = " and ".join(f"{owner_path}.{n}" for n in names)
-    return InputError(SOURCE, paths, expectation(first["msg"].removeprefix("Value error, ")), row.tolist())
+    # a rule that names the value it found says what it got: not a second "got"
+    return InputError(SOURCE, paths, expectation(rule), None if ", got " in rule else row.tolist())
 
 
 def limits(owner: BaseModel, path: str) -> dict[str, float]:

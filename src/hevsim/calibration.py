@@ -15,6 +15,8 @@ what the city test would then read.
 
 from __future__ import annotations
 
+import numbers
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -42,6 +44,13 @@ QUANTITIES = ("mpg_us_soc_corrected", "mpg_us", "fuel_l_per_100km_soc_corrected"
 # 0.5 % of the mpg, as discrete events (an engine start, a repetition of the charge balancing)
 # shift; 1 % recovered synthetic parameters best (tests/unit/test_calibration.py).
 DIFF_STEP = 0.01
+# How near an open end of a schema range (``gt``, ``lt``) the default bounds go, as a share of
+# the end (or of 1): a fit may not reach a value the schema refuses (5e-324 above 0 is one).
+OPEN_END_MARGIN = 1e-9
+
+
+class BoundReachedWarning(UserWarning):
+    """A fitted value ended at one of its bounds: there it is no estimate, and has no standard error."""
 
 
 @dataclass(frozen=True)
@@ -59,7 +68,8 @@ class Target:
 @dataclass(frozen=True)
 class Fit:
     """Fitted ``values`` of ``parameters`` (schema units), their covariance and standard errors,
-    the model's figure for each target at the fit, and χ² = Σ((model − measured)/σ)²."""
+    the model's figure for each target at the fit, and χ² = Σ((model − measured)/σ)². A value
+    held at a bound (``at_bound``) has a NaN standard error: the fit did not find it, the bound did."""
 
     parameters: tuple[str, ...]
     values: np.ndarray
@@ -70,6 +80,7 @@ class Fit:
     chi_squared: float
     evaluations: int
     vehicle: Vehicle
+    at_bound: tuple[str, ...] = ()
 
     def value(self, parameter: str) -> float:
         return float(self.values[self.parameters.index(parameter)])
@@ -89,6 +100,8 @@ def calibrate(vehicle: Vehicle | str, parameters: Sequence[str] | Mapping[str, t
     vehicle = as_vehicle(vehicle)
     targets = checked_targets(targets)
     bounds = checked_bounds(vehicle, parameters)
+    if not (is_real(diff_step) and 0.0 < diff_step < 1.0):
+        raise InputError(SOURCE, "diff_step", "a relative step between 0 and 1", diff_step)
     names = tuple(bounds)
     start = np.array([batch.own_value(vehicle, name) for name in names], dtype=float)
     scale = np.where(start != 0.0, np.abs(start), 1.0)
@@ -106,8 +119,22 @@ def calibrate(vehicle: Vehicle | str, parameters: Sequence[str] | Mapping[str, t
     covariance = covariance_of(solution.jac) * np.outer(scale, scale)
     values = solution.x * scale
     fitted = varied(vehicle, names, values)
-    return Fit(names, values, covariance, np.sqrt(np.diag(covariance)), targets,
-               figures(fitted, targets, dt), float(2.0 * solution.cost), int(solution.nfev), fitted)
+    at_bound = tuple(name for name, active in zip(names, solution.active_mask, strict=True) if active != 0)
+    errors = np.where(solution.active_mask != 0, np.nan, np.sqrt(np.diag(covariance)))
+    predicted = figures(fitted, targets, dt)
+    if at_bound:
+        held = ", ".join(f"{name} at {values[names.index(name)]:g}" for name in at_bound)
+        read = ", ".join(f"{t.test} {m:g} against {t.value:g}" for t, m in zip(targets, predicted, strict=True))
+        warnings.warn(BoundReachedWarning(f"{vehicle.name}: the fit ended at a bound ({held}), where the targets "
+                                          f"read {read}: no estimate there; the targets are beyond the bounds' "
+                                          "reach, or the bounds too narrow"), stacklevel=2)
+    return Fit(names, values, covariance, errors, targets, predicted, float(2.0 * solution.cost), int(solution.nfev),
+               fitted, at_bound)
+
+
+def is_real(value) -> bool:
+    """A real number (not a bool, which Python counts as one, nor a string)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def covariance_of(jacobian: np.ndarray) -> np.ndarray:
@@ -149,9 +176,12 @@ def checked_targets(targets: Sequence[Target | tuple]) -> tuple[Target, ...]:
         except TypeError:
             raise InputError(SOURCE, "targets", "(test, measured value, standard uncertainty[, quantity])",
                              given) from None
+        if not isinstance(target.test, str):
+            raise InputError(SOURCE, "targets.test", "a test procedure or drive cycle, by name", target.test)
         if target.quantity not in QUANTITIES:
             raise InputError(SOURCE, "targets.quantity", f"one of {', '.join(QUANTITIES)}", target.quantity)
-        if not (np.isfinite(target.value) and np.isfinite(target.uncertainty) and target.uncertainty > 0.0):
+        if not (is_real(target.value) and is_real(target.uncertainty) and np.isfinite(target.value)
+                and np.isfinite(target.uncertainty) and target.uncertainty > 0.0):
             raise InputError(SOURCE, "targets", "a finite measured value and a positive standard uncertainty", given)
         checked.append(target)
     return tuple(checked)
@@ -168,8 +198,8 @@ def check_finite_figures(vehicle: Vehicle, targets: tuple[Target, ...], figures_
 
 
 def checked_bounds(vehicle: Vehicle, parameters) -> dict[str, tuple[float, float]]:
-    """Each parameter's (low, high) bounds: given, or the schema's range (an open end moved in
-    by one floating-point step); ``InputError`` for a path the vehicle cannot vary or none."""
+    """Each parameter's (low, high) bounds: given, within the schema's range, or that range
+    (``schema_bounds``); ``InputError`` for a path the vehicle cannot vary, a count, or none."""
     if isinstance(parameters, str) or not parameters:
         raise InputError(SOURCE, "parameters", "a non-empty list of schema paths, such as "
                                                "'chassis.rolling_resistance_coefficient'", parameters)
@@ -180,7 +210,18 @@ def checked_bounds(vehicle: Vehicle, parameters) -> dict[str, tuple[float, float
             owner = batch.owner_of(vehicle, name)
         except InputError as error:
             raise InputError(SOURCE, error.field, error.expected) from None
-        low, high = schema_bounds(owner, name) if pair is None else map(float, pair)
+        key = name.rpartition(".")[2]
+        if batch.whole_numbers(owner, key):
+            raise InputError(SOURCE, name, "a value that varies continuously (this one is a count)")
+        widest = schema_bounds(owner, name)
+        if pair is None:
+            low, high = widest
+        elif isinstance(pair, str) or not isinstance(pair, Sequence) or len(pair) != 2 \
+                or not all(is_real(end) for end in pair) or not widest[0] <= pair[0] < pair[1] <= widest[1]:
+            raise InputError(SOURCE, name, f"(low, high) bounds, low below high, within {batch.allowed(owner, name)}",
+                             pair)
+        else:
+            low, high = map(float, pair)
         own = batch.own_value(vehicle, name)
         if not low <= own <= high:
             raise InputError(SOURCE, name, f"(low, high) bounds around the vehicle's own value {own:g}", pair)
@@ -189,10 +230,15 @@ def checked_bounds(vehicle: Vehicle, parameters) -> dict[str, tuple[float, float
 
 
 def schema_bounds(owner, name: str) -> tuple[float, float]:
-    """The schema's range of ``name`` as closed bounds for the optimiser."""
+    """The schema's range of ``name`` as closed bounds for the optimiser (an open end moved in
+    by ``OPEN_END_MARGIN``)."""
     rule = batch.limits(owner, name)
-    low = rule.get("ge", np.nextafter(rule["gt"], np.inf) if "gt" in rule else -np.inf)
-    high = rule.get("le", np.nextafter(rule["lt"], -np.inf) if "lt" in rule else np.inf)
+
+    def inside(end: float, towards: float) -> float:
+        return end + towards * OPEN_END_MARGIN * max(abs(end), 1.0)
+
+    low = rule.get("ge", inside(rule["gt"], 1.0) if "gt" in rule else -np.inf)
+    high = rule.get("le", inside(rule["lt"], -1.0) if "lt" in rule else np.inf)
     return float(low), float(high)
 
 

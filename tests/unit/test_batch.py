@@ -223,6 +223,18 @@ def test_a_count_is_varied_in_whole_numbers() -> None:
         hevsim.simulate_batch("prius_jpn", CYCLE, {"planetary.ring_teeth": [20.0]}, dt=DT)
 
 
+@pytest.mark.parametrize(("vehicle", "overrides", "message"), [
+    ("insight2000", {"chassis.rolling_resistance_coefficient": [5e-324]},
+     "chassis.rolling_resistance_coefficient: expected 0 or a number of magnitude at least 1e-100, got 5e-324"),
+    ("leaf2016", {"battery.soc_max": [0.9215]}, "between soc_min and soc_max (0.05 to 0.9215), got 0.95")])
+def test_a_rule_is_reported_as_the_schema_states_it(vehicle, overrides, message) -> None:
+    """A validator's own rule, not the field's range (5e-324 lies inside (0, 0.05]), and one "got"
+    (a rule that names the value it found had been given the override's as a second)."""
+    with pytest.raises(InputError) as error:
+        hevsim.variant(vehicle, overrides, 0)
+    assert str(error.value).endswith(message) and str(error.value).count(", got ") == 1
+
+
 def test_out_of_range_reports_the_value() -> None:
     with pytest.raises(InputError, match=r"chassis\.mass_kg: expected a value in \(100, 50000\], got 60000\.0"):
         hevsim.simulate_batch("insight2000", CYCLE, {"chassis.mass_kg": [1000.0, 60_000.0]}, dt=DT)

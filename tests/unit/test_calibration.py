@@ -80,11 +80,38 @@ def test_rolling_resistance_on_the_highway_test():
     ([CRR], [], "targets"),
     ([CRR], [("hwfet_epa", 89.7, 0.0)], "targets"),
     ([CRR], [("hwfet_epa", 89.7, 0.5, "speed")], "targets.quantity"),
+    # each of these had raised from SciPy or NumPy, or been taken (σ = True as 1)
+    ([CRR], [("hwfet_epa", "89.7", 0.37)], "targets"),
+    ([CRR], [("hwfet_epa", 89.7, True)], "targets"),
+    ([CRR], [(89.7, 89.7, 0.37)], "targets.test"),
+    ({CRR: (0.0054, 0.0054)}, [("hwfet_epa", 89.7, 0.37)], CRR),
+    ({CRR: 0.01}, [("hwfet_epa", 89.7, 0.37)], CRR),
+    ({CRR: (0.001, 0.01, 0.02)}, [("hwfet_epa", 89.7, 0.37)], CRR),
+    ({CRR: ("a", "b")}, [("hwfet_epa", 89.7, 0.37)], CRR),
+    # beyond the schema's (0, 0.05]: had failed in the fit, naming a value the user never gave
+    ({CRR: (-0.01, 0.2)}, [("hwfet_epa", 89.7, 0.37)], CRR),
 ])
 def test_bad_input_is_one_line(parameters, targets, field):
     with pytest.raises(InputError) as error:
         calibration.calibrate("insight2000", parameters, targets)
     assert error.value.field == field and "\n" not in str(error.value)
+
+
+def test_a_count_is_not_fitted():
+    """A planet's teeth are a whole number: a fit had stepped them to 30.3 and failed midway."""
+    with pytest.raises(InputError, match="planetary.sun_teeth: expected a value that varies continuously"):
+        calibration.calibrate("prius_jpn", ["planetary.sun_teeth"], [("hwfet_epa", 50.0, 0.5)])
+    with pytest.raises(InputError, match="diff_step"):
+        calibration.calibrate("insight2000", [CRR], [("hwfet_epa", 89.7, 0.37)], diff_step="x")
+
+
+def test_a_fit_held_at_a_bound_says_so():
+    """A highway test of 30 mpg is beyond any rolling resistance the schema allows: the fit ends at
+    0.05 and had been returned as an estimate with a standard error of 0.0006."""
+    with pytest.warns(calibration.BoundReachedWarning, match="ended at a bound"):
+        fit = calibration.calibrate("insight2000", [CRR], [("hwfet_epa", 30.0, 0.37)])
+    assert fit.at_bound == (CRR,) and np.isnan(fit.standard_error(CRR))
+    assert fit.value(CRR) == pytest.approx(0.05)
 
 
 def test_a_figure_the_car_does_not_have_is_refused():
