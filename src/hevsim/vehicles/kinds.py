@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..components import transmission, vehicle
+from ..components import vehicle
 from ..components.interpolation import grid
 from ..errors import InputError
 from ..components.engine import best_efficiency_line
