@@ -33,15 +33,16 @@ def test_list_vehicles() -> None:
 @pytest.mark.parametrize("name", ["thesis", "insight2000"])
 def test_shipped_vehicle_loads_with_finite_parameters(name: str) -> None:
     """One value per slot of the hybrid's parameter record, all finite but the thesis's ideal
-    battery's infinite max voltage; every table finite."""
+    battery's infinite max voltage; every table finite but the downshift speeds a file leaves
+    out (NaN: the default, worked out as the car drives)."""
     v = load_vehicle(name)
     assert v.name == name and v.kind == "ima_parallel" and v.parameters.shape == (len(P),)
     finite = np.isfinite(v.parameters)
     assert finite[P.BATTERY_MAX_VOLTAGE_V] == (name != "thesis")
     finite[P.BATTERY_MAX_VOLTAGE_V] = True
     assert finite.all()
-    for array in v.maps:
-        assert np.isfinite(array).all()
+    for field, array in zip(v.maps._fields, v.maps, strict=True):
+        assert np.isfinite(array).all() or (field == "downshift_speeds_mps" and np.isnan(array).all()), field
 
 
 # P slot -> the key of the vehicle file whose value it holds, unchanged (already SI). Keys the
@@ -403,7 +404,7 @@ def test_closed_throttle_torque_by_either_name(tmp_path: Path, vehicle: str, shi
                                                                 for c in ls[0].split(","))] + ls[1:])
     path = write_vehicle(tmp_path, edit(spec(vehicle), "engine.torque_curves_file", renamed.name))
     read, shipped_maps = load_vehicle(path).maps, load_vehicle(vehicle).maps
-    assert all(np.array_equal(a, b) for a, b in zip(read, shipped_maps, strict=True))
+    assert all(np.array_equal(a, b, equal_nan=True) for a, b in zip(read, shipped_maps, strict=True))
 
 
 def test_negative_battery_resistance_is_rejected(tmp_path: Path) -> None:
