@@ -235,7 +235,7 @@ def engine_panel(fig, ax, trace, vehicle) -> None:
     full_nm = np.asarray(maps.engine_full_load_nm)
     ceiling = 1.08 * max(full_nm.max(), torque.max())
     ax.plot(full_rpm, full_nm, color="black", lw=2.0, zorder=3, label="full load")
-    fired = trace["fuel_rate_g_s"].to_numpy() > 0.0
+    fired = fired_points(trace, maps)
     ax.scatter(trace["engine_speed_rad_s"].to_numpy()[fired] / RAD_S_PER_RPM,
                trace["engine_torque_nm"].to_numpy()[fired], s=6, color=VERMILLION, edgecolors="none",
                alpha=0.5, zorder=4, label=f"operating points, fuel on ({fired.sum()} steps)")
@@ -245,6 +245,16 @@ def engine_panel(fig, ax, trace, vehicle) -> None:
     ax.set_ylabel("engine torque (N·m)")
     ax.set_title("engine operating points on the brake-efficiency map", fontsize=10, loc="left")
     ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=2, fontsize=9, frameon=False)
+
+
+def fired_points(trace, maps) -> np.ndarray:
+    """The rows whose engine point (its longest piece's speed and torque) is fired: fuel in the
+    step, and the piece's torque above the closed-throttle curve, where a fuel cut holds it. A
+    row's fuel is the mean over the step's pieces, so a cut piece beside a fired one had been
+    drawn as fired, at the closed-throttle torque."""
+    speed, torque = trace["engine_speed_rad_s"].to_numpy(), trace["engine_torque_nm"].to_numpy()
+    closed = np.interp(speed, maps.engine_speed_rad_s[KNOTS], maps.engine_closed_throttle_nm)
+    return (trace["fuel_rate_g_s"].to_numpy() > 0.0) & (speed > 0.0) & (torque > closed + 1e-9 * np.abs(closed))
 
 
 def engine_on_map(trace, vehicle) -> bool:

@@ -98,6 +98,19 @@ def test_brake_efficiency_is_masked_at_and_below_zero_torque_and_above_full_load
     assert eta.mask[1, 2]  # 50 N·m is above the 40 N·m full load at 200 rad/s
 
 
+def test_no_fired_point_is_drawn_at_a_fuel_cut() -> None:
+    """A step's fuel is its pieces' mean while its engine point is its longest piece's: a cut
+    piece (at the closed-throttle torque) beside a fired one is not drawn as fired. At 1 s on
+    NYCC every point drawn fired lies above the closed-throttle curve, and some steps with fuel
+    are left out."""
+    vehicle = hevsim.load_vehicle("insight2000")
+    trace, maps = hevsim.simulate(vehicle, "nycc", 1.0).trace, vehicle.maps
+    fired = plots.fired_points(trace, maps)
+    closed = np.interp(trace["engine_speed_rad_s"], maps.engine_speed_rad_s[KNOTS], maps.engine_closed_throttle_nm)
+    assert (trace["engine_torque_nm"].to_numpy()[fired] > closed[fired]).all()
+    assert 0 < fired.sum() < (trace["fuel_rate_g_s"] > 0.0).sum()
+
+
 @pytest.mark.parametrize("name, expected", [
     ("insight2000", ["motor"]), ("advisor_small_conventional", []), ("leaf2016", []),  # FASTSim's: a power curve
     ("advisor_small_series", ["machine"]), ("prius_jpn", ["motor", "generator"])])
