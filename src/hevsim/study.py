@@ -91,7 +91,7 @@ def fleet_row(vehicle: str, test: procedures.Test) -> dict:
     return {"vehicle": vehicle, "kind": s.powertrain_kind, "cycle": test.name,
             "L/100 km": test.fuel_l_per_100km_soc_corrected,
             "mpg": test.mpg_us_soc_corrected if test.fuel_l_per_100km_soc_corrected > 0.0 else None,  # not infinity
-            "battery kWh/100 km": s.battery_net_kwh_per_100km, "wall kWh/100 km": s.wall_kwh_per_100km,
+            "battery terminal net kWh/100 km": s.battery_net_kwh_per_100km, "wall kWh/100 km": s.wall_kwh_per_100km,
             "SOC correction": test.correction.method.replace("_", " "), "trace followed": s.trace_followed}
 
 
@@ -187,13 +187,13 @@ def knob_spread(knobs: pd.DataFrame) -> tuple[float, float]:
     return float(knobs["ftp75_predicted_then"].min()), float(knobs["ftp75_predicted_then"].max())
 
 
-HEVSIM_COLUMNS = {"vehicle": "vehicle", "cycle": "cycle", "fuel_l": "fuel L", "fuel_l_per_100km": "L/100 km",
-                  "mpg_us": "mpg", "mpg_us_soc_corrected": "mpg SOC-corr.", "regen_braking_kwh": "regen kWh",
+HEVSIM_COLUMNS = {"vehicle": "vehicle", "cycle": "cycle", "fuel_l": "fuel L", "fuel_l_per_100km": "L/100 km raw",
+                  "mpg_us": "mpg raw", "mpg_us_soc_corrected": "mpg SOC-corr.", "regen_braking_kwh": "regen kWh",
                   "charge_engine_kwh": "engine charge kWh", "consumed_kwh": "consumed kWh",
                   "wheel_braking_kwh": "wheel braking kWh", "soc_start": "SOC start", "soc_end": "SOC end",
                   "trace_followed": "trace followed"}
 COMPARISON_COLUMNS = {"vehicle": "vehicle", "cycle": "cycle", "fuel_l": "fuel L", "thesis_fuel_l": "thesis fuel L",
-                      "fuel_l_per_100km": "L/100 km", "thesis_l_per_100km": "thesis L/100 km",
+                      "fuel_l_per_100km": "L/100 km raw", "thesis_l_per_100km": "thesis L/100 km",
                       "published_l_per_100km": "published L/100 km", "regen_braking_kwh": "regen kWh",
                       "thesis_regen_kwh": "thesis regen kWh", "published_regen_kwh": "published regen kWh",
                       "consumed_kwh": "consumed kWh", "thesis_consumed_kwh": "thesis consumed kWh",
@@ -228,7 +228,10 @@ def markdown(study: Study) -> str:
         "(`wheel braking kWh` above), and its WVU 5-peak fuel (0.099 L, about 0.35 kWh at the shaft) plus its net "
         "battery energy cannot supply that cycle's wheel energy: its figures break energy conservation "
         "(docs/departures.md, #12). hevsim shows them, never tuned to them. The ceiling is the fuel economy "
-        "of a 1000 kg Insight at the engine's best efficiency with no regeneration, from its backward-facing wheel energy on the trace.",
+        "of a 1000 kg Insight at the engine's best efficiency with no regeneration, from its backward-facing "
+        "wheel energy on the trace. hevsim's fuel here is raw, from SOC 0.6, as the thesis's is; only `mpg "
+        "SOC-corr.` is charge-sustaining, and only it compares with the real car's. hevsim's `consumed` is the "
+        "battery's energy for assist and the accessories (insight2000's 200 W), the thesis's its motor's.",
         table(study.thesis_table, COMPARISON_COLUMNS),
         "## The real car: insight2000 on the EPA tests",
         "SOC-corrected fuel economy against the 2000 Insight's EPA raw results (61/70 mpg label ÷ 0.90/0.78). "
@@ -258,7 +261,11 @@ def markdown(study: Study) -> str:
         "of charge on that cycle (the DP's co-state). Where the trace asks more than the car has (`DP steps beyond "
         "the car`), the DP costs those steps at the most the car can give and plans again on the speed its replay "
         "drove, falling behind and catching up: such a row compares runs that did not all drive the trace (`every "
-        "trace followed`).",
+        "trace followed`). These figures are priced at the DP's co-state, not corrected by SAE J1711's "
+        "repetitions as in the tables above, so the own strategy's L/100 km differs from its `mpg SOC-corr.` "
+        "there. A gap below zero is within the DP's own error (its grids, up to 0.5 %: docs/optimal.md), or, "
+        "where tuned ECMS finds no factor that balances the charge (the run warns: the Prius's NYCC and WVU "
+        "5-peak, the thesis set's WVU 5-peak), the price of the SOC it ends short.",
         table(study.optimality_table),
         "## How the Insight drives",
         behaviour_text(study.behaviour_table),
@@ -286,8 +293,8 @@ BEHAVIOUR_EXPECTED = {
     "engine off while moving, % of time": ("decelerating below 10 mph only", ADVISOR_HELP),
     "wheel energy in assist, %": ("a minority: cruising's is the engine's alone", PRESS_KIT),
     "mean assist torque, N·m": ("around 10 N·m", ADVISOR_HELP),
-    "regen, % of braking energy at the wheels": ("most of it above 10 mph; friction brakes alone below",
-                                                 ADVISOR_HELP),
+    "taken by the powertrain, % of braking energy at the wheels": (
+        "most of it above 10 mph (the machine regenerating); friction brakes alone below", ADVISOR_HELP),
     "battery charging from braking, %": ("most: electricity is generated primarily by regenerative braking",
                                              "Honda press kit, IMA (insightman.com/pk_intro/pk_intro-03.htm)"),
     "battery kWh out": ("small, about what comes in: the pack sustains its own charge", PRESS_KIT),
@@ -318,7 +325,10 @@ def behaviour_figures(test: procedures.Test) -> dict[str, float]:
         "engine off while moving, % of time": 100 * t["engine_off"],
         "wheel energy in assist, %": 100 * b.traction_share["assist"],
         "mean assist torque, N·m": nan if frame is None else mean_in_mode(frame, "motor_torque_nm", "assist"),
-        "regen, % of braking energy at the wheels": 100 * b.braking_share["regen"],
+        # the rest of the braking energy goes into the friction brakes (in regen steps too)
+        "taken by the powertrain, % of braking energy at the wheels": 100 * (
+            1.0 - sum(s.energy_balance_j["friction_brake_loss_j"] for s in summaries)
+            / sum(sum(s.behaviour.braking_in_mode_j.values()) for s in summaries)),
         "battery charging from braking, %": 100 * sum(s.energy_regen_braking_j for s in summaries)
         / (b.battery_in_kwh * J_PER_KWH),
         "battery kWh out": b.battery_out_kwh, "battery kWh in": b.battery_in_kwh, "engine starts": b.engine_starts,
@@ -377,8 +387,9 @@ def behaviour_text(behaviour: pd.DataFrame) -> str:
         f"{figure('mean assist torque, N·m', 'ftp75'):.1f} N·m on FTP-75, below ADVISOR's \"around 10 N·m\"; "
         "there is none in first gear, by rule. "
         f"The engine stops for {figure('engine stopped, % of time at rest', 'ftp75'):.0f} % of FTP-75's time at "
-        "rest, never before it is warm; regeneration takes most of the braking energy, the friction brakes "
-        "alone below 10 mph (`engine off while moving`).")
+        "rest, never before it is warm; the powertrain takes "
+        f"{figure('taken by the powertrain, % of braking energy at the wheels', 'ftp75'):.0f} % of FTP-75's braking "
+        "energy (the machine regenerating, the engine's drag), the friction brakes the rest, alone below 10 mph.")
 
 
 def knob_text(knobs: pd.DataFrame) -> str:
