@@ -15,7 +15,6 @@ what the city test would then read.
 
 from __future__ import annotations
 
-import numbers
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -26,7 +25,7 @@ from scipy.optimize import least_squares
 from . import batch
 from .errors import InputError
 from .procedures import TESTS, Test, single_cycle
-from .simulate import as_vehicle
+from .simulate import as_vehicle, is_number
 from .vehicles import Vehicle
 
 SOURCE = "calibrate"
@@ -100,7 +99,7 @@ def calibrate(vehicle: Vehicle | str, parameters: Sequence[str] | Mapping[str, t
     vehicle = as_vehicle(vehicle)
     targets = checked_targets(targets)
     bounds = checked_bounds(vehicle, parameters)
-    if not (is_real(diff_step) and 0.0 < diff_step < 1.0):
+    if not (is_number(diff_step) and 0.0 < diff_step < 1.0):
         raise InputError(SOURCE, "diff_step", "a relative step between 0 and 1", diff_step)
     names = tuple(bounds)
     start = np.array([batch.own_value(vehicle, name) for name in names], dtype=float)
@@ -130,11 +129,6 @@ def calibrate(vehicle: Vehicle | str, parameters: Sequence[str] | Mapping[str, t
                                           "reach, or the bounds too narrow"), stacklevel=2)
     return Fit(names, values, covariance, errors, targets, predicted, float(2.0 * solution.cost), int(solution.nfev),
                fitted, at_bound)
-
-
-def is_real(value) -> bool:
-    """A real number (not a bool, which Python counts as one, nor a string)."""
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def covariance_of(jacobian: np.ndarray) -> np.ndarray:
@@ -180,7 +174,7 @@ def checked_targets(targets: Sequence[Target | tuple]) -> tuple[Target, ...]:
             raise InputError(SOURCE, "targets.test", "a test procedure or drive cycle, by name", target.test)
         if target.quantity not in QUANTITIES:
             raise InputError(SOURCE, "targets.quantity", f"one of {', '.join(QUANTITIES)}", target.quantity)
-        if not (is_real(target.value) and is_real(target.uncertainty) and np.isfinite(target.value)
+        if not (is_number(target.value) and is_number(target.uncertainty) and np.isfinite(target.value)
                 and np.isfinite(target.uncertainty) and target.uncertainty > 0.0):
             raise InputError(SOURCE, "targets", "a finite measured value and a positive standard uncertainty", given)
         checked.append(target)
@@ -217,7 +211,7 @@ def checked_bounds(vehicle: Vehicle, parameters) -> dict[str, tuple[float, float
         if pair is None:
             low, high = widest
         elif isinstance(pair, str) or not isinstance(pair, Sequence) or len(pair) != 2 \
-                or not all(is_real(end) for end in pair) or not widest[0] <= pair[0] < pair[1] <= widest[1]:
+                or not all(is_number(end) for end in pair) or not widest[0] <= pair[0] < pair[1] <= widest[1]:
             raise InputError(SOURCE, name, f"(low, high) bounds, low below high, within {batch.allowed(owner, name)}",
                              pair)
         else:
