@@ -26,6 +26,11 @@ strategy tries gear after gear through one call of ``evaluate``. The loop's piec
 the strategy, its kick-down and ``evaluate`` are then one function: with the piece, the attempt
 and the kick-down as calls, half of a step's time went into pushing their arguments (the
 Insight's UDDS run took 1.39 ms, against 0.85 ms, and its loop 58 s to compile, against 50 s).
+The same holds for the small functions that read a table or two but are handed all of Maps (a
+gear schedule, a battery's state, a machine's efficiency, the crank's state after a step): as
+calls, the boundary search alone made some twenty of them per piece of a step. Inlined too,
+the Insight's UDDS run went from 0.55–0.6 to 0.31 ms of CPU time, a cruising step from 340 to
+160 ns.
 The optimisers, which call ``evaluate`` from several functions, call its ``called`` twin,
 compiled once (inlined into the DP's stage tables it cost 55 s of compiling and no speed).
 ``compiled_parallel`` is for a loop over independent cells, spread over numba's threads (the

@@ -183,7 +183,7 @@ def motion(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int,
                   fuel_cut, wheel_end)
 
 
-@compiled
+@inlined
 def launch_target(p, maps, input_speed: float, input_nm: float, assist_nm: float, machine: tuple, previous: float,
                   input_acceleration: float, declutched: bool) -> float:
     """The engine speed, rad/s, at which the clutch slips for the crank to give the gearbox
@@ -275,7 +275,7 @@ def lowest_speed_sparing(p, maps, clutch_nm: float, assist_nm: float, machine: t
     return enough_rad_s
 
 
-@compiled
+@inlined
 def restart_friction_j(p, maps, cells: np.ndarray) -> float:
     """The engine's drag over the angle it turns while cranked to idle at its rev rate, J:
     |T_ct(ω_idle)|·ω_idle²/(2·rev rate)."""
@@ -292,7 +292,7 @@ def run_up_s(p) -> float:
     return engine.run_up_s(p[P.ENGINE_IDLE_SPEED_RAD_S], p[P.ENGINE_REV_RATE_RAD_S2])
 
 
-@compiled
+@inlined
 def restart_energy_j(p, maps, cells: np.ndarray) -> float:
     """A restart's mechanical energy, J: the crank's ½·J·ω_idle² and its drag on the way."""
     idle = p[P.ENGINE_IDLE_SPEED_RAD_S]
@@ -411,7 +411,7 @@ def inertia_kg_m2(p) -> float:
     return p[P.CRANK_INERTIA_KG_M2] + p[P.MASS_FACTOR_PER_RATIO_SQUARED] * p[P.MASS_KG] * p[P.WHEEL_RADIUS_M] ** 2
 
 
-@compiled
+@inlined
 def run_down(p, maps, previous: float, dt_s: float, cells: np.ndarray) -> tuple[float, bool]:
     """Engine speed, rad/s, at the end of a step declutched: above idle it coasts down with the
     fuel cut at the rate its drag and the accessories slow it, J·dω/dt = T_ct(ω) − P_acc/ω, to
@@ -425,7 +425,7 @@ def run_down(p, maps, previous: float, dt_s: float, cells: np.ndarray) -> tuple[
     return max(idle, reached), reached >= idle * (1.0 - 1e-9)
 
 
-@compiled
+@inlined
 def run_down_rate(p, maps, speed_rad_s: float, cell: int) -> float:
     """How fast a declutched engine slows with its fuel cut, rad/s²: (P_acc/ω − T_ct(ω))/J."""
     closed = engine.torque_curves(speed_rad_s, maps.engine_speed_rad_s, maps.engine_full_load_nm,
@@ -433,7 +433,7 @@ def run_down_rate(p, maps, speed_rad_s: float, cell: int) -> float:
     return (p[P.ACCESSORY_MECHANICAL_W] / speed_rad_s - closed) / inertia_kg_m2(p)
 
 
-@compiled
+@inlined
 def run_down_share(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
     """The share of the step at which an engine running down declutched (above idle, the car
     slowing or standing with the gearbox input below idle) reaches idle and its fuel comes back
@@ -481,7 +481,7 @@ def blip_fuel_rate(p, maps, speed_rad_s: float, blip_w: float, cells: np.ndarray
     return blip_w * full_fuel / (full_load * speed)
 
 
-@compiled
+@inlined
 def schedule_gear(p, maps, speed_mps: float, engaged: int) -> int:
     """The speed schedule's gear (0-based) at ``speed_mps`` from the gear engaged (−1: none): up
     from a gear's upshift speed, down below its downshift speed, kept in between (so a car at a
@@ -503,7 +503,7 @@ def schedule_gear(p, maps, speed_mps: float, engaged: int) -> int:
     return gear
 
 
-@compiled
+@inlined
 def downshift_speed_mps(p, maps, k: int) -> float:
     """The speed, m/s, below which gear k + 1 (0-based) is shifted down to gear k: the vehicle
     file's, or where it gives none (NaN in the Maps) the default for this car's parameters
@@ -516,13 +516,13 @@ def downshift_speed_mps(p, maps, k: int) -> float:
                                                 p[P.ENGINE_LAUNCH_SPEED_RAD_S], p[P.WHEEL_RADIUS_M])
 
 
-@compiled
+@inlined
 def governed_speed_mps(p, maps, gear: int) -> float:
     """The car's speed, m/s, at which ``gear`` (0-based) turns the engine at its governed speed."""
     return p[P.ENGINE_MAX_SPEED_RAD_S] * p[P.WHEEL_RADIUS_M] / (maps.overall_ratios[gear] * p[P.FINAL_DRIVE_SCALE])
 
 
-@compiled
+@inlined
 def scheduled_gear(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state) -> tuple[int, bool, int]:
     """(the gear, 0-based; whether the driver may shift now; why it is not the last step's, a
     ``SHIFT_REASONS`` code). The schedule's gear (``schedule_gear``), except that a driver braking
@@ -558,7 +558,7 @@ def record_shift(state, scheduled: int, reason: int, point: np.ndarray) -> None:
     point[Pt.SHIFT_REASON] = reason
 
 
-@compiled
+@inlined
 def crossing(v: float, v_next: float, candidate: float, best: float) -> float:
     """``candidate`` if it lies strictly between ``v`` and ``v_next`` and nearer ``v`` than
     ``best`` (NaN: none yet), else ``best``: how a ``boundary`` picks the first one crossed."""
@@ -568,7 +568,7 @@ def crossing(v: float, v_next: float, candidate: float, best: float) -> float:
     return best
 
 
-@compiled
+@inlined
 def gear_boundary(p, maps, state, v: float, v_next: float) -> float:
     """The first speed between ``v`` and ``v_next`` where the schedule changes gear (an upshift
     or a downshift speed, or the engine's governed speed in a gear) or the clutch changes state
@@ -589,13 +589,13 @@ def gear_boundary(p, maps, state, v: float, v_next: float) -> float:
     return edge
 
 
-@compiled
+@inlined
 def speed_share(v: float, v_next: float, edge: float) -> float:
     """The share of a step, the trace linear over it, at which its speed reaches ``edge`` (NaN: never)."""
     return (edge - v) / (v_next - v) if edge == edge and v_next != v else np.nan
 
 
-@compiled
+@inlined
 def earliest(a: float, b: float) -> float:
     """The smaller share, NaN standing for none."""
     return b if a != a or b < a else a
@@ -609,7 +609,7 @@ def crank_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> floa
                     run_down_share(p, maps, state, v, v_next, dt_s))
 
 
-@compiled
+@inlined
 def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     """The crank's speed (its kinetic energy carries over to the next step), the wheels', the
     gear engaged (a change of gear is a clutch event, ``synchronise``) and for how long, the
@@ -641,7 +641,7 @@ def initial_temperature(parameters: np.ndarray) -> float:
 
 # --- the engine's warm-up ----------------------------------------------------------------------
 
-@compiled
+@inlined
 def cold_multiplier(p, state) -> float:
     """Fuel of the engine at its temperature over the warm map's (1 without a warm-up model)."""
     if p[P.THERMAL_MODEL] <= 0.0:
@@ -651,7 +651,7 @@ def cold_multiplier(p, state) -> float:
                                                p[P.COLD_EFFICIENCY_MINIMUM])
 
 
-@compiled
+@inlined
 def warm_up(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     """The engine's temperature after the step, from its lumped warm-up model
     (``engine_thermal.temperature_step``, heated by the engine's loss); without one it stays warm.

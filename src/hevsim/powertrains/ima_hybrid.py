@@ -61,7 +61,7 @@ CELLS = 13
 TORQUE_FOR_POWER_ITERATIONS = 12  # the map's efficiency changes little with torque: a few settle it
 
 
-@compiled
+@inlined
 def motor_torque_limit(p, maps, speed_rad_s: float, cells: np.ndarray) -> float:
     """The machine's largest torque at this crank speed, N·m, times its torque scale."""
     limit, cells[MOTOR_LIMIT_CELL] = motor.torque_limit(speed_rad_s, maps.motor_limit_speed_rad_s,
@@ -69,13 +69,13 @@ def motor_torque_limit(p, maps, speed_rad_s: float, cells: np.ndarray) -> float:
     return p[P.MOTOR_TORQUE_SCALE] * limit
 
 
-@compiled
+@inlined
 def machine_curve(p, maps) -> tuple:
     """The machine's torque curve as the crank reads it (``crank.motion``): grid, torque, scale."""
     return maps.motor_limit_speed_rad_s, maps.motor_max_torque_nm, p[P.MOTOR_TORQUE_SCALE]
 
 
-@compiled
+@inlined
 def motor_efficiency(p, maps, speed_rad_s: float, torque_nm: float, cells: np.ndarray) -> float:
     """Efficiency of the torque-scaled machine: its map read at the same fraction of its torque
     (ADVISOR's mc_trq_scale convention), so a scaled machine keeps the map's shape."""
@@ -86,7 +86,7 @@ def motor_efficiency(p, maps, speed_rad_s: float, torque_nm: float, cells: np.nd
     return eta
 
 
-@compiled
+@inlined
 def battery_state(p, maps, soc: float, cells: np.ndarray) -> tuple[float, float, float]:
     """(open-circuit voltage V, discharge and charge resistance Ω) at this SOC."""
     return battery.rint_state(maps, soc, cells, SOC_CELL)
@@ -232,7 +232,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
 
 # --- strategies ------------------------------------------------------------------------------
 
-@compiled
+@inlined
 def engine_may_switch(p, state, wanted: bool) -> bool:
     """``wanted``, unless the engine switched less than its minimum on or off time ago."""
     return engine.may_switch(wanted, state[S.ENGINE_RUNNING] > 0.5, state[S.TIME_SINCE_SWITCH_S],
@@ -249,7 +249,7 @@ def carry_accessories(p, maps, motor_nm: float, speed_rad_s: float, cells: np.nd
     return min(motor_nm, -carry_nm / motor_efficiency(p, maps, speed_rad_s, -carry_nm, cells))
 
 
-@compiled
+@inlined
 def cranking_efficiency(p, maps, cells: np.ndarray) -> float:
     """The machine's efficiency as it cranks the engine: at its full torque at half idle speed
     (read every step, from cells of its own: with the running point's it had sent their next
@@ -259,7 +259,7 @@ def cranking_efficiency(p, maps, cells: np.ndarray) -> float:
                                            maps.motor_efficiency, cells, CRANKING_CELLS)
 
 
-@compiled
+@inlined
 def may_stop(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int) -> bool:
     """Whether the car's own rules let a running engine stop here (``honda_ima``,
     ``thesis_rules``): at rest; or braking or coasting below the engine-off speed, or where the
@@ -292,7 +292,7 @@ def restart_soc(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> float:
     return (cranking_a * dt_s + accessories_a * ACCESSORIES_RESERVE_S) / (3600.0 * p[P.BATTERY_CAPACITY_AH])
 
 
-@compiled
+@inlined
 def stop_floor_soc(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> float:
     """The SOC at or below which the engine runs: its floor and a restart's reserve
     (``restart_soc``). An optimiser keeps it too: adaptive ECMS from SOC 0.201 had left the
@@ -362,7 +362,7 @@ def strategy_of(rule):
     return strategy
 
 
-@compiled
+@inlined
 def thesis_rules(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, ratio: float, state,
                  cells: np.ndarray) -> tuple[bool, bool, float, float]:
     """The thesis's power-management controller (its eqs. 1–3 and §4.3), on the pedal positions
@@ -399,7 +399,7 @@ def acceleration_asked(p, speed_mps: float, wheel_torque_nm: float) -> float:
     return (wheel_torque_nm / p[P.WHEEL_RADIUS_M] - rolling_n - aerodynamic_n) / p[P.MASS_KG]
 
 
-@compiled
+@inlined
 def honda_ima(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, gear: int, ratio: float, state,
               cells: np.ndarray) -> tuple[bool, bool, float, float]:
     """Honda's IMA torque split as ADVISOR fitted it to NREL/ANL tests (PTC_INSIGHT), on the
@@ -471,7 +471,7 @@ def boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
                                                      p[P.ENGINE_MIN_ON_S], p[P.ENGINE_MIN_OFF_S], dt_s))
 
 
-@compiled
+@inlined
 def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     """The crank's state and the engine's temperature (``crank.advance``); the SOC from the
     cells' current; how long the engine has been running or stopped."""
