@@ -58,7 +58,7 @@ class Maps(NamedTuple):
     battery_charge_resistance_ohm: np.ndarray
 
 
-@compiled
+@inlined
 def machine_efficiency(p, maps, speed_rad_s: float, shaft_w: float, cells: np.ndarray) -> float:
     """The machine's efficiency at this shaft power and speed, from whichever description it has."""
     if p[P.POWER_CURVE_MACHINE] > 0.0:
@@ -85,7 +85,7 @@ def shaft_power_for(p, maps, speed_rad_s: float, electrical_w: float, cells: np.
     return shaft_w
 
 
-@compiled
+@inlined
 def battery_limits(p, maps, soc: float, cells: np.ndarray) -> tuple[float, float, float, float, float]:
     """(largest discharge power, largest charge power, both W at the terminals; Voc V, R
     discharging Ω, R charging Ω) of the battery at this SOC."""
@@ -203,14 +203,14 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     return feasible
 
 
-@compiled
+@inlined
 def no_choice(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
               point: np.ndarray, cells: np.ndarray) -> None:
     """A BEV leaves nothing to choose (``u`` is empty)."""
     evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
 
 
-@compiled
+@inlined
 def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     """SOC from the charge (Rint battery) or the energy (constant-efficiency battery) drawn."""
     if p[P.INTERNAL_RESISTANCE_BATTERY] > 0.0:

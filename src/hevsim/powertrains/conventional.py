@@ -128,7 +128,7 @@ def shift_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> floa
     return np.nan if p[P.LUMPED] > 0.0 else crank.crank_boundary(p, maps, state, v, v_next, dt_s)
 
 
-@compiled
+@inlined
 def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     """The crank's state and the engine's temperature move on (``crank.advance``); the lumped
     model has only the temperature."""
