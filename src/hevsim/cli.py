@@ -296,11 +296,12 @@ def command_study(args: argparse.Namespace) -> None:
     from .simulate import check_dt
     from .study import markdown, run_study, write_report
 
+    dt = check_dt(args.dt)  # every argument checked before the folder is made
     out = Output("--out", args.out)
     check_folder(out, args.force)
     with writing(out):  # made before the study runs, so that a folder that cannot be is told at once
         args.out.mkdir(parents=True, exist_ok=True)
-    study = run_study(check_dt(args.dt))
+    study = run_study(dt)
     with writing(out):
         files = write_report(study, args.out, plot_run)
     print(markdown(study))

@@ -113,6 +113,12 @@ def test_study_folder_checked_before_the_study_runs(tmp_path: Path, capsys, out:
     refused(["study", "--out", str(tmp_path / out)], capsys, fragment)
 
 
+def test_study_makes_no_folder_before_its_arguments_are_checked(tmp_path: Path, capsys) -> None:
+    """``--dt 0 --out new/deeper`` had made both folders, then refused the step."""
+    refused(["study", "--dt", "0", "--out", str(tmp_path / "new" / "deeper")], capsys, "--dt: expected a time step")
+    assert not (tmp_path / "new").exists()
+
+
 @pytest.mark.parametrize("suffix", [".csv", ".parquet"])
 def test_trace_written_as_csv_or_parquet(tmp_path: Path, short_cycle: Path, capsys, suffix: str) -> None:
     if suffix == ".parquet":
