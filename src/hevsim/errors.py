@@ -44,6 +44,14 @@ class InputError(ValueError):
         return str(self).replace(f"{ARGUMENT}: {self.field}", "--" + self.field.replace("_", "-"), 1)
 
 
+def bare_name_hint(text: str, suffix: str) -> str:
+    """What an unknown bare name's error adds where a file of that name exists: a bare name is
+    a shipped one's, and the file is read by a path that says it is one."""
+    if not os.path.isfile(text):
+        return ""
+    return f" (a file is read by a path with a {suffix} suffix or a folder in it: {os.path.join(os.curdir, text)})"
+
+
 def check_path_name(path: str | os.PathLike) -> None:
     """InputError unless the operating system accepts ``path`` as a name (whether or not the
     file exists): not too long, no NUL, encodable in the file system's encoding."""

@@ -740,3 +740,19 @@ def test_a_batch_of_no_overrides_is_refused() -> None:
         with pytest.raises(hevsim.InputError) as error:
             call()
         one_line(error, "overrides", "at least one schema path and its values")
+
+
+@pytest.mark.parametrize("option, suffix", [("--cycle", ".csv"), ("--vehicle", ".json")])
+def test_a_file_named_like_a_shipped_name_is_told_how_to_be_read(tmp_path: Path, capsys, monkeypatch, option: str,
+                                                                 suffix: str) -> None:
+    """A bare name is a shipped one's: a file ``no_ext`` had been refused with the shipped names
+    alone, as if it were not there."""
+    monkeypatch.chdir(tmp_path)
+    write_cycle(tmp_path, "time_s,speed_mps\n0,0\n10,5\n20,0\n", "no_ext")
+    args = {"--cycle": "nycc", "--vehicle": "insight2000", option: "no_ext"}
+    code, out, err = in_process(["run", "--vehicle", args["--vehicle"], "--cycle", args["--cycle"]], capsys)
+    assert code == 2 and out == "" and len(err.splitlines()) == 1
+    assert f"no_ext: {option[2:]}: expected one of" in err
+    assert err.rstrip().endswith(f"(a file is read by a path with a {suffix} suffix or a folder in it: ./no_ext)")
+    code, _, err = in_process(["run", "--vehicle", "insight2000", "--cycle", "no_such_cycle"], capsys)
+    assert code == 2 and "folder in it" not in err  # no file of that name: the shipped names alone

@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from hevsim.cycles.drive_cycle import DriveCycle
-from hevsim.errors import ARGUMENT, InputError, check_path_name
+from hevsim.errors import ARGUMENT, InputError, bare_name_hint, check_path_name
 from hevsim.file_stamp import file_stamp
 from hevsim.limits import MAX_GRADE
 from hevsim.units import MPS_PER_KMH, MPS_PER_MPH
@@ -62,7 +62,7 @@ def load_cycle(name_or_path: str | Path) -> DriveCycle:
         return _cached(path, lambda: _parse(str(path), path.stem, path))
     name = text.strip().lower()
     if name not in _SHIPPED:
-        raise InputError(text, "cycle", "one of " + ", ".join(list_cycles()))
+        raise InputError(text, "cycle", "one of " + ", ".join(list_cycles()) + bare_name_hint(text, ".csv"))
     resource = _shipped_data() / _SHIPPED[name]
     return _cached(resource, lambda: _parse(name, name, resource))
 

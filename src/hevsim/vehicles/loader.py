@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from ..errors import ARGUMENT, InputError, check_path_name, expectation
+from ..errors import ARGUMENT, InputError, bare_name_hint, check_path_name, expectation
 from ..file_stamp import file_stamp
 from . import tables
 from .schema import SPECS, ConstantVoltageBattery, VehicleBase
@@ -216,7 +216,8 @@ def resolve_vehicle_path(name_or_path: str | Path) -> Path:
         return path
     name = text.strip().lower()  # as for cycles: Insight2000 is insight2000
     if name not in list_vehicles():
-        raise InputError(text, "vehicle", f"one of {', '.join(list_vehicles())} or a path to a vehicle JSON file")
+        raise InputError(text, "vehicle", f"one of {', '.join(list_vehicles())} or a path to a vehicle JSON file"
+                         + bare_name_hint(text, ".json"))
     return shipped_path(name)
 
 
