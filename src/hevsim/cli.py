@@ -12,7 +12,7 @@ from functools import partial
 from pathlib import Path
 
 from . import __version__
-from .cycles import list_cycles, load_cycle
+from .cycles import cycle_path, list_cycles, load_cycle
 from .errors import ARGUMENT, InputError
 from .outputs import (TRACE_SUFFIXES, Output, TraceWriter, check_files, check_folder, check_suffix, phase_paths,
                       plot_suffixes, require_parquet, writing)
@@ -162,6 +162,14 @@ def test_name(cycle: str) -> str | None:
     return name if name in TESTS else None
 
 
+def cycle_file(cycle: str) -> Path:
+    """The file a run of ``--cycle`` reads: a shipped cycle's own (a test procedure's), or the path given."""
+    from .procedures import TEST_CYCLES
+
+    test = test_name(cycle)
+    return cycle_path(TEST_CYCLES[test] if test is not None else cycle)
+
+
 def checked_outputs(args: argparse.Namespace, vehicle) -> tuple[Output | None, list[Output]]:
     """The trace and the plot files of a run, every one checked before the run starts."""
     from .procedures import test_phases
@@ -176,7 +184,7 @@ def checked_outputs(args: argparse.Namespace, vehicle) -> tuple[Output | None, l
         test = test_name(args.cycle)
         phases = test_phases(test, vehicle) if test is not None else ()
         plots = [Output("--plot", path) for path in phase_paths(args.plot, phases)]
-    inputs = [Output("--cycle", Path(args.cycle)), Output("--vehicle", Path(args.vehicle)),
+    inputs = [Output("--cycle", cycle_file(args.cycle)), Output("--vehicle", resolve_vehicle_path(args.vehicle)),
               *(Output("a table of --vehicle", path) for path in tables_of(args.vehicle))]
     check_files(([trace] if trace else []) + plots, args.force, inputs)
     return trace, plots

@@ -46,6 +46,7 @@ FTP_COLD_PHASE_S = (0.0, 505.0)   # 40 CFR 86.130/86.144: UDDS bag 1 (transient)
 FTP_STABILISED_PHASE_S = (505.0, 1369.0)
 FTP_SOAK_S = 600.0                # 10-minute hot soak before the hot-start repeat of bag 1
 FTP_WEIGHTS = (0.43, 0.57)        # 40 CFR 600.113: cold and hot weighting
+TEST_CYCLES = {"ftp75": "udds", "hwfet_epa": "hwfet"}  # the shipped cycle each test drives
 TraceSink = Callable[[str, pd.DataFrame], None]  # (the run's cycle or phase, a piece of its trace)
 FTP_PHASES = ("ftp75_cold", "ftp75_stabilised", "ftp75_hot")
 # A hybrid's FTP has a fourth bag, the stabilised phase driven again after the hot one (40 CFR
@@ -260,7 +261,7 @@ def ftp75(vehicle: Vehicle | str, dt: float | None = None, *, warm_up_model: boo
     engine warm-up model runs it). ``soc_initial``: the raw test's first SOC (default: the
     vehicle file's)."""
     vehicle = engine_tested(as_vehicle(vehicle), "ftp75")
-    udds = load_cycle("udds")
+    udds = load_cycle(TEST_CYCLES["ftp75"])
     phases = ftp_phases(vehicle)
     cold, stabilised, hot, *hot_stabilised = (
         udds.segment(*(FTP_STABILISED_PHASE_S if "stabilised" in phase else FTP_COLD_PHASE_S), name=phase)
@@ -308,7 +309,7 @@ def hwfet_epa(vehicle: Vehicle | str, dt: float | None = None, *, trace: bool = 
     and ``soc_initial``, default the vehicle file's), then the measured HWFET from the state it
     left."""
     vehicle = engine_tested(as_vehicle(vehicle), "hwfet_epa")
-    hwfet = load_cycle("hwfet")
+    hwfet = load_cycle(TEST_CYCLES["hwfet_epa"])
     ambient = parameter(vehicle, "ambient_c") if has_warm_up_model(vehicle) else None
     warm_up = simulate(vehicle, hwfet, dt, engine_temperature_c=ambient, trace=False, soc_initial=soc_initial)
     test = single_cycle(vehicle, hwfet, dt, soc_initial=carried(warm_up.summary.soc_end),

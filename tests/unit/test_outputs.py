@@ -5,11 +5,13 @@ line naming the option, exit 2 (hevsim.outputs, hevsim.cli)."""
 from __future__ import annotations
 
 import os
+import shutil
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
+from hevsim.cycles import csv_reader, cycle_path
 from hevsim.outputs import Output, TraceWriter
 
 from ..helpers import in_process
@@ -57,6 +59,23 @@ def test_a_trace_on_the_cycle_it_reads(short_cycle: Path, capsys) -> None:
     refused(run_args(short_cycle, "--trace", str(short_cycle), "--force"), capsys,
             "--trace: expected a file of its own (it is also --cycle)")
     assert short_cycle.read_bytes() == before
+
+
+@pytest.mark.parametrize("cycle, shipped", [("udds", "udds"), ("UDDS", "udds"), ("ftp75", "udds"),
+                                            ("hwfet_epa", "hwfet")])
+def test_a_trace_on_the_shipped_cycle_it_reads(tmp_path: Path, capsys, monkeypatch, cycle: str, shipped: str) -> None:
+    """Even with --force: ``--cycle udds --trace .../cycles/data/udds.csv`` had overwritten the
+    shipped cycle (the input had been taken for a file ./udds). The shipped files here are copies."""
+    data = tmp_path / "data"
+    data.mkdir()
+    for name in ("udds", "hwfet"):
+        shutil.copy(cycle_path(name), data / f"{name}.csv")
+    monkeypatch.setattr(csv_reader, "_shipped_data", lambda: data)
+    target = data / f"{shipped}.csv"
+    before = target.read_bytes()
+    refused(["run", "--vehicle", "insight2000", "--cycle", cycle, "--trace", str(target), "--force"], capsys,
+            "--trace: expected a file of its own (it is also --cycle)")
+    assert target.read_bytes() == before
 
 
 @pytest.mark.parametrize("where, fragment", [

@@ -1,6 +1,7 @@
 """Drive cycles: speed and grade against time, the shipped standard cycles and a CSV reader."""
 
-from hevsim.cycles.csv_reader import list_cycles, load_cycle
+from hevsim.cycles.csv_reader import cycle_path, list_cycles, load_cycle
 from hevsim.cycles.drive_cycle import DriveCycle, FluctuatingCycleWarning, OffSampleStepWarning, concatenate
 
-__all__ = ["DriveCycle", "FluctuatingCycleWarning", "OffSampleStepWarning", "concatenate", "list_cycles", "load_cycle"]
+__all__ = ["DriveCycle", "FluctuatingCycleWarning", "OffSampleStepWarning", "concatenate", "cycle_path", "list_cycles",
+           "load_cycle"]

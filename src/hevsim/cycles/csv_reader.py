@@ -52,6 +52,17 @@ def load_cycle(name_or_path: str | Path) -> DriveCycle:
     A ``str`` with no path separator and no ``.csv`` suffix is a name; anything else is a path.
     Raises ``InputError`` naming the file, the column and what was expected.
     """
+    source, name, path = _located(name_or_path)
+    return _cached(path, lambda: _parse(source, name, path))
+
+
+def cycle_path(name_or_path: str | Path) -> Path:
+    """The file ``load_cycle`` reads for ``name_or_path``: a shipped cycle's own, or the path given."""
+    return _located(name_or_path)[2]
+
+
+def _located(name_or_path: str | Path) -> tuple[str, str, Path]:
+    """(the source errors name, the cycle's name, its file) of a shipped name or a path."""
     if not isinstance(name_or_path, str | os.PathLike):
         raise InputError(ARGUMENT, "cycle", "a DriveCycle, a shipped cycle's name or the path of a cycle CSV",
                          type(name_or_path).__name__)
@@ -59,12 +70,11 @@ def load_cycle(name_or_path: str | Path) -> DriveCycle:
     if isinstance(name_or_path, os.PathLike) or "/" in text or "\\" in text or text.lower().endswith(".csv"):
         path = Path(name_or_path)
         check_path_name(path)
-        return _cached(path, lambda: _parse(str(path), path.stem, path))
+        return str(path), path.stem, path
     name = text.strip().lower()
     if name not in _SHIPPED:
         raise InputError(text, "cycle", "one of " + ", ".join(list_cycles()) + bare_name_hint(text, ".csv"))
-    resource = _shipped_data() / _SHIPPED[name]
-    return _cached(resource, lambda: _parse(name, name, resource))
+    return name, name, _shipped_data() / _SHIPPED[name]
 
 
 @cache
