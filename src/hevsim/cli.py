@@ -195,18 +195,16 @@ def command_run(args: argparse.Namespace) -> None:
     from .simulate import check_dt
 
     vehicle = vehicle_of(args)
+    check_beside_compare_optimal(args)
     trace, plots = checked_outputs(args, vehicle)
     check_dt(args.dt)
     name = test_name(args.cycle)
-    if args.strategy and args.compare_optimal:
-        raise InputError(ARGUMENT, "strategy", "no --strategy with --compare-optimal, which runs every strategy",
-                         args.strategy)
     if (args.strategy or args.compare_optimal) and name is not None:
         raise InputError(ARGUMENT, "cycle", "a single cycle for an optimiser (it has no cold-start model)", name)
     if args.smooth is not None and name is not None:
         raise InputError(ARGUMENT, "smooth", "a single cycle to smooth (a test procedure drives its own)", name)
     if args.compare_optimal:
-        return compare_optimal(vehicle, cycle_of(args), args.dt, args.format)
+        return compare_optimal(vehicle, cycle_of(args), args.dt, args.soc_initial, args.format)
     run = (partial(procedures.TESTS[name], vehicle, args.dt) if name is not None else
            partial(procedures.single_cycle, vehicle, cycle_of(args), args.dt, strategy=args.strategy))
     if trace is not None and not plots:  # the trace goes to disk as it is made
@@ -226,10 +224,25 @@ def command_run(args: argparse.Namespace) -> None:
         print(report_table(test))
 
 
-def compare_optimal(vehicle, cycle, dt: float | None, output_format: str) -> None:
+# What --compare-optimal, running every strategy without a trace, cannot take beside it, and why.
+NOT_WITH_COMPARE_OPTIMAL = {"strategy": "which runs every strategy",
+                            "trace": "which keeps no trace (a run with one --strategy writes its own)",
+                            "plot": "which draws no plot (a run with one --strategy draws its own)"}
+
+
+def check_beside_compare_optimal(args: argparse.Namespace) -> None:
+    if not args.compare_optimal:
+        return
+    for option, why in NOT_WITH_COMPARE_OPTIMAL.items():
+        given = getattr(args, option)
+        if given is not None:
+            raise InputError(ARGUMENT, option, f"no --{option} with --compare-optimal, {why}", str(given))
+
+
+def compare_optimal(vehicle, cycle, dt: float | None, soc_initial: float | None, output_format: str) -> None:
     from .optimality import compare
 
-    table = compare(vehicle, cycle, dt)
+    table = compare(vehicle, cycle, dt, soc_initial=soc_initial)
     if output_format == "json":
         rows = [{"strategy": strategy, **row} for strategy, row in table.to_dict(orient="index").items()]
         print(json.dumps(finite_or_null(rows), indent=2, allow_nan=False))

@@ -19,14 +19,16 @@ from .simulate import as_cycle, as_vehicle, fuel_density, simulate
 from .vehicles import Vehicle
 
 
-def compare(vehicle: Vehicle | str, cycle: DriveCycle | str, dt: float | None = None) -> pd.DataFrame:
-    """A row per strategy (the vehicle's own first, the DP's last): fuel at the SOC it started at
-    (g, L/100 km, mpg), the raw fuel and final SOC, whether it kept to the trace, and the gap to
-    the DP's in per cent (of the fuel per distance, or of the grams on a cycle that goes nowhere)."""
+def compare(vehicle: Vehicle | str, cycle: DriveCycle | str, dt: float | None = None, *,
+            soc_initial: float | None = None) -> pd.DataFrame:
+    """A row per strategy (the vehicle's own first, the DP's last), each from ``soc_initial``
+    (default the vehicle file's): fuel at the SOC it started at (g, L/100 km, mpg), the raw
+    fuel and final SOC, whether it kept to the trace, and the gap to the DP's in per cent (of
+    the fuel per distance, or of the grams on a cycle that goes nowhere)."""
     vehicle, cycle = as_vehicle(vehicle), as_cycle(cycle)
-    optimum = simulate(vehicle, cycle, dt, trace=False, strategy="dp").summary
+    optimum = simulate(vehicle, cycle, dt, soc_initial=soc_initial, trace=False, strategy="dp").summary
     price = optimum.optimum["dp_fuel_per_soc_g"]
-    runs = [simulate(vehicle, cycle, dt, trace=False, strategy=strategy).summary
+    runs = [simulate(vehicle, cycle, dt, soc_initial=soc_initial, trace=False, strategy=strategy).summary
             for strategy in (vehicle.strategy, *OPTIMISING_STRATEGIES[1:])] + [optimum]
     rows = []
     for s in runs:

@@ -446,6 +446,16 @@ def test_soc_initial_is_honoured_by_the_epa_tests(capsys, test: str) -> None:
         assert first["soc_start"] == 0.45
 
 
+def test_soc_initial_is_honoured_by_compare_optimal(capsys) -> None:
+    """Every strategy had started from the vehicle file's 0.6, the option ignored without a word."""
+    code, out, err = in_process(["run", "--vehicle", "insight2000", "--cycle", "nycc", "--compare-optimal",
+                                 "--soc-initial", "0.45", "--format", "json"], capsys)
+    assert code == 0, err
+    rows = json.loads(out)
+    assert [row["strategy"] for row in rows] == ["honda_ima", "ecms", "ecms_tuned", "dp"]
+    assert all(row["soc_start"] == 0.45 for row in rows)
+
+
 def test_soc_initial_on_a_car_without_a_battery_is_refused(capsys) -> None:
     code, _, err = in_process(["run", "--vehicle", "fusion2012", "--cycle", "ftp75", "--soc-initial", "0.5"], capsys)
     assert code == 2 and err.endswith("\n") and len(err.splitlines()) == 1
@@ -456,6 +466,11 @@ def test_soc_initial_on_a_car_without_a_battery_is_refused(capsys) -> None:
     # --compare-optimal runs every strategy: a --strategy beside it had been ignored without a word
     (["run", "--vehicle", "insight2000", "--cycle", "udds", "--strategy", "dp", "--compare-optimal"],
      "--strategy: expected no --strategy with --compare-optimal"),
+    # nor does it write a trace or a plot: both had been ignored, the run ending with status 0
+    (["run", "--vehicle", "insight2000", "--cycle", "nycc", "--compare-optimal", "--trace", "{tmp}/co.csv"],
+     "--trace: expected no --trace with --compare-optimal, which keeps no trace"),
+    (["run", "--vehicle", "insight2000", "--cycle", "nycc", "--compare-optimal", "--plot", "{tmp}/co.png"],
+     "--plot: expected no --plot with --compare-optimal, which draws no plot"),
     (["vehicles", "--show", "{tmp}/notes.txt"], "notes.txt: line 1: expected valid JSON"),  # had printed it
     (["vehicles", "--show", ""], "vehicle: expected one of"),  # had listed the vehicles
 ])
