@@ -297,9 +297,16 @@ def report_table(test) -> str:
         f"{'fuel economy, SOC-corrected':<38}  {number(test.fuel_l_per_100km_soc_corrected)} L/100 km, "
         f"{number(test.mpg_us_soc_corrected)} mpg (US)",
         f"{'SOC correction':<38}  {corr.method.replace('_', ' ')} after {corr.repetitions} repetition(s) from SOC "
-        f"{corr.soc_initial:.3f}; net battery {100 * corr.net_battery_share_of_fuel:+.2f} % of fuel energy",
+        f"{corr.soc_initial:.3f}; {net_battery_text(corr)}",
     ]))
     return "\n\n".join(lines)
+
+
+def net_battery_text(corr) -> str:
+    """The balanced run's net battery energy: a share of its fuel energy, or, with no fuel burnt, in kWh."""
+    if math.isnan(corr.net_battery_share_of_fuel):
+        return f"net battery {corr.net_battery_energy_j / J_PER_KWH:+.4f} kWh, no fuel burnt (electric only)"
+    return f"net battery {100 * corr.net_battery_share_of_fuel:+.2f} % of fuel energy"
 
 
 def command_perf(args: argparse.Namespace) -> None:

@@ -64,7 +64,7 @@ class SocCorrection:
     repetitions: int                # runs made, the search's too
     soc_initial: float              # of the last run
     net_battery_energy_j: float     # drawn from storage in it (negative: stored)
-    net_battery_share_of_fuel: float
+    net_battery_share_of_fuel: float  # NaN where no fuel was burnt
     probed: bool = False            # one more run, from another SOC, to give the correction its slope
     searched: bool = False          # the balanced start SOC found between repetitions that bracket balance
 
@@ -134,7 +134,7 @@ def charge_balance(run, soc_initial: float, soc_range: tuple[float, float]) -> t
     results = nearest_balance(repetitions)
     soc, net, fuel = results[0].summary.soc_start, net_battery_j(results), fuel_energy_j(results)
     method = "charge_balanced" if balanced(results) else "not_converged"
-    share = float(net / fuel) if fuel else 0.0
+    share = float(net / fuel) if fuel else np.nan  # no fuel burnt: no share of it (0 had read as balanced)
     corr = SocCorrection(method, 0, float(soc), float(net), share, searched=searched)
     if len(repetitions) >= 2 and correction_pair(repetitions) is None:
         # The car has settled where it neither recovers nor loses charge faster: no two

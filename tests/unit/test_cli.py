@@ -289,6 +289,15 @@ def test_perf_table_shows_the_published_figure_beside_the_model(capsys) -> None:
     assert code == 0 and "published 0-100 km/h" in out and "Canadian Auto Press" in out
 
 
+def test_an_electric_only_run_names_its_battery_energy_not_a_share_of_no_fuel(capsys) -> None:
+    """The Volt on NYCC burns nothing: its correction had read "net battery +0.00 % of fuel energy"."""
+    code, out, _ = in_process(["run", "--vehicle", "volt2016", "--cycle", "nycc"], capsys)
+    correction = next(line for line in out.splitlines() if line.startswith("SOC correction"))
+    assert code == 0 and correction.endswith("kWh, no fuel burnt (electric only)") and "% of fuel" not in correction
+    code, out, _ = in_process(["run", "--vehicle", "volt2016", "--cycle", "nycc", "--format", "json"], capsys)
+    assert json.loads(out)["soc_correction"]["net_battery_share_of_fuel"] is None
+
+
 @pytest.mark.parametrize("args, names", [
     (["perf", "--vehicle", "no_such_car"], "vehicle"),
     (["perf", "--vehicle", "leaf2016", "--dt", "5"], "--dt"),
