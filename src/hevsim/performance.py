@@ -51,7 +51,7 @@ class RoadTest(NamedTuple):
     """A published figure, and the mass of the car that was tested where it differs from the
     vehicle file's (a road test carries a driver, not the EPA's 136 kg load)."""
 
-    value: float
+    value: float  # s: every published figure is one of SPRINTS' times
     source: str
     mass_kg: tuple[float, float, float] | None = None   # (low, central, high); None: the vehicle file's mass
     mass_source: str = ""
@@ -201,7 +201,7 @@ def published_comparison(vehicle: Vehicle, figures: dict[str, float], dt_s: floa
         else:
             low, model, high = (sprint(variant(vehicle, {"chassis.mass_kg": m}, 0), field, dt_s) for m in test.mass_kg)
             mass_kg = test.mass_kg[1]
-        rows.append({"vehicle": vehicle.name, "figure": FIGURES[field][0], "model": model, "published": test.value,
+        rows.append({"vehicle": vehicle.name, "figure": FIGURES[field][0], "model_s": model, "published_s": test.value,
                      "error_percent": 100.0 * (model / test.value - 1.0), "mass_kg": mass_kg,
                      "error_percent_lightest": 100.0 * (low / test.value - 1.0),
                      "error_percent_heaviest": 100.0 * (high / test.value - 1.0),
@@ -229,9 +229,9 @@ def figure_text(value: float, unit: str) -> str:
 
 def published_text(row: dict) -> str:
     """One published figure beside the model's, in a line."""
-    if row["model"] != row["model"]:
-        return f"{row['published']:g} (the model does not reach it): {row['source']}"
-    text = f"{row['published']:g} (model {row['model']:.2f}, {row['error_percent']:+.1f} %"
+    if row["model_s"] != row["model_s"]:
+        return f"{row['published_s']:g} s (the model does not reach it): {row['source']}"
+    text = f"{row['published_s']:g} s (model {row['model_s']:.2f} s, {row['error_percent']:+.1f} %"
     low, high = row["error_percent_lightest"], row["error_percent_heaviest"]
     if low == low:
         text += f" at {row['mass_kg']:.0f} kg, {low:+.1f} to {high:+.1f} % across the tested car's mass"

@@ -202,7 +202,7 @@ COMPARISON_COLUMNS = {"vehicle": "vehicle", "cycle": "cycle", "fuel_l": "fuel L"
 
 
 PUBLISHED_PERFORMANCE_COLUMNS = {
-    "vehicle": "vehicle", "figure": "figure", "model": "model s", "published": "published s",
+    "vehicle": "vehicle", "figure": "figure", "model_s": "model s", "published_s": "published s",
     "error_percent": "error %", "mass_kg": "mass kg", "error_percent_lightest": "error % lightest",
     "error_percent_heaviest": "error % heaviest", "mass_basis": "mass", "source": "source"}
 

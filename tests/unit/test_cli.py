@@ -282,11 +282,14 @@ def test_perf_prints_every_figure_as_json(capsys) -> None:
     assert {"zero_to_60_mph_s", "zero_to_100_kmh_s", "passing_50_to_70_mph_s", "top_speed_kmh",
             "gradeability_55_mph_percent", "launch_limits"} <= set(figures)
     assert figures["vehicle"] == "leaf2016" and figures["dt_s"] == 0.025
+    published = figures["published"][0]  # its times named with their unit, as every other figure is
+    assert published["figure"] == "0-60 mph" and published["published_s"] == 10.0 and published["model_s"] > 0.0
 
 
 def test_perf_table_shows_the_published_figure_beside_the_model(capsys) -> None:
     code, out, _ = in_process(["perf", "--vehicle", "insight2000"], capsys)
     assert code == 0 and "published 0-100 km/h" in out and "Canadian Auto Press" in out
+    assert "10.9 s (model 11.49 s, +5.4 %" in out
 
 
 def test_an_electric_only_run_names_its_battery_energy_not_a_share_of_no_fuel(capsys) -> None:

@@ -45,7 +45,7 @@ def test_insight_zero_to_100_within_10_percent_of_the_road_test() -> None:
     against "just under 11 seconds"; at the EPA test mass (1,000 kg) 12.3 s."""
     row = published("insight2000", "zero_to_100_kmh_s")
     assert row["mass_kg"] == pytest.approx(931.0)
-    assert row["model"] == pytest.approx(row["published"], rel=TOLERANCE)
+    assert row["model_s"] == pytest.approx(row["published_s"], rel=TOLERANCE)
 
 
 def test_a_road_test_at_another_mass_is_run_at_that_mass() -> None:
@@ -54,7 +54,7 @@ def test_a_road_test_at_another_mass_is_run_at_that_mass() -> None:
     row, own = published("insight2000", "zero_to_100_kmh_s"), figures("insight2000").zero_to_100_kmh_s
     assert perf.PUBLISHED["insight2000"]["zero_to_100_kmh_s"].mass_kg[2] == hevsim.load_vehicle(
         "insight2000").spec.chassis.mass_kg
-    assert 100.0 * (own / row["published"] - 1.0) == pytest.approx(row["error_percent_heaviest"], abs=1e-9)
+    assert 100.0 * (own / row["published_s"] - 1.0) == pytest.approx(row["error_percent_heaviest"], abs=1e-9)
     assert row["error_percent_lightest"] < row["error_percent"] < row["error_percent_heaviest"]
 
 
@@ -62,8 +62,8 @@ def test_leaf_zero_to_60_within_10_percent_of_the_published_figure() -> None:
     """10.2 s against 10 s (a road test of the 2016 car: 10.4 s). Without its machine's 187 lb-ft
     torque limit (FASTSim's record has none: full power from standstill) it was 8.4 s, −16 %."""
     row = published("leaf2016", "zero_to_60_mph_s")
-    assert row["model"] == figures("leaf2016").zero_to_60_mph_s  # at the file's mass: the database names no other
-    assert row["model"] == pytest.approx(row["published"], rel=TOLERANCE)
+    assert row["model_s"] == figures("leaf2016").zero_to_60_mph_s  # at the file's mass: the database names no other
+    assert row["model_s"] == pytest.approx(row["published_s"], rel=TOLERANCE)
 
 
 def test_the_leafs_launch_is_held_to_its_machines_torque() -> None:
