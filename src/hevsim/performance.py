@@ -100,6 +100,7 @@ class Performance:
     top_speed_settled: bool      # False: still accelerating at the end of the run (top speed is a lower bound)
     top_speed_limit: str         # what bound the car at its top speed
     gradeability_55_mph_percent: float
+    gradeability_55_mph_lower_bound: bool  # True: held on the steepest grade searched (GRADE_BRACKET's top)
     launch_limits: dict          # share of the 0-100 km/h run's time at each binding limit
     published: tuple = ()        # each published figure beside the model's at the tested car's mass (dicts)
 
@@ -159,18 +160,19 @@ def holds(vehicle: Vehicle, speed_mps: float, grade: float, dt_s: float) -> bool
     return result.summary.speed_error_max_mps <= EPA_SPEED_TOLERANCE_MPS
 
 
-def gradeability(vehicle: Vehicle, speed_mps: float, dt_s: float) -> float:
-    """The steepest grade (rise/run) held at ``speed_mps``, by bisection; NaN if not even the
-    flat (a car slower than that has no gradeability there: 0 % had read as a figure)."""
+def gradeability(vehicle: Vehicle, speed_mps: float, dt_s: float) -> tuple[float, bool]:
+    """(the steepest grade (rise/run) held at ``speed_mps``, by bisection; whether that is only a
+    lower bound, the steepest grade searched being held). NaN if not even the flat is held (a
+    car slower than that has no gradeability there: 0 % had read as a figure)."""
     low, high = GRADE_BRACKET
     if not holds(vehicle, speed_mps, low, dt_s):
-        return math.nan
+        return math.nan, False
     if holds(vehicle, speed_mps, high, dt_s):
-        return high
+        return high, True
     while high - low > GRADE_RESOLUTION:
         middle = 0.5 * (low + high)
         low, high = (middle, high) if holds(vehicle, speed_mps, middle, dt_s) else (low, middle)
-    return low
+    return low, False
 
 
 def performance(vehicle: Vehicle | str | Path, dt: float | None = None) -> Performance:
@@ -183,9 +185,11 @@ def performance(vehicle: Vehicle | str | Path, dt: float | None = None) -> Perfo
                "passing_50_to_70_mph_s": sprint(vehicle, "passing_50_to_70_mph_s", dt)}
     top, settled, top_limit = top_speed(vehicle, dt)
     figures["top_speed_kmh"] = top / MPS_PER_KMH
-    figures["gradeability_55_mph_percent"] = 100.0 * gradeability(vehicle, 55.0 * MPS_PER_MPH, dt)
+    grade, grade_lower_bound = gradeability(vehicle, 55.0 * MPS_PER_MPH, dt)
+    figures["gradeability_55_mph_percent"] = 100.0 * grade
     return Performance(
         vehicle=vehicle.name, dt_s=dt, **figures, top_speed_settled=settled, top_speed_limit=top_limit,
+        gradeability_55_mph_lower_bound=grade_lower_bound,
         launch_limits=limit_shares(launch, REST_S, REST_S + (zero_to_100 if zero_to_100 == zero_to_100 else SPRINT_S)),
         published=tuple(published_comparison(vehicle, figures, dt)))
 
@@ -211,15 +215,24 @@ def published_comparison(vehicle: Vehicle, figures: dict[str, float], dt_s: floa
 
 def performance_table(figures: Performance) -> str:
     """The figures as aligned text, with the published ones where there are."""
+    notes = figure_notes(figures)
     rows = [("vehicle", figures.vehicle), ("time step", f"{figures.dt_s:g} s")]
-    rows += [(f"{label}", figure_text(getattr(figures, field), unit)) for field, (label, unit) in FIGURES.items()]
-    rows[-2] = (rows[-2][0], rows[-2][1] + f" ({figures.top_speed_limit}"
-                + ("" if figures.top_speed_settled else "; still accelerating: a lower bound") + ")")
+    rows += [(label, figure_text(getattr(figures, field), unit) + notes.get(field, ""))
+             for field, (label, unit) in FIGURES.items()]
     rows.append(("0-100 km/h, time at each limit", ", ".join(f"{k} {100 * v:.0f} %"
                                                              for k, v in figures.launch_limits.items() if v >= 0.005)))
     rows += [(f"published {row['figure']}", published_text(row)) for row in figures.published]
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+def figure_notes(figures: Performance) -> dict[str, str]:
+    """What the table says beside a figure (by field): the limit at top speed, and that a figure is a bound."""
+    top = figures.top_speed_limit + ("" if figures.top_speed_settled else "; still accelerating: a lower bound")
+    notes = {"top_speed_kmh": f" ({top})"}
+    if figures.gradeability_55_mph_lower_bound:
+        notes["gradeability_55_mph_percent"] = " (held on the steepest grade searched: a lower bound)"
+    return notes
 
 
 def figure_text(value: float, unit: str) -> str:

@@ -301,6 +301,17 @@ def test_an_electric_only_run_names_its_battery_energy_not_a_share_of_no_fuel(ca
     assert json.loads(out)["soc_correction"]["net_battery_share_of_fuel"] is None
 
 
+def test_a_gradeability_at_the_searchs_ceiling_reads_as_a_lower_bound(capsys) -> None:
+    """A 500 kg Fusion holds 55 mph up the steepest grade searched: that had read as a measured 60.00 %."""
+    args = ["perf", "--vehicle", "fusion2012", "--set", "chassis.mass_kg=500"]
+    code, out, _ = in_process(args, capsys)
+    assert code == 0
+    assert "60.00 % (held on the steepest grade searched: a lower bound)" in out
+    code, out, _ = in_process(args + ["--format", "json"], capsys)
+    figures = json.loads(out)
+    assert figures["gradeability_55_mph_percent"] == 60.0 and figures["gradeability_55_mph_lower_bound"] is True
+
+
 @pytest.mark.parametrize("args, names", [
     (["perf", "--vehicle", "no_such_car"], "vehicle"),
     (["perf", "--vehicle", "leaf2016", "--dt", "5"], "--dt"),

@@ -124,7 +124,7 @@ def test_every_figure_is_finite_and_ordered(vehicle: str) -> None:
     assert 0.0 < f.zero_to_60_mph_s < f.zero_to_100_kmh_s < perf.SPRINT_S
     assert 0.0 < f.passing_50_to_70_mph_s < perf.SPRINT_S
     assert f.top_speed_settled and 100.0 < f.top_speed_kmh < perf.DEMAND_MPS / MPS_PER_KMH
-    assert 0.0 < f.gradeability_55_mph_percent < 100.0 * perf.GRADE_BRACKET[1]
+    assert 0.0 < f.gradeability_55_mph_percent < 100.0 * perf.GRADE_BRACKET[1] and not f.gradeability_55_mph_lower_bound
 
 
 @pytest.mark.parametrize("vehicle", SHIPPED)
@@ -176,7 +176,7 @@ def test_no_gradeability_where_the_flat_is_not_held() -> None:
     """A car that cannot hold 55 mph on the flat has no gradeability at 55 mph (it had read 0 %)."""
     heavy = hevsim.variant("insight2000", {"chassis.mass_kg": [50000.0]}, 0)
     assert not perf.holds(heavy, 55.0 * hevsim.units.MPS_PER_MPH, 0.0, perf.PERFORMANCE_STEP_S)
-    assert math.isnan(perf.gradeability(heavy, 55.0 * hevsim.units.MPS_PER_MPH, perf.PERFORMANCE_STEP_S))
+    assert math.isnan(perf.gradeability(heavy, 55.0 * hevsim.units.MPS_PER_MPH, perf.PERFORMANCE_STEP_S)[0])
 
 
 def test_time_to_interpolates_within_the_step() -> None:
