@@ -10,8 +10,10 @@ Definitions (SAE J1491, "Vehicle Acceleration Measurement", measures the same qu
 level road; the test procedure there is the driver's, the figures here are the model's):
 - 0–60 mph and 0–100 km/h: from rest, the time from the demand's start to the speed;
 - 50–70 mph passing: from a steady 50 mph, the time to 70 mph;
-- top speed: the highest speed held at the end of a long full-throttle run (the battery may be
-  empty by then, as on a real car's sustained run);
+- top speed: the speed held at the end of a long full-throttle run, the car neither speeding up
+  nor slowing and its battery's charge no longer falling (a hybrid's battery may be at its floor
+  by then, as on a real car's sustained run; a car whose battery is its only source holds it
+  until the battery runs out, where it is read);
 - gradeability at 55 mph: the steepest grade on which the car holds 55 mph within the EPA's
   ±2 mph trace tolerance for ``HOLD_S``, from the vehicle's initial SOC.
 """
@@ -36,8 +38,16 @@ DEMAND_RAMP_S = 1.0      # the demand rises to DEMAND_MPS over this long: beyond
 REST_S = 2.0             # at rest before a launch
 CRUISE_S = 10.0          # at the initial speed before a passing run, so the gear and state settle
 SPRINT_S = 60.0          # long enough for every acceleration figure
-TOP_SPEED_RUN_S = 300.0  # long enough for a car to stop accelerating at its top speed
-SETTLED_ACCELERATION_MPS2 = 0.01  # a car accelerating less than this at the run's end is at its top speed
+# Long enough for every shipped car to settle, its battery drained to its floor or in balance:
+# the Volt's speed still falls 855 s into the run, its battery at its floor from 466 s.
+TOP_SPEED_RUN_S = 1200.0
+SETTLED_WINDOW_S = 30.0           # the end of the run over which a settled car's speed and charge are steady
+SETTLED_ACCELERATION_MPS2 = 1e-3  # a mean acceleration within ± this over the window: the speed is held
+SETTLED_SOC_FALL = 1e-4           # a SOC falling by more than this over the window: the battery still runs down
+# How the top speed was held at the run's end -> what the table says of it.
+TOP_SPEED_STATUS = {"sustained": "", "still_accelerating": "still accelerating: a lower bound",
+                    "still_slowing": "still slowing: an upper bound",
+                    "battery_running_down": "its battery still running down: an upper bound"}
 # A step at which every figure of every shipped vehicle is within 0.1 % of a quarter of it. At
 # full throttle a gear is chosen step by step, so a shift moves with the step: at 0.1 s and 0.05 s
 # the Insight's 50-70 mph time is 0.6 % and 0.7 % off a 0.005 s step's; from 0.025 s, 0.1 %.
@@ -97,7 +107,7 @@ class Performance:
     zero_to_100_kmh_s: float
     passing_50_to_70_mph_s: float
     top_speed_kmh: float
-    top_speed_settled: bool      # False: still accelerating at the end of the run (top speed is a lower bound)
+    top_speed_status: str        # a key of TOP_SPEED_STATUS: "sustained", or why the top speed is only a bound
     top_speed_limit: str         # what bound the car at its top speed
     gradeability_55_mph_percent: float
     gradeability_55_mph_lower_bound: bool  # True: held on the steepest grade searched (GRADE_BRACKET's top)
@@ -145,12 +155,39 @@ def limit_shares(trace, start_s: float, until_s: float) -> dict[str, float]:
     return {name: round(float(share), 4) for name, share in shares.items()}
 
 
-def top_speed(vehicle: Vehicle, dt_s: float) -> tuple[float, bool, str]:
-    """(top speed m/s, settled?, the limit that bound at the end) of a long full-throttle run."""
+def top_speed(vehicle: Vehicle, dt_s: float) -> tuple[float, str, str]:
+    """(top speed m/s, its status (a key of TOP_SPEED_STATUS), the limit that bound there) of a
+    long full-throttle run: the speed at its end, or, for a car without an engine, where its
+    battery runs out (a peak on a battery's charge that an engine cannot hold is no top speed)."""
     trace = full_throttle(vehicle, 0.0, REST_S, TOP_SPEED_RUN_S, dt_s)
-    last = trace.iloc[-round(5.0 / dt_s):]  # the last five seconds
-    settled = float(last["acceleration_mps2"].mean()) < SETTLED_ACCELERATION_MPS2
-    return float(trace["speed_mps"].max()), settled, str(last["limit"].iloc[-1])
+    has_engine = getattr(vehicle.spec, "engine", None) is not None
+    if not has_engine:
+        trace = before_empty(trace)
+    end = trace.iloc[-1]
+    window = trace[trace["time_s"] >= end["time_s"] - SETTLED_WINDOW_S]
+    return float(end["speed_mps"]), held(window, battery_settles=has_engine), str(end["limit"])
+
+
+def before_empty(trace):
+    """The trace before the battery first reaches its floor (all of it if it never does; its
+    first step if it starts there)."""
+    empty = np.flatnonzero(trace["limit"].astype(str).to_numpy() == "soc_low")
+    return trace.iloc[:max(int(empty[0]), 1)] if empty.size else trace
+
+
+def held(window, battery_settles: bool) -> str:
+    """How the speed at the end of ``window`` is held (a key of TOP_SPEED_STATUS). A battery an
+    engine can charge must have stopped running down; an electric car's, its only source, runs
+    down all along."""
+    time, speed = window["time_s"].to_numpy(), window["speed_mps"].to_numpy()
+    acceleration = (speed[-1] - speed[0]) / (time[-1] - time[0]) if time.size > 1 else 0.0
+    if acceleration > SETTLED_ACCELERATION_MPS2:
+        return "still_accelerating"
+    if acceleration < -SETTLED_ACCELERATION_MPS2:
+        return "still_slowing"
+    if battery_settles and "soc" in window and window["soc"].iloc[0] - window["soc"].iloc[-1] > SETTLED_SOC_FALL:
+        return "battery_running_down"
+    return "sustained"
 
 
 def holds(vehicle: Vehicle, speed_mps: float, grade: float, dt_s: float) -> bool:
@@ -183,12 +220,12 @@ def performance(vehicle: Vehicle | str | Path, dt: float | None = None) -> Perfo
     zero_to_100 = time_to(launch, 100.0 * MPS_PER_KMH, REST_S)
     figures = {"zero_to_60_mph_s": time_to(launch, 60.0 * MPS_PER_MPH, REST_S), "zero_to_100_kmh_s": zero_to_100,
                "passing_50_to_70_mph_s": sprint(vehicle, "passing_50_to_70_mph_s", dt)}
-    top, settled, top_limit = top_speed(vehicle, dt)
+    top, top_status, top_limit = top_speed(vehicle, dt)
     figures["top_speed_kmh"] = top / MPS_PER_KMH
     grade, grade_lower_bound = gradeability(vehicle, 55.0 * MPS_PER_MPH, dt)
     figures["gradeability_55_mph_percent"] = 100.0 * grade
     return Performance(
-        vehicle=vehicle.name, dt_s=dt, **figures, top_speed_settled=settled, top_speed_limit=top_limit,
+        vehicle=vehicle.name, dt_s=dt, **figures, top_speed_status=top_status, top_speed_limit=top_limit,
         gradeability_55_mph_lower_bound=grade_lower_bound,
         launch_limits=limit_shares(launch, REST_S, REST_S + (zero_to_100 if zero_to_100 == zero_to_100 else SPRINT_S)),
         published=tuple(published_comparison(vehicle, figures, dt)))
@@ -228,11 +265,16 @@ def performance_table(figures: Performance) -> str:
 
 def figure_notes(figures: Performance) -> dict[str, str]:
     """What the table says beside a figure (by field): the limit at top speed, and that a figure is a bound."""
-    top = figures.top_speed_limit + ("" if figures.top_speed_settled else "; still accelerating: a lower bound")
-    notes = {"top_speed_kmh": f" ({top})"}
+    notes = {"top_speed_kmh": f" ({top_speed_note(figures)})"}
     if figures.gradeability_55_mph_lower_bound:
         notes["gradeability_55_mph_percent"] = " (held on the steepest grade searched: a lower bound)"
     return notes
+
+
+def top_speed_note(figures: Performance) -> str:
+    """The limit that bound at top speed, and, where the speed was not sustained, what bound it is."""
+    status = TOP_SPEED_STATUS[figures.top_speed_status]
+    return figures.top_speed_limit + (f"; {status}" if status else "")
 
 
 def figure_text(value: float, unit: str) -> str:

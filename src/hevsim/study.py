@@ -13,7 +13,7 @@ from tqdm import tqdm
 from . import batch, calibration, procedures
 from .compile_ahead import compile_ahead, groups_by_topology
 from .optimality import compare, gap_row, optimisable_hybrids
-from .performance import Performance, performance
+from .performance import TOP_SPEED_RUN_S, Performance, performance, top_speed_note
 from .results import combined_behaviour
 from .units import J_PER_KWH
 from .vehicles import list_vehicles, load_vehicle
@@ -98,7 +98,7 @@ def fleet_row(vehicle: str, test: procedures.Test) -> dict:
 def performance_row(f: Performance) -> dict:
     return {"vehicle": f.vehicle, "0-60 mph s": f.zero_to_60_mph_s, "0-100 km/h s": f.zero_to_100_kmh_s,
             "50-70 mph s": f.passing_50_to_70_mph_s, "top speed km/h": f.top_speed_kmh,
-            "bound at top speed": f.top_speed_limit, "grade at 55 mph %": f.gradeability_55_mph_percent}
+            "bound at top speed": top_speed_note(f), "grade at 55 mph %": f.gradeability_55_mph_percent}
 
 
 def kwh(joules: float) -> float:
@@ -248,8 +248,9 @@ def markdown(study: Study) -> str:
         table(study.fleet_table),
         "## Full-throttle performance, every shipped vehicle",
         "From the same model at full throttle (`hevsim perf`, docs/performance.md): the driver asks for more than "
-        "the car can give and the loop finds the fastest speed it can deliver at every step. Gradeability: the "
-        "steepest grade held at 55 mph for 60 s.",
+        "the car can give and the loop finds the fastest speed it can deliver at every step. Top speed: the speed "
+        f"held at the end of a {TOP_SPEED_RUN_S:,.0f} s run, the battery's charge no longer falling (a "
+        "battery-electric car's, until it runs out). Gradeability: the steepest grade held at 55 mph for 60 s.",
         table(study.performance_table),
         "Against published road tests, each at the mass of the car that was tested (a road test carries a driver, "
         "not the EPA's 136 kg load), with the error at the lightest and heaviest plausible load:",

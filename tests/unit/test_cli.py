@@ -279,8 +279,9 @@ def test_perf_prints_every_figure_as_json(capsys) -> None:
     code, out, err = in_process(["perf", "--vehicle", "leaf2016", "--format", "json"], capsys)
     figures = json.loads(out)
     assert code == 0 and err == ""
-    assert {"zero_to_60_mph_s", "zero_to_100_kmh_s", "passing_50_to_70_mph_s", "top_speed_kmh",
+    assert {"zero_to_60_mph_s", "zero_to_100_kmh_s", "passing_50_to_70_mph_s", "top_speed_kmh", "top_speed_status",
             "gradeability_55_mph_percent", "launch_limits"} <= set(figures)
+    assert figures["top_speed_status"] == "sustained"
     assert figures["vehicle"] == "leaf2016" and figures["dt_s"] == 0.025
     published = figures["published"][0]  # its times named with their unit, as every other figure is
     assert published["figure"] == "0-60 mph" and published["published_s"] == 10.0 and published["model_s"] > 0.0
