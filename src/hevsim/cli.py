@@ -12,7 +12,7 @@ from functools import partial
 from pathlib import Path
 
 from . import __version__
-from .cycles import list_cycles, load_cycle
+from .cycles import cycle_path, list_cycles, load_cycle
 from .errors import ARGUMENT, InputError
 from .outputs import (TRACE_SUFFIXES, Output, TraceWriter, check_files, check_folder, check_suffix, phase_paths,
                       plot_suffixes, require_parquet, writing)
@@ -162,6 +162,14 @@ def test_name(cycle: str) -> str | None:
     return name if name in TESTS else None
 
 
+def cycle_file(cycle: str) -> Path:
+    """The file a run of ``--cycle`` reads: a shipped cycle's own (a test procedure's), or the path given."""
+    from .procedures import TEST_CYCLES
+
+    test = test_name(cycle)
+    return cycle_path(TEST_CYCLES[test] if test is not None else cycle)
+
+
 def checked_outputs(args: argparse.Namespace, vehicle) -> tuple[Output | None, list[Output]]:
     """The trace and the plot files of a run, every one checked before the run starts."""
     from .procedures import test_phases
@@ -176,7 +184,7 @@ def checked_outputs(args: argparse.Namespace, vehicle) -> tuple[Output | None, l
         test = test_name(args.cycle)
         phases = test_phases(test, vehicle) if test is not None else ()
         plots = [Output("--plot", path) for path in phase_paths(args.plot, phases)]
-    inputs = [Output("--cycle", Path(args.cycle)), Output("--vehicle", Path(args.vehicle)),
+    inputs = [Output("--cycle", cycle_file(args.cycle)), Output("--vehicle", resolve_vehicle_path(args.vehicle)),
               *(Output("a table of --vehicle", path) for path in tables_of(args.vehicle))]
     check_files(([trace] if trace else []) + plots, args.force, inputs)
     return trace, plots
@@ -187,18 +195,16 @@ def command_run(args: argparse.Namespace) -> None:
     from .simulate import check_dt
 
     vehicle = vehicle_of(args)
+    check_beside_compare_optimal(args)
     trace, plots = checked_outputs(args, vehicle)
     check_dt(args.dt)
     name = test_name(args.cycle)
-    if args.strategy and args.compare_optimal:
-        raise InputError(ARGUMENT, "strategy", "no --strategy with --compare-optimal, which runs every strategy",
-                         args.strategy)
     if (args.strategy or args.compare_optimal) and name is not None:
         raise InputError(ARGUMENT, "cycle", "a single cycle for an optimiser (it has no cold-start model)", name)
     if args.smooth is not None and name is not None:
         raise InputError(ARGUMENT, "smooth", "a single cycle to smooth (a test procedure drives its own)", name)
     if args.compare_optimal:
-        return compare_optimal(vehicle, cycle_of(args), args.dt, args.format)
+        return compare_optimal(vehicle, cycle_of(args), args.dt, args.soc_initial, args.format)
     run = (partial(procedures.TESTS[name], vehicle, args.dt) if name is not None else
            partial(procedures.single_cycle, vehicle, cycle_of(args), args.dt, strategy=args.strategy))
     if trace is not None and not plots:  # the trace goes to disk as it is made
@@ -218,10 +224,25 @@ def command_run(args: argparse.Namespace) -> None:
         print(report_table(test))
 
 
-def compare_optimal(vehicle, cycle, dt: float | None, output_format: str) -> None:
+# What --compare-optimal, running every strategy without a trace, cannot take beside it, and why.
+NOT_WITH_COMPARE_OPTIMAL = {"strategy": "which runs every strategy",
+                            "trace": "which keeps no trace (a run with one --strategy writes its own)",
+                            "plot": "which draws no plot (a run with one --strategy draws its own)"}
+
+
+def check_beside_compare_optimal(args: argparse.Namespace) -> None:
+    if not args.compare_optimal:
+        return
+    for option, why in NOT_WITH_COMPARE_OPTIMAL.items():
+        given = getattr(args, option)
+        if given is not None:
+            raise InputError(ARGUMENT, option, f"no --{option} with --compare-optimal, {why}", str(given))
+
+
+def compare_optimal(vehicle, cycle, dt: float | None, soc_initial: float | None, output_format: str) -> None:
     from .optimality import compare
 
-    table = compare(vehicle, cycle, dt)
+    table = compare(vehicle, cycle, dt, soc_initial=soc_initial)
     if output_format == "json":
         rows = [{"strategy": strategy, **row} for strategy, row in table.to_dict(orient="index").items()]
         print(json.dumps(finite_or_null(rows), indent=2, allow_nan=False))
@@ -276,9 +297,16 @@ def report_table(test) -> str:
         f"{'fuel economy, SOC-corrected':<38}  {number(test.fuel_l_per_100km_soc_corrected)} L/100 km, "
         f"{number(test.mpg_us_soc_corrected)} mpg (US)",
         f"{'SOC correction':<38}  {corr.method.replace('_', ' ')} after {corr.repetitions} repetition(s) from SOC "
-        f"{corr.soc_initial:.3f}; net battery {100 * corr.net_battery_share_of_fuel:+.2f} % of fuel energy",
+        f"{corr.soc_initial:.3f}; {net_battery_text(corr)}",
     ]))
     return "\n\n".join(lines)
+
+
+def net_battery_text(corr) -> str:
+    """The balanced run's net battery energy: a share of its fuel energy, or, with no fuel burnt, in kWh."""
+    if math.isnan(corr.net_battery_share_of_fuel):
+        return f"net battery {corr.net_battery_energy_j / J_PER_KWH:+.4f} kWh, no fuel burnt (electric only)"
+    return f"net battery {100 * corr.net_battery_share_of_fuel:+.2f} % of fuel energy"
 
 
 def command_perf(args: argparse.Namespace) -> None:
@@ -296,11 +324,12 @@ def command_study(args: argparse.Namespace) -> None:
     from .simulate import check_dt
     from .study import markdown, run_study, write_report
 
+    dt = check_dt(args.dt)  # every argument checked before the folder is made
     out = Output("--out", args.out)
     check_folder(out, args.force)
     with writing(out):  # made before the study runs, so that a folder that cannot be is told at once
         args.out.mkdir(parents=True, exist_ok=True)
-    study = run_study(check_dt(args.dt))
+    study = run_study(dt)
     with writing(out):
         files = write_report(study, args.out, plot_run)
     print(markdown(study))

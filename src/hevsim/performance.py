@@ -10,8 +10,10 @@ Definitions (SAE J1491, "Vehicle Acceleration Measurement", measures the same qu
 level road; the test procedure there is the driver's, the figures here are the model's):
 - 0–60 mph and 0–100 km/h: from rest, the time from the demand's start to the speed;
 - 50–70 mph passing: from a steady 50 mph, the time to 70 mph;
-- top speed: the highest speed held at the end of a long full-throttle run (the battery may be
-  empty by then, as on a real car's sustained run);
+- top speed: the speed held at the end of a long full-throttle run, the car neither speeding up
+  nor slowing and its battery's charge no longer falling (a hybrid's battery may be at its floor
+  by then, as on a real car's sustained run; a car whose battery is its only source holds it
+  until the battery runs out, where it is read);
 - gradeability at 55 mph: the steepest grade on which the car holds 55 mph within the EPA's
   ±2 mph trace tolerance for ``HOLD_S``, from the vehicle's initial SOC.
 """
@@ -36,8 +38,16 @@ DEMAND_RAMP_S = 1.0      # the demand rises to DEMAND_MPS over this long: beyond
 REST_S = 2.0             # at rest before a launch
 CRUISE_S = 10.0          # at the initial speed before a passing run, so the gear and state settle
 SPRINT_S = 60.0          # long enough for every acceleration figure
-TOP_SPEED_RUN_S = 300.0  # long enough for a car to stop accelerating at its top speed
-SETTLED_ACCELERATION_MPS2 = 0.01  # a car accelerating less than this at the run's end is at its top speed
+# Long enough for every shipped car to settle, its battery drained to its floor or in balance:
+# the Volt's speed still falls 855 s into the run, its battery at its floor from 466 s.
+TOP_SPEED_RUN_S = 1200.0
+SETTLED_WINDOW_S = 30.0           # the end of the run over which a settled car's speed and charge are steady
+SETTLED_ACCELERATION_MPS2 = 1e-3  # a mean acceleration within ± this over the window: the speed is held
+SETTLED_SOC_FALL = 1e-4           # a SOC falling by more than this over the window: the battery still runs down
+# How the top speed was held at the run's end -> what the table says of it.
+TOP_SPEED_STATUS = {"sustained": "", "still_accelerating": "still accelerating: a lower bound",
+                    "still_slowing": "still slowing: an upper bound",
+                    "battery_running_down": "its battery still running down: an upper bound"}
 # A step at which every figure of every shipped vehicle is within 0.1 % of a quarter of it. At
 # full throttle a gear is chosen step by step, so a shift moves with the step: at 0.1 s and 0.05 s
 # the Insight's 50-70 mph time is 0.6 % and 0.7 % off a 0.005 s step's; from 0.025 s, 0.1 %.
@@ -51,7 +61,7 @@ class RoadTest(NamedTuple):
     """A published figure, and the mass of the car that was tested where it differs from the
     vehicle file's (a road test carries a driver, not the EPA's 136 kg load)."""
 
-    value: float
+    value: float  # s: every published figure is one of SPRINTS' times
     source: str
     mass_kg: tuple[float, float, float] | None = None   # (low, central, high); None: the vehicle file's mass
     mass_source: str = ""
@@ -97,9 +107,10 @@ class Performance:
     zero_to_100_kmh_s: float
     passing_50_to_70_mph_s: float
     top_speed_kmh: float
-    top_speed_settled: bool      # False: still accelerating at the end of the run (top speed is a lower bound)
+    top_speed_status: str        # a key of TOP_SPEED_STATUS: "sustained", or why the top speed is only a bound
     top_speed_limit: str         # what bound the car at its top speed
     gradeability_55_mph_percent: float
+    gradeability_55_mph_lower_bound: bool  # True: held on the steepest grade searched (GRADE_BRACKET's top)
     launch_limits: dict          # share of the 0-100 km/h run's time at each binding limit
     published: tuple = ()        # each published figure beside the model's at the tested car's mass (dicts)
 
@@ -144,12 +155,39 @@ def limit_shares(trace, start_s: float, until_s: float) -> dict[str, float]:
     return {name: round(float(share), 4) for name, share in shares.items()}
 
 
-def top_speed(vehicle: Vehicle, dt_s: float) -> tuple[float, bool, str]:
-    """(top speed m/s, settled?, the limit that bound at the end) of a long full-throttle run."""
+def top_speed(vehicle: Vehicle, dt_s: float) -> tuple[float, str, str]:
+    """(top speed m/s, its status (a key of TOP_SPEED_STATUS), the limit that bound there) of a
+    long full-throttle run: the speed at its end, or, for a car without an engine, where its
+    battery runs out (a peak on a battery's charge that an engine cannot hold is no top speed)."""
     trace = full_throttle(vehicle, 0.0, REST_S, TOP_SPEED_RUN_S, dt_s)
-    last = trace.iloc[-round(5.0 / dt_s):]  # the last five seconds
-    settled = float(last["acceleration_mps2"].mean()) < SETTLED_ACCELERATION_MPS2
-    return float(trace["speed_mps"].max()), settled, str(last["limit"].iloc[-1])
+    has_engine = getattr(vehicle.spec, "engine", None) is not None
+    if not has_engine:
+        trace = before_empty(trace)
+    end = trace.iloc[-1]
+    window = trace[trace["time_s"] >= end["time_s"] - SETTLED_WINDOW_S]
+    return float(end["speed_mps"]), held(window, battery_settles=has_engine), str(end["limit"])
+
+
+def before_empty(trace):
+    """The trace before the battery first reaches its floor (all of it if it never does; its
+    first step if it starts there)."""
+    empty = np.flatnonzero(trace["limit"].astype(str).to_numpy() == "soc_low")
+    return trace.iloc[:max(int(empty[0]), 1)] if empty.size else trace
+
+
+def held(window, battery_settles: bool) -> str:
+    """How the speed at the end of ``window`` is held (a key of TOP_SPEED_STATUS). A battery an
+    engine can charge must have stopped running down; an electric car's, its only source, runs
+    down all along."""
+    time, speed = window["time_s"].to_numpy(), window["speed_mps"].to_numpy()
+    acceleration = (speed[-1] - speed[0]) / (time[-1] - time[0]) if time.size > 1 else 0.0
+    if acceleration > SETTLED_ACCELERATION_MPS2:
+        return "still_accelerating"
+    if acceleration < -SETTLED_ACCELERATION_MPS2:
+        return "still_slowing"
+    if battery_settles and "soc" in window and window["soc"].iloc[0] - window["soc"].iloc[-1] > SETTLED_SOC_FALL:
+        return "battery_running_down"
+    return "sustained"
 
 
 def holds(vehicle: Vehicle, speed_mps: float, grade: float, dt_s: float) -> bool:
@@ -159,18 +197,19 @@ def holds(vehicle: Vehicle, speed_mps: float, grade: float, dt_s: float) -> bool
     return result.summary.speed_error_max_mps <= EPA_SPEED_TOLERANCE_MPS
 
 
-def gradeability(vehicle: Vehicle, speed_mps: float, dt_s: float) -> float:
-    """The steepest grade (rise/run) held at ``speed_mps``, by bisection; NaN if not even the
-    flat (a car slower than that has no gradeability there: 0 % had read as a figure)."""
+def gradeability(vehicle: Vehicle, speed_mps: float, dt_s: float) -> tuple[float, bool]:
+    """(the steepest grade (rise/run) held at ``speed_mps``, by bisection; whether that is only a
+    lower bound, the steepest grade searched being held). NaN if not even the flat is held (a
+    car slower than that has no gradeability there: 0 % had read as a figure)."""
     low, high = GRADE_BRACKET
     if not holds(vehicle, speed_mps, low, dt_s):
-        return math.nan
+        return math.nan, False
     if holds(vehicle, speed_mps, high, dt_s):
-        return high
+        return high, True
     while high - low > GRADE_RESOLUTION:
         middle = 0.5 * (low + high)
         low, high = (middle, high) if holds(vehicle, speed_mps, middle, dt_s) else (low, middle)
-    return low
+    return low, False
 
 
 def performance(vehicle: Vehicle | str | Path, dt: float | None = None) -> Performance:
@@ -181,11 +220,13 @@ def performance(vehicle: Vehicle | str | Path, dt: float | None = None) -> Perfo
     zero_to_100 = time_to(launch, 100.0 * MPS_PER_KMH, REST_S)
     figures = {"zero_to_60_mph_s": time_to(launch, 60.0 * MPS_PER_MPH, REST_S), "zero_to_100_kmh_s": zero_to_100,
                "passing_50_to_70_mph_s": sprint(vehicle, "passing_50_to_70_mph_s", dt)}
-    top, settled, top_limit = top_speed(vehicle, dt)
+    top, top_status, top_limit = top_speed(vehicle, dt)
     figures["top_speed_kmh"] = top / MPS_PER_KMH
-    figures["gradeability_55_mph_percent"] = 100.0 * gradeability(vehicle, 55.0 * MPS_PER_MPH, dt)
+    grade, grade_lower_bound = gradeability(vehicle, 55.0 * MPS_PER_MPH, dt)
+    figures["gradeability_55_mph_percent"] = 100.0 * grade
     return Performance(
-        vehicle=vehicle.name, dt_s=dt, **figures, top_speed_settled=settled, top_speed_limit=top_limit,
+        vehicle=vehicle.name, dt_s=dt, **figures, top_speed_status=top_status, top_speed_limit=top_limit,
+        gradeability_55_mph_lower_bound=grade_lower_bound,
         launch_limits=limit_shares(launch, REST_S, REST_S + (zero_to_100 if zero_to_100 == zero_to_100 else SPRINT_S)),
         published=tuple(published_comparison(vehicle, figures, dt)))
 
@@ -201,7 +242,7 @@ def published_comparison(vehicle: Vehicle, figures: dict[str, float], dt_s: floa
         else:
             low, model, high = (sprint(variant(vehicle, {"chassis.mass_kg": m}, 0), field, dt_s) for m in test.mass_kg)
             mass_kg = test.mass_kg[1]
-        rows.append({"vehicle": vehicle.name, "figure": FIGURES[field][0], "model": model, "published": test.value,
+        rows.append({"vehicle": vehicle.name, "figure": FIGURES[field][0], "model_s": model, "published_s": test.value,
                      "error_percent": 100.0 * (model / test.value - 1.0), "mass_kg": mass_kg,
                      "error_percent_lightest": 100.0 * (low / test.value - 1.0),
                      "error_percent_heaviest": 100.0 * (high / test.value - 1.0),
@@ -211,15 +252,29 @@ def published_comparison(vehicle: Vehicle, figures: dict[str, float], dt_s: floa
 
 def performance_table(figures: Performance) -> str:
     """The figures as aligned text, with the published ones where there are."""
+    notes = figure_notes(figures)
     rows = [("vehicle", figures.vehicle), ("time step", f"{figures.dt_s:g} s")]
-    rows += [(f"{label}", figure_text(getattr(figures, field), unit)) for field, (label, unit) in FIGURES.items()]
-    rows[-2] = (rows[-2][0], rows[-2][1] + f" ({figures.top_speed_limit}"
-                + ("" if figures.top_speed_settled else "; still accelerating: a lower bound") + ")")
+    rows += [(label, figure_text(getattr(figures, field), unit) + notes.get(field, ""))
+             for field, (label, unit) in FIGURES.items()]
     rows.append(("0-100 km/h, time at each limit", ", ".join(f"{k} {100 * v:.0f} %"
                                                              for k, v in figures.launch_limits.items() if v >= 0.005)))
     rows += [(f"published {row['figure']}", published_text(row)) for row in figures.published]
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+def figure_notes(figures: Performance) -> dict[str, str]:
+    """What the table says beside a figure (by field): the limit at top speed, and that a figure is a bound."""
+    notes = {"top_speed_kmh": f" ({top_speed_note(figures)})"}
+    if figures.gradeability_55_mph_lower_bound:
+        notes["gradeability_55_mph_percent"] = " (held on the steepest grade searched: a lower bound)"
+    return notes
+
+
+def top_speed_note(figures: Performance) -> str:
+    """The limit that bound at top speed, and, where the speed was not sustained, what bound it is."""
+    status = TOP_SPEED_STATUS[figures.top_speed_status]
+    return figures.top_speed_limit + (f"; {status}" if status else "")
 
 
 def figure_text(value: float, unit: str) -> str:
@@ -229,9 +284,9 @@ def figure_text(value: float, unit: str) -> str:
 
 def published_text(row: dict) -> str:
     """One published figure beside the model's, in a line."""
-    if row["model"] != row["model"]:
-        return f"{row['published']:g} (the model does not reach it): {row['source']}"
-    text = f"{row['published']:g} (model {row['model']:.2f}, {row['error_percent']:+.1f} %"
+    if row["model_s"] != row["model_s"]:
+        return f"{row['published_s']:g} s (the model does not reach it): {row['source']}"
+    text = f"{row['published_s']:g} s (model {row['model_s']:.2f} s, {row['error_percent']:+.1f} %"
     low, high = row["error_percent_lightest"], row["error_percent_heaviest"]
     if low == low:
         text += f" at {row['mass_kg']:.0f} kg, {low:+.1f} to {high:+.1f} % across the tested car's mass"

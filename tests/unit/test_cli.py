@@ -279,14 +279,38 @@ def test_perf_prints_every_figure_as_json(capsys) -> None:
     code, out, err = in_process(["perf", "--vehicle", "leaf2016", "--format", "json"], capsys)
     figures = json.loads(out)
     assert code == 0 and err == ""
-    assert {"zero_to_60_mph_s", "zero_to_100_kmh_s", "passing_50_to_70_mph_s", "top_speed_kmh",
+    assert {"zero_to_60_mph_s", "zero_to_100_kmh_s", "passing_50_to_70_mph_s", "top_speed_kmh", "top_speed_status",
             "gradeability_55_mph_percent", "launch_limits"} <= set(figures)
+    assert figures["top_speed_status"] == "sustained"
     assert figures["vehicle"] == "leaf2016" and figures["dt_s"] == 0.025
+    published = figures["published"][0]  # its times named with their unit, as every other figure is
+    assert published["figure"] == "0-60 mph" and published["published_s"] == 10.0 and published["model_s"] > 0.0
 
 
 def test_perf_table_shows_the_published_figure_beside_the_model(capsys) -> None:
     code, out, _ = in_process(["perf", "--vehicle", "insight2000"], capsys)
     assert code == 0 and "published 0-100 km/h" in out and "Canadian Auto Press" in out
+    assert "10.9 s (model 11.49 s, +5.4 %" in out
+
+
+def test_an_electric_only_run_names_its_battery_energy_not_a_share_of_no_fuel(capsys) -> None:
+    """The Volt on NYCC burns nothing: its correction had read "net battery +0.00 % of fuel energy"."""
+    code, out, _ = in_process(["run", "--vehicle", "volt2016", "--cycle", "nycc"], capsys)
+    correction = next(line for line in out.splitlines() if line.startswith("SOC correction"))
+    assert code == 0 and correction.endswith("kWh, no fuel burnt (electric only)") and "% of fuel" not in correction
+    code, out, _ = in_process(["run", "--vehicle", "volt2016", "--cycle", "nycc", "--format", "json"], capsys)
+    assert json.loads(out)["soc_correction"]["net_battery_share_of_fuel"] is None
+
+
+def test_a_gradeability_at_the_searchs_ceiling_reads_as_a_lower_bound(capsys) -> None:
+    """A 500 kg Fusion holds 55 mph up the steepest grade searched: that had read as a measured 60.00 %."""
+    args = ["perf", "--vehicle", "fusion2012", "--set", "chassis.mass_kg=500"]
+    code, out, _ = in_process(args, capsys)
+    assert code == 0
+    assert "60.00 % (held on the steepest grade searched: a lower bound)" in out
+    code, out, _ = in_process(args + ["--format", "json"], capsys)
+    figures = json.loads(out)
+    assert figures["gradeability_55_mph_percent"] == 60.0 and figures["gradeability_55_mph_lower_bound"] is True
 
 
 @pytest.mark.parametrize("args, names", [
