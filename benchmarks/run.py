@@ -10,8 +10,11 @@ advisor_small_series, the power split prius_jpn and the plug-in volt2016; FASTSi
 (hybrid), Ford Fusion (conventional) and Nissan Leaf 30 kWh (BEV) (``SimDrive.run_once()``, the
 simulation built beforehand, history off); on UDDS and HWFET at a 1 s step (hevsim's default), hevsim
 at 0.1 s too. hevsim's loops compiled first in worker processes (``compile_ahead``), then all in
-this process, one warm-up run each, then the runs alternate, tool by tool, for
-every repeat; medians. Batch: 10,000 insight2000 variants on UDDS at 1 s in a fresh process, its
+this process, one warm-up run each; then, repeat after repeat, each case in turn runs
+``BACK_TO_BACK`` times in a row: the first run of a turn is timed "after the others" (the CPU's
+caches and predictors filled by the cases before it), the last "back to back" (as a sweep's runs
+follow one another, and as timeit times); medians of each. The floors are read back to back, the
+same for both tools. Batch: 10,000 insight2000 variants on UDDS at 1 s in a fresh process, its
 wall time, its throughput in vehicle-steps per second and the process's peak memory; then 1,000
 variants of each hybrid, in this process, for each kind's cost per vehicle-step. Start-up: a
 fresh ``hevsim run`` with numba's cache warm, and the first calls' compile times with a cold cache.
@@ -94,21 +97,31 @@ def fastsim_cases() -> dict[str, tuple]:
     return cases
 
 
-def time_alternating(cases: dict[str, tuple], repeats: int) -> dict[str, float]:
-    """Median seconds per run of each case; the cases take turns, repeat after repeat. A FASTSim
-    case returns the simulation to run: only its run_once() is timed."""
-    timings = {name: [] for name in cases}
+BACK_TO_BACK = 3  # runs of a case in a row within each repeat
+
+
+def time_alternating(cases: dict[str, tuple], repeats: int) -> tuple[dict[str, float], dict[str, float]]:
+    """(back to back, after the others): median seconds per run of each case. The cases take
+    turns, repeat after repeat, each running ``BACK_TO_BACK`` times in its turn; the first run of
+    a turn follows the other cases, the last its own. A FASTSim case returns the simulation to
+    run: only its run_once() is timed."""
+    warm = {name: [] for name in cases}
+    cold = {name: [] for name in cases}
     for repeat in range(repeats + 1):
         for name, (one_run, _) in cases.items():
-            start = time.perf_counter()
-            built = one_run()
-            if name.startswith("FASTSim"):
+            for turn in range(BACK_TO_BACK):
                 start = time.perf_counter()
-                built.run_once()
-            elapsed = time.perf_counter() - start
-            if repeat:  # the first round is the warm-up
-                timings[name].append(elapsed)
-    return {name: statistics.median(values) for name, values in timings.items()}
+                built = one_run()
+                if name.startswith("FASTSim"):
+                    start = time.perf_counter()
+                    built.run_once()
+                elapsed = time.perf_counter() - start
+                if repeat and turn == 0:  # the first round is the warm-up
+                    cold[name].append(elapsed)
+                elif repeat and turn == BACK_TO_BACK - 1:
+                    warm[name].append(elapsed)
+    return ({name: statistics.median(values) for name, values in warm.items()},
+            {name: statistics.median(values) for name, values in cold.items()})
 
 
 def fresh_process(arguments: list[str], env: dict | None = None) -> tuple[float, str]:
@@ -193,23 +206,25 @@ print(time.perf_counter() - start)
     return times
 
 
-def report_runs(medians: dict[str, float], cases: dict[str, tuple]) -> None:
-    print(f"{'single run':58s} {'median ms':>10s} {'steps':>7s} {'steps/s':>12s}")
+def report_runs(medians: dict[str, float], after_others: dict[str, float], cases: dict[str, tuple]) -> None:
+    print(f"{'single run':58s} {'back to back ms':>15s} {'after the others ms':>19s} {'steps':>7s} {'steps/s':>12s}")
     for name, seconds in medians.items():
         steps = cases[name][1]
-        print(f"{name:58s} {seconds * 1e3:10.3f} {steps:7d} {steps / seconds:12,.0f}")
+        print(f"{name:58s} {seconds * 1e3:15.3f} {after_others[name] * 1e3:19.3f} {steps:7d} {steps / seconds:12,.0f}")
     print()
     for label in FASTSIM_VEHICLES:
         for cycle_name in ("UDDS", "HWFET"):
-            theirs = [s for n, s in medians.items() if n.startswith("FASTSim") and f"{label} {cycle_name}" in n]
-            if not theirs:
+            name = next((n for n in medians if n.startswith("FASTSim") and f"{label} {cycle_name}" in n), None)
+            if name is None:
                 continue
-            ours = medians[f"hevsim insight2000 {cycle_name} 1 s"]
-            print(f"time ratio FASTSim {label} / hevsim insight2000, {cycle_name} at 1 s: {theirs[0] / ours:6.1f}")
-            if label in PEERS:
-                same = medians[f"hevsim {PEERS[label]} {cycle_name} 1 s"]
-                print(f"time ratio FASTSim {label} / hevsim {PEERS[label]} (the same record), {cycle_name} at 1 s: "
-                      f"{theirs[0] / same:6.1f}")
+            for ours in ("insight2000", PEERS.get(label)):
+                if ours is None:
+                    continue
+                mine = f"hevsim {ours} {cycle_name} 1 s"
+                same = " (the same record)" if ours == PEERS.get(label) else ""
+                print(f"time ratio FASTSim {label} / hevsim {ours}{same}, {cycle_name} at 1 s: "
+                      f"{medians[name] / medians[mine]:6.1f} back to back, "
+                      f"{after_others[name] / after_others[mine]:6.1f} after the others")
     print()
 
 
@@ -219,8 +234,8 @@ def kinds_over_hybrid(medians: dict[str, float], names: tuple[str, ...]) -> floa
                for name in names for cycle in ("UDDS", "HWFET"))
 
 
-def report_floors(medians: dict[str, float], batch: dict, by_kind: dict[str, float],
-                  start_up: dict[str, float]) -> None:
+def report_floors(medians: dict[str, float], after_others: dict[str, float], batch: dict,
+                  by_kind: dict[str, float], start_up: dict[str, float]) -> None:
     prius = [s for n, s in medians.items() if "Prius UDDS" in n]
     measured = {
         "speedup over FASTSim Prius, UDDS 1 s": prius[0] / medians["hevsim insight2000 UDDS 1 s"] if prius else None,
@@ -243,6 +258,11 @@ def report_floors(medians: dict[str, float], batch: dict, by_kind: dict[str, flo
             verdict = "met" if met else "MISSED"
         shown = "-" if value is None else f"{value:.2f}"
         print(f"  {name:55s} {shown:>8s}  ({sense} {floor:g}): {verdict}")
+    prius = [s for n, s in after_others.items() if "Prius UDDS" in n]
+    ours = after_others["hevsim insight2000 UDDS 1 s"]
+    if prius:
+        print(f"  (after the others: speedup over FASTSim Prius {prius[0] / ours:.2f}, "
+              f"by name {after_others['hevsim insight2000 UDDS 1 s, by name'] * 1e3:.2f} ms)")
 
 
 def main() -> int:
@@ -254,8 +274,8 @@ def main() -> int:
     # had just compiled them, FASTSim's Prius ran 3.6 times slower (171 against 47 ms on UDDS).
     compile_ahead(groups_by_topology(list(HEVSIM_VEHICLES), []))
     cases = {**hevsim_cases(), **fastsim_cases()}
-    medians = time_alternating(cases, args.repeats)
-    report_runs(medians, cases)
+    medians, after_others = time_alternating(cases, args.repeats)
+    report_runs(medians, after_others, cases)
     batch = batch_in_fresh_process()
     rate = batch["variants"] * batch["steps"] / batch["wall_s"]
     print(f"batch: {batch['variants']:,} insight2000 variants on UDDS at 1 s, {batch['threads']} threads: "
@@ -271,7 +291,7 @@ def main() -> int:
     for name, seconds in start_up.items():
         print(f"{name}: {seconds:.2f} s")
     print(f"(this process: peak memory {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB)\n")
-    report_floors(medians, batch, by_kind, start_up)
+    report_floors(medians, after_others, batch, by_kind, start_up)
     return 0
 
 
