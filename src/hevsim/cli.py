@@ -335,8 +335,10 @@ def summary_table(s: Summary) -> str:
             ("state of charge", f"{s.soc_start:.3f} -> {s.soc_end:.3f} (min {s.soc_min:.3f}, max {s.soc_max:.3f})"),
             ("battery throughput", battery_throughput(s.behaviour))]
     if not math.isnan(s.wall_energy_j):
+        gained = s.energy_balance_j["battery_chemical_j"] < 0.0
+        note = "AC: nothing to recharge, the cells ended with more than they began" if gained else "AC, to recharge"
         rows.append(("energy from the wall", f"{s.wall_energy_j / J_PER_KWH:.4f} kWh, {number(s.wall_kwh_per_100km)} "
-                                             f"kWh/100 km, {number(s.wall_wh_per_mile)} Wh/mi (AC, to recharge)"))
+                                             f"kWh/100 km, {number(s.wall_wh_per_mile)} Wh/mi ({note})"))
     rows += [
         ("wheel energy", f"{s.wheel_energy_positive_j / J_PER_KWH:.4f} kWh out, "
                          f"{s.wheel_energy_braking_j / J_PER_KWH:.4f} kWh braking"),

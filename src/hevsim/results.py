@@ -171,7 +171,7 @@ class Summary:
     powertrain_kind: str
     battery_net_kwh_per_100km: float      # at the battery terminals; NaN without a traction battery
     battery_net_wh_per_mile: float
-    wall_energy_j: float                  # AC energy to recharge what was drawn (plug-in vehicles); else NaN
+    wall_energy_j: float                  # AC energy to recharge the cells' net draw, 0 if none (plug-ins); else NaN
     wall_kwh_per_100km: float
     wall_wh_per_mile: float
     vehicle: dict[str, float] = field(default_factory=dict)
@@ -251,7 +251,8 @@ def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters:
     each field that differs between runs is an array, a run per element.
 
     ``recharge_efficiency``: cell energy restored per unit of wall (AC) energy, for a vehicle
-    charged from the grid; NaN for one that is not. ``coast_down``: its file gives the road load
+    charged from the grid; NaN for one that is not. The wall energy, J, restores what the cells
+    gave net: E_wall = max(E_cells, 0)/η_recharge (``wall_energy_j``). ``coast_down``: its file gives the road load
     as coast-down coefficients, and the summary does too."""
     t = dict(zip(declaration.totals, totals.tolist() if totals.ndim == 1 else totals, strict=True))
     lay, modes = declaration.layout, declaration.modes
@@ -269,7 +270,9 @@ def summarise(totals: np.ndarray, declaration, *, vehicle_name: str, parameters:
     battery_accessory = t["battery_accessory_j"] if has_battery else 0.0
     sources = {"fuel_j": t["fuel_j"], "battery_chemical_j": t["battery_chemical_j"]}
     balance = {**sources, **{term: t[term] for term in declaration.balance_terms}}
-    wall_j = t["battery_chemical_j"] / recharge_efficiency
+    # a run that ends with more in the cells than it began needs no recharge: dividing its stored
+    # energy by η would credit more than the cells took in
+    wall_j = where(t["battery_chemical_j"] > 0.0, t["battery_chemical_j"], 0.0) / recharge_efficiency
     per_second = 1.0 / duration_s if duration_s > 0 else 0.0
     nan = float("nan")
     if "thermal_model" in declaration.parameters:
