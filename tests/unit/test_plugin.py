@@ -1,5 +1,6 @@
 """SAE J2841's fleet utility factor (hevsim.plugin), against its closed form at its own points; the
-plug-in test refused for a car not charged from the grid; and a plug-in run's energy from the wall."""
+plug-in test refused for a car not charged from the grid; its charge-depleting cycles, each counted
+once, until the engine starts or a cap; and a plug-in run's energy from the wall."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import numpy as np
 import pytest
 
 import hevsim
+from hevsim import plugin
 from hevsim.errors import InputError
 from hevsim.plugin import fleet_utility_factor, plugin_test
 from hevsim.units import J_PER_KWH, M_PER_MILE
@@ -67,3 +69,37 @@ def test_a_run_that_draws_on_the_cells_recharges_them_through_the_charger() -> N
     cells_j = s.energy_balance_j["battery_chemical_j"]
     assert cells_j > 0.0
     assert s.wall_energy_j == pytest.approx(cells_j / (0.86 * 0.9848857802), rel=1e-12)
+
+
+def test_the_electric_range_counts_each_cycle_once() -> None:
+    """volt2016's constant-efficiency pack drops the same SOC each NYCC (0.01283), so the engine
+    first runs in the cycle that takes it below soc_high 0.20 from 0.90: after ⌊0.70/ΔSOC⌋ = 54
+    cycles on electricity, and the range lies within the 55th. The test had stopped at 40 cycles,
+    the engine never started, and counted the 40th again: 77.84 km, UF 0.679."""
+    one = hevsim.simulate("volt2016", "nycc", trace=False).summary
+    cycles = math.floor((one.soc_start - 0.20) / (one.soc_start - one.soc_end))
+    t = plugin_test("volt2016", "nycc")
+    assert t.electric_range_reached and t.depleting_cycles == cycles == 54
+    assert cycles * one.distance_m < t.electric_range_m < (cycles + 1) * one.distance_m
+    assert t.utility_factor == pytest.approx(fleet_utility_factor(t.electric_range_m), rel=1e-12)
+
+
+def test_a_range_not_reached_within_the_cap_is_no_figure(monkeypatch) -> None:
+    """Stopped before the engine has run, the test reports no range, utility factor or weighted
+    figure (NaN, flagged), but the charge-depleting cycles' consumption, the same as the whole test's."""
+    whole = plugin_test("volt2016", "nycc")
+    monkeypatch.setattr(plugin, "MAX_DEPLETING_CYCLES", 5)
+    t = plugin_test("volt2016", "nycc")
+    assert not t.electric_range_reached and t.depleting_cycles == 5
+    assert all(math.isnan(x) for x in (t.electric_range_m, t.utility_factor, t.weighted_fuel_l_per_100km,
+                                       t.weighted_wall_kwh_per_100km))
+    assert t.cd_wall_kwh_per_100km == pytest.approx(whole.cd_wall_kwh_per_100km, rel=1e-9)
+
+
+def test_a_cycle_that_does_not_deplete_the_battery_reaches_no_range() -> None:
+    """Down a 6 % grade from full the pack cannot discharge: its SOC stays at 0.90, the engine
+    never starts, and one cycle shows it."""
+    t_s = np.arange(0.0, 301.0)
+    downhill = hevsim.DriveCycle("downhill", t_s, np.minimum(t_s / 10.0, 1.0) * 15.0, grade=np.full(t_s.shape, -0.06))
+    t = plugin_test("volt2016", downhill)
+    assert not t.electric_range_reached and math.isnan(t.electric_range_m) and t.depleting_cycles == 1
