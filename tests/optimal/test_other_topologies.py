@@ -86,10 +86,10 @@ def test_tuned_ecms_within_3_percent_of_the_optimum(vehicle, cycle):
 
 # What no feedback on SOC can sustain, measured: NYCC's ten minutes are too short for the series
 # hybrid's integral term to work off the distance from s₀ (1/η_peak = 2.93) to the cycle's
-# balancing factor (3.49). The target's fall with the car's kinetic energy takes the share of it
+# balancing factor (3.51). The target's fall with the car's kinetic energy takes the share of it
 # that braking has stored so far; the thesis set's last deceleration stores more than that.
-SHORT_CYCLE = ("adaptive ECMS ends the series hybrid's NYCC 0.0125 below its start: s₀ = 2.93 and the cycle's "
-               "balancing factor 3.49 are too far apart for its 10 minutes")
+SHORT_CYCLE = ("adaptive ECMS ends the series hybrid's NYCC 0.0132 below its start: s₀ = 2.93 and the cycle's "
+               "balancing factor 3.51 are too far apart for its 10 minutes")
 # The power split's NYCC has no constant factor that balances it: the final SOC jumps from 0.056
 # short of the start to above it at s = 3.176, where charging at a standstill begins to pay.
 NO_BALANCING_FACTOR = "no constant factor balances the power split's NYCC: at s = 3.176 its SOC ends 0.056 short"
@@ -117,7 +117,7 @@ def test_ecms_is_charge_sustaining_and_keeps_its_window(vehicle, strategy, cycle
 
 # US06, on which ECMS's gains and ceiling were not chosen: adaptive ECMS ends each of these short.
 US06_SHORT = {
-    "advisor_small_series": "adaptive ECMS ends the series hybrid's US06 0.053 below its start: s is held at the "
+    "advisor_small_series": "adaptive ECMS ends the series hybrid's US06 0.055 below its start: s is held at the "
                             "standstill break-even (3.69), which this cycle's charge needs s to pass (0.003 below "
                             "without the ceiling)",
     "prius_jpn": "adaptive ECMS ends the power split's US06 0.027 below its start, the car behind the trace for "

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import hevsim
+from hevsim.components import battery
 from hevsim.components.engine import best_efficiency_line, fuel_rate
 from hevsim.errors import InputError
 from hevsim.procedures import single_cycle
@@ -103,6 +104,41 @@ def test_each_start_costs_its_cranking_energy() -> None:
     starts = int(np.sum(on[1:] & ~on[:-1]) + on[0])
     assert starts >= 1
     assert float(np.sum(trace.cranking_loss_w.to_numpy()) * dt) == pytest.approx(starts * expected, rel=1e-9)
+
+
+RUN_UP_S = 104.5 / 500.0    # the engine's cranking speed at its rev rate (FC_SI41_emis; the crank drivetrain's)
+MIN_VOLTAGE_V = 237.5      # ESS_PB25 ess_min_volts 9.5 V × 25 modules
+
+
+def pack_state(soc: float) -> tuple[float, float, float]:
+    """(Voc V, R discharging Ω, R charging Ω) of the shipped pack at this SOC, from its tables."""
+    maps = load_vehicle(NAME).maps
+    return tuple(float(np.interp(soc, maps.battery_soc[0], table)) for table in (
+        maps.battery_open_circuit_v, maps.battery_discharge_resistance_ohm, maps.battery_charge_resistance_ohm))
+
+
+@pytest.mark.parametrize("dt", [0.01, 0.1, 1.0])
+def test_a_start_draws_over_its_run_up_whatever_the_step(dt: float) -> None:
+    """A start's energy E (740.3 J) is drawn over the engine's run-up, t = 104.5/500 s
+    (``battery.event_draw``): at I = E/(t·Voc), whose I²R loss E·R·I/Voc (14.03 J from SOC 0.39)
+    does not depend on the step, and the pack stays above its 237.5 V floor through it. Started at
+    rest below soc_low, the first step is the start: its battery loss less the bus's own
+    (Voc·I_stored − P, I from P = Voc·I − R·I²) is the start's. Priced within the step, on US06
+    from SOC 0.42 at 0.01 s a start had taken the pack to 134.8 V drawing 54.5 kW, past its
+    matched load Voc²/4R = 48.7 kW, and lost 545 J."""
+    first = hevsim.simulate(NAME, "us06", dt, soc_initial=0.39).trace.iloc[0]
+    assert first.engine_running == 0.0 and first.cranking_loss_w * dt == pytest.approx(740.266, rel=1e-5)
+    voc, r_discharge, r_charge = pack_state(first.soc)
+    bus_w = first.battery_terminal_w - first.cranking_loss_w
+    r_bus = r_discharge if bus_w > 0.0 else r_charge
+    bus_a = battery.current(bus_w, voc, r_bus)
+    bus_loss_w = voc * battery.stored(bus_a, 0.9) - bus_w  # ESS_PB25 ess_coulombic_eff 0.9
+    energy_j = first.cranking_loss_w * dt
+    start_a = energy_j / RUN_UP_S / voc
+    assert (first.battery_loss_w - bus_loss_w) * dt == pytest.approx(energy_j * r_discharge * start_a / voc, rel=1e-9)
+    assert first.battery_voltage_v == pytest.approx(voc - r_bus * bus_a - r_discharge * start_a, rel=1e-12)
+    trace = hevsim.simulate(NAME, "us06", dt, soc_initial=0.42).trace
+    assert genset_on(trace).any() and trace.battery_voltage_v.min() >= MIN_VOLTAGE_V * (1.0 - 1e-12)
 
 
 @pytest.mark.parametrize("soc_initial, cycle, edge", [(0.2, "us06", "soc_min"), (0.95, "nycc", "soc_max"),

@@ -7,7 +7,8 @@ best-efficiency line, the speed of least fuel for each power, computed once from
 when the vehicle is loaded (``components.engine.best_efficiency_line``, ADVISOR PTC_SER's
 genset locus); the generator turns its power into electrical power at a constant efficiency
 (ADVISOR GC_ETA95). A start is cranked by the generator from the battery and costs its cranking
-energy; the engine keeps minimum on and off times. The battery is Voc(SOC) behind R(SOC), and
+energy, drawn over the engine's run-up to its cranking speed whatever the step; the engine keeps
+minimum on and off times. The battery is Voc(SOC) behind R(SOC), and
 ``evaluate`` holds it inside its voltage limits and its SOC window: the power it may give or
 take over a piece is at most what brings the SOC to the window's edge at the piece's end.
 
@@ -183,28 +184,60 @@ def battery_state(p, maps, soc: float, cells: np.ndarray) -> tuple[float, float,
 
 
 @compiled
-def battery_window(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> tuple[float, float, float, float, float]:
-    """(largest discharge power, largest charge power, both W at the terminals; Voc V, R
-    discharging Ω, R charging Ω) at this SOC over a piece of ``dt_s``: within the voltage limits,
-    the power limit, and the SOC window, whose edge the current may at most reach at the piece's
-    end: I_dis ≤ (SOC − SOC_min)·3600·C/dt, I_chg ≤ (SOC_max − SOC)·3600·C/(η_c·dt). A
-    constant-efficiency battery (FASTSim 3's) holds its window by energy the same way, with
-    no voltages: P_dis ≤ η·(SOC − SOC_min)·E/dt, P_chg ≤ (SOC_max − SOC)·E/(η·dt)."""
+def start_draw(p, cranking_w: float, voc: float, r_discharge: float, dt_s: float) -> tuple[float, float, float]:
+    """(power W while it lasts; chemical power W and stored current A over the piece) of a start
+    whose cranking ``cranking_w`` is its energy E over a piece of ``dt_s``: drawn over the engine's
+    run-up to its cranking speed at its rev rate, t = ω_crank/ω̇, whatever the step, at E/t
+    (``battery.event_draw``: I = E/(t·Voc), P_chem = P·(1 + R·I/Voc)), so that neither its current
+    nor its I²R loss depends on the step; through a constant-efficiency battery P/η, no current."""
+    if cranking_w <= 0.0:
+        return 0.0, 0.0, 0.0
+    run_up_s = engine.run_up_s(p[P.ENGINE_CRANK_SPEED_RAD_S], p[P.ENGINE_REV_RATE_RAD_S2])
+    while_w = cranking_w * dt_s / run_up_s
+    if p[P.INTERNAL_RESISTANCE_BATTERY] <= 0.0:
+        return while_w, cranking_w / p[P.BATTERY_EFFICIENCY_ONE_WAY], 0.0
+    chemical_w, stored_a = battery.event_draw(cranking_w, voc, r_discharge, dt_s, run_up_s)
+    return while_w, chemical_w, stored_a
+
+
+@compiled
+def battery_window(p, maps, soc: float, dt_s: float, cranking_w: float,
+                   cells: np.ndarray) -> tuple[float, float, float, float, float, float, float, float]:
+    """(largest discharge power, largest charge power, both W at the terminals beside a start's
+    ``cranking_w``; Voc V, R discharging Ω, R charging Ω; the start's current while it lasts A, its
+    chemical power W and stored current A over the piece, ``start_draw``) at this SOC over a piece
+    of ``dt_s``. Within the voltage limits and the power limit while the start draws beside it: a
+    discharge current of at most I_v − I_start, I_v = (Voc − V_floor)/R the current that puts the
+    terminals at their floor. Within the SOC window, whose edge the current, the start's first, may
+    at most reach at the piece's end: I_dis ≤ (SOC − SOC_min)·3600·C/dt − I_stored,start,
+    I_chg ≤ (SOC_max − SOC)·3600·C/(η_c·dt); a start that takes more than the window holds leaves
+    a limit below zero, a charge to give. A constant-efficiency battery (FASTSim 3's) holds its
+    window by energy the same way, with no voltages: P_dis ≤ η·((SOC − SOC_min)·E/dt − P_chem,start),
+    P_chg ≤ (SOC_max − SOC)·E/(η·dt)."""
     if p[P.INTERNAL_RESISTANCE_BATTERY] <= 0.0:
         eta, capacity = p[P.BATTERY_EFFICIENCY_ONE_WAY], p[P.BATTERY_CAPACITY_J]
-        discharge = min(p[P.BATTERY_MAX_POWER_W], eta * max(soc - p[P.SOC_MIN], 0.0) * capacity / dt_s)
+        while_w, start_chemical_w, _ = start_draw(p, cranking_w, 0.0, 0.0, dt_s)
+        left_w = max(soc - p[P.SOC_MIN], 0.0) * capacity / dt_s - start_chemical_w
+        discharge = min(p[P.BATTERY_MAX_POWER_W] - while_w, eta * left_w if left_w >= 0.0 else left_w / eta)
         charge = min(p[P.BATTERY_MAX_POWER_W], max(p[P.SOC_MAX] - soc, 0.0) * capacity / (eta * dt_s))
-        return discharge, charge, 0.0, 0.0, 0.0
+        return discharge, charge, 0.0, 0.0, 0.0, 0.0, start_chemical_w, 0.0
     voc, r_dis, r_chg = battery_state(p, maps, soc, cells)
+    while_w, start_chemical_w, start_stored_a = start_draw(p, cranking_w, voc, r_dis, dt_s)
     coulombs = 3600.0 * p[P.BATTERY_CAPACITY_AH]
-    most_out_a = max(soc - p[P.SOC_MIN], 0.0) * coulombs / dt_s
+    floor_v = max(p[P.BATTERY_MIN_VOLTAGE_V], 0.5 * voc)  # P = (Voc − R·I)·I rises up to I = Voc/2R
+    start_a = while_w / voc
+    most_a = (voc - floor_v) / r_dis - start_a
+    discharge = min((voc - r_dis * most_a) * most_a, p[P.BATTERY_MAX_POWER_W] - while_w)
+    out_a = max(soc - p[P.SOC_MIN], 0.0) * coulombs / dt_s - start_stored_a
+    if out_a < 0.0:  # the start takes more than the window holds: the rest of the piece charges it back
+        in_a = out_a / p[P.BATTERY_COULOMBIC_EFFICIENCY]
+        discharge = min(discharge, voc * in_a - r_chg * in_a * in_a)
+    elif out_a < 0.5 * voc / r_dis:
+        discharge = min(discharge, (voc - r_dis * out_a) * out_a)
     most_in_a = max(p[P.SOC_MAX] - soc, 0.0) * coulombs / (p[P.BATTERY_COULOMBIC_EFFICIENCY] * dt_s)
-    discharge = min(battery.discharge_power_limit(voc, r_dis, p[P.BATTERY_MIN_VOLTAGE_V]), p[P.BATTERY_MAX_POWER_W])
-    if most_out_a < 0.5 * voc / r_dis:  # P = (Voc − R·I)·I rises up to I = Voc/2R
-        discharge = min(discharge, (voc - r_dis * most_out_a) * most_out_a)
     charge = min(battery.charge_power_limit(voc, r_chg, p[P.BATTERY_MAX_VOLTAGE_V]), p[P.BATTERY_MAX_POWER_W],
                  (voc + r_chg * most_in_a) * most_in_a)
-    return discharge, charge, voc, r_dis, r_chg
+    return discharge, charge, voc, r_dis, r_chg, start_a, start_chemical_w, start_stored_a
 
 
 # --- the operating point ---------------------------------------------------------------------
@@ -215,9 +248,12 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     """The operating point for the engine power ``u`` that delivers ``wheel_torque_nm`` at
     ``wheel_speed_rad_s`` (braking: the share the machine may take, the friction brakes the
     rest), written to ``point``. The bus balances: battery terminal power = machine electrical
-    + accessories + cranking − generator. Where the battery cannot carry that, the genset's
-    surplus and then regeneration are cut (charging), or traction (discharging): False if a
-    traction request is not delivered (``point`` then holds the most that is)."""
+    + accessories + cranking − generator. Where the battery cannot carry the bus beside a start's
+    cranking (``battery_window``), the genset's surplus and then regeneration are cut (charging),
+    or traction (discharging): False if a traction request is not delivered (``point`` then holds
+    the most that is). The cranking's energy is the piece's, E/dt at the terminals; its current and
+    loss are the run-up's (``start_draw``), and the voltage is the lowest of the piece, while the
+    start draws beside the bus."""
     clear(point)
     ratio = p[P.REDUCTION_RATIO]
     machine_speed = wheel_speed_rad_s * ratio
@@ -262,13 +298,14 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
             limit = engine_limit
         generator_w = p[P.GENERATOR_EFFICIENCY] * engine_w
         if state[S.ENGINE_RUNNING] < 0.5:
-            cranking_w = cranking_energy_j(p, maps, cells) / dt_s  # a start, priced once
+            cranking_w = cranking_energy_j(p, maps, cells) / dt_s  # a start: its energy in this piece
     accessory = p[P.ACCESSORY_ELECTRICAL_W]
     soc = state[S.SOC]
-    discharge_max, charge_max, voc, r_dis, r_chg = battery_window(p, maps, soc, dt_s, cells)
-    terminal_w = machine_w + accessory + cranking_w - generator_w
-    if terminal_w < -charge_max:  # the battery cannot take it: less from the genset, then less regeneration
-        excess = -charge_max - terminal_w
+    discharge_max, charge_max, voc, r_dis, r_chg, start_a, start_chemical_w, start_stored_a = battery_window(
+        p, maps, soc, dt_s, cranking_w, cells)
+    bus_w = machine_w + accessory - generator_w  # what the battery carries beside a start
+    if bus_w < -charge_max:  # the battery cannot take it: less from the genset, then less regeneration
+        excess = -charge_max - bus_w
         cut = min(excess, generator_w)
         if engine_on and cut > 0.0:
             engine_speed, engine_nm, engine_w, _ = genset_point(p, maps, (generator_w - cut) / p[P.GENERATOR_EFFICIENCY],
@@ -277,8 +314,8 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
         if machine_w < 0.0 and excess > cut:
             machine_w, reshaped = min(machine_w + excess - cut, 0.0), True
         limit = SOC_HIGH if soc + 1e-12 >= p[P.SOC_MAX] else BATTERY_POWER
-    elif terminal_w > discharge_max and machine_w > 0.0:  # traction cut to what the bus can carry
-        machine_w, reshaped = max(discharge_max - accessory - cranking_w + generator_w, 0.0), True
+    elif bus_w > discharge_max and machine_w > 0.0:  # traction cut to what the bus can carry
+        machine_w, reshaped = max(discharge_max - accessory + generator_w, 0.0), True
         limit, short = (SOC_LOW if soc <= p[P.SOC_MIN] + 1e-12 else BATTERY_POWER), True
     if reshaped:  # the machine gives less than asked: its shaft, then the wheels, from its electrical power
         target_w = machine_w
@@ -293,19 +330,23 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
                                                machine_efficiency(p, maps, machine_speed, shaft_w, cells))
         input_nm = (shaft_w - inertia_w) / machine_speed if machine_speed > 0.0 else 0.0
         wheel_nm = wheel_torque_of(p, maps, input_nm, wheel_speed_rad_s, wheel_nm, cells)
-    terminal_w = machine_w + accessory + cranking_w - generator_w
-    if terminal_w > discharge_max:  # an empty battery cannot carry the accessories either: they get what it leaves
-        accessory = max(discharge_max - machine_w - cranking_w + generator_w, 0.0)
+    bus_w = machine_w + accessory - generator_w
+    if bus_w > discharge_max:  # an empty battery cannot carry the accessories either: they get what it leaves
+        accessory = max(discharge_max - machine_w + generator_w, 0.0)
         limit = SOC_LOW if soc <= p[P.SOC_MIN] + 1e-12 else BATTERY_POWER
-        terminal_w = machine_w + accessory + cranking_w - generator_w
+        bus_w = machine_w + accessory - generator_w
+    terminal_w = bus_w + cranking_w
 
+    voltage = current = 0.0
     if p[P.INTERNAL_RESISTANCE_BATTERY] > 0.0:
-        current = battery.current(terminal_w, voc, r_dis if terminal_w > 0.0 else r_chg)
-        stored = battery.stored(current, p[P.BATTERY_COULOMBIC_EFFICIENCY])
+        bus_a = battery.current(bus_w, voc, r_dis if bus_w > 0.0 else r_chg)
+        voltage = voc - (r_dis if bus_w > 0.0 else r_chg) * bus_a - r_dis * start_a
+        stored = battery.stored(bus_a, p[P.BATTERY_COULOMBIC_EFFICIENCY]) + start_stored_a
+        current = battery.terminal_current(stored, p[P.BATTERY_COULOMBIC_EFFICIENCY])  # what the cells store
         chemical_w = voc * stored
     else:
-        current = 0.0
-        chemical_w = battery.constant_efficiency_chemical_power(terminal_w, p[P.BATTERY_EFFICIENCY_ONE_WAY])
+        chemical_w = battery.constant_efficiency_chemical_power(bus_w, p[P.BATTERY_EFFICIENCY_ONE_WAY]) \
+            + start_chemical_w
     fuel_g_s = 0.0
     if engine_on and p[P.POWER_CURVE_ENGINE] > 0.0:
         fuel_g_s, cells[11] = engine.fuel_rate_of_power(engine_w, p[P.ENGINE_MAX_POWER_W], maps.power_fraction,
@@ -336,7 +377,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     point[Pt.ENGINE_TORQUE_NM] = engine_nm
     point[Pt.GENERATOR_ELECTRICAL_W] = generator_w
     point[Pt.BATTERY_CURRENT_A] = current
-    point[Pt.BATTERY_VOLTAGE_V] = voc - (r_dis if terminal_w > 0.0 else r_chg) * current
+    point[Pt.BATTERY_VOLTAGE_V] = voltage
     point[Pt.REGEN_SHARE] = share
     # braking's share of the charge: what the machine regenerates, as far as the battery takes it and
     # no more than the wheels give up (a rotor's own spin, which the battery gave it, is no braking)
@@ -349,7 +390,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     point[Pt.REDUCTION_LOSS_W] = shaft_w - inertia_w - wheel_nm * wheel_speed_rad_s
     point[Pt.BATTERY_LOSS_W] = chemical_w - terminal_w
     point[Pt.MACHINE_INERTIA_W] = inertia_w
-    point[Pt.BATTERY_ACCESSORY_W] = battery.accessory_share_w(accessory, terminal_w)
+    point[Pt.BATTERY_ACCESSORY_W] = battery.accessory_share_w(accessory, bus_w)  # a start's draw is the generator's
     return not short or wheel_torque_nm < 0.0
 
 
