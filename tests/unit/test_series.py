@@ -30,6 +30,8 @@ ADVISOR_POWER_W = (4740.243, 8769.886, 12799.529, 16829.172, 20858.815, 24888.45
 ADVISOR_SPEED_RAD_S = (107.0, 154.0, 248.0, 326.0, 351.0, 374.0, 424.0, 487.0, 498.0, 596.9)
 PEAK_ENGINE_EFFICIENCY = 0.3409  # FC_SI41_emis: 247.9 g/kWh at 42.6 kJ/g, the map's best node
 GENERATOR_EFFICIENCY = 0.95      # GC_ETA95
+RUN_UP_S = 104.5 / 500.0         # the engine's cranking speed at its rev rate (FC_SI41_emis; the crank drivetrain's)
+MIN_VOLTAGE_V = 237.5            # ESS_PB25 ess_min_volts 9.5 V × 25 modules
 
 
 def power_follower(tmp_path, **control) -> hevsim.Vehicle:
@@ -70,7 +72,8 @@ def genset_on(trace) -> np.ndarray:
 
 def test_thermostat_starts_at_soc_low_and_runs_at_its_one_power() -> None:
     """PTC_SER: the engine comes on once the SOC reaches 0.4 and then gives 20 503.5 W (half its
-    peak), at the floor more if the bus asks more, unless the battery cannot take the surplus (a
+    peak), more only where the battery cannot give the rest (its terminals at their 237.5 V
+    floor), at the floor more if the bus asks more, unless the battery cannot take the surplus (a
     named limit)."""
     trace = hevsim.simulate(NAME, "us06", 0.1, soc_initial=0.42).trace
     on = genset_on(trace)
@@ -80,10 +83,42 @@ def test_thermostat_starts_at_soc_low_and_runs_at_its_one_power() -> None:
     shaft = (trace.engine_torque_nm * trace.engine_speed_rad_s).to_numpy()
     free = on & (trace.limit.astype(str).to_numpy() == "none")
     above = free & (soc > 0.4)
-    assert above.sum() > 100
-    np.testing.assert_allclose(shaft[above], 20503.515, rtol=1e-9)
+    more = shaft > 20503.515 * (1.0 + 1e-9)
+    assert (above & ~more).sum() > 100
+    np.testing.assert_allclose(shaft[above & ~more], 20503.515, rtol=1e-9)
+    np.testing.assert_allclose(trace.battery_voltage_v.to_numpy()[above & more], MIN_VOLTAGE_V, rtol=1e-6)
     # at the floor (cs_max_pwr "exceeded only if SOC < cs_lo_soc") it carries the bus if that asks more
     assert np.all(shaft[free & (soc <= 0.4)] >= 20503.515 * (1.0 - 1e-9))
+
+
+def climb(speed_mps: float, grade: float, duration_s: float) -> hevsim.DriveCycle:
+    """Up to ``speed_mps`` in 20 s, held on a steady ``grade``, and down to rest in the last 30 s."""
+    t = np.arange(0.0, duration_s)
+    v = np.minimum(t / 20.0, 1.0) * speed_mps
+    v[-30:] = np.linspace(speed_mps, 0.0, 30)
+    return hevsim.DriveCycle(f"climb_{grade:g}", t, v, grade=np.full(t.shape, grade))
+
+
+@pytest.mark.parametrize("vehicle, cycle, soc_initial, top_key, top_w", [
+    ("volt2016", climb(33.0, 0.10, 1200.0), 0.18, "control.genset_min_power_w", 75_000.0),
+    (NAME, climb(25.0, 0.06, 1800.0), 0.45, "control.genset_power_w", ADVISOR_POWER_W[-1])])
+def test_a_car_falls_behind_with_its_genset_on_only_at_the_gensets_top(vehicle, cycle, soc_initial, top_key,
+                                                                       top_w) -> None:
+    """Up a long grade, the genset carries what the battery cannot, up to its top (volt2016: 75 kW,
+    its engine's and generator's; advisor_small_series: 41.0 kW, the top of PTC_SER's locus): the
+    car runs behind the trace with the genset on only at that top, and drives at least as far as
+    the same car whose genset gives its top whenever it runs. Sized from the point the battery at
+    its floor could carry, volt2016's genset had run at 7.5 kW and the car had crawled (3.0 m/s at
+    600 s, 6.4 of 38.8 km), advisor_small_series's at 20.5 kW (15.5 m/s, 33.8 of 44.4 km). Short
+    of the bus's limits (the battery's power or SOC), not the machine's own curve."""
+    run = hevsim.simulate(vehicle, cycle, soc_initial=soc_initial)
+    trace = run.trace
+    short = genset_on(trace) & np.isin(trace.limit.astype(str).to_numpy(), ("battery_power", "soc_low"))
+    assert short.any()
+    np.testing.assert_allclose(trace.u_engine_power_watts.to_numpy()[short], top_w, rtol=1e-9)
+    at_top = hevsim.simulate(hevsim.variant(vehicle, {top_key: [top_w]}, 0), cycle, soc_initial=soc_initial,
+                             trace=False).summary
+    assert run.summary.distance_m >= at_top.distance_m * (1.0 - 1e-9)
 
 
 def test_thermostat_stops_at_soc_high() -> None:
@@ -104,10 +139,6 @@ def test_each_start_costs_its_cranking_energy() -> None:
     starts = int(np.sum(on[1:] & ~on[:-1]) + on[0])
     assert starts >= 1
     assert float(np.sum(trace.cranking_loss_w.to_numpy()) * dt) == pytest.approx(starts * expected, rel=1e-9)
-
-
-RUN_UP_S = 104.5 / 500.0    # the engine's cranking speed at its rev rate (FC_SI41_emis; the crank drivetrain's)
-MIN_VOLTAGE_V = 237.5      # ESS_PB25 ess_min_volts 9.5 V × 25 modules
 
 
 def pack_state(soc: float) -> tuple[float, float, float]:

@@ -14,7 +14,8 @@ take over a piece is at most what brings the SOC to the window's edge at the pie
 
 Two strategies, each compiled with the loop (``STRATEGIES``): ADVISOR's thermostat (engine on
 at low SOC, off at high SOC, at one power) and a power follower (the engine's power follows the
-bus's demand plus a charging term on the SOC deficit), both charge-sustaining.
+bus's demand plus a charging term on the SOC deficit), both charge-sustaining; a running genset
+of either carries what the battery cannot, up to its top (``genset_power_w``).
 """
 
 from __future__ import annotations
@@ -178,6 +179,13 @@ def cranking_energy_j(p, maps, cells: np.ndarray) -> float:
 
 
 @compiled
+def start_cranking_w(p, maps, state, dt_s: float, cells: np.ndarray) -> float:
+    """The cranking power of a genset switched on in a piece of ``dt_s``, W: a stopped engine's
+    cranking energy over the piece (``cranking_energy_j``, priced once), none for a running one."""
+    return cranking_energy_j(p, maps, cells) / dt_s if state[S.ENGINE_RUNNING] < 0.5 else 0.0
+
+
+@compiled
 def battery_state(p, maps, soc: float, cells: np.ndarray) -> tuple[float, float, float]:
     """(open-circuit voltage V, discharge and charge resistance Ω) of an Rint battery at this SOC."""
     return battery.rint_state(maps, soc, cells, SOC_CELL)
@@ -243,18 +251,13 @@ def battery_window(p, maps, soc: float, dt_s: float, cranking_w: float,
 # --- the operating point ---------------------------------------------------------------------
 
 @compiled
-def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.ndarray, state, dt_s: float,
-             point: np.ndarray, cells: np.ndarray) -> bool:
-    """The operating point for the engine power ``u`` that delivers ``wheel_torque_nm`` at
-    ``wheel_speed_rad_s`` (braking: the share the machine may take, the friction brakes the
-    rest), written to ``point``. The bus balances: battery terminal power = machine electrical
-    + accessories + cranking − generator. Where the battery cannot carry the bus beside a start's
-    cranking (``battery_window``), the genset's surplus and then regeneration are cut (charging),
-    or traction (discharging): False if a traction request is not delivered (``point`` then holds
-    the most that is). The cranking's energy is the piece's, E/dt at the terminals; its current and
-    loss are the run-up's (``start_draw``), and the voltage is the lowest of the piece, while the
-    start draws beside the bus."""
-    clear(point)
+def traction(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float,
+             cells: np.ndarray) -> tuple[float, float, float, float, float, float, bool]:
+    """What the traction machine is asked for ``wheel_torque_nm`` at ``wheel_speed_rad_s``, within its
+    own curve but whatever the bus can carry: (its speed rad/s, the share of braking it may take,
+    the wheel torque it gives N·m, its rotor's inertia power W, its shaft and electrical power W,
+    whether its curve binds). Braking, the machine takes its share (FASTSim's blending curve or the
+    file's against speed), the friction brakes the rest; at standstill it does no work."""
     ratio = p[P.REDUCTION_RATIO]
     machine_speed = wheel_speed_rad_s * ratio
     share = 1.0
@@ -277,18 +280,37 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     inertia_w = vehicle.kinetic_change_w(inertia, state[S.MACHINE_SPEED_BEFORE_RAD_S], machine_speed, dt_s)
     shaft_w = transmission.input_torque(wheel_nm, ratio, loss_nm) * machine_speed + inertia_w
 
-    limit, short, reshaped = NO_LIMIT, False, False
+    at_limit = False
     if p[P.POWER_CURVE_MACHINE] > 0.0:
         most_w = motor.power_curve_limit_w(p[P.MACHINE_MAX_POWER_W], p[P.MACHINE_MAX_TORQUE_NM], machine_speed)[0]
         if abs(shaft_w) > most_w:
-            shaft_w, limit, short, reshaped = min(max(shaft_w, -most_w), most_w), MACHINE_TORQUE, True, True
+            shaft_w, at_limit = min(max(shaft_w, -most_w), most_w), True
     elif machine_speed > 0.0:
         most_nm, cells[0] = motor.torque_limit(machine_speed, maps.machine_limit_speed_rad_s,
                                                maps.machine_max_torque_nm, cells[0])
         most_w = p[P.MACHINE_TORQUE_SCALE] * most_nm * machine_speed
         if abs(shaft_w) > most_w:
-            shaft_w, limit, short, reshaped = min(max(shaft_w, -most_w), most_w), MACHINE_TORQUE, True, True
+            shaft_w, at_limit = min(max(shaft_w, -most_w), most_w), True
     machine_w = motor.electrical_power(shaft_w, 1.0, machine_efficiency(p, maps, machine_speed, shaft_w, cells))
+    return machine_speed, share, wheel_nm, inertia_w, shaft_w, machine_w, at_limit
+
+
+@compiled
+def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.ndarray, state, dt_s: float,
+             point: np.ndarray, cells: np.ndarray) -> bool:
+    """The operating point for the engine power ``u`` that delivers ``wheel_torque_nm`` at
+    ``wheel_speed_rad_s`` (braking: the share the machine may take, the friction brakes the
+    rest), written to ``point``. The bus balances: battery terminal power = machine electrical
+    + accessories + cranking − generator. Where the battery cannot carry the bus beside a start's
+    cranking (``battery_window``), the genset's surplus and then regeneration are cut (charging),
+    or traction (discharging): False if a traction request is not delivered (``point`` then holds
+    the most that is). The cranking's energy is the piece's, E/dt at the terminals; its current and
+    loss are the run-up's (``start_draw``), and the voltage is the lowest of the piece, while the
+    start draws beside the bus."""
+    clear(point)
+    machine_speed, share, wheel_nm, inertia_w, shaft_w, machine_w, at_limit = traction(
+        p, maps, wheel_speed_rad_s, wheel_torque_nm, state, dt_s, cells)
+    limit, short, reshaped = (MACHINE_TORQUE if at_limit else NO_LIMIT), at_limit, at_limit
 
     engine_on = u[U.ENGINE_POWER_WATTS] > 0.0
     engine_speed = engine_nm = engine_w = generator_w = cranking_w = 0.0
@@ -297,8 +319,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
         if engine_limit != NO_LIMIT:
             limit = engine_limit
         generator_w = p[P.GENERATOR_EFFICIENCY] * engine_w
-        if state[S.ENGINE_RUNNING] < 0.5:
-            cranking_w = cranking_energy_j(p, maps, cells) / dt_s  # a start: its energy in this piece
+        cranking_w = start_cranking_w(p, maps, state, dt_s, cells)
     accessory = p[P.ACCESSORY_ELECTRICAL_W]
     soc = state[S.SOC]
     discharge_max, charge_max, voc, r_dis, r_chg, start_a, start_chemical_w, start_stored_a = battery_window(
@@ -403,43 +424,68 @@ def engine_may_switch(p, state, wanted: bool) -> bool:
                              p[P.ENGINE_MIN_ON_S], p[P.ENGINE_MIN_OFF_S])
 
 
+# relative: how much more than the battery's shortfall the genset gives, so that round-off never
+# leaves the bus a few ulps past the battery's limit (a piece reported short by 1e-12 W)
+SHORTFALL_MARGIN = 1e-9
+
+
+@compiled
+def bus_demand_w(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float,
+                 cells: np.ndarray) -> float:
+    """What the bus is asked for, W: the traction machine's electrical power within its own curve
+    (``traction``) and the accessories, whatever the battery could carry of it."""
+    machine_w = traction(p, maps, wheel_speed_rad_s, wheel_torque_nm, state, dt_s, cells)[5]
+    return machine_w + p[P.ACCESSORY_ELECTRICAL_W]
+
+
+@compiled
+def genset_power_w(p, maps, demand_w: float, follows_demand: bool, state, dt_s: float, cells: np.ndarray) -> float:
+    """The engine power of a running genset, W, for the bus's demand D (``bus_demand_w``): the
+    thermostat's one power genset_min_power_w, or the follower's D/η_gen + c·((lo + hi)/2 − SOC)
+    between genset_min_power_w and genset_max_power_w (PTC_SER's cs_min_pwr, cs_max_pwr and
+    cs_charge_pwr c); at or below soc_low at least D/η_gen (the
+    genset carries the bus); and at least what the battery cannot give beside a start,
+    (D − P_dis,max)/η_gen (``battery_window``); all at most the genset's top (``genset_power_range``).
+    So the car falls behind only where the genset at its top and the battery together cannot carry
+    the bus."""
+    soc, eta = state[S.SOC], p[P.GENERATOR_EFFICIENCY]
+    power = p[P.GENSET_MIN_POWER_W]
+    if follows_demand:
+        middle = 0.5 * (p[P.SOC_LOW] + p[P.SOC_HIGH])
+        power = min(max(demand_w / eta + p[P.CHARGE_POWER_W] * (middle - soc), power), p[P.GENSET_MAX_POWER_W])
+    if soc <= p[P.SOC_LOW]:
+        power = max(power, demand_w / eta)
+    discharge_max = battery_window(p, maps, soc, dt_s, start_cranking_w(p, maps, state, dt_s, cells), cells)[0]
+    power = max(power, (demand_w - discharge_max) / eta * (1.0 + SHORTFALL_MARGIN), 1e-3)
+    return min(power, genset_power_range(p, maps)[1])
+
+
 def strategy_of(follows_demand: bool):
     """A charge-sustaining genset rule on the SOC window (soc_low, soc_high), after ADVISOR's
     series control PTC_SER: the engine starts when the SOC is at or below soc_low, whatever
     its minimum off time, and stops at or above soc_high once on for its minimum on time.
 
     ``follows_demand`` False, the thermostat (PTC_SER as shipped, cs_min_pwr = cs_max_pwr,
-    cs_charge_pwr = 0): only the SOC starts the engine, which runs at genset_min_power_w.
-    True, the power follower: the engine also starts (after its minimum off time) when the
-    bus asks for more than genset_min_power_w, and runs at P = D/η_gen + c·((lo + hi)/2 − SOC)
-    between genset_min_power_w and genset_max_power_w (PTC_SER's cs_min_pwr, cs_max_pwr and
-    cs_charge_pwr c), D being the bus's demand (machine and accessories) with the engine off.
-    Below soc_low the engine may give up to its line's largest power. ``follows_demand`` is a
+    cs_charge_pwr = 0): only the SOC starts the engine. True, the power follower: the engine also
+    starts (after its minimum off time) when the bus asks for more than genset_min_power_w.
+    Running, the engine gives ``genset_power_w``, sized from what the bus asks, not from what the
+    battery alone could carry of it (at its floor, next to nothing). ``follows_demand`` is a
     constant of the compiled strategy, so each rule caches a strategy of its own."""
 
     @inlined
     def strategy(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
                  point: np.ndarray, cells: np.ndarray) -> None:
         soc = state[S.SOC]
-        u[U.ENGINE_POWER_WATTS] = 0.0
-        evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
-        demand_w = point[Pt.BATTERY_TERMINAL_W]
-        must = soc <= p[P.SOC_LOW]
-        running = state[S.ENGINE_RUNNING] > 0.5
-        wanted = running if soc < p[P.SOC_HIGH] else False
-        if follows_demand and demand_w > p[P.GENSET_MIN_POWER_W] * p[P.GENERATOR_EFFICIENCY] and soc < p[P.SOC_HIGH]:
-            wanted = True
-        on = must or engine_may_switch(p, state, wanted)
-        if not on:
-            return  # the point of u = 0 is in place
-        power = p[P.GENSET_MIN_POWER_W]
-        if follows_demand:
-            middle = 0.5 * (p[P.SOC_LOW] + p[P.SOC_HIGH])
-            power = demand_w / p[P.GENERATOR_EFFICIENCY] + p[P.CHARGE_POWER_W] * (middle - soc)
-            power = min(max(power, p[P.GENSET_MIN_POWER_W]), p[P.GENSET_MAX_POWER_W])
-        if must and demand_w > power * p[P.GENERATOR_EFFICIENCY]:
-            power = demand_w / p[P.GENERATOR_EFFICIENCY]  # at the floor the genset carries the bus, to its line's top
-        u[U.ENGINE_POWER_WATTS] = max(power, 1e-3)
+        below_high = soc < p[P.SOC_HIGH]
+        wanted = state[S.ENGINE_RUNNING] > 0.5 and below_high
+        demand_w = 0.0
+        if follows_demand:  # the follower starts on the bus's demand too
+            demand_w = bus_demand_w(p, maps, wheel_speed_rad_s, wheel_torque_nm, state, dt_s, cells)
+            wanted = wanted or (below_high and demand_w > p[P.GENSET_MIN_POWER_W] * p[P.GENERATOR_EFFICIENCY])
+        on = soc <= p[P.SOC_LOW] or engine_may_switch(p, state, wanted)
+        if on and not follows_demand:  # the thermostat needs the demand only to size a running genset
+            demand_w = bus_demand_w(p, maps, wheel_speed_rad_s, wheel_torque_nm, state, dt_s, cells)
+        u[U.ENGINE_POWER_WATTS] = genset_power_w(p, maps, demand_w, follows_demand, state, dt_s, cells) if on else 0.0
         evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
 
     return strategy
