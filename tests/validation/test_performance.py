@@ -127,13 +127,7 @@ def test_every_figure_is_finite_and_ordered(vehicle: str) -> None:
     assert 0.0 < f.gradeability_55_mph_percent < 100.0 * perf.GRADE_BRACKET[1] and not f.gradeability_55_mph_lower_bound
 
 
-GENSET_AT_ITS_MINIMUM = pytest.mark.xfail(strict=True, reason=(
-    "70.4 km/h: at its battery's floor the genset runs at its 7.5 kW minimum; the power follower reads the bus's "
-    "demand with the traction already cut to what the empty battery carries, so it asks no more"))
-
-
-@pytest.mark.parametrize("vehicle", [pytest.param(name, marks=GENSET_AT_ITS_MINIMUM) if name == "volt2016" else name
-                                     for name in SHIPPED])
+@pytest.mark.parametrize("vehicle", SHIPPED)
 def test_every_top_speed_held_is_above_100_kmh(vehicle: str) -> None:
     assert figures(vehicle).top_speed_kmh > 100.0
 

@@ -7,13 +7,15 @@ best-efficiency line, the speed of least fuel for each power, computed once from
 when the vehicle is loaded (``components.engine.best_efficiency_line``, ADVISOR PTC_SER's
 genset locus); the generator turns its power into electrical power at a constant efficiency
 (ADVISOR GC_ETA95). A start is cranked by the generator from the battery and costs its cranking
-energy; the engine keeps minimum on and off times. The battery is Voc(SOC) behind R(SOC), and
+energy, drawn over the engine's run-up to its cranking speed whatever the step; the engine keeps
+minimum on and off times. The battery is Voc(SOC) behind R(SOC), and
 ``evaluate`` holds it inside its voltage limits and its SOC window: the power it may give or
 take over a piece is at most what brings the SOC to the window's edge at the piece's end.
 
 Two strategies, each compiled with the loop (``STRATEGIES``): ADVISOR's thermostat (engine on
 at low SOC, off at high SOC, at one power) and a power follower (the engine's power follows the
-bus's demand plus a charging term on the SOC deficit), both charge-sustaining.
+bus's demand plus a charging term on the SOC deficit), both charge-sustaining; a running genset
+of either carries what the battery cannot, up to its top (``genset_power_w``).
 """
 
 from __future__ import annotations
@@ -177,48 +179,85 @@ def cranking_energy_j(p, maps, cells: np.ndarray) -> float:
 
 
 @compiled
+def start_cranking_w(p, maps, state, dt_s: float, cells: np.ndarray) -> float:
+    """The cranking power of a genset switched on in a piece of ``dt_s``, W: a stopped engine's
+    cranking energy over the piece (``cranking_energy_j``, priced once), none for a running one."""
+    return cranking_energy_j(p, maps, cells) / dt_s if state[S.ENGINE_RUNNING] < 0.5 else 0.0
+
+
+@compiled
 def battery_state(p, maps, soc: float, cells: np.ndarray) -> tuple[float, float, float]:
     """(open-circuit voltage V, discharge and charge resistance Ω) of an Rint battery at this SOC."""
     return battery.rint_state(maps, soc, cells, SOC_CELL)
 
 
 @compiled
-def battery_window(p, maps, soc: float, dt_s: float, cells: np.ndarray) -> tuple[float, float, float, float, float]:
-    """(largest discharge power, largest charge power, both W at the terminals; Voc V, R
-    discharging Ω, R charging Ω) at this SOC over a piece of ``dt_s``: within the voltage limits,
-    the power limit, and the SOC window, whose edge the current may at most reach at the piece's
-    end: I_dis ≤ (SOC − SOC_min)·3600·C/dt, I_chg ≤ (SOC_max − SOC)·3600·C/(η_c·dt). A
-    constant-efficiency battery (FASTSim 3's) holds its window by energy the same way, with
-    no voltages: P_dis ≤ η·(SOC − SOC_min)·E/dt, P_chg ≤ (SOC_max − SOC)·E/(η·dt)."""
+def start_draw(p, cranking_w: float, voc: float, r_discharge: float, dt_s: float) -> tuple[float, float, float]:
+    """(power W while it lasts; chemical power W and stored current A over the piece) of a start
+    whose cranking ``cranking_w`` is its energy E over a piece of ``dt_s``: drawn over the engine's
+    run-up to its cranking speed at its rev rate, t = ω_crank/ω̇, whatever the step, at E/t
+    (``battery.event_draw``: I = E/(t·Voc), P_chem = P·(1 + R·I/Voc)), so that neither its current
+    nor its I²R loss depends on the step; through a constant-efficiency battery P/η, no current."""
+    if cranking_w <= 0.0:
+        return 0.0, 0.0, 0.0
+    run_up_s = engine.run_up_s(p[P.ENGINE_CRANK_SPEED_RAD_S], p[P.ENGINE_REV_RATE_RAD_S2])
+    while_w = cranking_w * dt_s / run_up_s
+    if p[P.INTERNAL_RESISTANCE_BATTERY] <= 0.0:
+        return while_w, cranking_w / p[P.BATTERY_EFFICIENCY_ONE_WAY], 0.0
+    chemical_w, stored_a = battery.event_draw(cranking_w, voc, r_discharge, dt_s, run_up_s)
+    return while_w, chemical_w, stored_a
+
+
+@compiled
+def battery_window(p, maps, soc: float, dt_s: float, cranking_w: float,
+                   cells: np.ndarray) -> tuple[float, float, float, float, float, float, float, float]:
+    """(largest discharge power, largest charge power, both W at the terminals beside a start's
+    ``cranking_w``; Voc V, R discharging Ω, R charging Ω; the start's current while it lasts A, its
+    chemical power W and stored current A over the piece, ``start_draw``) at this SOC over a piece
+    of ``dt_s``. Within the voltage limits and the power limit while the start draws beside it: a
+    discharge current of at most I_v − I_start, I_v = (Voc − V_floor)/R the current that puts the
+    terminals at their floor. Within the SOC window, whose edge the current, the start's first, may
+    at most reach at the piece's end: I_dis ≤ (SOC − SOC_min)·3600·C/dt − I_stored,start,
+    I_chg ≤ (SOC_max − SOC)·3600·C/(η_c·dt); a start that takes more than the window holds leaves
+    a limit below zero, a charge to give. A constant-efficiency battery (FASTSim 3's) holds its
+    window by energy the same way, with no voltages: P_dis ≤ η·((SOC − SOC_min)·E/dt − P_chem,start),
+    P_chg ≤ (SOC_max − SOC)·E/(η·dt)."""
     if p[P.INTERNAL_RESISTANCE_BATTERY] <= 0.0:
         eta, capacity = p[P.BATTERY_EFFICIENCY_ONE_WAY], p[P.BATTERY_CAPACITY_J]
-        discharge = min(p[P.BATTERY_MAX_POWER_W], eta * max(soc - p[P.SOC_MIN], 0.0) * capacity / dt_s)
+        while_w, start_chemical_w, _ = start_draw(p, cranking_w, 0.0, 0.0, dt_s)
+        left_w = max(soc - p[P.SOC_MIN], 0.0) * capacity / dt_s - start_chemical_w
+        discharge = min(p[P.BATTERY_MAX_POWER_W] - while_w, eta * left_w if left_w >= 0.0 else left_w / eta)
         charge = min(p[P.BATTERY_MAX_POWER_W], max(p[P.SOC_MAX] - soc, 0.0) * capacity / (eta * dt_s))
-        return discharge, charge, 0.0, 0.0, 0.0
+        return discharge, charge, 0.0, 0.0, 0.0, 0.0, start_chemical_w, 0.0
     voc, r_dis, r_chg = battery_state(p, maps, soc, cells)
+    while_w, start_chemical_w, start_stored_a = start_draw(p, cranking_w, voc, r_dis, dt_s)
     coulombs = 3600.0 * p[P.BATTERY_CAPACITY_AH]
-    most_out_a = max(soc - p[P.SOC_MIN], 0.0) * coulombs / dt_s
+    floor_v = max(p[P.BATTERY_MIN_VOLTAGE_V], 0.5 * voc)  # P = (Voc − R·I)·I rises up to I = Voc/2R
+    start_a = while_w / voc
+    most_a = (voc - floor_v) / r_dis - start_a
+    discharge = min((voc - r_dis * most_a) * most_a, p[P.BATTERY_MAX_POWER_W] - while_w)
+    out_a = max(soc - p[P.SOC_MIN], 0.0) * coulombs / dt_s - start_stored_a
+    if out_a < 0.0:  # the start takes more than the window holds: the rest of the piece charges it back
+        in_a = out_a / p[P.BATTERY_COULOMBIC_EFFICIENCY]
+        discharge = min(discharge, voc * in_a - r_chg * in_a * in_a)
+    elif out_a < 0.5 * voc / r_dis:
+        discharge = min(discharge, (voc - r_dis * out_a) * out_a)
     most_in_a = max(p[P.SOC_MAX] - soc, 0.0) * coulombs / (p[P.BATTERY_COULOMBIC_EFFICIENCY] * dt_s)
-    discharge = min(battery.discharge_power_limit(voc, r_dis, p[P.BATTERY_MIN_VOLTAGE_V]), p[P.BATTERY_MAX_POWER_W])
-    if most_out_a < 0.5 * voc / r_dis:  # P = (Voc − R·I)·I rises up to I = Voc/2R
-        discharge = min(discharge, (voc - r_dis * most_out_a) * most_out_a)
     charge = min(battery.charge_power_limit(voc, r_chg, p[P.BATTERY_MAX_VOLTAGE_V]), p[P.BATTERY_MAX_POWER_W],
                  (voc + r_chg * most_in_a) * most_in_a)
-    return discharge, charge, voc, r_dis, r_chg
+    return discharge, charge, voc, r_dis, r_chg, start_a, start_chemical_w, start_stored_a
 
 
 # --- the operating point ---------------------------------------------------------------------
 
 @compiled
-def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.ndarray, state, dt_s: float,
-             point: np.ndarray, cells: np.ndarray) -> bool:
-    """The operating point for the engine power ``u`` that delivers ``wheel_torque_nm`` at
-    ``wheel_speed_rad_s`` (braking: the share the machine may take, the friction brakes the
-    rest), written to ``point``. The bus balances: battery terminal power = machine electrical
-    + accessories + cranking − generator. Where the battery cannot carry that, the genset's
-    surplus and then regeneration are cut (charging), or traction (discharging): False if a
-    traction request is not delivered (``point`` then holds the most that is)."""
-    clear(point)
+def traction(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float,
+             cells: np.ndarray) -> tuple[float, float, float, float, float, float, bool]:
+    """What the traction machine is asked for ``wheel_torque_nm`` at ``wheel_speed_rad_s``, within its
+    own curve but whatever the bus can carry: (its speed rad/s, the share of braking it may take,
+    the wheel torque it gives N·m, its rotor's inertia power W, its shaft and electrical power W,
+    whether its curve binds). Braking, the machine takes its share (FASTSim's blending curve or the
+    file's against speed), the friction brakes the rest; at standstill it does no work."""
     ratio = p[P.REDUCTION_RATIO]
     machine_speed = wheel_speed_rad_s * ratio
     share = 1.0
@@ -241,18 +280,37 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     inertia_w = vehicle.kinetic_change_w(inertia, state[S.MACHINE_SPEED_BEFORE_RAD_S], machine_speed, dt_s)
     shaft_w = transmission.input_torque(wheel_nm, ratio, loss_nm) * machine_speed + inertia_w
 
-    limit, short, reshaped = NO_LIMIT, False, False
+    at_limit = False
     if p[P.POWER_CURVE_MACHINE] > 0.0:
         most_w = motor.power_curve_limit_w(p[P.MACHINE_MAX_POWER_W], p[P.MACHINE_MAX_TORQUE_NM], machine_speed)[0]
         if abs(shaft_w) > most_w:
-            shaft_w, limit, short, reshaped = min(max(shaft_w, -most_w), most_w), MACHINE_TORQUE, True, True
+            shaft_w, at_limit = min(max(shaft_w, -most_w), most_w), True
     elif machine_speed > 0.0:
         most_nm, cells[0] = motor.torque_limit(machine_speed, maps.machine_limit_speed_rad_s,
                                                maps.machine_max_torque_nm, cells[0])
         most_w = p[P.MACHINE_TORQUE_SCALE] * most_nm * machine_speed
         if abs(shaft_w) > most_w:
-            shaft_w, limit, short, reshaped = min(max(shaft_w, -most_w), most_w), MACHINE_TORQUE, True, True
+            shaft_w, at_limit = min(max(shaft_w, -most_w), most_w), True
     machine_w = motor.electrical_power(shaft_w, 1.0, machine_efficiency(p, maps, machine_speed, shaft_w, cells))
+    return machine_speed, share, wheel_nm, inertia_w, shaft_w, machine_w, at_limit
+
+
+@compiled
+def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.ndarray, state, dt_s: float,
+             point: np.ndarray, cells: np.ndarray) -> bool:
+    """The operating point for the engine power ``u`` that delivers ``wheel_torque_nm`` at
+    ``wheel_speed_rad_s`` (braking: the share the machine may take, the friction brakes the
+    rest), written to ``point``. The bus balances: battery terminal power = machine electrical
+    + accessories + cranking − generator. Where the battery cannot carry the bus beside a start's
+    cranking (``battery_window``), the genset's surplus and then regeneration are cut (charging),
+    or traction (discharging): False if a traction request is not delivered (``point`` then holds
+    the most that is). The cranking's energy is the piece's, E/dt at the terminals; its current and
+    loss are the run-up's (``start_draw``), and the voltage is the lowest of the piece, while the
+    start draws beside the bus."""
+    clear(point)
+    machine_speed, share, wheel_nm, inertia_w, shaft_w, machine_w, at_limit = traction(
+        p, maps, wheel_speed_rad_s, wheel_torque_nm, state, dt_s, cells)
+    limit, short, reshaped = (MACHINE_TORQUE if at_limit else NO_LIMIT), at_limit, at_limit
 
     engine_on = u[U.ENGINE_POWER_WATTS] > 0.0
     engine_speed = engine_nm = engine_w = generator_w = cranking_w = 0.0
@@ -261,14 +319,14 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
         if engine_limit != NO_LIMIT:
             limit = engine_limit
         generator_w = p[P.GENERATOR_EFFICIENCY] * engine_w
-        if state[S.ENGINE_RUNNING] < 0.5:
-            cranking_w = cranking_energy_j(p, maps, cells) / dt_s  # a start, priced once
+        cranking_w = start_cranking_w(p, maps, state, dt_s, cells)
     accessory = p[P.ACCESSORY_ELECTRICAL_W]
     soc = state[S.SOC]
-    discharge_max, charge_max, voc, r_dis, r_chg = battery_window(p, maps, soc, dt_s, cells)
-    terminal_w = machine_w + accessory + cranking_w - generator_w
-    if terminal_w < -charge_max:  # the battery cannot take it: less from the genset, then less regeneration
-        excess = -charge_max - terminal_w
+    discharge_max, charge_max, voc, r_dis, r_chg, start_a, start_chemical_w, start_stored_a = battery_window(
+        p, maps, soc, dt_s, cranking_w, cells)
+    bus_w = machine_w + accessory - generator_w  # what the battery carries beside a start
+    if bus_w < -charge_max:  # the battery cannot take it: less from the genset, then less regeneration
+        excess = -charge_max - bus_w
         cut = min(excess, generator_w)
         if engine_on and cut > 0.0:
             engine_speed, engine_nm, engine_w, _ = genset_point(p, maps, (generator_w - cut) / p[P.GENERATOR_EFFICIENCY],
@@ -277,8 +335,8 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
         if machine_w < 0.0 and excess > cut:
             machine_w, reshaped = min(machine_w + excess - cut, 0.0), True
         limit = SOC_HIGH if soc + 1e-12 >= p[P.SOC_MAX] else BATTERY_POWER
-    elif terminal_w > discharge_max and machine_w > 0.0:  # traction cut to what the bus can carry
-        machine_w, reshaped = max(discharge_max - accessory - cranking_w + generator_w, 0.0), True
+    elif bus_w > discharge_max and machine_w > 0.0:  # traction cut to what the bus can carry
+        machine_w, reshaped = max(discharge_max - accessory + generator_w, 0.0), True
         limit, short = (SOC_LOW if soc <= p[P.SOC_MIN] + 1e-12 else BATTERY_POWER), True
     if reshaped:  # the machine gives less than asked: its shaft, then the wheels, from its electrical power
         target_w = machine_w
@@ -293,19 +351,23 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
                                                machine_efficiency(p, maps, machine_speed, shaft_w, cells))
         input_nm = (shaft_w - inertia_w) / machine_speed if machine_speed > 0.0 else 0.0
         wheel_nm = wheel_torque_of(p, maps, input_nm, wheel_speed_rad_s, wheel_nm, cells)
-    terminal_w = machine_w + accessory + cranking_w - generator_w
-    if terminal_w > discharge_max:  # an empty battery cannot carry the accessories either: they get what it leaves
-        accessory = max(discharge_max - machine_w - cranking_w + generator_w, 0.0)
+    bus_w = machine_w + accessory - generator_w
+    if bus_w > discharge_max:  # an empty battery cannot carry the accessories either: they get what it leaves
+        accessory = max(discharge_max - machine_w + generator_w, 0.0)
         limit = SOC_LOW if soc <= p[P.SOC_MIN] + 1e-12 else BATTERY_POWER
-        terminal_w = machine_w + accessory + cranking_w - generator_w
+        bus_w = machine_w + accessory - generator_w
+    terminal_w = bus_w + cranking_w
 
+    voltage = current = 0.0
     if p[P.INTERNAL_RESISTANCE_BATTERY] > 0.0:
-        current = battery.current(terminal_w, voc, r_dis if terminal_w > 0.0 else r_chg)
-        stored = battery.stored(current, p[P.BATTERY_COULOMBIC_EFFICIENCY])
+        bus_a = battery.current(bus_w, voc, r_dis if bus_w > 0.0 else r_chg)
+        voltage = voc - (r_dis if bus_w > 0.0 else r_chg) * bus_a - r_dis * start_a
+        stored = battery.stored(bus_a, p[P.BATTERY_COULOMBIC_EFFICIENCY]) + start_stored_a
+        current = battery.terminal_current(stored, p[P.BATTERY_COULOMBIC_EFFICIENCY])  # what the cells store
         chemical_w = voc * stored
     else:
-        current = 0.0
-        chemical_w = battery.constant_efficiency_chemical_power(terminal_w, p[P.BATTERY_EFFICIENCY_ONE_WAY])
+        chemical_w = battery.constant_efficiency_chemical_power(bus_w, p[P.BATTERY_EFFICIENCY_ONE_WAY]) \
+            + start_chemical_w
     fuel_g_s = 0.0
     if engine_on and p[P.POWER_CURVE_ENGINE] > 0.0:
         fuel_g_s, cells[11] = engine.fuel_rate_of_power(engine_w, p[P.ENGINE_MAX_POWER_W], maps.power_fraction,
@@ -336,7 +398,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     point[Pt.ENGINE_TORQUE_NM] = engine_nm
     point[Pt.GENERATOR_ELECTRICAL_W] = generator_w
     point[Pt.BATTERY_CURRENT_A] = current
-    point[Pt.BATTERY_VOLTAGE_V] = voc - (r_dis if terminal_w > 0.0 else r_chg) * current
+    point[Pt.BATTERY_VOLTAGE_V] = voltage
     point[Pt.REGEN_SHARE] = share
     # braking's share of the charge: what the machine regenerates, as far as the battery takes it and
     # no more than the wheels give up (a rotor's own spin, which the battery gave it, is no braking)
@@ -349,7 +411,7 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
     point[Pt.REDUCTION_LOSS_W] = shaft_w - inertia_w - wheel_nm * wheel_speed_rad_s
     point[Pt.BATTERY_LOSS_W] = chemical_w - terminal_w
     point[Pt.MACHINE_INERTIA_W] = inertia_w
-    point[Pt.BATTERY_ACCESSORY_W] = battery.accessory_share_w(accessory, terminal_w)
+    point[Pt.BATTERY_ACCESSORY_W] = battery.accessory_share_w(accessory, bus_w)  # a start's draw is the generator's
     return not short or wheel_torque_nm < 0.0
 
 
@@ -362,43 +424,68 @@ def engine_may_switch(p, state, wanted: bool) -> bool:
                              p[P.ENGINE_MIN_ON_S], p[P.ENGINE_MIN_OFF_S])
 
 
+# relative: how much more than the battery's shortfall the genset gives, so that round-off never
+# leaves the bus a few ulps past the battery's limit (a piece reported short by 1e-12 W)
+SHORTFALL_MARGIN = 1e-9
+
+
+@compiled
+def bus_demand_w(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float,
+                 cells: np.ndarray) -> float:
+    """What the bus is asked for, W: the traction machine's electrical power within its own curve
+    (``traction``) and the accessories, whatever the battery could carry of it."""
+    machine_w = traction(p, maps, wheel_speed_rad_s, wheel_torque_nm, state, dt_s, cells)[5]
+    return machine_w + p[P.ACCESSORY_ELECTRICAL_W]
+
+
+@compiled
+def genset_power_w(p, maps, demand_w: float, follows_demand: bool, state, dt_s: float, cells: np.ndarray) -> float:
+    """The engine power of a running genset, W, for the bus's demand D (``bus_demand_w``): the
+    thermostat's one power genset_min_power_w, or the follower's D/η_gen + c·((lo + hi)/2 − SOC)
+    between genset_min_power_w and genset_max_power_w (PTC_SER's cs_min_pwr, cs_max_pwr and
+    cs_charge_pwr c); at or below soc_low at least D/η_gen (the
+    genset carries the bus); and at least what the battery cannot give beside a start,
+    (D − P_dis,max)/η_gen (``battery_window``); all at most the genset's top (``genset_power_range``).
+    So the car falls behind only where the genset at its top and the battery together cannot carry
+    the bus."""
+    soc, eta = state[S.SOC], p[P.GENERATOR_EFFICIENCY]
+    power = p[P.GENSET_MIN_POWER_W]
+    if follows_demand:
+        middle = 0.5 * (p[P.SOC_LOW] + p[P.SOC_HIGH])
+        power = min(max(demand_w / eta + p[P.CHARGE_POWER_W] * (middle - soc), power), p[P.GENSET_MAX_POWER_W])
+    if soc <= p[P.SOC_LOW]:
+        power = max(power, demand_w / eta)
+    discharge_max = battery_window(p, maps, soc, dt_s, start_cranking_w(p, maps, state, dt_s, cells), cells)[0]
+    power = max(power, (demand_w - discharge_max) / eta * (1.0 + SHORTFALL_MARGIN), 1e-3)
+    return min(power, genset_power_range(p, maps)[1])
+
+
 def strategy_of(follows_demand: bool):
     """A charge-sustaining genset rule on the SOC window (soc_low, soc_high), after ADVISOR's
     series control PTC_SER: the engine starts when the SOC is at or below soc_low, whatever
     its minimum off time, and stops at or above soc_high once on for its minimum on time.
 
     ``follows_demand`` False, the thermostat (PTC_SER as shipped, cs_min_pwr = cs_max_pwr,
-    cs_charge_pwr = 0): only the SOC starts the engine, which runs at genset_min_power_w.
-    True, the power follower: the engine also starts (after its minimum off time) when the
-    bus asks for more than genset_min_power_w, and runs at P = D/η_gen + c·((lo + hi)/2 − SOC)
-    between genset_min_power_w and genset_max_power_w (PTC_SER's cs_min_pwr, cs_max_pwr and
-    cs_charge_pwr c), D being the bus's demand (machine and accessories) with the engine off.
-    Below soc_low the engine may give up to its line's largest power. ``follows_demand`` is a
+    cs_charge_pwr = 0): only the SOC starts the engine. True, the power follower: the engine also
+    starts (after its minimum off time) when the bus asks for more than genset_min_power_w.
+    Running, the engine gives ``genset_power_w``, sized from what the bus asks, not from what the
+    battery alone could carry of it (at its floor, next to nothing). ``follows_demand`` is a
     constant of the compiled strategy, so each rule caches a strategy of its own."""
 
     @inlined
     def strategy(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, state, dt_s: float, u: np.ndarray,
                  point: np.ndarray, cells: np.ndarray) -> None:
         soc = state[S.SOC]
-        u[U.ENGINE_POWER_WATTS] = 0.0
-        evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
-        demand_w = point[Pt.BATTERY_TERMINAL_W]
-        must = soc <= p[P.SOC_LOW]
-        running = state[S.ENGINE_RUNNING] > 0.5
-        wanted = running if soc < p[P.SOC_HIGH] else False
-        if follows_demand and demand_w > p[P.GENSET_MIN_POWER_W] * p[P.GENERATOR_EFFICIENCY] and soc < p[P.SOC_HIGH]:
-            wanted = True
-        on = must or engine_may_switch(p, state, wanted)
-        if not on:
-            return  # the point of u = 0 is in place
-        power = p[P.GENSET_MIN_POWER_W]
-        if follows_demand:
-            middle = 0.5 * (p[P.SOC_LOW] + p[P.SOC_HIGH])
-            power = demand_w / p[P.GENERATOR_EFFICIENCY] + p[P.CHARGE_POWER_W] * (middle - soc)
-            power = min(max(power, p[P.GENSET_MIN_POWER_W]), p[P.GENSET_MAX_POWER_W])
-        if must and demand_w > power * p[P.GENERATOR_EFFICIENCY]:
-            power = demand_w / p[P.GENERATOR_EFFICIENCY]  # at the floor the genset carries the bus, to its line's top
-        u[U.ENGINE_POWER_WATTS] = max(power, 1e-3)
+        below_high = soc < p[P.SOC_HIGH]
+        wanted = state[S.ENGINE_RUNNING] > 0.5 and below_high
+        demand_w = 0.0
+        if follows_demand:  # the follower starts on the bus's demand too
+            demand_w = bus_demand_w(p, maps, wheel_speed_rad_s, wheel_torque_nm, state, dt_s, cells)
+            wanted = wanted or (below_high and demand_w > p[P.GENSET_MIN_POWER_W] * p[P.GENERATOR_EFFICIENCY])
+        on = soc <= p[P.SOC_LOW] or engine_may_switch(p, state, wanted)
+        if on and not follows_demand:  # the thermostat needs the demand only to size a running genset
+            demand_w = bus_demand_w(p, maps, wheel_speed_rad_s, wheel_torque_nm, state, dt_s, cells)
+        u[U.ENGINE_POWER_WATTS] = genset_power_w(p, maps, demand_w, follows_demand, state, dt_s, cells) if on else 0.0
         evaluate(p, maps, wheel_speed_rad_s, wheel_torque_nm, u, state, dt_s, point, cells)
 
     return strategy
