@@ -29,8 +29,9 @@ Insight's UDDS run took 1.39 ms, against 0.85 ms, and its loop 58 s to compile, 
 The same holds for the small functions that read a table or two but are handed all of Maps (a
 gear schedule, a battery's state, a machine's efficiency, the crank's state after a step): as
 calls, the boundary search alone made some twenty of them per piece of a step. Inlined too,
-the Insight's UDDS run went from 0.55–0.6 to 0.31 ms of CPU time, a cruising step from 340 to
-160 ns.
+the Insight's UDDS run went from 0.61 to 0.29 ms of CPU time, a cruising step from 340 to 160 ns,
+and its loop from 50 to 75 s to compile (the crank's functions alone: 0.33 ms, 61 s; the IMA's
+alone: 0.34 ms, 65 s).
 The optimisers, which call ``evaluate`` from several functions, call its ``called`` twin,
 compiled once (inlined into the DP's stage tables it cost 55 s of compiling and no speed).
 ``compiled_parallel`` is for a loop over independent cells, spread over numba's threads (the
