@@ -10,9 +10,9 @@ from a cold engine, with the warm-up model FASTSim calibrated for this car) comp
 equations solved for FTP and HWFET. A BEV's label consumption is its unadjusted consumption / 0.7, measured as AC energy
 from the wall: hevsim's ``wall_wh_per_mile`` is compared with 0.7 × the label's.
 
-Labels (shared data/validation/published.json): the 2012 Ford Fusion 2.5 L automatic 23 city /
-33 highway mpg (entry ``fusion2012_epa_label_web``); the 2016 Nissan Leaf 30 kWh 124 city / 101
-highway MPGe at 33.705 kWh per gallon equivalent (entry ``leaf2016_epa_web``). Tolerance 8 %
+Labels (their sources: src/hevsim/vehicles/data/SOURCES.md): the 2012 Ford Fusion 2.5 L automatic
+23 city / 33 highway mpg; the 2016 Nissan Leaf 30 kWh 124 city / 101 highway MPGe at 33.705 kWh per
+gallon equivalent. Tolerance 8 %
 each. Both vehicles run at dt = 1 s; the Leaf on the shipped cycles "udds" and "hwfet" (EPA's BEV
 test, SAE J1634, is not modelled).
 """
