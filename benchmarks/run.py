@@ -12,7 +12,8 @@ simulation built beforehand, history off); on UDDS and HWFET at a 1 s step (hevs
 at 0.1 s too. hevsim's loops compiled first in worker processes (``compile_ahead``), then all in
 this process, one warm-up run each; then, repeat after repeat, each case in turn runs
 ``BACK_TO_BACK`` times in a row: the first run of a turn is timed "after the others" (the CPU's
-caches and predictors filled by the cases before it), the last "back to back" (as a sweep's runs
+caches and predictors filled by the cases before it; a FASTSim run's simulation is built just
+before it, untimed, which brings its data back into the caches), the last "back to back" (as a sweep's runs
 follow one another, and as timeit times); medians of each. The floors are read back to back, the
 same for both tools. Batch: 10,000 insight2000 variants on UDDS at 1 s in a fresh process, its
 wall time, its throughput in vehicle-steps per second and the process's peak memory; then 1,000

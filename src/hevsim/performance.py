@@ -47,7 +47,8 @@ SETTLED_SOC_FALL = 1e-4           # a SOC falling by more than this over the win
 # How the top speed was held at the run's end -> what the table says of it.
 TOP_SPEED_STATUS = {"sustained": "", "still_accelerating": "still accelerating: a lower bound",
                     "still_slowing": "still slowing: an upper bound",
-                    "battery_running_down": "its battery still running down: an upper bound"}
+                    "battery_running_down": "its battery still running down: an upper bound",
+                    "battery_ran_out": "its battery ran out before the car held a speed: its peak, not a speed held"}
 # A step at which every figure of every shipped vehicle is within 0.1 % of a quarter of it. At
 # full throttle a gear is chosen step by step, so a shift moves with the step: at 0.1 s and 0.05 s
 # the Insight's 50-70 mph time is 0.6 % and 0.7 % off a 0.005 s step's; from 0.025 s, 0.1 %.
@@ -159,13 +160,16 @@ def top_speed(vehicle: Vehicle, dt_s: float) -> tuple[float, str, str]:
     """(top speed m/s, its status (a key of TOP_SPEED_STATUS), the limit that bound there) of a
     long full-throttle run: the speed at its end, or, for a car without an engine, where its
     battery runs out (a peak on a battery's charge that an engine cannot hold is no top speed)."""
-    trace = full_throttle(vehicle, 0.0, REST_S, TOP_SPEED_RUN_S, dt_s)
+    whole = full_throttle(vehicle, 0.0, REST_S, TOP_SPEED_RUN_S, dt_s)
     has_engine = getattr(vehicle.spec, "engine", None) is not None
-    if not has_engine:
-        trace = before_empty(trace)
+    trace = whole if has_engine else before_empty(whole)
     end = trace.iloc[-1]
     window = trace[trace["time_s"] >= end["time_s"] - SETTLED_WINDOW_S]
-    return float(end["speed_mps"]), held(window, battery_settles=has_engine), str(end["limit"])
+    status = held(window, battery_settles=has_engine)
+    if len(trace) < len(whole) and (status == "still_accelerating" or len(window) < 2):
+        # emptied on the way up, or before the car moved: no speed was held (none at all: NaN)
+        return float(end["speed_mps"]) if len(window) > 1 else math.nan, "battery_ran_out", str(end["limit"])
+    return float(end["speed_mps"]), status, str(end["limit"])
 
 
 def before_empty(trace):

@@ -66,3 +66,22 @@ def test_an_electric_car_holds_its_top_speed_until_its_battery_runs_out(monkeypa
     limit = np.where(TIME_S >= 1100.0, "soc_low", "battery_power")
     assert top_speed(monkeypatch, "leaf2016", run_of(speed, soc, limit)) == (pytest.approx(185.8), "sustained",
                                                                              "battery_power")
+
+
+def test_an_electric_car_whose_battery_runs_out_on_the_way_up_gives_its_peak_as_such(monkeypatch) -> None:
+    """A 0.5 kWh Leaf empties at 134.5 km/h, still accelerating: that is its peak, not a lower bound
+    of a speed it could reach."""
+    speed = np.interp(TIME_S, [0.0, 60.0, 120.0], [0.0, 134.5, 0.0])
+    limit = np.where(TIME_S >= 60.0, "soc_low", "battery_power")
+    run = run_of(speed, np.interp(TIME_S, [0.0, 60.0], [0.95, 0.05]), limit)
+    last_before_empty = speed[TIME_S < 60.0][-1]
+    assert top_speed(monkeypatch, "leaf2016", run) == (pytest.approx(last_before_empty), "battery_ran_out",
+                                                       "battery_power")
+    assert perf.TOP_SPEED_STATUS["battery_ran_out"].endswith("not a speed held")
+
+
+def test_an_electric_car_that_starts_empty_has_no_top_speed(monkeypatch) -> None:
+    """From its SOC floor the car never moves: no figure (NaN), not 0 km/h sustained."""
+    run = run_of(np.zeros(TIME_S.size), np.full(TIME_S.size, 0.05), np.full(TIME_S.size, "soc_low"))
+    speed, status, _ = top_speed(monkeypatch, "leaf2016", run)
+    assert speed != speed and status == "battery_ran_out"
