@@ -11,6 +11,9 @@ import warnings
 from functools import partial
 from pathlib import Path
 
+from numba.core import event
+from tqdm import tqdm
+
 from . import __version__
 from .cycles import cycle_path, list_cycles, load_cycle
 from .errors import ARGUMENT, InputError
@@ -90,7 +93,7 @@ def build_parser() -> Parser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), event.install_listener("numba:compile", CompileNotice()):
             warnings.showwarning = show_warning
             args.handler(args)
         sys.stdout.flush()  # here, not at exit, where a full disk would print a traceback
@@ -107,6 +110,24 @@ def main(argv: list[str] | None = None) -> int:
                   file=sys.stderr)
         return 1
     return 0
+
+
+class CompileNotice(event.Listener):
+    """Says once, on a terminal's stderr, that numba is compiling: a powertrain's first run on a
+    machine compiles its loop for a minute or more, which would otherwise pass in silence (as
+    tqdm's bars, nothing is said to a pipe or a file)."""
+
+    def __init__(self):
+        self.told = False
+
+    def on_start(self, _event) -> None:
+        if not self.told and sys.stderr.isatty():
+            self.told = True
+            tqdm.write("hevsim: compiling the simulation for this machine, once: a minute or two (cached for later runs)",
+                       file=sys.stderr)
+
+    def on_end(self, _event) -> None:
+        pass
 
 
 def show_warning(message, category, filename, lineno, file=None, line=None) -> None:

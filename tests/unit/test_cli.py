@@ -6,6 +6,7 @@ Contract (hevsim.errors, hevsim.cli): bad input exits with status 2 and one stde
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import shutil
@@ -320,3 +321,26 @@ def test_a_gradeability_at_the_searchs_ceiling_reads_as_a_lower_bound(capsys) ->
 def test_perf_refuses_bad_input_in_one_line(args: list[str], names: str, capsys) -> None:
     code, out, err = in_process(args, capsys)
     assert code == 2 and out == "" and err.count("\n") == 1 and names in err
+
+
+class Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+@pytest.mark.parametrize("stream", [Terminal, io.StringIO], ids=["terminal", "pipe"])
+def test_compiling_is_said_once_on_a_terminal_and_never_to_a_pipe(monkeypatch, stream) -> None:
+    """A first run compiles for a minute or more: the command line says so, once, where a person
+    watches it, and adds nothing to a log or a pipe."""
+    from numba import njit
+    from numba.core import event
+
+    from hevsim.cli import CompileNotice
+
+    monkeypatch.setattr(sys, "stderr", stream())
+    with event.install_listener("numba:compile", CompileNotice()):
+        njit(lambda x: x + 1)(1)
+        njit(lambda x: x * 2)(1)
+    said = sys.stderr.getvalue().splitlines()
+    assert said == (["hevsim: compiling the simulation for this machine, once: a minute or two (cached for later "
+                     "runs)"] if stream is Terminal else [])
