@@ -49,17 +49,20 @@ class Study:
 
 
 def run_study(dt: float | None = None, progress: bool | None = None) -> Study:
-    """The study's runs; ``progress``: a bar on stderr (default: only on a terminal)."""
+    """The study's runs; ``progress``: a bar on stderr (default: only on a terminal), a tick for
+    each run or table row, so that none of the study's minutes passes silent."""
     tests, rows = {}, []
     jobs = [(vehicle, cycle) for vehicle in STUDY_VEHICLES for cycle in STUDY_CYCLES]
     vehicles = list_vehicles()
     hybrids = optimisable_hybrids(vehicles)
-    with tqdm(total=len(jobs) + 2, unit="test", desc="hevsim study", disable=None if progress is None else not progress,
-              leave=False) as bar:
+    fleet_jobs = [(name, cycle) for name in vehicles for cycle in FLEET_CYCLES]
+    optimality_jobs = [(name, cycle) for name in hybrids for cycle in OPTIMALITY_CYCLES]
+    ticks = 1 + len(jobs) + 1 + len(fleet_jobs) + len(vehicles) + len(optimality_jobs)
+    with tqdm(total=ticks, unit="run", desc="hevsim study", disable=progress_off(progress), leave=False) as bar:
         bar.set_postfix_str("compiling on every core")
         compile_ahead(groups_by_topology(vehicles, hybrids))
         bar.update()
-        bar.set_postfix_str("")
+        bar.set_postfix_str("the thesis's cycles")
         for vehicle_name, cycle in jobs:
             test = procedures.single_cycle(load_vehicle(vehicle_name), cycle, dt)
             tests[f"{vehicle_name}_{cycle}"] = test
@@ -68,20 +71,33 @@ def run_study(dt: float | None = None, progress: bool | None = None) -> Study:
         bar.set_postfix_str("EPA tests and the knob spread")
         validation, knobs, epa_tests = validate(dt)
         bar.update()
-    tests.update(epa_tests)
-    fleet = []
-    for name in vehicles:
-        for cycle in FLEET_CYCLES:
+        tests.update(epa_tests)
+        bar.set_postfix_str("every vehicle on " + ", ".join(FLEET_CYCLES))
+        fleet = []
+        for name, cycle in fleet_jobs:
             key = f"{name}_{cycle}"
             tests[key] = tests.get(key) or procedures.single_cycle(name, cycle, dt)  # the thesis study ran some
             fleet.append(fleet_row(name, tests[key]))
-    figures = [performance(name) for name in vehicles]
-    optimality = [gap_row(name, cycle, compare(name, cycle, OPTIMALITY_STEP_S))
-                  for name in hybrids for cycle in OPTIMALITY_CYCLES]
+            bar.update()
+        bar.set_postfix_str("performance")
+        figures = []
+        for name in vehicles:
+            figures.append(performance(name))
+            bar.update()
+        bar.set_postfix_str("how far from optimal")
+        optimality = []
+        for name, cycle in optimality_jobs:
+            optimality.append(gap_row(name, cycle, compare(name, cycle, OPTIMALITY_STEP_S)))
+            bar.update()
     return Study(pd.DataFrame(rows), pd.DataFrame(validation), pd.DataFrame(knobs), pd.DataFrame(fleet),
                  pd.DataFrame([performance_row(f) for f in figures]),
                  pd.DataFrame([row for f in figures for row in f.published]), pd.DataFrame(optimality),
                  behaviour_table({test: tests[f"insight2000_{test}"] for test in BEHAVIOUR_TESTS}), tests)
+
+
+def progress_off(progress: bool | None) -> bool | None:
+    """tqdm's ``disable`` for ``progress``: None (its default) shows the bar only on a terminal."""
+    return None if progress is None else not progress
 
 
 def fleet_row(vehicle: str, test: procedures.Test) -> dict:
@@ -408,8 +424,9 @@ def knob_text(knobs: pd.DataFrame) -> str:
             "correction, its slope held to 5 J of fuel per J of battery energy, priced that energy as fuel.")
 
 
-def write_report(study: Study, out: Path, plot) -> list[Path]:
-    """Write the tables (Markdown, CSV) and one PNG per run into ``out``; returns the files."""
+def write_report(study: Study, out: Path, plot, progress: bool | None = None) -> list[Path]:
+    """Write the tables (Markdown, CSV) and one PNG per run into ``out``; returns the files.
+    ``progress``: a bar on stderr over the plots (default: only on a terminal)."""
     out.mkdir(parents=True, exist_ok=True)
     (out / "plots").mkdir(exist_ok=True)
     files = [out / "study.md", out / "thesis_study.csv", out / "validation.csv", out / "knob_spread.csv",
@@ -422,9 +439,9 @@ def write_report(study: Study, out: Path, plot) -> list[Path]:
     study.fleet_table.to_csv(files[5], index=False)
     study.optimality_table.to_csv(files[6], index=False)
     study.behaviour_table.to_csv(files[7], index=False)
-    for name, test in study.tests.items():
-        vehicle = load_vehicle(test.summary.vehicle_name)
-        for result in test.raw:
-            path = out / "plots" / f"{name}{'' if len(test.raw) == 1 else '_' + result.summary.cycle}.png"
-            files.append(plot(result, vehicle, path))
+    runs = [(name, test, result) for name, test in study.tests.items() for result in test.raw]
+    for name, test, result in tqdm(runs, unit="plot", desc="hevsim study plots", disable=progress_off(progress),
+                                   leave=False):
+        path = out / "plots" / f"{name}{'' if len(test.raw) == 1 else '_' + result.summary.cycle}.png"
+        files.append(plot(result, load_vehicle(test.summary.vehicle_name), path))
     return files
