@@ -8,9 +8,11 @@ import math
 import os
 import sys
 import warnings
+from contextlib import contextmanager
 from functools import partial
 from pathlib import Path
 
+import numpy as np
 from numba.core import event
 from tqdm import tqdm
 
@@ -32,6 +34,7 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+MAX_SWEEP_COUNT = 10_000  # values of one START:STOP:COUNT (the batch bounds the combinations: limits.py)
 SET_HELP = ("a value of the vehicle file changed for this run, such as chassis.mass_kg=936 (repeatable; any value "
             "simulate_batch can vary)")
 
@@ -65,6 +68,25 @@ def build_parser() -> Parser:
                           "with each one's gap to the optimum")
     run.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", help=SET_HELP)
     run.set_defaults(handler=command_run)
+
+    sweep = commands.add_parser("batch", help="simulate every combination of varied vehicle values on one cycle "
+                                              "(a design sweep): a summary row per variant, as CSV")
+    sweep.add_argument("--vehicle", required=True, help="shipped name (see `hevsim vehicles`) or vehicle JSON file")
+    sweep.add_argument("--cycle", required=True, help="shipped name (see `hevsim cycles`) or a cycle CSV file")
+    sweep.add_argument("--vary", action="append", required=True, metavar="PATH=VALUES",
+                       help="a vehicle value and the values it takes: a list (chassis.mass_kg=900,1000,1100) or "
+                            "START:STOP:COUNT, COUNT evenly spaced values from START to STOP (battery.capacity_ah="
+                            "4:10:7); repeatable: every combination runs")
+    sweep.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                       help="a vehicle value changed for every variant (repeatable)")
+    sweep.add_argument("--dt", type=float, default=None,
+                       help="time step, s (default 1 s, the largest at which results converge)")
+    sweep.add_argument("--strategy", choices=("dp", "ecms", "ecms_tuned"), default=None,
+                       help="drive every variant of a hybrid by an optimiser (dp: each variant's own optimum)")
+    sweep.add_argument("--out", type=Path, help="write the table to this file (.csv, or .parquet with pyarrow) "
+                                                "instead of standard output")
+    sweep.add_argument("--force", action="store_true", help="overwrite the --out file if it exists")
+    sweep.set_defaults(handler=command_batch)
 
     perf = commands.add_parser("perf", help="full-throttle performance: acceleration, passing, top speed, grade")
     perf.add_argument("--vehicle", required=True, help="shipped name (see `hevsim vehicles`) or vehicle JSON file")
@@ -153,26 +175,65 @@ def vehicle_of(args: argparse.Namespace):
     vehicle = load_vehicle(args.vehicle)
     if not args.set:
         return vehicle
-    from .batch import SOURCE as BATCH, variant
+    from .batch import variant
 
-    overrides = {}
-    for item in args.set:
-        path, _, text = (part.strip() for part in item.partition("="))
-        try:
-            value = float(text)
-        except ValueError:
-            value = None
-        if not path or value is None:
-            raise InputError(ARGUMENT, "set", "PATH=VALUE with a number, such as chassis.mass_kg=936", item)
-        if path in overrides:
-            raise InputError(ARGUMENT, "set", f"each path once ({path} is given twice)", item)
-        overrides[path] = [value]
-    try:
+    overrides = assignments(args.set, "set", "PATH=VALUE with a number, such as chassis.mass_kg=936", one_value)
+    with named_as("--set"):
         return variant(vehicle, overrides, 0)
-    except InputError as error:  # the batch names itself; here the option is the source
-        if error.source != BATCH:
+
+
+def assignments(items: list[str], option: str, expected: str, values_of) -> dict[str, list[float]]:
+    """``{path: values}`` of ``PATH=TEXT`` items, each path once, ``values_of(TEXT)`` its values
+    (None if TEXT is not what ``expected`` says)."""
+    chosen = {}
+    for item in items:
+        path, _, text = (part.strip() for part in item.partition("="))
+        values = values_of(text) if path else None
+        if values is None:
+            raise InputError(ARGUMENT, option, expected, item)
+        if path in chosen:
+            raise InputError(ARGUMENT, option, f"each path once ({path} is given twice)", item)
+        chosen[path] = values
+    return chosen
+
+
+def parsed_number(text: str) -> float | None:
+    try:
+        return float(text)
+    except ValueError:
+        return None
+
+
+def one_value(text: str) -> list[float] | None:
+    value = parsed_number(text)
+    return None if value is None else [value]
+
+
+def value_list(text: str) -> list[float] | None:
+    """The values of ``--vary``: ``a,b,c``, or ``START:STOP:COUNT`` (COUNT ≥ 2 evenly spaced, ends
+    included); None if ``text`` is neither."""
+    if ":" in text:
+        parts = text.split(":")
+        ends = [parsed_number(part) for part in parts[:2]]
+        count = parsed_number(parts[-1]) if len(parts) == 3 else None
+        if None in ends or count is None or count != int(count) or not 2 <= count <= MAX_SWEEP_COUNT:
+            return None
+        return np.linspace(ends[0], ends[1], int(count)).tolist()
+    values = [parsed_number(part) for part in text.split(",")]
+    return None if not values or None in values else values
+
+
+@contextmanager
+def named_as(option: str):
+    """An error the batch finds in an override (it names itself) named as the option that gave it."""
+    from .batch import SOURCE as BATCH
+
+    try:
+        yield
+    except InputError as error:
+        if error.source not in (BATCH, "factorial"):
             raise
-        raise InputError("--set", error.field, error.expected, error.got) from None
+        raise InputError(option, error.field, error.expected, error.got) from None
 
 
 def test_name(cycle: str) -> str | None:
@@ -191,6 +252,12 @@ def cycle_file(cycle: str) -> Path:
     return cycle_path(TEST_CYCLES[test] if test is not None else cycle)
 
 
+def input_files(args: argparse.Namespace) -> list[Output]:
+    """The files a run reads: the cycle's, the vehicle's and the vehicle's tables."""
+    return [Output("--cycle", cycle_file(args.cycle)), Output("--vehicle", resolve_vehicle_path(args.vehicle)),
+            *(Output("a table of --vehicle", path) for path in tables_of(args.vehicle))]
+
+
 def checked_outputs(args: argparse.Namespace, vehicle) -> tuple[Output | None, list[Output]]:
     """The trace and the plot files of a run, every one checked before the run starts."""
     from .procedures import test_phases
@@ -205,9 +272,7 @@ def checked_outputs(args: argparse.Namespace, vehicle) -> tuple[Output | None, l
         test = test_name(args.cycle)
         phases = test_phases(test, vehicle) if test is not None else ()
         plots = [Output("--plot", path) for path in phase_paths(args.plot, phases)]
-    inputs = [Output("--cycle", cycle_file(args.cycle)), Output("--vehicle", resolve_vehicle_path(args.vehicle)),
-              *(Output("a table of --vehicle", path) for path in tables_of(args.vehicle))]
-    check_files(([trace] if trace else []) + plots, args.force, inputs)
+    check_files(([trace] if trace else []) + plots, args.force, input_files(args))
     return trace, plots
 
 
@@ -328,6 +393,31 @@ def net_battery_text(corr) -> str:
     if math.isnan(corr.net_battery_share_of_fuel):
         return f"net battery {corr.net_battery_energy_j / J_PER_KWH:+.4f} kWh, no fuel burnt (electric only)"
     return f"net battery {100 * corr.net_battery_share_of_fuel:+.2f} % of fuel energy"
+
+
+def command_batch(args: argparse.Namespace) -> None:
+    from .batch import factorial, simulate_batch
+    from .simulate import check_dt
+
+    vehicle = vehicle_of(args)
+    varied = assignments(args.vary, "vary", "PATH=VALUES: numbers a,b,c or START:STOP:COUNT (COUNT from 2 to "
+                         f"{MAX_SWEEP_COUNT}), such as chassis.mass_kg=900:1400:6", value_list)
+    if test_name(args.cycle) is not None:
+        raise InputError(ARGUMENT, "cycle", "a single cycle (a test procedure is run by `hevsim run`)", args.cycle)
+    out = None if args.out is None else Output("--out", args.out)
+    if out is not None:
+        check_suffix(out, TRACE_SUFFIXES, "table")
+        require_parquet(out)
+        check_files([out], args.force, input_files(args))
+    check_dt(args.dt)
+    with named_as("--vary"):
+        table = simulate_batch(vehicle, load_cycle(args.cycle), factorial(varied), args.dt, strategy=args.strategy)
+    if out is None:
+        table.to_csv(sys.stdout, index=False)
+        return
+    with TraceWriter(out) as writer:
+        writer.write(table)
+    print(f"wrote {len(table)} variants of {vehicle.name} on {table['cycle'].iloc[0]} to {args.out}")
 
 
 def command_perf(args: argparse.Namespace) -> None:

@@ -86,12 +86,26 @@ def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
         "set-out-of-range": (["run", "--vehicle", "thesis", "--cycle", "nycc", "--set", "chassis.mass_kg=-5"],
                              "error: --set: chassis.mass_kg: expected a value in"),
         "no-command": ([], "arguments are required: command"),
+        "vary-not-values": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary", "chassis.mass_kg=900:1000"],
+                            "error: --vary: expected PATH=VALUES: numbers a,b,c or START:STOP:COUNT"),
+        "vary-unknown-path": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary", "chassis.mas_kg=900,950"],
+                              "error: --vary: chassis.mas_kg: expected a value a batch can vary on thesis"),
+        "vary-out-of-range": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary", "chassis.mass_kg=-5,900"],
+                              "error: --vary: chassis.mass_kg: expected a value in"),
+        "vary-too-many": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary", "chassis.mass_kg=900:1000:5000",
+                           "--vary", "battery.capacity_ah=4:8:5000"], "error: --vary: values: expected at most"),
+        "batch-of-a-test": (["batch", "--vehicle", "thesis", "--cycle", "ftp75", "--vary", "chassis.mass_kg=900"],
+                            "error: --cycle: expected a single cycle"),
+        "batch-onto-its-cycle": (["batch", "--vehicle", "thesis", "--cycle", str(cycle), "--vary",
+                                  "chassis.mass_kg=900", "--out", str(cycle), "--force"],
+                                 "--out: expected a file of its own (it is also --cycle)"),
     }
 
 
 CASES = ["unknown-cycle", "unknown-vehicle", "malformed-cycle", "bad-vehicle-key", "missing-option", "dt-zero",
          "dt-too-large", "dt-not-a-number", "soc-out-of-range", "show-unknown", "no-command", "set-not-a-number",
-         "set-unknown-path", "set-out-of-range"]
+         "set-unknown-path", "set-out-of-range", "vary-not-values", "vary-unknown-path", "vary-out-of-range",
+         "vary-too-many", "batch-of-a-test", "batch-onto-its-cycle"]
 
 
 @pytest.mark.parametrize("runner", RUNNERS)
@@ -344,3 +358,38 @@ def test_compiling_is_said_once_on_a_terminal_and_never_to_a_pipe(monkeypatch, s
     said = sys.stderr.getvalue().splitlines()
     assert said == (["hevsim: compiling the simulation for this machine, once: a minute or two (cached for later "
                      "runs)"] if stream is Terminal else [])
+
+
+# --- batch --------------------------------------------------------------------------------------
+
+def test_batch_runs_every_combination_as_the_batch_would(capsys, short_cycle: Path) -> None:
+    """``--vary`` lists and START:STOP:COUNT ranges make a full factorial; each CSV row is the
+    variant's own run, to the last digit a CSV keeps."""
+    code, out, err = in_process(["batch", "--vehicle", "insight2000", "--cycle", str(short_cycle),
+                                 "--vary", "chassis.mass_kg=900:1100:3", "--vary", "battery.capacity_ah=5,6.5",
+                                 "--set", "chassis.drag_coefficient=0.3"], capsys)
+    assert code == 0 and err == ""
+    table = pd.read_csv(io.StringIO(out))
+    assert table[["chassis.mass_kg", "battery.capacity_ah"]].values.tolist() == [
+        [m, c] for m in (900.0, 1000.0, 1100.0) for c in (5.0, 6.5)]
+    for i, row in table.iterrows():
+        one = hevsim.variant("insight2000", {"chassis.mass_kg": [row["chassis.mass_kg"]],
+                                             "battery.capacity_ah": [row["battery.capacity_ah"]],
+                                             "chassis.drag_coefficient": [0.3]}, 0)
+        assert row.fuel_g == pytest.approx(hevsim.simulate(one, str(short_cycle), trace=False).summary.fuel_g,
+                                           rel=1e-12), i
+    assert (table["vehicle.drag_coefficient"] == 0.3).all()
+
+
+def test_batch_writes_its_table_once_and_not_over_a_file_unasked(tmp_path: Path, capsys, short_cycle: Path) -> None:
+    out = tmp_path / "sweep.csv"
+    args = ["batch", "--vehicle", "thesis", "--cycle", str(short_cycle), "--vary", "chassis.mass_kg=1200,1300",
+            "--out", str(out)]
+    code, printed, _ = in_process(args, capsys)
+    assert code == 0 and printed.startswith("wrote 2 variants of thesis on short to ")
+    assert len(pd.read_csv(out)) == 2
+    out.write_text("mine", encoding="utf-8")
+    code, printed, err = in_process(args, capsys)
+    assert code == 2 and printed == "" and "--out: expected a file that does not exist yet" in err
+    assert out.read_text(encoding="utf-8") == "mine"
+    assert in_process([*args, "--force"], capsys)[0] == 0 and len(pd.read_csv(out)) == 2
