@@ -402,6 +402,9 @@ def command_batch(args: argparse.Namespace) -> None:
     vehicle = vehicle_of(args)
     varied = assignments(args.vary, "vary", "PATH=VALUES: numbers a,b,c or START:STOP:COUNT (COUNT from 2 to "
                          f"{MAX_SWEEP_COUNT}), such as chassis.mass_kg=900:1400:6", value_list)
+    both = [item for item in args.set if item.partition("=")[0].strip() in varied]
+    if both:
+        raise InputError(ARGUMENT, "set", "a path that is not also varied (--vary gives its values)", both[0])
     if test_name(args.cycle) is not None:
         raise InputError(ARGUMENT, "cycle", "a single cycle (a test procedure is run by `hevsim run`)", args.cycle)
     out = None if args.out is None else Output("--out", args.out)

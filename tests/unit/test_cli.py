@@ -94,6 +94,8 @@ def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
                               "error: --vary: chassis.mass_kg: expected a value in"),
         "vary-too-many": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary", "chassis.mass_kg=900:1000:5000",
                            "--vary", "battery.capacity_ah=4:8:5000"], "error: --vary: values: expected at most"),
+        "set-and-vary": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary", "chassis.mass_kg=900,950",
+                          "--set", "chassis.mass_kg=1000"], "error: --set: expected a path that is not also varied"),
         "batch-of-a-test": (["batch", "--vehicle", "thesis", "--cycle", "ftp75", "--vary", "chassis.mass_kg=900"],
                             "error: --cycle: expected a single cycle"),
         "batch-onto-its-cycle": (["batch", "--vehicle", "thesis", "--cycle", str(cycle), "--vary",
@@ -105,7 +107,7 @@ def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
 CASES = ["unknown-cycle", "unknown-vehicle", "malformed-cycle", "bad-vehicle-key", "missing-option", "dt-zero",
          "dt-too-large", "dt-not-a-number", "soc-out-of-range", "show-unknown", "no-command", "set-not-a-number",
          "set-unknown-path", "set-out-of-range", "vary-not-values", "vary-unknown-path", "vary-out-of-range",
-         "vary-too-many", "batch-of-a-test", "batch-onto-its-cycle"]
+         "vary-too-many", "set-and-vary", "batch-of-a-test", "batch-onto-its-cycle"]
 
 
 @pytest.mark.parametrize("runner", RUNNERS)
