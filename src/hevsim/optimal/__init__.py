@@ -55,7 +55,7 @@ class Solution:
 
     fuel_g: float                  # least fuel to end charge-sustaining, on the DP's grid model
     soc_path: np.ndarray           # the DP's own optimal SOC at every step boundary
-    cost_to_go: np.ndarray         # [step boundary, engine running, SOC node], g
+    cost_to_go: np.ndarray         # [step boundary, engine state (0: stopped), SOC node], g
     soc_low: float
     soc_step: float
     splits: int
@@ -126,9 +126,9 @@ def shortfall_penalty_g(parameters: np.ndarray, P, open_circuit_v: float) -> flo
 class Stages(NamedTuple):
     """A DP's problem: its stage tables, SOC grid and battery, ready for ``dp.backward``."""
 
-    fuel_g: np.ndarray             # [step, engine running before, candidate]; inf: cannot deliver
+    fuel_g: np.ndarray             # [step, engine state before, candidate]; inf: cannot deliver
     terminal_w: np.ndarray
-    runs_after: np.ndarray
+    runs_after: np.ndarray         # the engine state after (``dp.engine_tracking``)
     soc_low: float
     soc_step: float
     battery: tuple                 # Voc, R discharging, R charging at each node; A·h, coulombic efficiency, step s
@@ -175,14 +175,16 @@ def stages(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.nda
     speed = np.ascontiguousarray(prepared.uniform.speed_mps if speed_mps is None else speed_mps)
     n = speed.size - 1
     candidates = int(topology.candidate_count(parameters, maps, splits))
-    per_step = 8 * (2 * soc_grid(parameters, P, soc_step)[1] + 4 * candidates + lay.n_state + lay.n_controls
-                    + lay.n_point + topology.CELLS + 3) + 2 * candidates  # cost to go; stage tables; working rows
+    engines = int(dp.engine_tracking(topology)[0](parameters, maps, splits))
+    # per step: the cost to go; the stage tables; a row of working space
+    per_step = 8 * (engines * soc_grid(parameters, P, soc_step)[1] + 2 * engines * candidates + lay.n_state
+                    + lay.n_controls + lay.n_point + topology.CELLS + 3) + engines * candidates
     check_dp_memory("dynamic programme", f"steps of {dt_s:g} s", n * per_step)
     demand = np.zeros((3, n))
     dp.stage_demand(parameters, speed, prepared.grade_distance_m, prepared.grade, dt_s, *demand)
     inside = tables_parameters(parameters, P)
-    fuel_g, terminal_w = np.zeros((n, 2, candidates)), np.zeros((n, 2, candidates))
-    runs_after, beyond = np.zeros((n, 2, candidates), dtype=np.int8), np.zeros(n, dtype=np.int8)
+    fuel_g, terminal_w = np.zeros((n, engines, candidates)), np.zeros((n, engines, candidates))
+    runs_after, beyond = np.zeros((n, engines, candidates), dtype=np.int8), np.zeros(n, dtype=np.int8)
     tables = stage_tables(topology)
     started = time.perf_counter()
     tables(inside, maps, *demand, np.ascontiguousarray(gears, dtype=np.int64), dt_s, splits, fuel_g, terminal_w,
@@ -202,9 +204,9 @@ def solve(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndar
     charge-sustaining within the SOC window."""
     problem = stages(vehicle, parameters, prepared, dt_s, gears, soc_step=soc_step, splits=splits,
                      speed_mps=speed_mps)
-    n, _, candidates = problem.fuel_g.shape
+    n, engines, candidates = problem.fuel_g.shape
     n_soc = problem.battery[0].size
-    cost_to_go = np.empty((n + 1, 2, n_soc))
+    cost_to_go = np.empty((n + 1, engines, n_soc))
     started = time.perf_counter()
     dp.backward(*problem.recursion(), cost_to_go)
     backward_s = time.perf_counter() - started
@@ -216,7 +218,8 @@ def solve(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndar
                          "began: no control does within its SOC window", f"SOC {problem.soc_target:g}")
     price = marginal_fuel_per_soc(cost_to_go[0, 1], problem.start_node, soc_step)
     return Solution(optimum, soc_path, cost_to_go, problem.soc_low, soc_step, splits, dt_s, price,
-                    problem.steps_beyond_the_car, 2 * n * candidates, 2 * n * candidates * n_soc, problem.tables_s,
+                    problem.steps_beyond_the_car, engines * n * candidates, engines * n * candidates * n_soc,
+                    problem.tables_s,
                     backward_s)
 
 

@@ -39,6 +39,7 @@ NumPy, for the benchmark and the tests.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -122,8 +123,8 @@ def terminal_cost(cost_to_go, soc_low: float, soc_step: float, soc_target: float
     last = cost_to_go.shape[0] - 1
     for i in range(cost_to_go.shape[2]):
         value = penalty_g * max(soc_target - (soc_low + i * soc_step), 0.0)
-        cost_to_go[last, 0, i] = value
-        cost_to_go[last, 1, i] = value
+        for engine in range(cost_to_go.shape[1]):
+            cost_to_go[last, engine, i] = value
 
 
 @compiled_parallel
@@ -138,7 +139,7 @@ def backward(fuel_g, terminal_w, runs_after, soc_low: float, soc_step: float, op
     for k in range(fuel_g.shape[0] - 1, -1, -1):
         for i in prange(n_soc):
             soc = soc_low + i * soc_step
-            for running in range(2):
+            for running in range(fuel_g.shape[1]):
                 cost_to_go[k, running, i] = best_choice(
                     k, i, soc, running, fuel_g, terminal_w, runs_after, soc_low, soc_step, open_circuit_v,
                     r_discharge, r_charge, capacity_ah, coulombic_efficiency, dt_s,
@@ -156,7 +157,7 @@ def numpy_backward(fuel_g, terminal_w, runs_after, soc_low, soc_step, open_circu
     cost_to_go[-1] = penalty_g * np.maximum(soc_target - soc, 0.0)
     voc, capacity = open_circuit_v[:, None], 3600.0 * capacity_ah
     for k in range(n_steps - 1, -1, -1):
-        for running in range(2):
+        for running in range(fuel_g.shape[1]):
             power = terminal_w[k, running][None, :]
             resistance = np.where(power > 0.0, r_discharge[:, None], r_charge[:, None])
             current = 2.0 * power / (voc + np.sqrt(np.maximum(voc**2 - 4.0 * resistance * power, 0.0)))
@@ -225,6 +226,35 @@ def stage_demand(p, speed_mps, grade_distance_m, grade, dt_s: float, wheel_start
         distance += 0.5 * (v + v_next) * dt_s
 
 
+@compiled
+def two_engine_states(p, maps, splits: int) -> int:
+    """A topology whose DP tracks only whether the engine runs: 2 (0 stopped, 1 running)."""
+    return 2
+
+
+@functools.cache
+def engine_tracking(topology):
+    """The topology's engine states for the DP: (``engine_states(p, maps, splits)``, their count;
+    ``tracked_state(p, maps, wheel_start_rad_s, previous_gear, e, splits, u, state)``, the state a
+    step starts from in engine state ``e``; ``engine_state(p, maps, point, splits)``, the engine
+    state a point's step ends in). State 0 is the engine stopped, every other one it running. A
+    topology whose engine's speed is a choice the forward model carries from step to step (the
+    power split's) gives its own; else two states, from its ``stage_state`` and ``engine_runs``."""
+    if hasattr(topology, "engine_states"):
+        return topology.engine_states, topology.tracked_stage_state, topology.engine_state
+    stage_state, engine_runs = topology.stage_state, topology.engine_runs
+
+    @compiled
+    def tracked_state(p, maps, wheel_start_rad_s: float, previous_gear: int, e: int, splits: int, u, state) -> None:
+        stage_state(p, maps, wheel_start_rad_s, previous_gear, e == 1, u, state)
+
+    @compiled
+    def engine_state(p, maps, point, splits: int) -> int:
+        return 1 if engine_runs(point) else 0
+
+    return two_engine_states, tracked_state, engine_state
+
+
 def compile_stage_tables(topology):
     """The stage tables' builder for one topology (its ``evaluate``, ``candidate``,
     ``stage_state`` and ``engine_runs``), compiled on first use, the steps shared among threads.
@@ -240,8 +270,8 @@ def compile_stage_tables(topology):
     P, Pt = topology.DECLARATION.P, topology.DECLARATION.Pt
     wheel_slot, fuel_slot = int(Pt.WHEEL_TORQUE_NM), int(Pt.FUEL_RATE_G_S)
     soc_slot, coulombic_slot = int(P.SOC_INITIAL), int(P.BATTERY_COULOMBIC_EFFICIENCY)
-    evaluate, candidate, stage_state, engine_runs = (called(topology.evaluate), topology.candidate,
-                                                     topology.stage_state, topology.engine_runs)
+    evaluate, candidate = called(topology.evaluate), topology.candidate
+    tracked_state, engine_state = engine_tracking(topology)[1:]
     stored_current, battery_state = topology.stored_current, topology.battery_state
 
     @compiled
@@ -263,7 +293,7 @@ def compile_stage_tables(topology):
         any_counts, most = False, -math.inf
         for c in range(fuel_g.shape[2]):
             candidate(p, maps, wheel_speed_rad_s, gear, c, splits, u, cell)
-            stage_state(p, maps, wheel_start_rad_s, previous_gear, running == 1, u, state)
+            tracked_state(p, maps, wheel_start_rad_s, previous_gear, running, splits, u, state)
             feasible = evaluate(p, maps, wheel_speed_rad_s, asked, u, state, dt_s, point, cell)
             delivered = point[wheel_slot]
             most = max(most, delivered)
@@ -271,7 +301,7 @@ def compile_stage_tables(topology):
             any_counts = any_counts or counts
             fuel_g[k, running, c] = point[fuel_slot] * dt_s if counts else math.inf
             terminal_w[k, running, c] = steady_terminal_w(p, maps, point, cell)
-            runs_after[k, running, c] = 1 if engine_runs(point) else 0
+            runs_after[k, running, c] = engine_state(p, maps, point, splits)
         return any_counts, most
 
     @compiled
@@ -298,16 +328,16 @@ def compile_stage_tables(topology):
             state, u, point, cell = states[k], us[k], points[k], cells[k]
             previous_gear = gears[k - 1] + 1 if k > 0 else 0
             asked = wheel_torque_nm[k]
-            stopped = fill_state(p, maps, k, 0, gears, wheel_start_rad_s[k], wheel_speed_rad_s[k], asked,
-                                 previous_gear, dt_s, splits, fuel_g, terminal_w, runs_after, state, u, point, cell)
-            running = fill_state(p, maps, k, 1, gears, wheel_start_rad_s[k], wheel_speed_rad_s[k], asked,
-                                 previous_gear, dt_s, splits, fuel_g, terminal_w, runs_after, state, u, point, cell)
-            beyond[k] = not (stopped[0] or running[0])
-            for engine in range(2):
-                delivered, reached, gear = stopped if engine == 0 else running
+            any_delivers = False
+            for engine in range(fuel_g.shape[1]):
+                delivered, reached, gear = fill_state(p, maps, k, engine, gears, wheel_start_rad_s[k],
+                                                      wheel_speed_rad_s[k], asked, previous_gear, dt_s, splits,
+                                                      fuel_g, terminal_w, runs_after, state, u, point, cell)
+                any_delivers = any_delivers or delivered
                 if not delivered:  # only the most this engine state can do, as the replay's strategy does it
                     fill(p, maps, k, engine, gear, wheel_start_rad_s[k], wheel_speed_rad_s[k], asked, previous_gear,
                          dt_s, splits, fuel_g, terminal_w, runs_after, state, u, point, cell,
                          reached - 1e-9 * (1.0 + abs(reached)), True)
+            beyond[k] = not any_delivers
 
     return tables

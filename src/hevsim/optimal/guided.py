@@ -39,7 +39,7 @@ import numpy as np
 from ..components import battery
 from ..jit import called, compiled
 from ..powertrains.loop import compile_strategy, level_road_force, vehicle_effective_mass
-from .dp import interpolated
+from .dp import engine_tracking, interpolated
 
 # The price of a SOC beyond what the DP can still bring back, g per unit of SOC beyond it: far
 # above any fuel (a unit of the Insight's SOC is 0.9 kWh, some 250 g at the engine's best).
@@ -152,9 +152,10 @@ def nothing_stored(p, state, point) -> float:
 
 
 def untracked_store(topology):
-    """The topology's ``stored_w(p, state, point)``: the power, W, a step puts into a store the
-    optimiser does not track (the power split's spinning engine), which a price counts as kept
-    in the battery (what comes back later is priced when it does); else ``nothing_stored``."""
+    """The topology's ``stored_w(p, state, point)``: the power, W, a step puts into a store ECMS
+    does not track (the power split's spinning engine), which its price counts as kept in the
+    battery (what comes back later is priced when it does); else ``nothing_stored``. The DP
+    tracks the power split's engine speed in its state (``dp.engine_tracking``)."""
     return getattr(topology, "stored_w", nothing_stored)
 
 
@@ -222,13 +223,15 @@ def no_credit(p, g, wheel_speed_rad_s: float, state, cells: np.ndarray) -> float
 
 
 def dp_price(topology):
-    """The DP's cost to go where this step leaves the battery and the engine, g (energy into an
-    untracked store counted as charge at the battery's voltage); beyond what the DP can still
-    bring back, the nearest SOC it can, plus ``BEYOND_REACH_G_PER_SOC``."""
+    """The DP's cost to go where this step leaves the battery and the engine (its engine state,
+    ``dp.engine_tracking``), g (energy into a store the DP does not track counted as charge at
+    the battery's voltage); beyond what the DP can still bring back, the nearest SOC it can,
+    plus ``BEYOND_REACH_G_PER_SOC``."""
     P, Pt, S = topology.DECLARATION.P, topology.DECLARATION.Pt, topology.DECLARATION.S
     current_slot, voltage_slot, soc_slot = int(Pt.BATTERY_CURRENT_A), int(Pt.BATTERY_VOLTAGE_V), int(S.SOC)
     capacity_slot, coulombic_slot = int(P.BATTERY_CAPACITY_AH), int(P.BATTERY_COULOMBIC_EFFICIENCY)
-    engine_runs, stored_w = topology.engine_runs, untracked_store(topology)
+    engine_state = engine_tracking(topology)[2]
+    stored_w = nothing_stored if hasattr(topology, "engine_states") else untracked_store(topology)
 
     @compiled
     def price(p, g, state, point, dt_s: float) -> float:
@@ -237,7 +240,7 @@ def dp_price(topology):
         k_next = min(int(math.ceil((g.clock[TIME] + dt_s) / step_s - 1e-6)), last)
         soc = state[soc_slot] + battery.soc_rate(point[current_slot], p[capacity_slot], p[coulombic_slot]) * dt_s
         soc += stored_w(p, state, point) * dt_s / (point[voltage_slot] * 3600.0 * p[capacity_slot])
-        row = g.cost_to_go[k_next, 1 if engine_runs(point) else 0]
+        row = g.cost_to_go[k_next, engine_state(p, g.vehicle, point, int(g.grid[3]))]
         x = (soc - soc_low) / soc_step
         value = interpolated(row, x)
         if value < math.inf:
