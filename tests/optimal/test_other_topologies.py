@@ -21,11 +21,6 @@ CYCLES = ("nycc", "udds", "hwfet")
 GRID_ERROR = 0.005
 # The DP's SOC window: each vehicle file's control.soc_low and soc_high.
 WINDOW = {"advisor_small_series": (0.4, 0.8), "prius_jpn": (0.45, 0.75), "thesis": (0.2, 0.8)}
-# The power split's engine and MG1 spin up and down at a bounded rate, their rotating energy drawn from
-# and given back to the battery; the DP tracks only whether the engine runs, so it prices none of that.
-SPINNING = "the DP does not track the engine's speed: its replay pays the engine's and MG1's rotating energy"
-REPLAY_ABOVE_THE_DP = {("prius_jpn", "nycc"): f"the replay burns 6.0 % more than the DP planned: {SPINNING}",
-                       ("prius_jpn", "udds"): f"the replay burns 1.7 % more than the DP planned: {SPINNING}"}
 
 
 def cases(misses: dict) -> list:
@@ -49,7 +44,10 @@ def test_the_optimum_is_at_most_every_strategy(vehicle, cycle):
         assert optimum <= row.fuel_l_per_100km * (1.0 + GRID_ERROR), strategy
 
 
-@pytest.mark.parametrize(("vehicle", "cycle"), cases(REPLAY_ABOVE_THE_DP))
+# The power split's DP tracks the engine's speed (``power_split.engine_states``): knowing only whether the
+# engine ran, it had priced none of its rotating energy nor its rate limit, and its replay had burnt 6.0 %
+# more than it planned on NYCC, 1.7 % on UDDS.
+@pytest.mark.parametrize(("vehicle", "cycle"), cases({}))
 def test_the_replayed_optimum_is_the_dps_and_keeps_its_window(vehicle, cycle):
     s = hevsim.simulate(vehicle, cycle, DT, strategy="dp", trace=False).summary
     low, high = WINDOW[vehicle]
@@ -160,3 +158,35 @@ def test_the_dp_refuses_a_battery_it_cannot_model():
     # The Volt's pack is a constant-efficiency one (FASTSim's): no Voc, R or A·h for the DP's battery.
     with pytest.raises(InputError, match="battery.model"):
         hevsim.simulate("volt2016", "udds", DT, soc_initial=0.18, strategy="dp")
+
+
+def test_the_power_splits_dp_prices_the_engines_speed_change():
+    """The DP's engine state is the engine's speed (``power_split.engine_states``): from the lowest
+    running state, a candidate of high power spins the engine up at its rate limit, MG1 drawing the
+    rotating energy, and ends in a faster state; from that candidate's own state it holds its speed.
+    Knowing only whether the engine ran, the DP had started both at the candidate's speed."""
+    from hevsim.jit import called
+    from hevsim.optimal.dp import engine_tracking
+    from hevsim.powertrains import power_split as ps
+
+    loaded = hevsim.load_vehicle("prius_jpn")
+    p, maps, splits = loaded.parameters, loaded.maps, 21
+    count, tracked_state, engine_state = engine_tracking(ps)
+    assert count(p, maps, splits) == splits + 1
+    evaluate = called(ps.evaluate)
+    wheel_rad_s = 12.0 / p[ps.P.WHEEL_RADIUS_M]  # MG1 lets the engine turn from idle to 2660 rpm
+    u, cells = np.zeros(len(ps.U)), np.zeros(ps.CELLS, dtype=np.int64)
+    c = 10
+    ps.candidate(p, maps, wheel_rad_s, 0, c, splits, u, cells)
+    spun = {}
+    for e in (1, c + 1):
+        state, point = np.zeros(len(ps.S)), np.zeros(len(ps.Pt))
+        tracked_state(p, maps, wheel_rad_s, 0, e, splits, u, state)
+        assert evaluate(p, maps, wheel_rad_s, 300.0, u, state, DT, point, cells)
+        spun[e] = (point[ps.Pt.SPIN_INERTIA_W],
+                   point[ps.Pt.ENGINE_SPEED_RAD_S] - state[ps.S.ENGINE_SPEED_BEFORE_RAD_S],
+                   engine_state(p, maps, point, splits))
+    rate = p[ps.P.ENGINE_SPEED_RATE_RAD_S2]
+    assert spun[1][1] == pytest.approx(rate * DT) and spun[1][0] > 1000.0 and 1 < spun[1][2] < c + 1
+    assert spun[c + 1][1] == 0.0 and abs(spun[c + 1][0]) < 0.1 * spun[1][0]
+    assert ps.speed_node(p, maps, spun[c + 1][2], splits) == ps.speed_node(p, maps, c + 1, splits)  # its own speed

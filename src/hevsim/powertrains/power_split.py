@@ -841,32 +841,92 @@ def candidate(p, maps, wheel_speed_rad_s: float, gear: int, c: int, splits: int,
 def stage_state(p, maps, wheel_start_rad_s: float, previous_gear: int, running: bool, u: np.ndarray,
                 state: np.ndarray) -> None:
     """The state a step starts from, for an optimiser that tracks only SOC and whether the
-    engine runs: MG2 and the ring at the wheels' speed at the step's start; the engine stopped
-    (a start of it is then priced, as in the forward loop) or turning where the candidate ``u``
-    puts it on its best-efficiency line, so that its speed and its rotating energy change only
-    as far as the ring's speed moves MG1 (the DP does not track the engine's speed: the forward
-    loop moves it at a bounded rate and prices the change; a stop is priced from the line's
-    speed at no power); MG1 where the Willis equation puts it; SOC at the run's initial one,
-    the last switch long enough ago that the minimum on and off times never bind."""
+    engine runs: the engine stopped (a start of it is then priced, as in the forward loop) or
+    turning where the candidate ``u`` puts it on its best-efficiency line, so that its speed and
+    its rotating energy change only as far as the ring's speed moves MG1 (``state_at_speed``).
+    ECMS's standstill break-even weighs a candidate run steadily so; the DP tracks the engine's
+    speed itself (``tracked_stage_state``)."""
     ring = wheel_start_rad_s * p[P.FINAL_DRIVE_RATIO]
+    line, _ = interp1(maps.line_power_w, maps.line_speed_rad_s, 1000.0 * u[U.ENGINE_POWER_KW], 0)
+    state_at_speed(p, ring, line if running else 0.0, state)
+
+
+@compiled
+def state_at_speed(p, ring_rad_s: float, carrier_rad_s: float, state: np.ndarray) -> None:
+    """The state a DP's step starts from, the engine at ``carrier_rad_s`` (0: stopped) within
+    ``engine_speed_range`` at this ring speed: MG2 and the ring at the wheels' speed at the
+    step's start, MG1 where the Willis equation puts it; SOC at the run's initial one (the DP
+    works out the battery at every SOC itself), the last switch long enough ago that the
+    minimum on and off times never bind."""
     carrier = 0.0
-    if running:
-        low, high = engine_speed_range(p, ring)
-        line, _ = interp1(maps.line_power_w, maps.line_speed_rad_s, 1000.0 * u[U.ENGINE_POWER_KW], 0)
-        carrier = min(max(line, low), high)
+    if carrier_rad_s > 0.0:
+        low, high = engine_speed_range(p, ring_rad_s)
+        carrier = min(max(carrier_rad_s, low), high)
     state[S.SOC] = p[P.SOC_INITIAL]
     state[S.ENGINE_SPEED_BEFORE_RAD_S] = carrier
-    state[S.GENERATOR_SPEED_BEFORE_RAD_S] = planetary.sun_speed(carrier, ring, p[P.SUN_TEETH], p[P.RING_TEETH])
-    state[S.MOTOR_SPEED_BEFORE_RAD_S] = ring
-    state[S.ENGINE_RUNNING] = 1.0 if running else 0.0
+    state[S.GENERATOR_SPEED_BEFORE_RAD_S] = planetary.sun_speed(carrier, ring_rad_s, p[P.SUN_TEETH], p[P.RING_TEETH])
+    state[S.MOTOR_SPEED_BEFORE_RAD_S] = ring_rad_s
+    state[S.ENGINE_RUNNING] = 1.0 if carrier > 0.0 else 0.0
     state[S.TIME_SINCE_SWITCH_S] = np.inf
+
+
+# --- the engine's speed as the DP's state ------------------------------------------------------
+# The forward model carries the engine's speed from step to step: a running engine moves along
+# its line at no more than ``engine_speed_rate_rad_s2``, MG1 supplying and taking back the
+# change of the engine's and its own ½·J·ω² at its cranking efficiency either way, and a stop
+# loses what the flywheel holds. A DP that knew only whether the engine runs started each step
+# with the engine already at its candidate's speed, and so priced none of that: its replay on
+# the power split had burnt 6.0 % more than it planned on NYCC, 1.7 % on UDDS, the rotating
+# energy's round trips a third of it and the replay's choices, costed where the engine really
+# turned, the rest. The DP's engine state is therefore the engine's speed, stopped or at the
+# line's speed of one of the candidates' powers: a step that ends off those speeds (held by the
+# rate limit or by MG1's speed limit) ends in the state of the nearest.
+
+@compiled
+def engine_states(p, maps, splits: int) -> int:
+    """The DP's engine states: stopped (0), and turning at the line's speed of each running
+    candidate's power (``speed_node``)."""
+    return splits + 1
+
+
+@compiled
+def speed_node(p, maps, e: int, splits: int) -> float:
+    """Engine state ``e``'s speed, rad/s: 0 stopped, else the best-efficiency line's speed at
+    running candidate ``e − 1``'s power (``candidate``)."""
+    if e <= 0:
+        return 0.0
+    lowest, highest = maps.line_power_w[0, 0], maps.line_power_w[0, -1]
+    power_w = lowest + (highest - lowest) * (e - 1) / max(splits - 1, 1)
+    return interp1(maps.line_power_w, maps.line_speed_rad_s, power_w, 0)[0]
+
+
+@compiled
+def tracked_stage_state(p, maps, wheel_start_rad_s: float, previous_gear: int, e: int, splits: int, u: np.ndarray,
+                        state: np.ndarray) -> None:
+    """The state a DP's step starts from in engine state ``e``: the engine at its speed
+    (``speed_node``), within its range at the ring's speed (``state_at_speed``)."""
+    state_at_speed(p, wheel_start_rad_s * p[P.FINAL_DRIVE_RATIO], speed_node(p, maps, e, splits), state)
+
+
+@compiled
+def engine_state(p, maps, point: np.ndarray, splits: int) -> int:
+    """The engine state a point's step ends in: 0 if the engine stands, else the one whose speed
+    is nearest the engine's (the first of equal ones)."""
+    carrier = point[Pt.ENGINE_SPEED_RAD_S]
+    if carrier <= 0.0:
+        return 0
+    nearest, gap = 1, np.inf
+    for e in range(1, splits + 1):
+        distance = abs(speed_node(p, maps, e, splits) - carrier)
+        if distance < gap:
+            nearest, gap = e, distance
+    return nearest
 
 
 @compiled
 def stored_w(p, state, point: np.ndarray) -> float:
     """The power, W, the step puts into the engine's and MG1's rotation when the engine ran at
-    its start: an optimiser that does not track the engine's speed (``stage_state``) counts it
-    as kept in the battery, for it comes back as the engine slows (and what a stop leaves in
+    its start: ECMS, which does not track the engine's speed, counts it as kept in the battery, for it comes back as the engine slows (and what a stop leaves in
     it is lost, which the price then sees). A start's is the optimiser's own cost; with the
     engine standing MG1 turns with the ring, a part of the car's motion."""
     return point[Pt.SPIN_INERTIA_W] if state[S.ENGINE_RUNNING] > 0.5 else 0.0
