@@ -134,6 +134,9 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+COMPILING = "hevsim: compiling the simulation for this machine, once: a minute or two (cached for later runs)"
+
+
 class CompileNotice(event.Listener):
     """Says once, on a terminal's stderr, that numba is compiling: a powertrain's first run on a
     machine compiles its loop for a minute or more, which would otherwise pass in silence (as
@@ -145,8 +148,7 @@ class CompileNotice(event.Listener):
     def on_start(self, _event) -> None:
         if not self.told and sys.stderr.isatty():
             self.told = True
-            tqdm.write("hevsim: compiling the simulation for this machine, once: a minute or two (cached for later runs)",
-                       file=sys.stderr)
+            tqdm.write(COMPILING, file=sys.stderr)
 
     def on_end(self, _event) -> None:
         pass
@@ -295,7 +297,8 @@ def command_run(args: argparse.Namespace) -> None:
            partial(procedures.single_cycle, vehicle, cycle_of(args), args.dt, strategy=args.strategy))
     if trace is not None and not plots:  # the trace goes to disk as it is made
         with TraceWriter(trace) as writer:
-            test = run(trace=False, soc_initial=args.soc_initial, trace_to=partial(write_phase, writer, name == "ftp75"))
+            test = run(trace=False, soc_initial=args.soc_initial,
+                       trace_to=partial(write_phase, writer, name == "ftp75"))
     else:  # the plots need the whole trace in memory
         test = run(trace=bool(plots), soc_initial=args.soc_initial)
         if trace is not None:

@@ -351,15 +351,15 @@ def test_compiling_is_said_once_on_a_terminal_and_never_to_a_pipe(monkeypatch, s
     from numba import njit
     from numba.core import event
 
-    from hevsim.cli import CompileNotice
+    from hevsim.cli import COMPILING, CompileNotice
 
     monkeypatch.setattr(sys, "stderr", stream())
     with event.install_listener("numba:compile", CompileNotice()):
         njit(lambda x: x + 1)(1)
         njit(lambda x: x * 2)(1)
     said = sys.stderr.getvalue().splitlines()
-    assert said == (["hevsim: compiling the simulation for this machine, once: a minute or two (cached for later "
-                     "runs)"] if stream is Terminal else [])
+    assert said == ([COMPILING] if stream is Terminal else [])
+    assert COMPILING.startswith("hevsim: compiling")
 
 
 # --- batch --------------------------------------------------------------------------------------
