@@ -213,14 +213,23 @@ def value_list(text: str) -> list[float] | None:
     """The values of ``--vary``: ``a,b,c``, or ``START:STOP:COUNT`` (COUNT ≥ 2 evenly spaced, ends
     included); None if ``text`` is neither."""
     if ":" in text:
-        parts = text.split(":")
-        ends = [parsed_number(part) for part in parts[:2]]
-        count = parsed_number(parts[-1]) if len(parts) == 3 else None
-        if None in ends or count is None or count != int(count) or not 2 <= count <= MAX_SWEEP_COUNT:
-            return None
-        return np.linspace(ends[0], ends[1], int(count)).tolist()
+        return evenly_spaced(text.split(":"))
     values = [parsed_number(part) for part in text.split(",")]
     return None if not values or None in values else values
+
+
+def evenly_spaced(parts: list[str]) -> list[float] | None:
+    """The values of ``START:STOP:COUNT``; None unless all three are numbers, COUNT a whole one from
+    2 to ``MAX_SWEEP_COUNT`` (``inf`` and ``nan`` are no count) and every value finite."""
+    numbers = [parsed_number(part) for part in parts]
+    if len(numbers) != 3 or None in numbers:
+        return None
+    start, stop, count = numbers
+    if not (count.is_integer() and 2 <= count <= MAX_SWEEP_COUNT):
+        return None
+    with np.errstate(all="ignore"):  # an infinite end, or ends too far apart to subtract: refused below
+        values = np.linspace(start, stop, int(count))
+    return values.tolist() if np.isfinite(values).all() else None
 
 
 @contextmanager

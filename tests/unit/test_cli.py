@@ -92,6 +92,12 @@ def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
                               "error: --vary: chassis.mas_kg: expected a value a batch can vary on thesis"),
         "vary-out-of-range": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary", "chassis.mass_kg=-5,900"],
                               "error: --vary: chassis.mass_kg: expected a value in"),
+        "vary-count-infinite": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary",
+                                 "chassis.mass_kg=900:1000:inf"], "error: --vary: expected PATH=VALUES"),
+        "vary-count-nan": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary",
+                            "chassis.mass_kg=900:1000:nan"], "error: --vary: expected PATH=VALUES"),
+        "vary-ends-too-far-apart": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary",
+                                     "chassis.mass_kg=-1e308:1e308:3"], "error: --vary: expected PATH=VALUES"),
         "vary-too-many": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary", "chassis.mass_kg=900:1000:5000",
                            "--vary", "battery.capacity_ah=4:8:5000"], "error: --vary: values: expected at most"),
         "set-and-vary": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary", "chassis.mass_kg=900,950",
@@ -107,7 +113,8 @@ def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
 CASES = ["unknown-cycle", "unknown-vehicle", "malformed-cycle", "bad-vehicle-key", "missing-option", "dt-zero",
          "dt-too-large", "dt-not-a-number", "soc-out-of-range", "show-unknown", "no-command", "set-not-a-number",
          "set-unknown-path", "set-out-of-range", "vary-not-values", "vary-unknown-path", "vary-out-of-range",
-         "vary-too-many", "set-and-vary", "batch-of-a-test", "batch-onto-its-cycle"]
+         "vary-count-infinite", "vary-count-nan", "vary-ends-too-far-apart", "vary-too-many", "set-and-vary",
+         "batch-of-a-test", "batch-onto-its-cycle"]
 
 
 @pytest.mark.parametrize("runner", RUNNERS)
