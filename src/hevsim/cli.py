@@ -422,8 +422,9 @@ def command_batch(args: argparse.Namespace) -> None:
         require_parquet(out)
         check_files([out], args.force, input_files(args))
     check_dt(args.dt)
+    cycle = load_cycle(args.cycle)  # not under named_as: a cycle's error names the cycle, even one called "factorial"
     with named_as("--vary"):
-        table = simulate_batch(vehicle, load_cycle(args.cycle), factorial(varied), args.dt, strategy=args.strategy)
+        table = simulate_batch(vehicle, cycle, factorial(varied), args.dt, strategy=args.strategy)
     if out is None:
         table.to_csv(sys.stdout, index=False)
         return

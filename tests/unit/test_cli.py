@@ -104,6 +104,8 @@ def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
                           "--set", "chassis.mass_kg=1000"], "error: --set: expected a path that is not also varied"),
         "batch-of-a-test": (["batch", "--vehicle", "thesis", "--cycle", "ftp75", "--vary", "chassis.mass_kg=900"],
                             "error: --cycle: expected a single cycle"),
+        "batch-of-an-unknown-cycle": (["batch", "--vehicle", "thesis", "--cycle", "factorial", "--vary",
+                                       "chassis.mass_kg=900"], "error: factorial: cycle: expected one of"),
         "batch-onto-its-cycle": (["batch", "--vehicle", "thesis", "--cycle", str(cycle), "--vary",
                                   "chassis.mass_kg=900", "--out", str(cycle), "--force"],
                                  "--out: expected a file of its own (it is also --cycle)"),
@@ -114,7 +116,7 @@ CASES = ["unknown-cycle", "unknown-vehicle", "malformed-cycle", "bad-vehicle-key
          "dt-too-large", "dt-not-a-number", "soc-out-of-range", "show-unknown", "no-command", "set-not-a-number",
          "set-unknown-path", "set-out-of-range", "vary-not-values", "vary-unknown-path", "vary-out-of-range",
          "vary-count-infinite", "vary-count-nan", "vary-ends-too-far-apart", "vary-too-many", "set-and-vary",
-         "batch-of-a-test", "batch-onto-its-cycle"]
+         "batch-of-a-test", "batch-of-an-unknown-cycle", "batch-onto-its-cycle"]
 
 
 @pytest.mark.parametrize("runner", RUNNERS)
