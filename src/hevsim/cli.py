@@ -114,6 +114,9 @@ def build_parser() -> Parser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if sys.stdout is None:  # started with it closed (``>&-``): told before a run whose result could not be printed
+        print("hevsim: error: standard output: expected a writable output (it is closed)", file=sys.stderr)
+        return 1
     try:
         with warnings.catch_warnings(), event.install_listener("numba:compile", CompileNotice()):
             warnings.showwarning = show_warning

@@ -12,6 +12,7 @@ import os
 import shutil
 import subprocess
 import sys
+from functools import partial
 from pathlib import Path
 
 import pandas as pd
@@ -144,6 +145,17 @@ def test_a_reader_that_leaves_early_gets_no_traceback(short_cycle: Path) -> None
     err = process.stderr.read()
     assert process.wait(timeout=300) == 1
     assert err == ""
+
+
+def test_a_closed_standard_output_is_told_before_the_run(short_cycle: Path) -> None:
+    """``hevsim batch ... >&-``: Python gives no ``sys.stdout`` at all; the batch had run, printed
+    nothing and ended in a traceback."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(SRC), os.environ.get("PYTHONPATH")])))
+    done = subprocess.run([sys.executable, "-m", "hevsim.cli", "batch", "--vehicle", "thesis", "--cycle",
+                           str(short_cycle), "--vary", "chassis.mass_kg=900,1000"], stderr=subprocess.PIPE, text=True,
+                          env=env, timeout=300, preexec_fn=partial(os.close, 1))
+    assert done.returncode == 1
+    assert done.stderr == "hevsim: error: standard output: expected a writable output (it is closed)\n"
 
 
 # --- run ----------------------------------------------------------------------------------------
