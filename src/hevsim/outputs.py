@@ -132,12 +132,13 @@ def phase_paths(path: Path, phases: tuple[str, ...]) -> list[Path]:
 
 
 def require_parquet(output: Output) -> None:
-    """pyarrow, if the trace is to be Parquet: an optional dependency, checked before the run."""
+    """pyarrow, if the file (a trace, a batch's table) is to be Parquet: an optional dependency,
+    checked before the run."""
     if output.path.suffix.lower() == ".parquet":
         try:
             import pyarrow.parquet  # noqa: F401
         except ImportError:
-            raise InputError(output.path, output.option, "a .csv name, or pyarrow installed for a Parquet trace "
+            raise InputError(output.path, output.option, "a .csv name, or pyarrow installed to write Parquet "
                                                           "(pip install pyarrow)") from None
 
 

@@ -416,3 +416,13 @@ def test_batch_writes_its_table_once_and_not_over_a_file_unasked(tmp_path: Path,
     assert code == 2 and printed == "" and "--out: expected a file that does not exist yet" in err
     assert out.read_text(encoding="utf-8") == "mine"
     assert in_process([*args, "--force"], capsys)[0] == 0 and len(pd.read_csv(out)) == 2
+
+
+def test_a_parquet_table_without_pyarrow_is_not_called_a_trace(tmp_path: Path, capsys, monkeypatch) -> None:
+    """The batch's --out had been refused as "a Parquet trace"."""
+    monkeypatch.setitem(sys.modules, "pyarrow", None)  # an import of it fails, as where it is not installed
+    monkeypatch.setitem(sys.modules, "pyarrow.parquet", None)
+    code, out, err = in_process(["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary", "chassis.mass_kg=900",
+                                 "--out", str(tmp_path / "sweep.parquet")], capsys)
+    assert code == 2 and out == "" and "--out: expected a .csv name, or pyarrow installed to write Parquet" in err
+    assert "trace" not in err.partition("--out: ")[2] and not (tmp_path / "sweep.parquet").exists()
