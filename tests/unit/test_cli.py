@@ -12,6 +12,7 @@ import os
 import shutil
 import subprocess
 import sys
+from functools import partial
 from pathlib import Path
 
 import pandas as pd
@@ -92,12 +93,20 @@ def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
                               "error: --vary: chassis.mas_kg: expected a value a batch can vary on thesis"),
         "vary-out-of-range": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary", "chassis.mass_kg=-5,900"],
                               "error: --vary: chassis.mass_kg: expected a value in"),
+        "vary-count-infinite": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary",
+                                 "chassis.mass_kg=900:1000:inf"], "error: --vary: expected PATH=VALUES"),
+        "vary-count-nan": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary",
+                            "chassis.mass_kg=900:1000:nan"], "error: --vary: expected PATH=VALUES"),
+        "vary-ends-too-far-apart": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary",
+                                     "chassis.mass_kg=-1e308:1e308:3"], "error: --vary: expected PATH=VALUES"),
         "vary-too-many": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary", "chassis.mass_kg=900:1000:5000",
                            "--vary", "battery.capacity_ah=4:8:5000"], "error: --vary: values: expected at most"),
         "set-and-vary": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary", "chassis.mass_kg=900,950",
                           "--set", "chassis.mass_kg=1000"], "error: --set: expected a path that is not also varied"),
         "batch-of-a-test": (["batch", "--vehicle", "thesis", "--cycle", "ftp75", "--vary", "chassis.mass_kg=900"],
                             "error: --cycle: expected a single cycle"),
+        "batch-of-an-unknown-cycle": (["batch", "--vehicle", "thesis", "--cycle", "factorial", "--vary",
+                                       "chassis.mass_kg=900"], "error: factorial: cycle: expected one of"),
         "batch-onto-its-cycle": (["batch", "--vehicle", "thesis", "--cycle", str(cycle), "--vary",
                                   "chassis.mass_kg=900", "--out", str(cycle), "--force"],
                                  "--out: expected a file of its own (it is also --cycle)"),
@@ -107,7 +116,8 @@ def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
 CASES = ["unknown-cycle", "unknown-vehicle", "malformed-cycle", "bad-vehicle-key", "missing-option", "dt-zero",
          "dt-too-large", "dt-not-a-number", "soc-out-of-range", "show-unknown", "no-command", "set-not-a-number",
          "set-unknown-path", "set-out-of-range", "vary-not-values", "vary-unknown-path", "vary-out-of-range",
-         "vary-too-many", "set-and-vary", "batch-of-a-test", "batch-onto-its-cycle"]
+         "vary-count-infinite", "vary-count-nan", "vary-ends-too-far-apart", "vary-too-many", "set-and-vary",
+         "batch-of-a-test", "batch-of-an-unknown-cycle", "batch-onto-its-cycle"]
 
 
 @pytest.mark.parametrize("runner", RUNNERS)
@@ -135,6 +145,17 @@ def test_a_reader_that_leaves_early_gets_no_traceback(short_cycle: Path) -> None
     err = process.stderr.read()
     assert process.wait(timeout=300) == 1
     assert err == ""
+
+
+def test_a_closed_standard_output_is_told_before_the_run(short_cycle: Path) -> None:
+    """``hevsim batch ... >&-``: Python gives no ``sys.stdout`` at all; the batch had run, printed
+    nothing and ended in a traceback."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(SRC), os.environ.get("PYTHONPATH")])))
+    done = subprocess.run([sys.executable, "-m", "hevsim.cli", "batch", "--vehicle", "thesis", "--cycle",
+                           str(short_cycle), "--vary", "chassis.mass_kg=900,1000"], stderr=subprocess.PIPE, text=True,
+                          env=env, timeout=300, preexec_fn=partial(os.close, 1))
+    assert done.returncode == 1
+    assert done.stderr == "hevsim: error: standard output: expected a writable output (it is closed)\n"
 
 
 # --- run ----------------------------------------------------------------------------------------
@@ -395,3 +416,13 @@ def test_batch_writes_its_table_once_and_not_over_a_file_unasked(tmp_path: Path,
     assert code == 2 and printed == "" and "--out: expected a file that does not exist yet" in err
     assert out.read_text(encoding="utf-8") == "mine"
     assert in_process([*args, "--force"], capsys)[0] == 0 and len(pd.read_csv(out)) == 2
+
+
+def test_a_parquet_table_without_pyarrow_is_not_called_a_trace(tmp_path: Path, capsys, monkeypatch) -> None:
+    """The batch's --out had been refused as "a Parquet trace"."""
+    monkeypatch.setitem(sys.modules, "pyarrow", None)  # an import of it fails, as where it is not installed
+    monkeypatch.setitem(sys.modules, "pyarrow.parquet", None)
+    code, out, err = in_process(["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary", "chassis.mass_kg=900",
+                                 "--out", str(tmp_path / "sweep.parquet")], capsys)
+    assert code == 2 and out == "" and "--out: expected a .csv name, or pyarrow installed to write Parquet" in err
+    assert "trace" not in err.partition("--out: ")[2] and not (tmp_path / "sweep.parquet").exists()
