@@ -81,6 +81,8 @@ def build_parser() -> Parser:
                        help="a vehicle value changed for every variant (repeatable)")
     sweep.add_argument("--dt", type=float, default=None,
                        help="time step, s (default 1 s, the largest at which results converge)")
+    sweep.add_argument("--smooth", type=float, default=None, metavar="SECONDS",
+                       help="drive the cycle's speed and grade averaged over this many seconds (a log's noise)")
     sweep.add_argument("--strategy", choices=("dp", "ecms", "ecms_tuned"), default=None,
                        help="drive every variant of a hybrid by an optimiser (dp: each variant's own optimum)")
     sweep.add_argument("--out", type=Path, help="write the table to this file (.csv, or .parquet with pyarrow) "
@@ -428,7 +430,7 @@ def command_batch(args: argparse.Namespace) -> None:
         require_parquet(out)
         check_files([out], args.force, input_files(args))
     check_dt(args.dt)
-    cycle = load_cycle(args.cycle)  # not under named_as: a cycle's error names the cycle, even one called "factorial"
+    cycle = cycle_of(args)  # not under named_as: a cycle's error names the cycle, even one called "factorial"
     with named_as("--vary"):
         table = simulate_batch(vehicle, cycle, factorial(varied), args.dt, strategy=args.strategy)
     if out is None:
@@ -436,7 +438,8 @@ def command_batch(args: argparse.Namespace) -> None:
         return
     with TraceWriter(out) as writer:
         writer.write(table)
-    print(f"wrote {len(table)} variants of {vehicle.name} on {table['cycle'].iloc[0]} to {args.out}")
+    variants = f"{len(table)} variant{'' if len(table) == 1 else 's'}"
+    print(f"wrote {variants} of {vehicle.name} on {table['cycle'].iloc[0]} to {args.out}")
 
 
 def command_perf(args: argparse.Namespace) -> None:

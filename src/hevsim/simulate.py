@@ -103,7 +103,7 @@ def warn_if_fluctuating(cycle: DriveCycle) -> None:
         warnings.warn(FluctuatingCycleWarning(
             f"{warned_as(cycle)}: speed: its changes within each second ask {fluctuation:.0%} more kinetic energy than "
             "its means over a second: noise a driver would not follow? A run drives it, every wiggle at a step "
-            "below 1 s; unless the car drove them, smooth the log first (hevsim run --smooth SECONDS, "
+            "below 1 s; unless the car drove them, smooth the log first (--smooth SECONDS of hevsim run or batch, "
             "DriveCycle.smoothed; over a second or more)"), stacklevel=4)
 
 

@@ -172,10 +172,13 @@ def test_the_dp_refuses_a_battery_it_cannot_model():
 
 
 def test_the_power_splits_dp_prices_the_engines_speed_change():
-    """The DP's engine state is the engine's speed (``power_split.engine_states``): from the lowest
-    running state, a candidate of high power spins the engine up at its rate limit, MG1 drawing the
-    rotating energy, and ends in a faster state; from that candidate's own state it holds its speed.
-    Knowing only whether the engine ran, the DP had started both at the candidate's speed."""
+    """The DP's engine state is the engine's speed (``power_split.engine_states``), one state for
+    each distinct speed of the running candidates (the lowest powers, all at idle, share one):
+    from the lowest running state, a candidate of high power spins the engine up at its rate
+    limit, MG1 drawing the rotating energy, and ends in a faster state; from that candidate's own
+    state it holds its speed. Knowing only whether the engine ran, the DP had started both at the
+    candidate's speed."""
+    from hevsim.components.interpolation import interp1
     from hevsim.jit import called
     from hevsim.optimal.dp import engine_tracking
     from hevsim.powertrains import power_split as ps
@@ -183,14 +186,19 @@ def test_the_power_splits_dp_prices_the_engines_speed_change():
     loaded = hevsim.load_vehicle("prius_jpn")
     p, maps, splits = loaded.parameters, loaded.maps, 21
     count, tracked_state, engine_state = engine_tracking(ps)
-    assert count(p, maps, splits) == splits + 1
+    states = count(p, maps, splits)
+    speeds = [ps.speed_node(p, maps, e, splits) for e in range(1, states)]
+    assert 1 < states < splits + 1 and speeds == sorted(set(speeds))  # distinct, rising with power
     evaluate = called(ps.evaluate)
     wheel_rad_s = 12.0 / p[ps.P.WHEEL_RADIUS_M]  # MG1 lets the engine turn from idle to 2660 rpm
     u, cells = np.zeros(len(ps.U)), np.zeros(ps.CELLS, dtype=np.int64)
-    c = 10
-    ps.candidate(p, maps, wheel_rad_s, 0, c, splits, u, cells)
+    ps.candidate(p, maps, wheel_rad_s, 0, 10, splits, u, cells)
+    at_line = np.zeros(len(ps.Pt))
+    at_line[ps.Pt.ENGINE_SPEED_RAD_S] = interp1(maps.line_power_w, maps.line_speed_rad_s,
+                                                1000.0 * u[ps.U.ENGINE_POWER_KW], 0)[0]
+    own = engine_state(p, maps, at_line, splits)  # the candidate's own speed's state
     spun = {}
-    for e in (1, c + 1):
+    for e in (1, own):
         state, point = np.zeros(len(ps.S)), np.zeros(len(ps.Pt))
         tracked_state(p, maps, wheel_rad_s, 0, e, splits, u, state)
         assert evaluate(p, maps, wheel_rad_s, 300.0, u, state, DT, point, cells)
@@ -198,6 +206,6 @@ def test_the_power_splits_dp_prices_the_engines_speed_change():
                    point[ps.Pt.ENGINE_SPEED_RAD_S] - state[ps.S.ENGINE_SPEED_BEFORE_RAD_S],
                    engine_state(p, maps, point, splits))
     rate = p[ps.P.ENGINE_SPEED_RATE_RAD_S2]
-    assert spun[1][1] == pytest.approx(rate * DT) and spun[1][0] > 1000.0 and 1 < spun[1][2] < c + 1
-    assert spun[c + 1][1] == 0.0 and abs(spun[c + 1][0]) < 0.1 * spun[1][0]
-    assert ps.speed_node(p, maps, spun[c + 1][2], splits) == ps.speed_node(p, maps, c + 1, splits)  # its own speed
+    assert spun[1][1] == pytest.approx(rate * DT) and spun[1][0] > 1000.0 and 1 < spun[1][2] < own
+    assert spun[own][1] == 0.0 and abs(spun[own][0]) < 0.1 * spun[1][0]
+    assert spun[own][2] == own  # it ends where it began

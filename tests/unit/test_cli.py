@@ -426,3 +426,13 @@ def test_a_parquet_table_without_pyarrow_is_not_called_a_trace(tmp_path: Path, c
                                  "--out", str(tmp_path / "sweep.parquet")], capsys)
     assert code == 2 and out == "" and "--out: expected a .csv name, or pyarrow installed to write Parquet" in err
     assert "trace" not in err.partition("--out: ")[2] and not (tmp_path / "sweep.parquet").exists()
+
+
+def test_batch_smooths_a_logged_cycle_as_a_run_does(capsys, short_cycle: Path) -> None:
+    code, out, _ = in_process(["batch", "--vehicle", "thesis", "--cycle", str(short_cycle), "--smooth", "2",
+                               "--vary", "chassis.mass_kg=1200"], capsys)
+    assert code == 0
+    smoothed = hevsim.load_cycle(str(short_cycle)).smoothed(2.0)
+    one = hevsim.variant("thesis", {"chassis.mass_kg": [1200.0]}, 0)
+    assert pd.read_csv(io.StringIO(out)).fuel_g[0] == pytest.approx(
+        hevsim.simulate(one, smoothed, trace=False).summary.fuel_g, rel=1e-12)

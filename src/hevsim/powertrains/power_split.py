@@ -884,20 +884,36 @@ def state_at_speed(p, ring_rad_s: float, carrier_rad_s: float, state: np.ndarray
 
 @compiled
 def engine_states(p, maps, splits: int) -> int:
-    """The DP's engine states: stopped (0), and turning at the line's speed of each running
-    candidate's power (``speed_node``)."""
-    return splits + 1
+    """The DP's engine states: stopped (0), and turning at each distinct speed the running
+    candidates' powers put the engine at on its line (``speed_node``; the lowest powers, all at
+    its idle speed, make one state, not one each)."""
+    return 1 + line_speeds(maps, splits, 0, np.nan)[0]
+
+
+@compiled
+def line_speeds(maps, splits: int, e: int, carrier_rad_s: float) -> tuple[int, float, int]:
+    """Of the distinct speeds, rad/s, at which the running candidates' powers (``candidate``)
+    put the engine on its best-efficiency line, in the candidates' order: (how many; the
+    ``e``-th, from 1, 0 for none; the first nearest ``carrier_rad_s``, from 1)."""
+    lowest, highest = maps.line_power_w[0, 0], maps.line_power_w[0, -1]
+    count, chosen, previous, nearest, gap = 0, 0.0, -np.inf, 1, np.inf
+    for c in range(splits):
+        speed = interp1(maps.line_power_w, maps.line_speed_rad_s,
+                        lowest + (highest - lowest) * c / max(splits - 1, 1), 0)[0]
+        if speed != previous:
+            count, previous = count + 1, speed
+            if count == e:
+                chosen = speed
+            if abs(speed - carrier_rad_s) < gap:
+                nearest, gap = count, abs(speed - carrier_rad_s)
+    return count, chosen, nearest
 
 
 @compiled
 def speed_node(p, maps, e: int, splits: int) -> float:
-    """Engine state ``e``'s speed, rad/s: 0 stopped, else the best-efficiency line's speed at
-    running candidate ``e − 1``'s power (``candidate``)."""
-    if e <= 0:
-        return 0.0
-    lowest, highest = maps.line_power_w[0, 0], maps.line_power_w[0, -1]
-    power_w = lowest + (highest - lowest) * (e - 1) / max(splits - 1, 1)
-    return interp1(maps.line_power_w, maps.line_speed_rad_s, power_w, 0)[0]
+    """Engine state ``e``'s speed, rad/s: 0 stopped, else the ``e``-th distinct speed of the
+    running candidates on the line (``line_speeds``)."""
+    return line_speeds(maps, splits, e, np.nan)[1] if e > 0 else 0.0
 
 
 @compiled
@@ -913,22 +929,16 @@ def engine_state(p, maps, point: np.ndarray, splits: int) -> int:
     """The engine state a point's step ends in: 0 if the engine stands, else the one whose speed
     is nearest the engine's (the first of equal ones)."""
     carrier = point[Pt.ENGINE_SPEED_RAD_S]
-    if carrier <= 0.0:
-        return 0
-    nearest, gap = 1, np.inf
-    for e in range(1, splits + 1):
-        distance = abs(speed_node(p, maps, e, splits) - carrier)
-        if distance < gap:
-            nearest, gap = e, distance
-    return nearest
+    return line_speeds(maps, splits, 0, carrier)[2] if carrier > 0.0 else 0
 
 
 @compiled
 def stored_w(p, state, point: np.ndarray) -> float:
     """The power, W, the step puts into the engine's and MG1's rotation when the engine ran at
-    its start: ECMS, which does not track the engine's speed, counts it as kept in the battery, for it comes back as the engine slows (and what a stop leaves in
-    it is lost, which the price then sees). A start's is the optimiser's own cost; with the
-    engine standing MG1 turns with the ring, a part of the car's motion."""
+    its start: ECMS, which does not track the engine's speed, counts it as kept in the battery,
+    for it comes back as the engine slows (and what a stop leaves in it is lost, which the price
+    then sees). A start's is the optimiser's own cost; with the engine standing MG1 turns with
+    the ring, a part of the car's motion."""
     return point[Pt.SPIN_INERTIA_W] if state[S.ENGINE_RUNNING] > 0.5 else 0.0
 
 
