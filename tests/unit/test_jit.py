@@ -59,6 +59,7 @@ def test_only_the_same_code_shares_a_symbol_name():
     together (a thesis loop running the IMA's strategy). Two functions share a symbol only where
     they run the same code on the same captured values."""
     import gc
+    import weakref
 
     from numba.core.registry import CPUDispatcher
 
@@ -74,6 +75,8 @@ def test_only_the_same_code_shares_a_symbol_name():
                 guided.guided_loops(topology, kind)
     code_of = {}
     for d in gc.get_objects():
+        if isinstance(d, weakref.ProxyTypes):
+            continue  # (one whose object is gone raises at any look at it: numba's, of a dispatcher collected)
         if isinstance(d, CPUDispatcher) and str(d._uuid).startswith("hevsim:"):
             function = d.py_func
             captured = tuple(str(v._uuid) if hasattr(v, "_uuid") else repr(v)
