@@ -1,19 +1,21 @@
 """Dynamic programming: the least fuel over a whole cycle, by backward induction (Bellman).
 
-The state is (SOC, engine running); the stage is one step of the trace; the control is one of
-the topology's candidates (``candidate``: for the IMA hybrid every gear × machine torque with
-the engine on, and the engine off). The trace gives each step's wheel speed and torque (the
-driver on the trace, ``loop.road_demand``), so the stage costs are known in advance:
+The state is (SOC, engine state): whether the engine runs, or for a topology that carries more
+of it from step to step, as the power split carries its engine's speed, which of its states it
+is in (``engine_tracking``; 0 is the engine stopped). The stage is one step of the trace; the
+control is one of the topology's candidates (``candidate``: for the IMA hybrid every gear ×
+machine torque with the engine on, and the engine off). The trace gives each step's wheel speed
+and torque (the driver on the trace, ``loop.road_demand``), so the stage costs are known in
+advance:
 
-1. ``stage_tables``: each (step, engine running before, candidate) is one call of the
-   topology's ``evaluate``, from the state the step starts in (``stage_state``; it is given
-   the candidate, so that what the DP does not track, as the power split's engine speed, may
-   start where that control holds it): the fuel it burns, g, the battery terminal power it
-   asks, W, whether the engine runs after, and whether it delivers the wheels' torque at all
-   (infeasible: fuel = inf). Whether the engine ran before matters: a restart's cranking is
-   drawn from the battery. The terminal power kept is the steady one that gives the cells the
-   charge ``evaluate``'s step gives them (``steady_terminal_w``): a start's draw is priced over
-   the engine's run-up, not the step.
+1. ``stage_tables``: each (step, engine state before, candidate) is one call of the
+   topology's ``evaluate``, from the state the step starts in (``engine_tracking``'s
+   ``tracked_state``): the fuel it burns, g, the battery terminal power it asks, W, the engine
+   state after, and whether it delivers the wheels' torque at all (infeasible: fuel = inf).
+   The engine state before matters: a restart's cranking is drawn from the battery, and the
+   power split's engine spins up or down from the speed it turned at. The terminal power kept
+   is the steady one that gives the cells the charge ``evaluate``'s step gives them
+   (``steady_terminal_w``): a start's draw is priced over the engine's run-up, not the step.
 2. ``backward``: J_N(SOC) = 0 where SOC ≥ the initial SOC (charge-sustaining), a penalty far
    above any fuel's price per unit of SOC short of it below (``terminal_cost``);
    J_k(SOC, e) = min over candidates of fuel + J_{k+1}(SOC', e'), with SOC' from the battery's
@@ -91,23 +93,23 @@ def next_soc(soc: float, terminal_w: float, open_circuit_v: float, r_discharge: 
 
 
 @compiled
-def best_choice(k: int, i: int, soc: float, running: int, fuel_g, terminal_w, runs_after, soc_low: float,
+def best_choice(k: int, i: int, soc: float, engine: int, fuel_g, terminal_w, runs_after, soc_low: float,
                 soc_step: float, open_circuit_v, r_discharge, r_charge, 
                 capacity_ah: float, coulombic_efficiency: float, dt_s: float, penalty_g: float,
                 cost_to_go) -> tuple[float, int, float]:
     """(least cost to go, g; its candidate; the SOC it leads to) from node ``i`` (at ``soc``)
-    of step ``k`` with the engine ``running`` (0, 1) before it. A step past the window's top ends
+    of step ``k`` in engine state ``engine`` (0: stopped) before it. A step past the window's top ends
     there: a full battery stores no more."""
     best, choice, soc_best = math.inf, NO_CANDIDATE, soc
     soc_top = soc_low + (cost_to_go.shape[2] - 1) * soc_step
     for c in range(fuel_g.shape[2]):
-        fuel = fuel_g[k, running, c]
+        fuel = fuel_g[k, engine, c]
         if fuel == math.inf:
             continue
-        power = terminal_w[k, running, c]
+        power = terminal_w[k, engine, c]
         soc_next = min(next_soc(soc, power, open_circuit_v[i], r_discharge[i], r_charge[i], capacity_ah,
                                 coulombic_efficiency, dt_s), soc_top)
-        cost = fuel + future_cost(cost_to_go[k + 1, runs_after[k, running, c]], (soc_next - soc_low) / soc_step,
+        cost = fuel + future_cost(cost_to_go[k + 1, runs_after[k, engine, c]], (soc_next - soc_low) / soc_step,
                                   soc_step, penalty_g)
         if cost < best:
             best, choice, soc_best = cost, c, soc_next
@@ -131,17 +133,17 @@ def terminal_cost(cost_to_go, soc_low: float, soc_step: float, soc_target: float
 def backward(fuel_g, terminal_w, runs_after, soc_low: float, soc_step: float, open_circuit_v, r_discharge,
              r_charge, capacity_ah: float, coulombic_efficiency: float, dt_s: float,
              soc_target: float, penalty_g: float, cost_to_go) -> None:
-    """Fill ``cost_to_go[step, running, SOC node]`` (g) by backward induction over the stage
-    tables ``fuel_g``, ``terminal_w``, ``runs_after`` [step, running before, candidate]; the
+    """Fill ``cost_to_go[step, engine state, SOC node]`` (g) by backward induction over the stage
+    tables ``fuel_g``, ``terminal_w``, ``runs_after`` [step, engine state before, candidate]; the
     battery's Voc, R and power limits are given at each SOC node."""
     terminal_cost(cost_to_go, soc_low, soc_step, soc_target, penalty_g)
     n_soc = cost_to_go.shape[2]
     for k in range(fuel_g.shape[0] - 1, -1, -1):
         for i in prange(n_soc):
             soc = soc_low + i * soc_step
-            for running in range(fuel_g.shape[1]):
-                cost_to_go[k, running, i] = best_choice(
-                    k, i, soc, running, fuel_g, terminal_w, runs_after, soc_low, soc_step, open_circuit_v,
+            for engine in range(fuel_g.shape[1]):
+                cost_to_go[k, engine, i] = best_choice(
+                    k, i, soc, engine, fuel_g, terminal_w, runs_after, soc_low, soc_step, open_circuit_v,
                     r_discharge, r_charge, capacity_ah, coulombic_efficiency, dt_s,
                     penalty_g, cost_to_go)[0]
 
@@ -157,15 +159,15 @@ def numpy_backward(fuel_g, terminal_w, runs_after, soc_low, soc_step, open_circu
     cost_to_go[-1] = penalty_g * np.maximum(soc_target - soc, 0.0)
     voc, capacity = open_circuit_v[:, None], 3600.0 * capacity_ah
     for k in range(n_steps - 1, -1, -1):
-        for running in range(fuel_g.shape[1]):
-            power = terminal_w[k, running][None, :]
+        for engine in range(fuel_g.shape[1]):
+            power = terminal_w[k, engine][None, :]
             resistance = np.where(power > 0.0, r_discharge[:, None], r_charge[:, None])
             current = 2.0 * power / (voc + np.sqrt(np.maximum(voc**2 - 4.0 * resistance * power, 0.0)))
             stored = np.where(current > 0.0, current, coulombic_efficiency * current)
             x = np.minimum((soc[:, None] - stored * dt_s / capacity - soc_low) / soc_step, n_soc - 1)  # full: no more
             j = np.clip(x.astype(np.int64), 0, max(n_soc - 2, 0))
             t = np.clip(x - j, 0.0, 1.0)
-            rows = cost_to_go[k + 1][runs_after[k, running]]  # [candidate, SOC]
+            rows = cost_to_go[k + 1][runs_after[k, engine]]  # [candidate, SOC]
             a = np.take_along_axis(rows, j.T, axis=1).T
             b = np.take_along_axis(rows, np.minimum(j + 1, n_soc - 1).T, axis=1).T
             with np.errstate(invalid="ignore"):
@@ -173,8 +175,8 @@ def numpy_backward(fuel_g, terminal_w, runs_after, soc_low, soc_step, open_circu
             future[np.isinf(a) & (t < 1.0) | np.isinf(b) & (t > 0.0)] = np.inf
             below = x < 0.0
             future[below] = (rows[:, 0][None, :] + penalty_g * -x * soc_step)[below]
-            cost = fuel_g[k, running][None, :] + future
-            cost_to_go[k, running] = cost.min(axis=1)
+            cost = fuel_g[k, engine][None, :] + future
+            cost_to_go[k, engine] = cost.min(axis=1)
     return cost_to_go
 
 
@@ -182,17 +184,17 @@ def numpy_backward(fuel_g, terminal_w, runs_after, soc_low, soc_step, open_circu
 def planned(fuel_g, terminal_w, runs_after, soc_low: float, soc_step: float, soc_initial: float, open_circuit_v,
             r_discharge, r_charge, capacity_ah: float, coulombic_efficiency: float,
             dt_s: float, penalty_g: float, cost_to_go, soc_path, choices) -> float:
-    """The DP's own optimal path on its grid model, from ``soc_initial`` with the engine
-    running: SOC at every step boundary into ``soc_path``, each step's candidate into
-    ``choices`` (``NO_CANDIDATE`` once no finite cost is left); returns its fuel, g. Between
-    nodes the battery's values are those of the nearest node (``backward`` has them only at
-    nodes)."""
-    soc, running, fuel = soc_initial, 1, 0.0
+    """The DP's own optimal path on its grid model, from ``soc_initial`` in engine state 1 (the
+    engine running, at the lowest speed a topology tracks): SOC at every step boundary into
+    ``soc_path``, each step's candidate into ``choices`` (``NO_CANDIDATE`` once no finite cost
+    is left); returns its fuel, g. Between nodes the battery's values are those of the nearest
+    node (``backward`` has them only at nodes)."""
+    soc, engine, fuel = soc_initial, 1, 0.0
     soc_path[0] = soc
     n_soc = cost_to_go.shape[2]
     for k in range(fuel_g.shape[0]):
         i = min(max(int(round((soc - soc_low) / soc_step)), 0), n_soc - 1)
-        cost, c, soc_next = best_choice(k, i, soc, running, fuel_g, terminal_w, runs_after, soc_low, soc_step,
+        cost, c, soc_next = best_choice(k, i, soc, engine, fuel_g, terminal_w, runs_after, soc_low, soc_step,
                                         open_circuit_v, r_discharge, r_charge, 
                                         capacity_ah, coulombic_efficiency, dt_s, penalty_g, cost_to_go)
         choices[k] = c
@@ -200,8 +202,8 @@ def planned(fuel_g, terminal_w, runs_after, soc_low: float, soc_step: float, soc
             for rest in range(k + 1, soc_path.shape[0]):
                 soc_path[rest] = np.nan
             return math.inf
-        fuel += fuel_g[k, running, c]
-        soc, running = soc_next, runs_after[k, running, c]
+        fuel += fuel_g[k, engine, c]
+        soc, engine = soc_next, runs_after[k, engine, c]
         soc_path[k + 1] = soc
     return fuel
 

@@ -19,7 +19,7 @@ cost: the fuel of the step plus a price on what it does to the battery.
   car at speed holds back the room its next stop fills, and a cycle's last deceleration no
   longer ends it above its start. The share of braking energy stored is the run's own so far (``kinetic_credit``).
 - **DP replay**: the price is the dynamic programme's cost to go at the end of the step,
-  J_{k+1}(SOC', engine running after) (``dp.py``), the optimal control re-derived at the SOC the
+  J_{k+1}(SOC', engine state after) (``dp.py``), the optimal control re-derived at the SOC the
   forward model really reaches: the DP's optimum, replayed through the forward model.
 
 Each candidate is one call of the topology's ``evaluate`` at the loop's own state; if none
@@ -55,7 +55,7 @@ class Guide(NamedTuple):
     """What a guided strategy reads, as the loop's ``maps``."""
 
     vehicle: tuple               # the topology's Maps
-    cost_to_go: np.ndarray       # DP: [step boundary, engine running, SOC node], g
+    cost_to_go: np.ndarray       # DP: [step boundary, engine state (0: stopped), SOC node], g
     grid: np.ndarray             # [lowest SOC node, SOC step, step s, torque splits]
     gears: np.ndarray            # the driver's gear at every step, 0-based
     equivalence: np.ndarray      # ECMS: [s₀, k_p per unit SOC, SOC target, k_i per unit SOC per s, s's ceiling]
