@@ -96,8 +96,19 @@ def check_folder_writable(output: Output, folder: Path, create: bool) -> None:
         raise InputError(output.path, output.option, f"a path in an existing folder ({existing} does not exist)")
     if not existing.is_dir():
         raise InputError(output.path, output.option, f"a path through folders only ({existing} is a file)")
-    if not os.access(existing, os.W_OK | os.X_OK):
+    if not (os.access(existing, os.W_OK | os.X_OK) and may_make_a_file_in(existing)):
         raise InputError(output.path, output.option, f"a path in a folder you may write ({existing} is not)")
+
+
+def may_make_a_file_in(folder: Path) -> bool:
+    """Whether a file can be made in ``folder``, tried with one made and gone at once: the
+    permission bits tell root it may write where the file system will not let anyone (``/sys``,
+    a read-only mount), and a run would otherwise fail only once it is done."""
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            return True
+    except OSError:
+        return False
 
 
 def check_name_length(output: Output) -> None:

@@ -92,6 +92,14 @@ def test_a_trace_that_cannot_be_written_is_refused_before_the_run(tmp_path: Path
     refused(run_args(short_cycle, "--trace", str(target)), capsys, f"--trace: {fragment}")
 
 
+@pytest.mark.skipif(not Path("/sys/kernel").is_dir(), reason="no sysfs here")
+def test_a_folder_no_one_may_write_in_is_refused_before_the_run(short_cycle: Path, capsys) -> None:
+    """sysfs takes no new files, though its permission bits let root write: the run had gone
+    ahead and failed only at its end."""
+    refused(run_args(short_cycle, "--trace", "/sys/kernel/hevsim_trace.csv"), capsys,
+            "/sys/kernel/hevsim_trace.csv: --trace: expected a path in a folder you may write (/sys/kernel is not)")
+
+
 @pytest.mark.skipif(os.geteuid() == 0, reason="root may write anywhere")
 def test_a_read_only_folder(tmp_path: Path, short_cycle: Path, capsys) -> None:
     folder = tmp_path / "locked"
@@ -121,9 +129,9 @@ def test_ftp75_plots_are_named_per_phase_checked_and_announced(tmp_path: Path, c
     ("afile", "afile: --out: expected a folder, not an existing file"),
     ("afile/report", "--out: expected a path through folders only"),
     ("full", "--out: expected an empty or new folder (use --force"),
-    # a folder that cannot be made (the checks' permission bits pass for root) had been found
-    # only after the study, its error blamed on standard output
-    ("/proc/hevsim_report", "/proc/hevsim_report: --out: expected a writable path"),
+    # a folder that cannot be made (the permission bits pass for root) had been found only after
+    # the study, its error blamed on standard output
+    ("/proc/hevsim_report", "/proc/hevsim_report: --out: expected a path in a folder you may write (/proc is not)"),
 ])
 def test_study_folder_checked_before_the_study_runs(tmp_path: Path, capsys, out: str, fragment: str) -> None:
     (tmp_path / "afile").write_text("", encoding="utf-8")
