@@ -224,9 +224,15 @@ def numeric_column(path: str, given: object, expected: str) -> np.ndarray:
     except (ValueError, TypeError):  # a ragged list
         values = np.asarray([None], dtype=object)
     if values.dtype.kind not in "iuf" or values.ndim > 1 or not np.all(np.isfinite(values)):
-        got = given if values.size <= 8 and values.dtype.kind != "O" else type(given).__name__
-        raise InputError(SOURCE, path, expected, got)
+        raise InputError(SOURCE, path, expected, shown(given, values))
     return values.astype(float)
+
+
+def shown(given: object, values: np.ndarray) -> object:
+    """What an error says it got: a few numbers as given; of many, the first that is not finite."""
+    if values.dtype.kind in "iuf" and values.ndim <= 1 and values.size > 8:
+        return f"{values.size} values, among them {values[~np.isfinite(values)][0]}"
+    return given if values.size <= 8 and values.dtype.kind != "O" else type(given).__name__
 
 
 def variant_count(columns: dict[str, np.ndarray]) -> int:

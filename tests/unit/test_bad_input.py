@@ -7,6 +7,7 @@ vehicle values no car has, and Python calls with the wrong types."""
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -375,6 +376,7 @@ def test_simulate_refuses_wrong_types(keywords: dict, fragment: str) -> None:
     ({"chassis.mass_kg": [[1000.0], [1200.0, 1300.0]]}, "got 'list'"),
     ({"chassis.mass_kg": [True, False]}, "chassis.mass_kg: expected finite numbers"),
     ({"chassis.mass_kg": [1000.0, None]}, "chassis.mass_kg: expected finite numbers"),
+    ({"chassis.mass_kg": [*range(1000, 1020), math.inf]}, "got '21 values, among them inf'"),
     ({1: [1000.0]}, "overrides: expected schema paths as text"),
     ([("chassis.mass_kg", 1000.0)], "overrides: expected a dict"),
 ])
