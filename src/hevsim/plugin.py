@@ -89,15 +89,16 @@ def depleting_cap(first: Summary, soc_floor: float) -> int:
 
 def depleting_runs(vehicle: Vehicle, cycle: DriveCycle, dt: float | None) -> Depletion:
     """The cycle from the vehicle's initial SOC, again from where each ended, up to and including
-    the first cycle in which the engine runs, or up to ``depleting_cap`` cycles without it."""
+    the first cycle in which the engine runs, or up to ``depleting_cap`` cycles without it. Only
+    the transition cycle keeps its trace (the Volt's 54 NYCC cycles had each kept theirs)."""
     electric, soc, cap = [], None, MAX_DEPLETING_CYCLES
     while len(electric) < cap:
-        run = simulate(vehicle, cycle, dt, soc_initial=soc, trace=True)
-        if run.summary.engine_on_s > 0.0:
-            return Depletion(electric, run)
-        electric.append(run.summary)
+        summary = simulate(vehicle, cycle, dt, soc_initial=soc, trace=False).summary
+        if summary.engine_on_s > 0.0:  # the transition cycle, driven again for where its engine starts
+            return Depletion(electric, simulate(vehicle, cycle, dt, soc_initial=soc, trace=True))
+        electric.append(summary)
         cap = depleting_cap(electric[0], vehicle.spec.battery.soc_min)
-        soc = run.summary.soc_end
+        soc = summary.soc_end
     return Depletion(electric, None)
 
 
