@@ -35,6 +35,10 @@ class Parser(argparse.ArgumentParser):
 
 
 MAX_SWEEP_COUNT = 10_000  # values of one START:STOP:COUNT (the batch bounds the combinations: limits.py)
+VEHICLE_HELP = "shipped name (see `hevsim vehicles`) or vehicle JSON file"
+DT_HELP = "time step, s (default 1 s, the largest at which results converge)"
+SMOOTH_HELP = "drive the cycle's speed and grade averaged over this many seconds (a log's noise)"
+STRATEGIES = ("dp", "ecms", "ecms_tuned")  # hevsim.optimal.OPTIMISING_STRATEGIES, without loading the optimisers
 SET_HELP = ("a value of the vehicle file changed for this run, such as chassis.mass_kg=936 (repeatable; any value "
             "simulate_batch can vary)")
 
@@ -45,14 +49,12 @@ def build_parser() -> Parser:
     commands = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
 
     run = commands.add_parser("run", help="simulate one vehicle on one cycle and print its summary")
-    run.add_argument("--vehicle", required=True, help="shipped name (see `hevsim vehicles`) or vehicle JSON file")
+    run.add_argument("--vehicle", required=True, help=VEHICLE_HELP)
     run.add_argument("--cycle", required=True,
                      help="shipped name (see `hevsim cycles`), an EPA test (ftp75, hwfet_epa) or a cycle CSV file")
-    run.add_argument("--dt", type=float, default=None,
-                     help="time step, s (default 1 s, the largest at which results converge)")
+    run.add_argument("--dt", type=float, default=None, help=DT_HELP)
     run.add_argument("--soc-initial", type=float, default=None, help="initial state of charge, 0..1")
-    run.add_argument("--smooth", type=float, default=None, metavar="SECONDS",
-                     help="drive the cycle's speed and grade averaged over this many seconds (a log's noise)")
+    run.add_argument("--smooth", type=float, default=None, metavar="SECONDS", help=SMOOTH_HELP)
     run.add_argument("--format", choices=("table", "json"), default="table")
     run.add_argument("--trace", type=Path,
                      help="write the per-step trace to this file: .csv, or .parquet (needs pyarrow)")
@@ -60,7 +62,7 @@ def build_parser() -> Parser:
                      help="write plots of the run to this file (.png, .svg, .pdf, ...); for ftp75 one per phase, "
                           "named FILE_ftp75_cold.png and so on")
     run.add_argument("--force", action="store_true", help="overwrite the trace or plot file if it exists")
-    run.add_argument("--strategy", choices=("dp", "ecms", "ecms_tuned"), default=None,
+    run.add_argument("--strategy", choices=STRATEGIES, default=None,
                      help="drive a hybrid by an optimiser instead of its own strategy: dp (the dynamic programme's "
                           "optimum, replayed), ecms (adaptive), ecms_tuned (its factor shot for charge balance)")
     run.add_argument("--compare-optimal", action="store_true",
@@ -71,7 +73,7 @@ def build_parser() -> Parser:
 
     sweep = commands.add_parser("batch", help="simulate every combination of varied vehicle values on one cycle "
                                               "(a design sweep): a summary row per variant, as CSV")
-    sweep.add_argument("--vehicle", required=True, help="shipped name (see `hevsim vehicles`) or vehicle JSON file")
+    sweep.add_argument("--vehicle", required=True, help=VEHICLE_HELP)
     sweep.add_argument("--cycle", required=True, help="shipped name (see `hevsim cycles`) or a cycle CSV file")
     sweep.add_argument("--vary", action="append", required=True, metavar="PATH=VALUES",
                        help="a vehicle value and the values it takes: a list (chassis.mass_kg=900,1000,1100) or "
@@ -79,11 +81,9 @@ def build_parser() -> Parser:
                             "4:10:7); repeatable: every combination runs")
     sweep.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                        help="a vehicle value changed for every variant (repeatable)")
-    sweep.add_argument("--dt", type=float, default=None,
-                       help="time step, s (default 1 s, the largest at which results converge)")
-    sweep.add_argument("--smooth", type=float, default=None, metavar="SECONDS",
-                       help="drive the cycle's speed and grade averaged over this many seconds (a log's noise)")
-    sweep.add_argument("--strategy", choices=("dp", "ecms", "ecms_tuned"), default=None,
+    sweep.add_argument("--dt", type=float, default=None, help=DT_HELP)
+    sweep.add_argument("--smooth", type=float, default=None, metavar="SECONDS", help=SMOOTH_HELP)
+    sweep.add_argument("--strategy", choices=STRATEGIES, default=None,
                        help="drive every variant of a hybrid by an optimiser (dp: each variant's own optimum)")
     sweep.add_argument("--out", type=Path, help="write the table to this file (.csv, or .parquet with pyarrow) "
                                                 "instead of standard output")
@@ -91,7 +91,7 @@ def build_parser() -> Parser:
     sweep.set_defaults(handler=command_batch)
 
     perf = commands.add_parser("perf", help="full-throttle performance: acceleration, passing, top speed, grade")
-    perf.add_argument("--vehicle", required=True, help="shipped name (see `hevsim vehicles`) or vehicle JSON file")
+    perf.add_argument("--vehicle", required=True, help=VEHICLE_HELP)
     perf.add_argument("--dt", type=float, default=None,
                       help="time step, s (default 0.025 s, at which the figures converge)")
     perf.add_argument("--format", choices=("table", "json"), default="table")
@@ -100,8 +100,7 @@ def build_parser() -> Parser:
 
     study = commands.add_parser("study", help="reproduce the thesis study and validate against the real car")
     study.add_argument("--out", type=Path, default=Path("hevsim-study"), help="report folder (default ./hevsim-study)")
-    study.add_argument("--dt", type=float, default=None,
-                       help="time step, s (default 1 s, the largest at which results converge)")
+    study.add_argument("--dt", type=float, default=None, help=DT_HELP)
     study.add_argument("--force", action="store_true", help="overwrite an existing report folder")
     study.set_defaults(handler=command_study)
 

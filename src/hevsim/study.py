@@ -58,7 +58,7 @@ def run_study(dt: float | None = None, progress: bool | None = None) -> Study:
     fleet_jobs = [(name, cycle) for name in vehicles for cycle in FLEET_CYCLES]
     optimality_jobs = [(name, cycle) for name in hybrids for cycle in OPTIMALITY_CYCLES]
     ticks = 1 + len(jobs) + 1 + len(fleet_jobs) + len(vehicles) + len(optimality_jobs)
-    with tqdm(total=ticks, unit="run", desc="hevsim study", disable=progress_off(progress), leave=False) as bar:
+    with tqdm(total=ticks, unit="run", desc="hevsim study", disable=hidden_unless(progress), leave=False) as bar:
         bar.set_postfix_str("compiling on every core")
         compile_ahead(groups_by_topology(vehicles, hybrids))
         bar.update()
@@ -95,7 +95,7 @@ def run_study(dt: float | None = None, progress: bool | None = None) -> Study:
                  behaviour_table({test: tests[f"insight2000_{test}"] for test in BEHAVIOUR_TESTS}), tests)
 
 
-def progress_off(progress: bool | None) -> bool | None:
+def hidden_unless(progress: bool | None) -> bool | None:
     """tqdm's ``disable`` for ``progress``: None (its default) shows the bar only on a terminal."""
     return None if progress is None else not progress
 
@@ -440,7 +440,7 @@ def write_report(study: Study, out: Path, plot, progress: bool | None = None) ->
     study.optimality_table.to_csv(files[6], index=False)
     study.behaviour_table.to_csv(files[7], index=False)
     runs = [(name, test, result) for name, test in study.tests.items() for result in test.raw]
-    for name, test, result in tqdm(runs, unit="plot", desc="hevsim study plots", disable=progress_off(progress),
+    for name, test, result in tqdm(runs, unit="plot", desc="hevsim study plots", disable=hidden_unless(progress),
                                    leave=False):
         path = out / "plots" / f"{name}{'' if len(test.raw) == 1 else '_' + result.summary.cycle}.png"
         files.append(plot(result, load_vehicle(test.summary.vehicle_name), path))

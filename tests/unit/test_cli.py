@@ -436,3 +436,10 @@ def test_batch_smooths_a_logged_cycle_as_a_run_does(capsys, short_cycle: Path) -
     one = hevsim.variant("thesis", {"chassis.mass_kg": [1200.0]}, 0)
     assert pd.read_csv(io.StringIO(out)).fuel_g[0] == pytest.approx(
         hevsim.simulate(one, smoothed, trace=False).summary.fuel_g, rel=1e-12)
+
+
+def test_the_command_line_offers_every_optimiser_and_no_other() -> None:
+    from hevsim.cli import STRATEGIES
+    from hevsim.optimal import OPTIMISING_STRATEGIES
+
+    assert STRATEGIES == OPTIMISING_STRATEGIES
