@@ -41,11 +41,12 @@ def edit(raw: dict, dotted: str | tuple, value) -> dict:
 
 def coast_down_of(raw: dict, units: str = "si", b_n_per_mps: float = 0.0) -> dict:
     """The vehicle file with its physical road load replaced by the same road load as coast-down
-    coefficients: A = f_r·M·g, C = ½·ρ·C_d·A_front, and ``b_n_per_mps``."""
+    coefficients: A = f_r·M·g + (T₀ + k·M)/r (its axle loss), C = ½·ρ·C_d·A_front, and ``b_n_per_mps``."""
     raw = copy.deepcopy(raw)
     chassis = raw["chassis"]
-    rho, g = chassis.get("air_density_kg_m3", 1.2), chassis.get("gravity_m_s2", 9.81)
-    a = chassis.pop("rolling_resistance_coefficient") * chassis["mass_kg"] * g
+    rho, g, mass = chassis.get("air_density_kg_m3", 1.2), chassis.get("gravity_m_s2", 9.81), chassis["mass_kg"]
+    axle_nm = chassis.pop("axle_loss_torque_nm", 0.0) + chassis.pop("axle_loss_torque_per_kg_nm", 0.0) * mass
+    a = chassis.pop("rolling_resistance_coefficient") * mass * g + axle_nm / chassis["wheel_radius_m"]
     c = 0.5 * rho * chassis.pop("drag_coefficient") * chassis.pop("frontal_area_m2")
     if units == "si":
         chassis["coast_down"] = {"units": "si", "a_n": a, "b_n_per_mps": b_n_per_mps, "c_n_per_mps2": c}

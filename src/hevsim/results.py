@@ -333,8 +333,8 @@ def run_behaviour(t: dict[str, float], totals: np.ndarray, declaration, paramete
 
 
 def road_load(parameters: np.ndarray, coast_down: bool) -> dict[str, float]:
-    """The mass and road load a run had, in the form its vehicle file gives them: f_r, C_d and
-    A_front, or a coast-down's A, B, C in SI (``vehicle.coast_down_coefficients``)."""
+    """The mass and road load a run had, in the form its vehicle file gives them: f_r, C_d,
+    A_front and the axle's loss, or a coast-down's A, B, C in SI (``vehicle.coast_down_coefficients``)."""
     chassis = parameters[:len(CHASSIS)]  # every topology's parameters open with the chassis's
     c = dict(zip(CHASSIS, chassis.tolist() if chassis.ndim == 1 else chassis, strict=True))
     if coast_down:
@@ -342,7 +342,7 @@ def road_load(parameters: np.ndarray, coast_down: bool) -> dict[str, float]:
             c["mass_kg"], c["gravity_m_s2"], c["air_density_kg_m3"], c["drag_coefficient"], c["frontal_area_m2"],
             c["rolling_resistance_coefficient"], c["road_load_linear_n_per_mps"])}
     return {name: c[name] for name in ("mass_kg", "rolling_resistance_coefficient", "drag_coefficient",
-                                       "frontal_area_m2")}
+                                       "frontal_area_m2", "axle_loss_torque_nm", "axle_loss_torque_per_kg_nm")}
 
 
 def trace_frame(rows: np.ndarray, declaration) -> pd.DataFrame:

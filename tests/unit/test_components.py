@@ -636,10 +636,12 @@ def test_honda_assist_is_one_eleventh_clipped_then_full(driveline: float, assist
 
 
 def steady_wheel_torque(speed_mps: float, acceleration_mps2: float = 0.0) -> float:
-    """T_w = r·(f_r·M·g + ½ρC_dA·v² + M·a), N·m: the flat road's steady load plus M·a, from the
-    vehicle file's chassis, written out here apart from the model's ``vehicle`` functions."""
+    """T_w = r·(f_r·M·g + (T₀ + k·M)/r + ½ρC_dA·v² + M·a), N·m: the flat road's steady load, its
+    axle loss included, plus M·a, from the vehicle file's chassis, written out here apart from the
+    model's ``vehicle`` functions."""
     c = INSIGHT.spec.chassis
     force = (c.rolling_resistance_coefficient * c.mass_kg * c.gravity_m_s2
+             + (c.axle_loss_torque_nm + c.axle_loss_torque_per_kg_nm * c.mass_kg) / c.wheel_radius_m
              + 0.5 * c.air_density_kg_m3 * c.drag_coefficient * c.frontal_area_m2 * speed_mps ** 2
              + c.mass_kg * acceleration_mps2)
     return c.wheel_radius_m * force

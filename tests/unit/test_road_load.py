@@ -14,7 +14,7 @@ from hevsim.batch import checked_variants, parameter_rows
 from hevsim.components import vehicle
 from hevsim.results import road_load
 from hevsim.units import N_PER_LBF, polynomial_in_si
-from hevsim.vehicles.schema import CoastDownLbfMph
+from hevsim.vehicles.schema import AXLE_LOSS, CoastDownLbfMph
 
 from ..helpers import DELETE, LBF_N, MPH_MPS, coast_down_of, edit, spec, write_vehicle
 from ..invariants.test_every_step import step_balance_residual, trace_balance_residual
@@ -87,7 +87,36 @@ def test_summary_gives_the_road_load_in_the_files_form(tmp_path: Path) -> None:
         "road_load_c_n_per_mps2": 0.5 * chassis["air_density_kg_m3"] * chassis["drag_coefficient"]
         * chassis["frontal_area_m2"]}, rel=1e-12)
     physical = hevsim.simulate("leaf2016", "udds", 1.0, trace=False).summary
-    assert physical.vehicle == {key: chassis[key] for key in ("mass_kg", *PHYSICAL)}
+    assert physical.vehicle == {key: chassis.get(key, 0.0) for key in ("mass_kg", *PHYSICAL, *AXLE_LOSS)}
+
+
+# --- the axle's loss ----------------------------------------------------------------------------
+
+def test_axle_loss_is_advisors_torque_at_the_wheels() -> None:
+    """WH_INSIGHT: 1.6 N·m at 0 kg to 9.6 N·m at 2000 kg of test mass; at the Insight's 1000 kg on
+    0.275 m wheels, 5.6 N·m, 20.4 N."""
+    assert vehicle.axle_loss(1000.0, 1.6, 0.004, 0.275) == pytest.approx(5.6 / 0.275, rel=1e-15)
+    assert vehicle.axle_loss(2000.0, 1.6, 0.004, 0.275) * 0.275 == pytest.approx(9.6, rel=1e-15)
+
+
+@pytest.mark.parametrize("name", ["insight2000", "advisor_small_conventional", "prius_jpn"])
+def test_axle_loss_is_dissipated_with_the_rolling_resistance(tmp_path: Path, name: str) -> None:
+    """On a level cycle the rolling force is constant while the car moves: the run's rolling loss
+    is (f_r·M·g + (T₀ + k·M)/r)·distance; the file without its axle loss gives f_r·M·g·distance,
+    and burns less."""
+    c = hevsim.load_vehicle(name).spec.chassis
+    drag_n = vehicle.axle_loss(c.mass_kg, c.axle_loss_torque_nm, c.axle_loss_torque_per_kg_nm, c.wheel_radius_m)
+    assert drag_n > 0.0
+    tyres_n = c.rolling_resistance_coefficient * c.mass_kg * c.gravity_m_s2
+    shipped = hevsim.simulate(name, "udds", trace=False).summary
+    assert shipped.energy_balance_j["rolling_resistance_loss_j"] == pytest.approx(
+        (tyres_n + drag_n) * shipped.distance_m, rel=1e-12)
+    raw = spec(name)
+    for key in AXLE_LOSS:
+        raw = edit(raw, f"chassis.{key}", DELETE)
+    bare = hevsim.simulate(write_vehicle(tmp_path, raw), "udds", trace=False).summary
+    assert bare.energy_balance_j["rolling_resistance_loss_j"] == pytest.approx(tyres_n * bare.distance_m, rel=1e-12)
+    assert bare.fuel_g < shipped.fuel_g
 
 
 # --- the linear term ----------------------------------------------------------------------------
@@ -172,12 +201,14 @@ def coast_down_only(**record) -> dict:
     (edit(without_road_load(), "chassis.coast_down", {"units": "si", "a_n": 30.0, "b_n_per_mps": 0.1,
                                                        "c_n_per_mps2": 0.02}),
      ("chassis.coast_down.c_n_per_mps2: expected greater than or equal to 0.1",)),
+    (edit(coast_down_only(), "chassis.axle_loss_torque_nm", 1.6),
+     ("chassis.axle_loss_torque_nm: expected no axle loss beside coast_down, whose A includes",)),
     (coast_down_only(units="imperial"), ("chassis.coast_down.units: expected one of 'si', 'lbf_mph'", "'imperial'")),
     (coast_down_only(units="si"), ("chassis.coast_down.a_lbf: expected no such key", "a_n, b_n_per_mps")),
     (coast_down_only(a_lbf="20"), ("chassis.coast_down.a_lbf: expected a valid number",)),
     (edit(coast_down_only(), "chassis.coast_down.units", DELETE), ("chassis.coast_down.units: expected this key",)),
 ], ids=["both", "both_si", "partial", "neither", "negative_a", "negative_b", "zero_c", "c_in_si_as_lbf",
-        "c_in_lbf_as_si",
+        "c_in_lbf_as_si", "axle_loss_beside_coast_down",
         "unknown_units", "keys_of_other_units", "text", "no_units"])
 def test_bad_road_load_is_refused_in_one_line(tmp_path: Path, raw: dict, fragments: tuple[str, ...]) -> None:
     path = write_vehicle(tmp_path, raw)

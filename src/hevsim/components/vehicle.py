@@ -4,8 +4,9 @@ Forces in N, speeds in m/s, masses in kg. Grade is rise over run.
 
 The road load on a grade θ is F(v, θ) = A·cos θ + B·v + C·v² + M·g·sin θ (SAE J2263 and
 40 CFR 1066.301–1066.315 fit A, B, C to a coast-down on the level). A vehicle gives it either
-physically, A = f_r·M·g, B = 0, C = ½·ρ·C_d·A_front (thesis eqs. 23–24), or as those coast-down
-coefficients; the loop holds both forms in the physical form's slots (``coast_down_slots``).
+physically, A = f_r·M·g, B = 0, C = ½·ρ·C_d·A_front (thesis eqs. 23–24), plus the axle's drag
+(``axle_loss``), or as those coast-down coefficients; the loop holds both forms in the physical
+form's slots (``coast_down_slots``).
 """
 
 from __future__ import annotations
@@ -19,6 +20,15 @@ from ..jit import compiled
 def rolling_resistance(mass_kg: float, gravity_m_s2: float, coefficient: float, grade: float) -> float:
     """R_x = f_r·M·g·cos θ, N (thesis eq. 23, with the normal force on a grade)."""
     return coefficient * mass_kg * gravity_m_s2 / math.sqrt(1.0 + grade * grade)  # cos(atan(grade))
+
+
+@compiled
+def axle_loss(mass_kg: float, torque_nm: float, torque_per_kg_nm: float, wheel_radius_m: float) -> float:
+    """(T₀ + k·M)/r, N: the wheels' bearing and brake drag as a torque at the axle that grows with
+    the test mass (ADVISOR's wheel model, ``wh_axle_loss_trq`` against ``wh_axle_loss_mass``: the
+    WH_SMCAR, WH_INSIGHT and WH_PRIUS_JPN files give 1.6 N·m at 0 kg to 9.6 N·m at 2000 kg). It
+    acts, as rolling resistance does, only while the wheels turn; a coast-down's A includes it."""
+    return (torque_nm + torque_per_kg_nm * mass_kg) / wheel_radius_m
 
 
 @compiled

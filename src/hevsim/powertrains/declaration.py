@@ -14,10 +14,11 @@ from enum import IntEnum
 from functools import cached_property
 
 # The chassis record opens every topology's parameters, so the loop reads it at fixed slots. The
-# last, the coast-down's B (N per m/s), is no key of the physical form's file (components/vehicle.py).
+# coast-down's B (N per m/s) is no key of the physical form's file (components/vehicle.py).
 CHASSIS = ("mass_kg", "gravity_m_s2", "air_density_kg_m3", "drag_coefficient", "frontal_area_m2",
            "rolling_resistance_coefficient", "wheel_radius_m", "wheel_inertia_kg_m2", "mass_factor_constant",
-           "mass_factor_per_ratio_squared", "road_load_linear_n_per_mps")
+           "mass_factor_per_ratio_squared", "road_load_linear_n_per_mps", "axle_loss_torque_nm",
+           "axle_loss_torque_per_kg_nm")
 
 # The operating-point slots every topology fills, first and in this order.
 COMMON_POINT = ("wheel_torque_nm", "mode", "limit", "fuel_rate_g_s", "fuel_w", "battery_terminal_w",

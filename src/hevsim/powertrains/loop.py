@@ -327,9 +327,11 @@ def road_demand(p, v: float, v_next: float, distance: float, dt_s: float, grade_
 
 @compiled
 def road_load(p, speed_mps: float, grade: float) -> tuple[float, float, float]:
-    """(rolling, aerodynamic, grade) forces, N, at ``speed_mps`` on ``grade``."""
+    """(rolling, aerodynamic, grade) forces, N, at ``speed_mps`` on ``grade``. The rolling force
+    carries the axle's bearing and brake drag too (``vehicle.axle_loss``), dissipated as it is."""
     mass, g, rho, cd, area, crr, b = p[0], p[1], p[2], p[3], p[4], p[5], p[10]
-    return (vehicle.rolling_resistance(mass, g, crr, grade) + vehicle.linear_road_load(speed_mps, b),
+    return (vehicle.rolling_resistance(mass, g, crr, grade) + vehicle.linear_road_load(speed_mps, b)
+            + vehicle.axle_loss(mass, p[11], p[12], p[6]),
             vehicle.aerodynamic_drag(speed_mps, rho, cd, area), vehicle.grade_force(mass, g, grade))
 
 

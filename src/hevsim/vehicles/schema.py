@@ -98,16 +98,23 @@ class CoastDownLbfMph(CoastDownCoefficients):
 
 CoastDown = Annotated[CoastDownSI | CoastDownLbfMph, Field(discriminator="units")]
 PHYSICAL_ROAD_LOAD = ("rolling_resistance_coefficient", "drag_coefficient", "frontal_area_m2")
+AXLE_LOSS = ("axle_loss_torque_nm", "axle_loss_torque_per_kg_nm")
 
 
 class Chassis(Strict):
     """The body on its wheels. Road load is given one of two ways: physically (the three keys of
     ``PHYSICAL_ROAD_LOAD``) or as ``coast_down`` coefficients, measured on the road in neutral
     (40 CFR 1066.301–1066.315), which take in tyres, aerodynamics, brake drag, wheel bearings and
-    the driveline downstream of neutral; hevsim's driveline losses come on top of either."""
+    the driveline downstream of neutral; hevsim's driveline losses come on top of either. The
+    physical form may add the axle's bearing and brake drag, a torque T₀ + k·M at the wheels
+    (``axle_loss_torque_nm``, ``axle_loss_torque_per_kg_nm``: ADVISOR's wheel files); a coast-down
+    has it in its A already."""
 
     mass_kg: Annotated[float, Field(gt=100.0, le=50_000.0)]
     rolling_resistance_coefficient: Annotated[float | None, Field(gt=0.0, le=0.05)] = None
+    # ADVISOR gives 1.6 N·m and 0.004 N·m/kg; the bounds let a truck's axles reach about 1 % of its weight as a force
+    axle_loss_torque_nm: Annotated[float, Field(ge=0.0, le=100.0)] = 0.0
+    axle_loss_torque_per_kg_nm: Annotated[float, Field(ge=0.0, le=0.05)] = 0.0
     drag_coefficient: Annotated[float | None, Field(gt=0.0, le=2.0)] = None
     frontal_area_m2: Annotated[float | None, Field(gt=0.0, le=20.0)] = None
     coast_down: CoastDown | None = None
@@ -124,6 +131,10 @@ class Chassis(Strict):
         if self.coast_down is not None and given:
             raise ValueError(f"chassis.coast_down: either coast_down or {', '.join(PHYSICAL_ROAD_LOAD)}, not both "
                              f"(the file has {given[0]} too)")
+        drag = next((name for name in AXLE_LOSS if getattr(self, name) > 0.0), None)
+        if self.coast_down is not None and drag:
+            raise ValueError(f"chassis.{drag}: no axle loss beside coast_down, whose A includes the axle's drag "
+                             "(0, or the road load as rolling_resistance_coefficient, drag_coefficient, frontal_area_m2)")
         if self.coast_down is None and len(given) < len(PHYSICAL_ROAD_LOAD):
             missing = next(name for name in PHYSICAL_ROAD_LOAD if name not in given)
             raise ValueError(f"chassis.{missing}: this key (it is required), or the road load as "
