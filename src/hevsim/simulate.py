@@ -265,14 +265,16 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
 
 
 def check_strategy(vehicle: Vehicle, strategy: object) -> str:
-    """The strategy to run: the vehicle's own (None, or its name), or an optimising one."""
-    if strategy is None or strategy == vehicle.strategy:
+    """The strategy to run: the vehicle's own (None, or its name), or an optimising one. Only
+    text is compared with the names: an array's ``==`` has no single truth value."""
+    if strategy is None or (isinstance(strategy, str) and strategy == vehicle.strategy):
         return vehicle.strategy
     from .optimal import OPTIMISING_STRATEGIES
 
-    if strategy not in OPTIMISING_STRATEGIES:
+    if not isinstance(strategy, str) or strategy not in OPTIMISING_STRATEGIES:
         raise InputError(ARGUMENT, "strategy", f"the vehicle's own ({vehicle.strategy}) or one of "
-                         f"{', '.join(OPTIMISING_STRATEGIES)}", strategy)
+                         f"{', '.join(OPTIMISING_STRATEGIES)}",
+                         strategy if isinstance(strategy, str) else type(strategy).__name__)
     return strategy
 
 

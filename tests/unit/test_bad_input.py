@@ -363,6 +363,10 @@ def test_an_engine_governed_below_its_idle_is_refused(tmp_path: Path, vehicle: s
     ({"soc_initial": "0.5"}, "argument: soc_initial: expected a state of charge between 0 and 1"),
     ({"ambient_c": [20.0]}, "argument: ambient_c: expected an ambient temperature"),
     ({"trace": "yes"}, "argument: trace: expected True or False"),
+    # an array had raised numpy's ValueError (its == with a name has no single truth value)
+    ({"strategy": np.array(["dp", "ecms"])}, "argument: strategy: expected the vehicle's own"),
+    ({"strategy": ["dp"]}, "argument: strategy: expected the vehicle's own (thesis_rules) or one of dp, ecms, "
+                           "ecms_tuned, got 'list'"),
 ])
 def test_simulate_refuses_wrong_types(keywords: dict, fragment: str) -> None:
     with pytest.raises(hevsim.InputError) as error:
