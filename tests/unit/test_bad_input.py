@@ -317,6 +317,20 @@ def test_a_table_value_past_its_units_range(tmp_path: Path) -> None:
     one_line(error, "torque.csv: speed_rad_s: expected a speed from -3000 to 3000", "1000000000.0")
 
 
+@pytest.mark.parametrize("column", ["r_discharge_module_ohm", "r_charge_module_ohm"])
+def test_a_battery_resistance_in_milliohms_is_refused(tmp_path: Path, column: str) -> None:
+    """The Insight's module resistances in mΩ under an ohm column had run: 0.2 A into a short
+    circuit, 94 % of the charge drawn lost as heat, 69 mpg on UDDS against 77."""
+    table = pd.read_csv(SHIPPED / "data" / "insight_battery_module.csv")
+    table[column] *= 1000.0
+    table.to_csv(tmp_path / "battery.csv", index=False)
+    raw = edit(spec("insight2000"), "battery.table_file", "battery.csv")
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, raw))
+    one_line(error, f"battery.csv: {column}: expected resistances at which a module's short-circuit current Voc/R is "
+             "at least 10 A (ohms, not milliohms?), got ")
+
+
 @pytest.mark.parametrize("vehicle, key, value, fragment", [
     ("insight2000", "battery.capacity_ah", 0.001, "greater than or equal to 0.05"),
     ("insight2000", "battery.capacity_ah", 5e-324, "greater than or equal to 0.05"),

@@ -319,6 +319,10 @@ def battery_tables(spec: VehicleBase, table) -> tuple[np.ndarray, ...]:
     tables.require(path, "soc", soc, "values in [0, 1]", (soc >= 0.0) & (soc <= 1.0))
     for column, values in zip(columns, (voc, r_dis, r_chg), strict=True):
         tables.require(path, column, values, "values > 0", values > 0.0)
+    for column, values in zip(columns[1:], (r_dis, r_chg), strict=True):
+        tables.require(path, column, values, f"resistances at which a module's short-circuit current Voc/R is at "
+                       f"least {tables.MIN_SHORT_CIRCUIT_A:g} A (ohms, not milliohms?)",
+                       voc >= tables.MIN_SHORT_CIRCUIT_A * values)
     n = b.modules_in_series
     return soc, voc * n, r_dis * n, r_chg * n
 

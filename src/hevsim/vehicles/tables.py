@@ -27,6 +27,10 @@ MIN_PEAK_BRAKE_EFFICIENCY = 0.1
 # Nor does an electric machine's efficiency map peak below this (production machines peak at
 # 0.85-0.97); an MG1 map at 1 % ran the power split's battery to a SOC of -1.1.
 MIN_PEAK_MACHINE_EFFICIENCY = 0.5
+# Nor does a traction battery's module pass less than this into a short circuit, Voc/R (the
+# shipped modules: 192 to 1083 A); a resistance in milliohms written as ohms gave the Insight's
+# 0.2 A, and it ran, lost 94 % of the charge it drew as heat and read 69 mpg on UDDS.
+MIN_SHORT_CIRCUIT_A = 10.0
 # How far a fuel map's last speed or torque may fall short of the engine's governed speed or
 # full-load peak: a map in rpm converted to rad/s, or a value given to a few digits (5,700 rpm
 # is 596.9026 rad/s; the Geo map's column says 596.9).
