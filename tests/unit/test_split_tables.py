@@ -6,6 +6,8 @@ best-efficiency line. Figures: src/hevsim/vehicles/data/SOURCES.md (the table's 
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -63,3 +65,17 @@ def test_best_efficiency_line_is_reachable_and_rises() -> None:
     assert np.all((speed >= e.idle_speed_rad_s) & (speed <= e.max_speed_rad_s))
     assert np.all(power / speed <= np.interp(speed, m.engine_speed_rad_s[0], m.engine_full_load_nm) * (1 + 1e-9))
     assert power[-1] == pytest.approx(42_714.0, rel=1e-3)
+
+
+def test_a_line_whose_top_power_rounds_above_the_curve_is_drawn(tmp_path) -> None:
+    """The curve's most power over the speed that gives it can land an ulp above the curve: the
+    shipped curve raised by 1e-9 N·m had left the top power no speed, and loading the car raised
+    NumPy's ValueError (argmin of an empty sequence)."""
+    curve = pd.read_csv(str(SHIPPED_DATA / "prius_jpn_engine_torque_limits.csv"))
+    curve["max_torque_Nm"] += 1e-9
+    curve.to_csv(tmp_path / "curve.csv", index=False)
+    raw = json.loads((SHIPPED_DATA.parent / "prius_jpn.json").read_text(encoding="utf-8"))
+    raw["engine"]["torque_curves_file"] = "curve.csv"
+    (tmp_path / "car.json").write_text(json.dumps(raw))
+    m = hevsim.load_vehicle(tmp_path / "car.json").maps
+    assert m.line_power_w[0][-1] == pytest.approx(42_714.0, rel=1e-3)

@@ -65,7 +65,9 @@ def best_efficiency_line(curve_speed: np.ndarray, full_load_nm: np.ndarray, fuel
                          max_rad_s: float) -> tuple[np.ndarray, np.ndarray]:
     """(power W, engine speed rad/s): for each power, the speed between idle and the governed
     speed that burns the least fuel at T = P/ω ≤ T_max(ω) on the masked map; the speeds then
-    made non-decreasing in power (a line the engine can follow without jumping back)."""
+    made non-decreasing in power (a line the engine can follow without jumping back). A torque
+    within rounding of the curve is on it: the last power, the curve's most, divided by the speed
+    that gives it can land an ulp above the curve there, leaving no speed to choose from."""
     speeds = np.linspace(idle_rad_s, max_rad_s * (1.0 - 1e-9), LINE_SPEEDS)
     most_nm = np.interp(speeds, curve_speed, full_load_nm)
     powers = np.linspace(0.0, float(np.max(most_nm * speeds)), LINE_POWERS)
@@ -73,7 +75,7 @@ def best_efficiency_line(curve_speed: np.ndarray, full_load_nm: np.ndarray, fuel
     best = np.empty_like(powers)
     for k, power in enumerate(powers):
         torque = power / speeds
-        reachable = torque <= most_nm
+        reachable = torque <= most_nm * (1.0 + 1e-9)
         rates = [engine.fuel_rate(w, t, speed_grid, torque_grid, fuel_g_s, (0, 0))[0]
                  for w, t in zip(speeds[reachable], torque[reachable], strict=True)]
         best[k] = speeds[reachable][int(np.argmin(rates))]
