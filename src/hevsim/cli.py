@@ -27,8 +27,26 @@ from .vehicles import list_vehicles, load_vehicle
 from .vehicles.loader import resolve_vehicle_path, tables_of
 
 
+class Once(argparse._StoreAction):
+    """An option of one value, given at most once: argparse keeps the last of two (``--cycle udds
+    --cycle hwfet`` ran HWFET alone, ``--dt 0.1 --dt 1`` at 1 s), and which one was meant cannot be told."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        given = namespace.__dict__.setdefault("_given_once", {})
+        if self.dest in given:
+            raise argparse.ArgumentError(self, f"expected it once, got {given[self.dest]!r} and {str(values)!r}")
+        given[self.dest] = str(values)
+        super().__call__(parser, namespace, values, option_string)
+
+
 class Parser(argparse.ArgumentParser):
-    """argparse, but a usage error is one line and exit status 2, like every other bad input."""
+    """argparse, but a usage error is one line and exit status 2, like every other bad input, and
+    an option of one value is given once (``Once``)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        for name in (None, "store"):
+            self.register("action", name, Once)
 
     def error(self, message: str):  # noqa: D401 - argparse's signature
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")

@@ -87,6 +87,10 @@ def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
         "set-out-of-range": (["run", "--vehicle", "thesis", "--cycle", "nycc", "--set", "chassis.mass_kg=-5"],
                              "error: --set: chassis.mass_kg: expected a value in"),
         "no-command": ([], "arguments are required: command"),
+        "option-twice": (["run", "--vehicle", "thesis", "--cycle", "nycc", "--cycle", "hwfet"],
+                         "argument --cycle: expected it once, got 'nycc' and 'hwfet'"),  # had run hwfet alone
+        "option-twice-abbreviated": (["perf", "--vehicle", "thesis", "--veh", "insight2000"],
+                                     "argument --vehicle: expected it once, got 'thesis' and 'insight2000'"),
         "vary-not-values": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary", "chassis.mass_kg=900:1000"],
                             "error: --vary: expected PATH=VALUES: numbers a,b,c or START:STOP:COUNT"),
         "vary-unknown-path": (["batch", "--vehicle", "thesis", "--cycle", "nycc", "--vary", "chassis.mas_kg=900,950"],
@@ -114,10 +118,10 @@ def bad_inputs(tmp_path: Path) -> dict[str, tuple[list[str], str]]:
 
 
 CASES = ["unknown-cycle", "unknown-vehicle", "malformed-cycle", "bad-vehicle-key", "missing-option", "dt-zero",
-         "dt-too-large", "dt-not-a-number", "soc-out-of-range", "show-unknown", "no-command", "set-not-a-number",
-         "set-unknown-path", "set-out-of-range", "vary-not-values", "vary-unknown-path", "vary-out-of-range",
-         "vary-count-infinite", "vary-count-nan", "vary-ends-too-far-apart", "vary-too-many", "set-and-vary",
-         "batch-of-a-test", "batch-of-an-unknown-cycle", "batch-onto-its-cycle"]
+         "dt-too-large", "dt-not-a-number", "soc-out-of-range", "show-unknown", "no-command", "option-twice",
+         "option-twice-abbreviated", "set-not-a-number", "set-unknown-path", "set-out-of-range", "vary-not-values",
+         "vary-unknown-path", "vary-out-of-range", "vary-count-infinite", "vary-count-nan", "vary-ends-too-far-apart",
+         "vary-too-many", "set-and-vary", "batch-of-a-test", "batch-of-an-unknown-cycle", "batch-onto-its-cycle"]
 
 
 @pytest.mark.parametrize("runner", RUNNERS)
