@@ -347,6 +347,9 @@ def test_a_battery_resistance_in_milliohms_is_refused(tmp_path: Path, column: st
     ("insight2000", "control.engine_off_below_speed_mps", 1e300, "less than or equal to 150"),
     ("insight2000", "control.charge_torque_per_soc_nm", 1e300, "less than or equal to 100000"),
     ("prius_jpn", "control.engine_off_below_power_w", 1e300, "less than or equal to 2000000"),
+    # results were reported under no name, or one that broke the summary's lines
+    ("insight2000", "name", " ", "name: expected a name of one line that is not blank"),
+    ("leaf2016", "name", "my\nleaf", "name: expected a name of one line that is not blank"),
 ])
 def test_implausible_vehicle_values(tmp_path: Path, vehicle: str, key: str, value: float, fragment: str) -> None:
     """capacity_ah = 0.001 once swung the SOC from -0.37 to 1.79; 5e-324 gave NaN summaries."""

@@ -315,6 +315,15 @@ class VehicleBase(Strict):
     powertrain: Powertrain
     chassis: Chassis
 
+    @field_validator("name")
+    @classmethod
+    def _one_line(cls, name: str) -> str:
+        """The name a run's results are reported under: a blank one names nothing (a batch had
+        "wrote 2 variants of  on nycc"), one over lines breaks the one-line tables."""
+        if not name.strip() or "\n" in name or "\r" in name:
+            raise ValueError("a name of one line that is not blank")
+        return name
+
 
 class VehicleSpec(VehicleBase):
     """The IMA parallel hybrid (``powertrain.kind`` = ``ima_parallel``)."""
