@@ -317,6 +317,20 @@ def test_a_table_value_past_its_units_range(tmp_path: Path) -> None:
     one_line(error, "torque.csv: speed_rad_s: expected a speed from -3000 to 3000", "1000000000.0")
 
 
+@pytest.mark.parametrize("column", ["r_discharge_module_ohm", "r_charge_module_ohm"])
+def test_a_battery_resistance_in_milliohms_is_refused(tmp_path: Path, column: str) -> None:
+    """The Insight's module resistances in mΩ under an ohm column had run: 0.2 A into a short
+    circuit, 94 % of the charge drawn lost as heat, 69 mpg on UDDS against 77."""
+    table = pd.read_csv(SHIPPED / "data" / "insight_battery_module.csv")
+    table[column] *= 1000.0
+    table.to_csv(tmp_path / "battery.csv", index=False)
+    raw = edit(spec("insight2000"), "battery.table_file", "battery.csv")
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, raw))
+    one_line(error, f"battery.csv: {column}: expected resistances at which a module's short-circuit current Voc/R is "
+             "at least 10 A (ohms, not milliohms?), got ")
+
+
 @pytest.mark.parametrize("vehicle, key, value, fragment", [
     ("insight2000", "battery.capacity_ah", 0.001, "greater than or equal to 0.05"),
     ("insight2000", "battery.capacity_ah", 5e-324, "greater than or equal to 0.05"),
@@ -333,6 +347,9 @@ def test_a_table_value_past_its_units_range(tmp_path: Path) -> None:
     ("insight2000", "control.engine_off_below_speed_mps", 1e300, "less than or equal to 150"),
     ("insight2000", "control.charge_torque_per_soc_nm", 1e300, "less than or equal to 100000"),
     ("prius_jpn", "control.engine_off_below_power_w", 1e300, "less than or equal to 2000000"),
+    # results were reported under no name, or one that broke the summary's lines
+    ("insight2000", "name", " ", "name: expected a name of one line that is not blank"),
+    ("leaf2016", "name", "my\nleaf", "name: expected a name of one line that is not blank"),
 ])
 def test_implausible_vehicle_values(tmp_path: Path, vehicle: str, key: str, value: float, fragment: str) -> None:
     """capacity_ah = 0.001 once swung the SOC from -0.37 to 1.79; 5e-324 gave NaN summaries."""
@@ -363,6 +380,10 @@ def test_an_engine_governed_below_its_idle_is_refused(tmp_path: Path, vehicle: s
     ({"soc_initial": "0.5"}, "argument: soc_initial: expected a state of charge between 0 and 1"),
     ({"ambient_c": [20.0]}, "argument: ambient_c: expected an ambient temperature"),
     ({"trace": "yes"}, "argument: trace: expected True or False"),
+    # an array had raised numpy's ValueError (its == with a name has no single truth value)
+    ({"strategy": np.array(["dp", "ecms"])}, "argument: strategy: expected the vehicle's own"),
+    ({"strategy": ["dp"]}, "argument: strategy: expected the vehicle's own (thesis_rules) or one of dp, ecms, "
+                           "ecms_tuned, got 'list'"),
 ])
 def test_simulate_refuses_wrong_types(keywords: dict, fragment: str) -> None:
     with pytest.raises(hevsim.InputError) as error:
