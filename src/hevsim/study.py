@@ -144,6 +144,8 @@ def thesis_row(vehicle: str, cycle: str, test: procedures.Test) -> dict:
 KNOBS = (
     ("chassis.rolling_resistance_coefficient", 0.0054, 0.009,
      "ADVISOR WH_INSIGHT: 0.0054 its low-rolling-resistance estimate, 0.009 the small-car tyre it starts from"),
+    ("chassis.axle_loss_torque_per_kg_nm", 0.002, 0.008,
+     "ADVISOR WH_INSIGHT: 0.004 N·m/kg, its generic small car's (WH_SMCAR) bearing and brake drag; half to twice it"),
     ("chassis.mass_kg", 974.0, 1000.0,
      "curb 838 kg (no A/C, technofile.com) + EPA's 300 lb load; 1000 kg ADVISOR INSIGHT_defaults_in"),
     ("chassis.drag_coefficient", 0.25, 0.29,

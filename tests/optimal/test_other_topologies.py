@@ -64,11 +64,13 @@ def test_the_replayed_optimum_is_the_dps_and_keeps_its_window(vehicle, cycle):
 # MG1; ECMS counts that energy as kept in the battery (``stored_w``). On NYCC the replayed optimum fell from
 # 90.77 g to 86.93 g, and ECMS, unchanged, is that much further above it.
 ECMS_UNTRACKED_SPEED = {("prius_jpn", "nycc"): "ECMS counts the engine's rotating energy as stored: adaptive ECMS "
-                                               "is 8.9 % above the DP that tracks the engine's speed on the power "
-                                               "split's NYCC (4.4 % above the DP that did not)"}
-TUNED_UNTRACKED_SPEED = {("prius_jpn", "nycc"): "ECMS counts the engine's rotating energy as stored: tuned ECMS is "
-                                                "7.7 % above the DP that tracks the engine's speed on the power "
-                                                "split's NYCC (2.9 % above the DP that did not)"}
+                                               "is 9.3 % above the DP that tracks the engine's speed on the power "
+                                               "split's NYCC (4.4 % above the DP that did not, before the axle's drag)"}
+TUNED_UNTRACKED_SPEED = {("prius_jpn", "nycc"): "no constant factor balances the power split's NYCC (at s = 3.137 it "
+                                                "ends 0.052 above its start), and ECMS counts the engine's rotating "
+                                                "energy as stored: SOC-corrected, tuned ECMS is 14.2 % above the DP "
+                                                "(2.9 % above the DP that did not track the engine's speed, before "
+                                                "the axle's drag)"}
 
 
 @pytest.mark.parametrize(("vehicle", "cycle"), cases(ECMS_UNTRACKED_SPEED))
@@ -97,15 +99,12 @@ def test_tuned_ecms_within_3_percent_of_the_optimum(vehicle, cycle):
 # hybrid's integral term to work off the distance from s₀ (1/η_peak = 2.93) to the cycle's
 # balancing factor (3.51). The target's fall with the car's kinetic energy takes the share of it
 # that braking has stored so far; the thesis set's last deceleration stores more than that.
-SHORT_CYCLE = ("adaptive ECMS ends the series hybrid's NYCC 0.0132 below its start: s₀ = 2.93 and the cycle's "
-               "balancing factor 3.51 are too far apart for its 10 minutes")
-# The power split's NYCC has no constant factor that balances it: the final SOC jumps from 0.056
-# short of the start to above it at s = 3.176, where charging at a standstill begins to pay.
-NO_BALANCING_FACTOR = "no constant factor balances the power split's NYCC: at s = 3.176 its SOC ends 0.056 short"
+SHORT_CYCLE = ("adaptive ECMS ends the series hybrid's NYCC 0.0129 below its start: s₀ = 2.93 and the cycle's "
+               "balancing factor 3.50 are too far apart for its 10 minutes")
+# The power split's NYCC has no constant factor that balances it: the final SOC jumps across the
+# start at s = 3.137, from short of it to 0.052 above it.
+NO_BALANCING_FACTOR = "no constant factor balances the power split's NYCC: at s = 3.137 its SOC ends 0.052 above"
 UNBALANCED = {("advisor_small_series", "ecms", "nycc"): SHORT_CYCLE,
-              ("prius_jpn", "ecms", "nycc"): "adaptive ECMS ends the power split's NYCC 0.011 above its start: the "
-                                             "integral, wound up over 8 minutes 0.01-0.03 short, keeps s high while "
-                                             "the engine charges 0.044 between 497 and 541 s",
               ("prius_jpn", "ecms_tuned", "nycc"): NO_BALANCING_FACTOR,
               ("thesis", "ecms", "hwfet"): "adaptive ECMS ends the thesis set's HWFET 0.012 above its start: its last "
                                            "deceleration, from 26 m/s, stores 0.048 of SOC, a larger share of the "
@@ -126,11 +125,11 @@ def test_ecms_is_charge_sustaining_and_keeps_its_window(vehicle, strategy, cycle
 
 # US06, on which ECMS's gains and ceiling were not chosen: adaptive ECMS ends each of these short.
 US06_SHORT = {
-    "advisor_small_series": "adaptive ECMS ends the series hybrid's US06 0.055 below its start: s is held at the "
+    "advisor_small_series": "adaptive ECMS ends the series hybrid's US06 0.062 below its start: s is held at the "
                             "standstill break-even (3.69), which this cycle's charge needs s to pass (0.003 below "
-                            "without the ceiling)",
-    "prius_jpn": "adaptive ECMS ends the power split's US06 0.027 below its start, the car behind the trace for "
-                 "its power (the same without the ceiling)",
+                            "without the ceiling, before the axle's drag)",
+    "prius_jpn": "adaptive ECMS ends the power split's US06 0.030 below its start, the car behind the trace for "
+                 "its power (the same without the ceiling, before the axle's drag)",
     "thesis": "adaptive ECMS ends the thesis set's US06 0.020 below its start (0.017 without the ceiling)",
 }
 

@@ -30,7 +30,8 @@ SUMMARY_KEYS = {"distance_m", "fuel_g", "fuel_l", "fuel_l_per_100km", "mpg_us", 
                 "energy_charge_engine_j", "energy_consumed_j", "soc_start", "soc_end", "wheel_energy_positive_j",
                 "wheel_energy_braking_j", "speed_error_max_mps", "energy_balance_residual_j"}
 VEHICLE_KEYS = {"mass_kg": "mass_kg", "rolling_resistance_coefficient": "rolling_resistance_coefficient",
-                "drag_coefficient": "drag_coefficient", "frontal_area_m2": "frontal_area_m2"}
+                "drag_coefficient": "drag_coefficient", "frontal_area_m2": "frontal_area_m2",
+                "axle_loss_torque_nm": "axle_loss_torque_nm", "axle_loss_torque_per_kg_nm": "axle_loss_torque_per_kg_nm"}
 SI_SUFFIXES = ("_s", "_m", "_mps", "_mps2", "_rad_s", "_nm", "_g_s", "_w", "_a", "_v", "_n", "_j", "_k", "_c")
 # Dimensionless columns: a count (gears, from 1), a 0/1 flag (the engine running, the strategy's
 # engine-on choice), a label, a ratio.
@@ -332,7 +333,7 @@ def test_perf_prints_every_figure_as_json(capsys) -> None:
 def test_perf_table_shows_the_published_figure_beside_the_model(capsys) -> None:
     code, out, _ = in_process(["perf", "--vehicle", "insight2000"], capsys)
     assert code == 0 and "published 0-100 km/h" in out and "Canadian Auto Press" in out
-    assert "10.9 s (model 11.49 s, +5.4 %" in out
+    assert "10.9 s (model 11.58 s, +6.3 %" in out
 
 
 def test_an_electric_only_run_names_its_battery_energy_not_a_share_of_no_fuel(capsys) -> None:

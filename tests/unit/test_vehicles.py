@@ -52,6 +52,8 @@ COMMON = {
     P.AIR_DENSITY_KG_M3: "chassis.air_density_kg_m3", P.DRAG_COEFFICIENT: "chassis.drag_coefficient",
     P.FRONTAL_AREA_M2: "chassis.frontal_area_m2",
     P.ROLLING_RESISTANCE_COEFFICIENT: "chassis.rolling_resistance_coefficient",
+    P.AXLE_LOSS_TORQUE_NM: "chassis.axle_loss_torque_nm",
+    P.AXLE_LOSS_TORQUE_PER_KG_NM: "chassis.axle_loss_torque_per_kg_nm",
     P.WHEEL_RADIUS_M: "chassis.wheel_radius_m", P.WHEEL_INERTIA_KG_M2: "chassis.wheel_inertia_kg_m2",
     P.MASS_FACTOR_CONSTANT: "chassis.mass_factor_constant",
     P.MASS_FACTOR_PER_RATIO_SQUARED: "chassis.mass_factor_per_ratio_squared",
@@ -102,7 +104,8 @@ DEFAULTS = {"chassis.wheel_inertia_kg_m2": 0.0, "chassis.mass_factor_constant": 
             "chassis.mass_factor_per_ratio_squared": 0.0, "chassis.air_density_kg_m3": 1.2,
             "chassis.gravity_m_s2": 9.81, "engine.fuel_lhv_j_per_g": 42_600.0, "engine.rev_rate_rad_s2": 500.0,
             "transmission.min_time_in_gear_s": 1.0, "motor.torque_scale": 1.0,
-            "accessory.mechanical_load_w": 0.0}
+            "accessory.mechanical_load_w": 0.0, "chassis.axle_loss_torque_nm": 0.0,
+            "chassis.axle_loss_torque_per_kg_nm": 0.0}
 
 
 def file_value(raw: dict, dotted: str) -> float:

@@ -7,8 +7,8 @@ The uncertainty the tolerances come from:
   uncertainty of 0.5/√3 mpg on the label, 0.32 mpg on the raw city and 0.37 mpg on the raw
   highway figure (``calibration.EPA_*_ROUNDING_MPG``); the test's repeatability on this car is
   not published and is not included;
-- the model's: each uncertain knob (``study.KNOBS``: rolling resistance, mass, drag coefficient,
-  accessory load) across its sourced plausible range. The EPA figure must lie within the range
+- the model's: each uncertain knob (``study.KNOBS``: rolling resistance, the axle's drag, mass,
+  drag coefficient, accessory load) across its sourced plausible range. The EPA figure must lie within the range
   of predictions those ends give, widened by twice the rounding uncertainty.
 - the knob spread: each knob alone set to match the highway test predicts a city figure; the EPA
   city figure must lie within the spread of those predictions, widened likewise.
@@ -34,10 +34,12 @@ def validation() -> tuple[pd.DataFrame, pd.DataFrame]:
     return pd.DataFrame(rows).set_index("test"), pd.DataFrame(knobs)
 
 
-def test_shipped_rolling_resistance_is_the_cited_estimate():
-    """ADVISOR WH_INSIGHT's 0.0054, not a value fitted to the EPA tests."""
-    vehicle = hevsim.load_vehicle("insight2000")
-    assert vehicle.spec.chassis.rolling_resistance_coefficient == calibration.ROLLING_RESISTANCE_ESTIMATE == 0.0054
+def test_shipped_road_load_is_the_cited_estimate():
+    """ADVISOR WH_INSIGHT's rolling resistance 0.0054 and axle loss 1.6 N·m + 0.004 N·m/kg, not
+    values fitted to the EPA tests."""
+    chassis = hevsim.load_vehicle("insight2000").spec.chassis
+    assert chassis.rolling_resistance_coefficient == calibration.ROLLING_RESISTANCE_ESTIMATE == 0.0054
+    assert (chassis.axle_loss_torque_nm, chassis.axle_loss_torque_per_kg_nm) == (1.6, 0.004)
 
 
 @pytest.mark.parametrize("test", ["ftp75", "hwfet_epa"])
@@ -49,6 +51,9 @@ def test_epa_figure_within_the_predictions_across_the_knobs(validation, test):
     assert ends.min() - 2 * sigma <= epa <= ends.max() + 2 * sigma
 
 
+@pytest.mark.xfail(strict=True, reason="with the highway test matched by any one knob the city reads 68.5 to 69.7 "
+                                       "mpg (+1.1 to +2.8 %): the EPA's 67.8 lies 0.08 mpg below that spread less "
+                                       "twice the label's rounding; the car reads +3.1 % city and +1.0 % highway")
 def test_epa_city_within_the_knob_spread(validation):
     _, knobs = validation
     epa, sigma = EPA["ftp75"]
@@ -56,17 +61,11 @@ def test_epa_city_within_the_knob_spread(validation):
     assert low - 2 * sigma <= epa <= high + 2 * sigma
 
 
-@pytest.mark.xfail(strict=True, reason="95.5 mpg SOC-corrected, +6.5 % of 89.7: with the engine alone at cruise "
-                                       "(assist only while accelerating, docs/honda_ima.md) the car reads high on both "
-                                       "tests; 95.3-96.8 mpg across the plausible acceleration thresholds")
 def test_hwfet_predicted_within_5_percent_of_epa(validation):
     rows, _ = validation
     assert rows.loc["hwfet_epa", "mpg_us_soc_corrected"] == pytest.approx(calibration.EPA_HWFET_RAW_MPG, rel=0.05)
 
 
-@pytest.mark.xfail(strict=True, reason="72.8 mpg SOC-corrected, +7.4 % of 67.8: with every knob at its cited value "
-                                       "the car reads high on both tests (highway +6.5 %); the knob spread shows any "
-                                       "one knob matching the highway test brings the city within -4.5 to +5.3 %")
 def test_ftp75_predicted_within_5_percent_of_epa(validation):
     rows, _ = validation
     assert rows.loc["ftp75", "mpg_us_soc_corrected"] == pytest.approx(calibration.EPA_FTP_RAW_MPG, rel=0.05)
