@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import hevsim
+from hevsim.powertrains import power_split
 from hevsim.simulate import CONVERGED_STEP_S
 
 TOLERANCE = 0.005  # the floor this repository holds itself to
@@ -30,12 +31,12 @@ def fine_step(vehicle: str, cycle: str) -> hevsim.Summary:
     return hevsim.simulate(vehicle, cycle, 0.01, trace=False).summary
 
 
-# Measured with ADVISOR's axle drag on the cars made from its files (+0.10 %, -0.44 % and -0.06 % before it).
+# Measured with ADVISOR's axle drag on the cars made from its files (+0.10 % and -0.06 % before it).
 DEFAULT_STEP_MISSES = {
-    ("insight2000", "us06"): "406.8 g at 1 s against 410.5 g at 0.01 s (-0.90 %), with the same engine time and "
-                             "starts: the 1 s run ends with 0.011 less SOC (0.535 against 0.546)",
-    ("prius_jpn", "nycc"): "66.04 g at 1 s against 66.75 g at 0.01 s (-1.07 %): the 0.01 s run starts the engine "
-                           "once more, at 336.96 s for its 2 s minimum on time, which the 1 s run does not",
+    ("insight2000", "us06"): "406.8 g at 1 s against 410.5 g at 0.01 s (-0.90 %), ending 0.011 lower in SOC: at "
+                             "14, 505 and 518 s the 1 s run drives the second in 2nd gear, assisting at the "
+                             "battery's or the engine's limit, where the 0.01 s run, short of torque in 2nd for a "
+                             "moment, has kicked down to 1st for its minimum time in gear and charges",
     ("advisor_small_series", "hwfet"): "136.9 g at 1 s against 138.3 g at 0.01 s (-1.04 %): the thermostat starts "
                                        "the genset at 669 s, a step after the SOC reached soc_low (at 0.01 s at "
                                        "667.99 s), and it runs to the end",
@@ -83,3 +84,22 @@ def test_a_heavy_launch_does_not_depend_on_the_step() -> None:
     heavy = hevsim.variant("insight2000", {"chassis.mass_kg": [1500.0]}, 0)
     coarse, fine = (hevsim.simulate(heavy, cycle, dt, trace=False).summary.fuel_g for dt in (1.0, 0.01))
     assert coarse == pytest.approx(fine, rel=0.02)
+
+
+def test_the_power_splits_engine_request_is_judged_with_the_soc_as_it_falls() -> None:
+    """NYCC's 336th second on prius_jpn: 0.5364 m/s² from 3.219 m/s, the engine stopped and the
+    battery draining. Toyota's rules add k·(SOC_target − SOC) to the wheels' power; judged at the
+    step's start SOC the request stays 26 W short of engine_off_below_power_w at the step's end,
+    so a 1 s step did not cut it, while a 0.01 s step started the engine at 336.96 s. With the SOC
+    falling at the piece before's rate the crossing falls inside the step."""
+    vehicle = hevsim.load_vehicle("prius_jpn")
+    p = vehicle.parameters
+    state = power_split.initial_state(p, 3.218688)
+    state[power_split.S.SOC] = 0.555541
+    v, v_next = 3.218688, 3.755136
+    assert np.isnan(power_split.request_share(p, state, v, v_next, 1.0))  # the SOC still
+    state[power_split.S.SOC_RATE_PER_S] = -0.000684  # what it lost over that second
+    share = power_split.request_share(p, state, v, v_next, 1.0)
+    assert 0.9 < share < 1.0
+    soc = 0.555541 - 0.000684 * share
+    assert power_split.request_excess(p, soc, v, v_next, v_next - v, share) == pytest.approx(0.0, abs=1e-3)

@@ -53,7 +53,7 @@ DECLARATION = Declaration(
            "battery_stored_current_a", "battery_voltage_v", "battery_loss_w", "regen_share", "final_drive_loss_w",
            "ring_inertia_w", "spin_inertia_w", "cranking_w", "battery_accessory_w"),
     state=("soc", "engine_speed_before_rad_s", "generator_speed_before_rad_s", "motor_speed_before_rad_s",
-           "engine_running", "time_since_switch_s"),
+           "engine_running", "time_since_switch_s", "soc_rate_per_s"),
     modes=("stopped", "electric", "regen", "hybrid", "hybrid_braking", "standstill_charge"),
     limits=("none", "motor_torque", "generator_speed", "engine_power", "battery_power", "soc_low", "soc_high",
             "motor_speed"),
@@ -627,16 +627,19 @@ def request_excess(p, soc: float, v: float, v_next: float, accel: float, share: 
 @inlined
 def request_share(p, state, v: float, v_next: float, dt_s: float) -> float:
     """The share of the step at which the rules' power request, the wheels' power at that
-    instant, crosses ``engine_off_below_power_w``; NaN if it does not. The road is taken level:
-    the cut only places a piece's end, and each piece's own request then decides."""
-    soc, accel = state[S.SOC], (v_next - v) / dt_s
+    instant, crosses ``engine_off_below_power_w``; NaN if it does not. The road is taken level
+    and the SOC moves at the rate of the piece before (the request's SOC term rises as the
+    battery drains: judged at the step's start SOC, NYCC's 336th second reached the threshold at
+    0.01 s and not at 1 s): the cut only places a piece's end, and each piece's own request then
+    decides."""
+    soc, soc_change, accel = state[S.SOC], state[S.SOC_RATE_PER_S] * dt_s, (v_next - v) / dt_s
     below_at_start = request_excess(p, soc, v, v_next, accel, 0.0) < 0.0
-    if (request_excess(p, soc, v, v_next, accel, 1.0) < 0.0) == below_at_start:
+    if (request_excess(p, soc + soc_change, v, v_next, accel, 1.0) < 0.0) == below_at_start:
         return np.nan
     low, high = 0.0, 1.0
     for _ in range(REQUEST_SHARE_BISECTIONS):
         middle = 0.5 * (low + high)
-        if (request_excess(p, soc, v, v_next, accel, middle) < 0.0) == below_at_start:
+        if (request_excess(p, soc + middle * soc_change, v, v_next, accel, middle) < 0.0) == below_at_start:
             low = middle
         else:
             high = middle
@@ -785,10 +788,13 @@ def stored_current(p, point: np.ndarray) -> float:
 
 @compiled
 def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
-    """SOC from the charge the cells gave or stored; the rotating parts' speeds, for their
-    kinetic energy; whether the engine runs and how long since it switched."""
+    """SOC from the charge the cells gave or stored, and its rate (``request_share``); the
+    rotating parts' speeds, for their kinetic energy; whether the engine runs and how long since
+    it switched."""
     change = -point[Pt.BATTERY_STORED_CURRENT_A] * dt_s / (3600.0 * p[P.BATTERY_CAPACITY_AH])
-    state[S.SOC] = battery.soc_after(state[S.SOC], change, *soc_edges(p))
+    soc = battery.soc_after(state[S.SOC], change, *soc_edges(p))
+    state[S.SOC_RATE_PER_S] = (soc - state[S.SOC]) / dt_s
+    state[S.SOC] = soc
     state[S.ENGINE_SPEED_BEFORE_RAD_S] = point[Pt.ENGINE_SPEED_RAD_S]
     state[S.GENERATOR_SPEED_BEFORE_RAD_S] = point[Pt.GENERATOR_SPEED_RAD_S]
     state[S.MOTOR_SPEED_BEFORE_RAD_S] = point[Pt.MOTOR_SPEED_RAD_S]
@@ -808,7 +814,7 @@ def initial_state(parameters: np.ndarray, speed_mps: float) -> np.ndarray:
     running = p[P.SOC_INITIAL] < p[P.ENGINE_MUST_RUN_BELOW_SOC]
     carrier = p[P.ENGINE_IDLE_SPEED_RAD_S] if running else 0.0
     sun = planetary.sun_speed(carrier, ring, p[P.SUN_TEETH], p[P.RING_TEETH])
-    return np.array([p[P.SOC_INITIAL], carrier, sun, ring, float(running), 1e9])
+    return np.array([p[P.SOC_INITIAL], carrier, sun, ring, float(running), 1e9, 0.0])
 
 
 def recharge_efficiency(parameters: np.ndarray) -> float:
@@ -855,7 +861,7 @@ def stage_state(p, maps, wheel_start_rad_s: float, previous_gear: int, running: 
 def state_at_speed(p, ring_rad_s: float, carrier_rad_s: float, state: np.ndarray) -> None:
     """The state a DP's step starts from, the engine at ``carrier_rad_s`` (0: stopped) within
     ``engine_speed_range`` at this ring speed: MG2 and the ring at the wheels' speed at the
-    step's start, MG1 where the Willis equation puts it; SOC at the run's initial one (the DP
+    step's start, MG1 where the Willis equation puts it; SOC at the run's initial one, still (the DP
     works out the battery at every SOC itself), the last switch long enough ago that the
     minimum on and off times never bind."""
     carrier = 0.0
@@ -868,6 +874,7 @@ def state_at_speed(p, ring_rad_s: float, carrier_rad_s: float, state: np.ndarray
     state[S.MOTOR_SPEED_BEFORE_RAD_S] = ring_rad_s
     state[S.ENGINE_RUNNING] = 1.0 if carrier > 0.0 else 0.0
     state[S.TIME_SINCE_SWITCH_S] = np.inf
+    state[S.SOC_RATE_PER_S] = 0.0
 
 
 # --- the engine's speed as the DP's state ------------------------------------------------------
