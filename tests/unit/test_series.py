@@ -121,6 +121,21 @@ def test_a_car_falls_behind_with_its_genset_on_only_at_the_gensets_top(vehicle, 
     assert run.summary.distance_m >= at_top.distance_m * (1.0 - 1e-9)
 
 
+def genset_time_s(summary: hevsim.Summary) -> float:
+    return sum(time_s for mode, time_s in summary.time_in_mode_s.items() if mode.startswith("genset"))
+
+
+def test_the_thermostat_starts_where_the_soc_reaches_soc_low_whatever_the_step() -> None:
+    """On HWFET the SOC reaches 0.40 within the 1 s step at 668 s, where the piece before had drawn
+    less than this one: predicted from that piece's rate no crossing, the engine started at 669 s,
+    97.01 s of running at 0.01 s became 96.0 (1.04 % less fuel). Cut where the piece's own rate
+    takes the SOC there, it runs as long at any step, to a tenth of a second (the SOC it reaches
+    668 s with moves with the step by 2e-5, 0.05 s of its drain)."""
+    fine = genset_time_s(hevsim.simulate(NAME, "hwfet", 0.01, trace=False).summary)
+    for dt in (1.0, 0.5):
+        assert genset_time_s(hevsim.simulate(NAME, "hwfet", dt, trace=False).summary) == pytest.approx(fine, abs=0.1)
+
+
 def test_thermostat_stops_at_soc_high() -> None:
     """From the floor, on HWFET repeated, the genset charges; above soc_high it is never on but
     for its minimum on time."""

@@ -37,6 +37,10 @@ MAX_PIECES = 4  # by default a step is cut into at most this many pieces at its 
 # rounding error from a threshold crosses it, turns the crank's rounding-sized speed mismatch into
 # 1e5 rad/s² the powertrain cannot deliver, and the car falls behind the trace for it.
 MIN_PIECE_S = 1e-3
+# How many times a piece is evaluated again, shorter, where its own evaluation shows a choice
+# changing within it (``crossing``): the first cut from the piece's own rate, a second from the
+# shorter piece's, whose mean speed differs.
+MAX_RECUTS = 2
 # The time constant, s, with which the driver closes a gap to the trace after falling behind.
 # Closing it within one step, whatever the step, would make a 0.01 s step ask for a hundred times
 # the acceleration a 1 s step asks for, and a driver does neither: a second, the trace's own
@@ -44,7 +48,7 @@ MIN_PIECE_S = 1e-3
 CATCH_UP_S = 1.0
 
 
-def compile_loop(declaration: Declaration, strategy, boundary, advance, max_pieces: int = MAX_PIECES):
+def compile_loop(declaration: Declaration, strategy, boundary, advance, max_pieces: int = MAX_PIECES, crossing=None):
     """The loop for one (topology, strategy), its trace a flag of each run, cutting a step into
     at most ``max_pieces`` (a constant of the compiled code: a larger one makes every topology's
     loop slower, so only a strategy that needs more pieces asks for them).
@@ -56,9 +60,14 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, max_piec
     between 0 and 1, at which the strategy's or the topology's discrete choices change (a gear,
     a clutch state), NaN if none: the loop ends a piece of the step there, so that a choice
     changes where the trace makes it change, not at the next step.
-    ``advance(p, maps, state, point, dt_s)`` moves the topology's state on. The declaration's
-    column numbers are constants of the compiled code.
+    ``advance(p, maps, state, point, dt_s)`` moves the topology's state on.
+    ``crossing(p, maps, state, point, dt_s)`` (default: none) is the time, s, into a piece just
+    evaluated at which its own flows carry the state to where a choice changes (a SOC threshold),
+    NaN if they do not within it: what ``boundary`` can only predict before the piece, from the
+    state; the loop then evaluates the piece again, ending it just past that time. The
+    declaration's column numbers are constants of the compiled code.
     """
+    crossing = no_crossing if crossing is None else crossing
     lay = declaration.layout
     col = {c: i for i, c in enumerate(declaration.columns)}
     c_time, c_des, c_speed, c_accel, c_dist, c_grade, c_asked, c_fric_n, c_fric, c_roll, c_aero, c_grade_w, \
@@ -231,8 +240,17 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, max_piec
                 share = boundary(p, maps, state, v, target, remaining) if pieces_left > 0 and not behind else np.nan
                 if MIN_PIECE_S < remaining * share < remaining - MIN_PIECE_S:  # (not NaN)
                     h, aim = remaining * share, v + (target - v) * share
-                v_next, grade_cell = piece(p, maps, v, aim, distance, h, state, sub, cells, grade_distance_m,
-                                           grade, grade_cell)
+                for recut in range(MAX_RECUTS + 1):  # one call site: the strategy is inlined once
+                    v_next, cell_after = piece(p, maps, v, aim, distance, h, state, sub, cells, grade_distance_m,
+                                               grade, grade_cell)
+                    # End the piece MIN_PIECE_S past where its own flows make a choice change, so that
+                    # the next piece starts past it although the shorter piece's rate differs a little.
+                    cut_s = MIN_PIECE_S + crossing(p, maps, state, sub[point_at:point_end], h) \
+                        if pieces_left > 0 and recut < MAX_RECUTS else np.nan
+                    if not cut_s < h - MIN_PIECE_S:  # (NaN: none)
+                        break
+                    aim, h = v + (aim - v) * (cut_s / h), cut_s
+                grade_cell = cell_after
                 behind = v_next < aim - SPEED_TOLERANCE_MPS * (1.0 + aim)
                 account(totals, sub, h)
                 if sub[c_limit] > 0.0:
@@ -297,9 +315,10 @@ class Compiled(NamedTuple):
     run: object
 
 
-def compile_strategy(declaration: Declaration, strategy, boundary, advance, max_pieces: int = MAX_PIECES) -> Compiled:
+def compile_strategy(declaration: Declaration, strategy, boundary, advance, max_pieces: int = MAX_PIECES,
+                     crossing=None) -> Compiled:
     """The loop of one strategy of a topology; numba compiles it on its first call."""
-    return Compiled(compile_loop(declaration, strategy, boundary, advance, max_pieces))
+    return Compiled(compile_loop(declaration, strategy, boundary, advance, max_pieces, crossing))
 
 
 @compiled
@@ -359,6 +378,12 @@ def clear(point: np.ndarray) -> None:
 @compiled
 def no_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
     """For a topology whose choices do not jump with speed."""
+    return np.nan
+
+
+@compiled
+def no_crossing(p, maps, state, point, dt_s: float) -> float:
+    """For a topology whose choices ``boundary`` finds before the piece."""
     return np.nan
 
 

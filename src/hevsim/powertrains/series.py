@@ -506,15 +506,20 @@ def stored_current(p, point: np.ndarray) -> float:
 
 
 @compiled
+def soc_rate_of(p, point: np.ndarray) -> float:
+    """dSOC/dt over the point's piece, 1/s: from the cells' current (an Rint battery) or their
+    chemical power over the pack's energy (a constant-efficiency one), constant within the piece."""
+    if p[P.INTERNAL_RESISTANCE_BATTERY] > 0.0:
+        return battery.soc_rate(point[Pt.BATTERY_CURRENT_A], p[P.BATTERY_CAPACITY_AH], p[P.BATTERY_COULOMBIC_EFFICIENCY])
+    return -point[Pt.BATTERY_CHEMICAL_W] / p[P.BATTERY_CAPACITY_J]
+
+
+@compiled
 def advance(p, maps, state, point: np.ndarray, dt_s: float) -> None:
     """The SOC from the cells' current (an Rint battery) or energy (a constant-efficiency one);
     the machine's speed (its kinetic energy carries over);
     whether the engine runs, and for how long it has been running or stopped."""
-    if p[P.INTERNAL_RESISTANCE_BATTERY] > 0.0:
-        change = battery.soc_rate(point[Pt.BATTERY_CURRENT_A], p[P.BATTERY_CAPACITY_AH],
-                                  p[P.BATTERY_COULOMBIC_EFFICIENCY]) * dt_s
-    else:
-        change = -point[Pt.BATTERY_CHEMICAL_W] * dt_s / p[P.BATTERY_CAPACITY_J]
+    change = soc_rate_of(p, point) * dt_s
     state[S.SOC] = battery.soc_after(state[S.SOC], change, p[P.SOC_MIN], p[P.SOC_MAX])
     state[S.SOC_RATE_PER_S] = change / dt_s
     state[S.MACHINE_SPEED_BEFORE_RAD_S] = point[Pt.MACHINE_SPEED_RAD_S]
@@ -601,15 +606,34 @@ def stage_state(p, maps, wheel_start_rad_s: float, previous_gear: int, running: 
 
 
 @compiled
+def threshold_time_s(p, soc: float, soc_rate_per_s: float, running: bool, dt_s: float) -> float:
+    """The time, s, at which a SOC moving at ``soc_rate_per_s`` reaches the threshold that switches
+    the genset, t = (threshold − SOC)/(dSOC/dt): down to ``soc_low`` with it stopped, up to
+    ``soc_high`` with it running; NaN if not within (0, ``dt_s``)."""
+    threshold = p[P.SOC_HIGH] if running else p[P.SOC_LOW]
+    time_s = (threshold - soc) / soc_rate_per_s if soc_rate_per_s != 0.0 else np.nan
+    return time_s if 0.0 < time_s < dt_s else np.nan
+
+
+@compiled
 def threshold_share(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
     """The share of the step at which the SOC, moving at the rate of the piece before, reaches
-    the threshold that switches the genset (down to ``soc_low`` with it stopped, up to
-    ``soc_high`` with it running); NaN if it does not within the step. A switch is decided at a
-    piece's start, so without the cut it would come up to a step late."""
-    soc, change = state[S.SOC], state[S.SOC_RATE_PER_S] * dt_s
-    threshold = p[P.SOC_HIGH] if state[S.ENGINE_RUNNING] > 0.5 else p[P.SOC_LOW]
-    share = (threshold - soc) / change if change != 0.0 else np.nan
-    return share if 0.0 < share < 1.0 else np.nan
+    the threshold that switches the genset (``threshold_time_s``); NaN if it does not within the
+    step. A switch is decided at a piece's start, so without the cut it would come up to a step
+    late. Only a prediction, cheap: the piece's own rate, which may differ (the car accelerates,
+    brakes), is checked once the piece is evaluated (``threshold_crossing_s``)."""
+    return threshold_time_s(p, state[S.SOC], state[S.SOC_RATE_PER_S], state[S.ENGINE_RUNNING] > 0.5, dt_s) / dt_s
+
+
+@compiled
+def threshold_crossing_s(p, maps, state, point: np.ndarray, dt_s: float) -> float:
+    """The time, s, into an evaluated piece of ``dt_s`` at which its own SOC rate (constant within
+    it, ``soc_rate_of``) takes the SOC to the genset's threshold for the engine as the piece runs
+    it (``threshold_time_s``), NaN if not within it: the loop then ends the piece there, so that
+    the genset switches where the SOC reaches the threshold whatever the step. (At 1 s on HWFET
+    the piece before had drawn less: the SOC crossed 0.40 within the step at 668 s, the engine
+    started at 669 s, 1.04 % less fuel than at 0.01 s.)"""
+    return threshold_time_s(p, state[S.SOC], soc_rate_of(p, point), engine_runs(point), dt_s)
 
 
 @compiled
@@ -623,5 +647,6 @@ def rules_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> floa
 
 # Does a fuel figure need its battery brought back to where it began (SOC correction)?
 CHARGE_SUSTAINING = True
-STRATEGIES = {name: compile_strategy(DECLARATION, strategy_of(follows), rules_boundary, advance)
+STRATEGIES = {name: compile_strategy(DECLARATION, strategy_of(follows), rules_boundary, advance,
+                                     crossing=threshold_crossing_s)
               for name, follows in (("thermostat", False), ("power_follower", True))}
