@@ -9,6 +9,9 @@ J1711's linear correction through the last two repetitions to read the figure at
 net energy, so that it does not depend on where within the 1 % the balancing stopped. A strategy
 whose SOC swings over several cycles (a thermostat's) never settles so: its repetitions then
 bracket balance, and the SOC a balanced run starts from is found between them by Brent's method.
+Where the net energy jumps across balance between them instead (a start of the thermostat's genset
+moving into another bag), the repetitions have settled into a cycle of tests that brings the SOC
+back where it began: that cycle, weighed as one test, is the balanced figure.
 """
 
 from __future__ import annotations
@@ -67,6 +70,7 @@ class SocCorrection:
     net_battery_share_of_fuel: float  # NaN where no fuel was burnt
     probed: bool = False            # one more run, from another SOC, to give the correction its slope
     searched: bool = False          # the balanced start SOC found between repetitions that bracket balance
+    cycle: int = 0                  # the figure is that of this many repetitions in a row, balanced together
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -75,7 +79,8 @@ class SocCorrection:
 @dataclass(frozen=True)
 class Test:
     """A test result: the raw runs (from the vehicle's own initial SOC), the last charge-balancing
-    repetition, and the fuel economy of each, weighted as the test prescribes."""
+    repetition (or cycle of them, one run after another: ``balanced_cycle``), and the fuel economy
+    of each, weighted as the test prescribes."""
 
     name: str
     raw: tuple[Result, ...]
@@ -120,9 +125,10 @@ def charge_balance(run, soc_initial: float, soc_range: tuple[float, float]) -> t
     """Repeat ``run(soc)`` (a tuple of phase results) from the SOC where the previous repetition
     ended until two in a row are within tolerance, so that the correction to zero net energy
     has two repetitions near balance to run through (``correction_pair``). If they never get
-    there, search between the repetitions that bracket balance (``search_between``). Where no
-    two give the correction a slope, probe from another SOC, inside ``soc_range``, the SOCs a
-    run may start from."""
+    there, search between the repetitions that bracket balance (``search_between``); if that
+    finds no balanced run either, the cycle the repetitions settled into is the balanced result,
+    appended last (``balanced_cycle``). Where no two give the correction a slope, probe from
+    another SOC, inside ``soc_range``, the SOCs a run may start from."""
     soc, repetitions = soc_initial, []
     for _ in range(MAX_REPETITIONS):
         results = run(soc)
@@ -130,19 +136,41 @@ def charge_balance(run, soc_initial: float, soc_range: tuple[float, float]) -> t
         if len(repetitions) >= 2 and all(balanced(r) for r in repetitions[-2:]):
             break
         soc = results[-1].summary.soc_end
+    repeated = list(repetitions)  # in the order driven: the search appends runs from other SOCs
     searched = not balanced(results) and search_between(run, repetitions)
+    runs = len({id(r) for r in repetitions})  # the search re-lists two
     results = nearest_balance(repetitions)
+    cycle = () if balanced(results) else balanced_cycle(repeated)
+    if cycle:
+        repetitions.append(cycle)
+        results = cycle
     soc, net, fuel = results[0].summary.soc_start, net_battery_j(results), fuel_energy_j(results)
     method = "charge_balanced" if balanced(results) else "not_converged"
     share = float(net / fuel) if fuel else np.nan  # no fuel burnt: no share of it (0 had read as balanced)
-    corr = SocCorrection(method, 0, float(soc), float(net), share, searched=searched)
-    if len(repetitions) >= 2 and correction_pair(repetitions) is None:
+    corr = SocCorrection(method, runs, float(soc), float(net), share, searched=searched,
+                         cycle=len(cycle) // len(repetitions[0]))
+    if not cycle and len(repetitions) >= 2 and correction_pair(repetitions) is None:
         # The car has settled where it neither recovers nor loses charge faster: no two
         # repetitions give the correction a slope. A probe from a SOC nearer balance does.
         probe_soc = min(max(soc + (PROBE_SOC_STEP if net > 0.0 else -PROBE_SOC_STEP), soc_range[0]), soc_range[1])
         repetitions.append(run(probe_soc))
-        corr = replace(corr, probed=True)
-    return repetitions, replace(corr, repetitions=len({id(r) for r in repetitions}))  # the search re-lists two
+        corr = replace(corr, probed=True, repetitions=runs + 1)
+    return repetitions, corr
+
+
+def balanced_cycle(repeated: list[tuple[Result, ...]]) -> tuple[Result, ...]:
+    """The fewest last repetitions, in the order driven, after which the SOC is back where the
+    first of them began: their runs one after another, whose net battery energy is within J1711's
+    1 % of one repetition's fuel energy (their mean's); () if none. A thermostat whose genset
+    charges for longer than a test settles into such a cycle (advisor_small_series's FTP-75:
+    SOC 0.726 → 0.515 → 0.482 → 0.726), each test charging in other bags, so that no one test is
+    balanced: its figure is what the car burns driving the test again and again."""
+    for length in range(2, len(repeated) + 1):
+        window = repeated[-length:]
+        joined = tuple(r for results in window for r in results)
+        if abs(net_battery_j(joined)) <= CHARGE_BALANCE_TOLERANCE * fuel_energy_j(joined) / length:
+            return joined
+    return ()
 
 
 def nearest_balance(repetitions: list[tuple[Result, ...]]) -> tuple[Result, ...]:
@@ -382,6 +410,11 @@ def assemble(name: str, vehicle: Vehicle, repetitions, corr: SocCorrection, weig
     raw = figures(repetitions[0])
     if len(repetitions) == 1:
         return Test(name, tuple(repetitions[0]), tuple(repetitions[0]), corr, *raw, *raw)
+    if corr.cycle:  # balanced as it is: no line to single runs, whose fuel is a share of the cycle's
+        fuel_l, l_per_100km, _ = figures(repetitions[-1])
+        fuel_l /= corr.cycle  # a test's share
+        return Test(name, tuple(repetitions[0]), tuple(repetitions[-1]), corr, *raw, fuel_l, l_per_100km,
+                    us_mpg(l_per_100km))
     fuel_l, l_per_100km, _ = at_zero_net_energy(repetitions, figures)
     mpg = us_mpg(l_per_100km)  # from the corrected L/100 km, not interpolated
     return Test(name, tuple(repetitions[0]), tuple(nearest_balance(repetitions)), corr, *raw, fuel_l, l_per_100km,
@@ -407,10 +440,13 @@ def ftp_weighted(fuel_l, distance_m, weights=FTP_WEIGHTS) -> tuple[float, float]
     """FTP composite (40 CFR 600.113): gal/mi = 0.43·(Y_c + Y_s)/(D_c + D_s) + 0.57·(Y_h + Y_s)/(D_h + D_s),
     Y fuel and D distance of the cold, stabilised and hot phases; for a hybrid's four
     (40 CFR 600.115-11(c)), 0.43·(Y₁ + Y₂)/(D₁ + D₂) + 0.57·(Y₃ + Y₄)/(D₃ + D₄), its hot UDDS
-    with a stabilised phase of its own. Returns (L/100 km, US mpg)."""
+    with a stabilised phase of its own; for a cycle of such tests driven one after another
+    (``balanced_cycle``), each bag's fuel and distance summed over the tests. Returns (L/100 km,
+    US mpg)."""
     if len(fuel_l) == 3:  # the stabilised bag stands in for both halves' second bag
         fuel_l, distance_m = (*fuel_l, fuel_l[1]), (*distance_m, distance_m[1])
-    (y1, y2, y3, y4), (d1, d2, d3, d4) = fuel_l, distance_m
+    (y1, y2, y3, y4), (d1, d2, d3, d4) = (np.reshape(np.asarray(x, dtype=float), (-1, 4)).sum(axis=0)
+                                          for x in (fuel_l, distance_m))
     cold_w, hot_w = weights
     l_per_m = cold_w * (y1 + y2) / (d1 + d2) + hot_w * (y3 + y4) / (d3 + d4)
     return l_per_m * 1e5, us_mpg(l_per_m * 1e5)

@@ -259,6 +259,33 @@ class Repetition(NamedTuple):
     summary: SimpleNamespace
 
 
+def cycling_run(soc: float) -> tuple:
+    """A thermostat whose test moves the SOC by 0.2 down from 0.6 up, 0.05 down between 0.48 and
+    0.6, and charges it 0.25 up below 0.48: from 0.7 it cycles 0.7 → 0.5 → 0.45 → 0.7, no test is
+    balanced (net 5 % of the fuel at least), and the net energy jumps across balance at 0.48."""
+    change = -0.2 if soc >= 0.6 else -0.05 if soc >= 0.48 else 0.25
+    return (Repetition(SimpleNamespace(soc_start=soc, soc_end=soc + change, fuel_energy_j=2e7, energy_throughput_j=4e7,
+                                       energy_balance_j={"battery_j": -1e7 * change})),)
+
+
+def test_a_cycle_of_tests_that_brings_the_soc_back_is_balanced() -> None:
+    """Where no start SOC gives a balanced test (Brent's method closes on the jump at 0.48), the
+    cycle the repetitions settled into is: its three tests together end where they began.
+    advisor_small_series's FTP-75 settled so (0.726 → 0.515 → 0.482 → 0.726), and read "not
+    converged" from the jump's sides, +1.1 % and −9.4 % of the fuel, at 5.96 L/100 km."""
+    repetitions, corr = procedures.charge_balance(cycling_run, 0.7, (0.2, 0.95))
+    assert corr.searched and corr.method == "charge_balanced" and corr.cycle == 3
+    assert [r.summary.soc_start for r in repetitions[-1]] == pytest.approx([0.7, 0.5, 0.45])
+    assert abs(corr.net_battery_energy_j) <= 1e-6 and corr.soc_initial == pytest.approx(0.7)
+
+
+def test_a_cycle_of_ftps_weighs_each_bag_summed_over_its_tests() -> None:
+    """Two four-bag tests one after another weigh as one whose bags hold both tests' fuel and distance."""
+    fuel, distance = [1.0, 0.0, 0.5, 2.0, 0.0, 3.0, 1.0, 0.0], [5.8e3, 6.2e3] * 4
+    summed = [1.0, 3.0, 1.5, 2.0], [11.6e3, 12.4e3] * 2
+    assert procedures.ftp_weighted(fuel, distance) == pytest.approx(procedures.ftp_weighted(*summed))
+
+
 def test_a_probe_for_the_slope_starts_inside_the_window() -> None:
     """A car settled 0.03 above its floor stores the same every repetition; the probe for the
     correction's slope, from a lower SOC, had started 0.05 below, outside the window, and been
