@@ -283,8 +283,8 @@ def markdown(study: Study) -> str:
         "trace followed`). These figures are priced at the DP's co-state, not corrected by SAE J1711's "
         "repetitions as in the tables above, so the own strategy's L/100 km differs from its `mpg SOC-corr.` "
         "there. A gap below zero is within the DP's own error (its grids, up to 0.5 %: docs/optimal.md), or, "
-        "where tuned ECMS finds no factor that balances the charge (the run warns: the Prius's NYCC and WVU "
-        "5-peak, the thesis set's WVU 5-peak), the price of the SOC it ends short.",
+        "where tuned ECMS finds no factor that balances the charge (the run warns), the price of the SOC by "
+        "which it ends away from its start.",
         table(study.optimality_table),
         "## How the Insight drives",
         behaviour_text(study.behaviour_table),
