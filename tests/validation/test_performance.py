@@ -41,8 +41,8 @@ def published(vehicle: str, field: str) -> dict:
 
 
 def test_insight_zero_to_100_within_10_percent_of_the_road_test() -> None:
-    """11.5 s at the tested car's mass, 931 kg (the road test's 856 kg plus a 75 kg driver),
-    against "just under 11 seconds"; at the EPA test mass (1,000 kg) 12.3 s."""
+    """11.6 s at the tested car's mass, 931 kg (the road test's 856 kg plus a 75 kg driver),
+    against "just under 11 seconds"; at the EPA test mass (1,000 kg) 12.4 s."""
     row = published("insight2000", "zero_to_100_kmh_s")
     assert row["mass_kg"] == pytest.approx(931.0)
     assert row["model_s"] == pytest.approx(row["published_s"], rel=TOLERANCE)
