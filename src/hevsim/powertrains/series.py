@@ -45,8 +45,8 @@ DECLARATION = Declaration(
                 "fade_blending", "regen_max_share", "regen_fade_a", "regen_fade_b_per_mph", "charger_efficiency"),
     point=("machine_speed_rad_s", "machine_torque_nm", "machine_electrical_w", "engine_speed_rad_s",
            "engine_torque_nm", "generator_electrical_w", "battery_current_a", "battery_voltage_v", "regen_share",
-           "regen_to_battery_w", "engine_loss_w", "generator_loss_w", "cranking_loss_w", "machine_loss_w", "reduction_loss_w",
-           "battery_loss_w", "machine_inertia_w", "battery_accessory_w"),
+           "regen_to_battery_w", "engine_loss_w", "generator_loss_w", "cranking_loss_w", "machine_loss_w",
+           "reduction_loss_w", "battery_loss_w", "machine_inertia_w", "battery_accessory_w"),
     state=("soc", "machine_speed_before_rad_s", "engine_running", "time_since_switch_s", "soc_rate_per_s"),
     modes=("stopped", "electric", "regen", "genset_stopped", "genset_drive", "genset_regen"),
     limits=("none", "machine_torque", "battery_power", "soc_low", "soc_high", "engine_torque"),
@@ -62,7 +62,8 @@ NO_LIMIT, MACHINE_TORQUE, BATTERY_POWER, SOC_LOW, SOC_HIGH, ENGINE_TORQUE = rang
 # (2), reduction loss map (2), best-efficiency line, regeneration share, the engine's and the
 # machine's efficiency curves (FASTSim's descriptions)
 CELLS = 13
-MACHINE_CURVE, MACHINE_MAP, SOC_CELL, ENGINE_CURVE, FUEL, REDUCTION, LINE, SHARE = 0, (1, 2), 3, 4, (5, 6), (7, 8), 9, 10
+MACHINE_CURVE, MACHINE_MAP, SOC_CELL, ENGINE_CURVE = 0, (1, 2), 3, 4
+FUEL, REDUCTION, LINE, SHARE = (5, 6), (7, 8), 9, 10
 
 
 class Maps(NamedTuple):
@@ -120,8 +121,8 @@ def machine_shaft_for(p, maps, speed_rad_s: float, electrical_w: float, cells: n
     of P_shaft = P_elec·η(P_shaft) motoring, P_elec/η generating (fast on a smooth map); for a
     power-curve machine, the root of its strictly increasing P_elec(P_shaft)."""
     if p[P.POWER_CURVE_MACHINE] > 0.0:
-        return motor.mechanical_power_for_electrical(electrical_w, p[P.MACHINE_MAX_POWER_W], maps.machine_power_fraction,
-                                                     maps.machine_power_efficiency)
+        return motor.mechanical_power_for_electrical(electrical_w, p[P.MACHINE_MAX_POWER_W],
+                                                     maps.machine_power_fraction, maps.machine_power_efficiency)
     shaft_w = electrical_w
     for _ in range(8):
         eta = machine_efficiency(p, maps, speed_rad_s, shaft_w, cells)
@@ -329,8 +330,8 @@ def evaluate(p, maps, wheel_speed_rad_s: float, wheel_torque_nm: float, u: np.nd
         excess = -charge_max - bus_w
         cut = min(excess, generator_w)
         if engine_on and cut > 0.0:
-            engine_speed, engine_nm, engine_w, _ = genset_point(p, maps, (generator_w - cut) / p[P.GENERATOR_EFFICIENCY],
-                                                                cells)
+            engine_w_asked = (generator_w - cut) / p[P.GENERATOR_EFFICIENCY]
+            engine_speed, engine_nm, engine_w, _ = genset_point(p, maps, engine_w_asked, cells)
             generator_w = p[P.GENERATOR_EFFICIENCY] * engine_w
         if machine_w < 0.0 and excess > cut:
             machine_w, reshaped = min(machine_w + excess - cut, 0.0), True
@@ -510,7 +511,8 @@ def soc_rate_of(p, point: np.ndarray) -> float:
     """dSOC/dt over the point's piece, 1/s: from the cells' current (an Rint battery) or their
     chemical power over the pack's energy (a constant-efficiency one), constant within the piece."""
     if p[P.INTERNAL_RESISTANCE_BATTERY] > 0.0:
-        return battery.soc_rate(point[Pt.BATTERY_CURRENT_A], p[P.BATTERY_CAPACITY_AH], p[P.BATTERY_COULOMBIC_EFFICIENCY])
+        return battery.soc_rate(point[Pt.BATTERY_CURRENT_A], p[P.BATTERY_CAPACITY_AH],
+                                p[P.BATTERY_COULOMBIC_EFFICIENCY])
     return -point[Pt.BATTERY_CHEMICAL_W] / p[P.BATTERY_CAPACITY_J]
 
 

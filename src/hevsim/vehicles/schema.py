@@ -133,8 +133,8 @@ class Chassis(Strict):
                              f"(the file has {given[0]} too)")
         drag = next((name for name in AXLE_LOSS if getattr(self, name) > 0.0), None)
         if self.coast_down is not None and drag:
-            raise ValueError(f"chassis.{drag}: no axle loss beside coast_down, whose A includes the axle's drag "
-                             "(0, or the road load as rolling_resistance_coefficient, drag_coefficient, frontal_area_m2)")
+            raise ValueError(f"chassis.{drag}: no axle loss beside coast_down, whose A includes the axle's drag (0, "
+                             "or the road load as rolling_resistance_coefficient, drag_coefficient, frontal_area_m2)")
         if self.coast_down is None and len(given) < len(PHYSICAL_ROAD_LOAD):
             missing = next(name for name in PHYSICAL_ROAD_LOAD if name not in given)
             raise ValueError(f"chassis.{missing}: this key (it is required), or the road load as "
