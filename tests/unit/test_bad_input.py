@@ -370,6 +370,20 @@ def test_an_engine_governed_below_its_idle_is_refused(tmp_path: Path, vehicle: s
     one_line(error, "car.json: engine", fragment)
 
 
+@pytest.mark.parametrize("vehicle, key, value, line", [
+    # the field had been the strategy's tag, no key of the file: "control.honda_ima"
+    ("insight2000", "control.soc_low", 0.9, "car.json: control: expected soc_high to exceed soc_low"),
+    ("advisor_small_conventional", "transmission.upshift_speeds_kmh", [20.0, 40.0],
+     "car.json: transmission: expected upshift_speeds_kmh to give one speed per gear change, 4 for 5 gear_ratios "
+     "(it gives 2)"),
+])
+def test_a_rule_between_keys_names_their_component(tmp_path: Path, vehicle: str, key: str, value: object,
+                                                   line: str) -> None:
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec(vehicle), key, value)))
+    assert str(error.value).endswith(line)
+
+
 # --- the Python API -----------------------------------------------------------------------------
 
 @pytest.mark.parametrize("keywords, fragment", [

@@ -230,7 +230,8 @@ def schema_error(path: Path, raw: object, error: ValidationError) -> InputError:
     """The first schema violation as one line: the dotted key, what was expected, the value.
     A misspelt key is reported before the missing key it was meant to be."""
     first = sorted(error.errors(), key=lambda e: e["type"] != "extra_forbidden")[0]
-    field = ".".join(key_path(raw, first["loc"])) or "(top level)"
+    # a key that is not in the file is named only where it is what is wrong (missing, unknown)
+    field = ".".join(key_path(raw, first["loc"], first["type"] != "value_error")) or "(top level)"
     if first["type"] in ("union_tag_invalid", "union_tag_not_found"):
         tag = first["ctx"]["discriminator"].strip("'")
         if first["type"] == "union_tag_not_found":  # pydantic names no tags when the key is missing
@@ -263,9 +264,11 @@ def did_you_mean(error: ValidationError, extra: dict) -> str:
     return f" (missing here: {', '.join(missing)})" if missing else " (see the shipped vehicles for the allowed keys)"
 
 
-def key_path(raw: object, location: tuple) -> list[str]:
+def key_path(raw: object, location: tuple, name_absent_last: bool = True) -> list[str]:
     """The error location as keys of the file: pydantic inserts the chosen variant's tag
-    (``battery.internal_resistance.soc_initial``), which is no key the user wrote."""
+    (``battery.internal_resistance.soc_initial``), which is no key the user wrote. The last part,
+    absent from the file, is named if ``name_absent_last`` (a missing or unknown key); a rule
+    between a component's keys ends at the tag (``control.honda_ima``), the component is named."""
     keys, node = [], raw
     for i, part in enumerate(location):
         if isinstance(node, dict) and part in node:
@@ -274,7 +277,7 @@ def key_path(raw: object, location: tuple) -> list[str]:
         elif isinstance(node, list) and isinstance(part, int) and part < len(node):
             keys.append(str(part))
             node = node[part]
-        elif i == len(location) - 1 or not isinstance(node, dict):
+        elif (i == len(location) - 1 and name_absent_last) or not isinstance(node, dict):
             keys.append(str(part))
     return keys
 

@@ -238,14 +238,16 @@ class Transmission(Strict):
     @model_validator(mode="after")
     def _consistent(self) -> Transmission:
         if len(self.upshift_speeds_kmh) != len(self.gear_ratios) - 1:
-            raise ValueError("upshift_speeds_kmh needs one speed per gear change (len(gear_ratios) - 1)")
+            raise ValueError(f"upshift_speeds_kmh must give one speed per gear change, {len(self.gear_ratios) - 1} "
+                             f"for {len(self.gear_ratios)} gear_ratios (it gives {len(self.upshift_speeds_kmh)})")
         if any(b <= a for a, b in pairwise(self.upshift_speeds_kmh)):
             raise ValueError("upshift_speeds_kmh must increase")
         if any(b >= a for a, b in pairwise(self.gear_ratios)):  # the schedule shifts up into a lower ratio
             raise ValueError("gear_ratios must decrease from first gear to top")
         down = self.downshift_speeds_kmh
         if down is not None and len(down) != len(self.upshift_speeds_kmh):
-            raise ValueError("downshift_speeds_kmh needs one speed per gear change, as upshift_speeds_kmh")
+            raise ValueError(f"downshift_speeds_kmh must give one speed per gear change, {len(self.upshift_speeds_kmh)} "
+                             f"as upshift_speeds_kmh (it gives {len(down)})")
         if down is not None and any(d > u for d, u in zip(down, self.upshift_speeds_kmh)):
             raise ValueError("downshift_speeds_kmh must not exceed the upshift speeds")
         if down is not None and any(b <= a for a, b in pairwise(down)):
