@@ -177,7 +177,8 @@ def checked_variants(vehicle: Vehicle, overrides: dict[str, object]) -> Variants
     for index in rule_rows(variants):  # the rules between parts
         try:
             variant_spec(vehicle, {path: float(values[index]) for path, values in variants.columns.items()})
-            check_built(SOURCE, vehicle.kind, parameter_rows(vehicle, variants, index, index + 1)[0], vehicle.maps)
+            check_built(SOURCE, vehicle.kind, parameter_rows(vehicle, variants, index, index + 1)[0], vehicle.maps,
+                        vehicle.spec)
         except InputError as error:
             if variants.count == 1:
                 raise

@@ -479,6 +479,7 @@ def test_soc_initial_is_honoured_by_compare_optimal(capsys) -> None:
     assert all(row["soc_start"] == 0.45 for row in rows)
 
 
+
 def test_soc_initial_on_a_car_without_a_battery_is_refused(capsys) -> None:
     code, _, err = in_process(["run", "--vehicle", "fusion2012", "--cycle", "ftp75", "--soc-initial", "0.5"], capsys)
     assert code == 2 and err.endswith("\n") and len(err.splitlines()) == 1
@@ -689,9 +690,11 @@ def test_a_batchs_workers_and_progress_are_checked() -> None:
 
 # --- tables that would run an impossible car ------------------------------------------------------
 def with_table(tmp_path: Path, vehicle: str, key: str, shipped: str, change) -> Path:
-    """``vehicle`` with the table under ``key`` (shipped as ``shipped``) edited by ``change(table)``."""
+    """``vehicle`` with the table under ``key`` (shipped as ``shipped``) edited by ``change(table)``
+    (in place, or returned)."""
     table = pd.read_csv(SHIPPED / "data" / shipped)
-    change(table)
+    changed = change(table)
+    table = table if changed is None else changed
     table.to_csv(tmp_path / "table.csv", index=False)
     return write_vehicle(tmp_path, edit(spec(vehicle), key, "table.csv"))
 
@@ -739,6 +742,80 @@ def test_a_generating_limit_unlike_the_motoring_one_is_refused(tmp_path: Path) -
     path = with_table(tmp_path, "insight2000", "motor.torque_limits_file", "insight_motor_torque_limits.csv",
                       lambda table: table.__setitem__("max_generating_torque_Nm", -1.0))
     refused(path, "max_generating_torque_Nm", "the motoring limit's mirror")
+
+
+
+def rows(column: str, keep):
+    """A ``change`` for ``with_table``: only the rows whose ``column`` passes ``keep``."""
+    return lambda table: table[keep(table[column])]
+
+
+# Tables whose axes stop short of where the model reads them: a look-up holds the edge, and the
+# car had run on it without a word.
+@pytest.mark.parametrize("vehicle, key, shipped, change, fragments", [
+    # the Insight's full-load curve held at 87.2 N·m from 480 rad/s to its governed 628
+    ("insight2000", "engine.torque_curves_file", "insight_engine_torque_limits.csv",
+     rows("speed_rad_s", lambda s: s < 500.0),
+     ("speed_rad_s: expected values from at most 94 to at least 628.3185", "engine.max_speed_rad_s",
+      "got (83.7758, 479.8259)")),
+    # idling at 94 rad/s on the fuel of 133 rad/s: more than IDLE_BELOW_TABLES below the map
+    ("insight2000", "engine.fuel_map_file", "insight_engine_fuel_map.csv", rows("speed_rad_s", lambda s: s > 130.0),
+     ("speed_rad_s: expected values from at most 94 ", "engine.idle_speed_rad_s", "got (133.3082, 628.3185)")),
+    ("insight2000", "motor.efficiency_map_file", "insight_motor_efficiency_map.csv",
+     rows("speed_rad_s", lambda s: s < 500.0), ("speed_rad_s: expected values from at most 0 to at least 628.3185",
+                                                 "engine.max_speed_rad_s")),
+    ("insight2000", "motor.efficiency_map_file", "insight_motor_efficiency_map.csv",
+     rows("torque_Nm", lambda t: t <= 36.0), ("torque_Nm: expected values from at most -46.5 to at least 46.5",
+                                              "got (-36.0, 36.0)")),
+    # the generating side more than GENERATING_MAP_SHORTFALL short (the shipped map's -36 N·m is within it)
+    ("insight2000", "motor.efficiency_map_file", "insight_motor_efficiency_map.csv",
+     rows("torque_Nm", lambda t: t >= -20.0), ("torque_Nm: expected values from at most -46.5", "got (-20.0, 46.5)")),
+    ("advisor_small_series", "machine.efficiency_map_file", "advisor_ac75_motor_efficiency_map.csv",
+     rows("speed_rad_s", lambda s: s < 900.0), ("to at least 1047.198", "machine's torque curve, which ends there")),
+    ("prius_jpn", "generator.efficiency_map_file", "prius_jpn_generator_efficiency_map.csv",
+     rows("speed_rad_s", lambda s: s < 500.0), ("speed_rad_s: expected values from at most 0 to at least 575.9587",
+                                                 "generator.max_speed_rad_s")),
+    ("prius_jpn", "motor.torque_limits_file", "prius_jpn_motor_torque_limits.csv",
+     rows("speed_rad_s", lambda s: s < 500.0), ("speed_rad_s: expected values from at most 0 to at least 628.3185",
+                                                 "motor.max_speed_rad_s")),
+    ("advisor_small_series", "battery.table_file", "advisor_pb25_battery_module.csv", rows("soc", lambda s: s >= 0.3),
+     ("soc: expected values from at most 0.2 to at least 0.95", "SOC window", "got (0.3, 1.0)")),
+    ("insight2000", "battery.table_file", "insight_battery_module.csv", rows("soc", lambda s: (s > 0.05) & (s < 0.95)),
+     ("soc: expected values from at most 0 to at least 1", "no SOC window", "got (0.1, 0.9)")),
+])
+def test_a_table_short_of_where_the_model_reads_it_is_refused(tmp_path: Path, vehicle: str, key: str, shipped: str,
+                                                                change, fragments: tuple[str, ...]) -> None:
+    refused(with_table(tmp_path, vehicle, key, shipped, change), *fragments)
+
+
+def test_a_table_short_of_where_the_model_reads_it_is_refused_on_the_command_line(tmp_path: Path, capsys) -> None:
+    path = with_table(tmp_path, "prius_jpn", "battery.table_file", "insight_battery_module.csv",
+                      rows("soc", lambda s: s <= 0.7))
+    code, out, err = in_process(["run", "--vehicle", str(path), "--cycle", "nycc"], capsys)
+    assert code == 2 and out == "" and len(err.splitlines()) == 1, err
+    assert "table.csv: soc: expected values from at most 0.4 to at least 0.8" in err and "got (0.0, 0.7)" in err
+    # nor may a batch, or --set, turn a machine faster than its tables go
+    code, out, err = in_process(["run", "--vehicle", "prius_jpn", "--cycle", "nycc", "--set",
+                                 "motor.max_speed_rad_s=700"], capsys)
+    assert code == 2 and out == "" and len(err.splitlines()) == 1, err
+    assert "prius_jpn_motor_torque_limits.csv: speed_rad_s: expected values from at most 0 to at least 700" in err
+
+
+def test_every_shipped_vehicle_reads_its_tables_within_their_axes_or_the_stated_allowances() -> None:
+    """The shipped tables load: the one idle below its engine's tables (ADVISOR's 800 rpm on the
+    Geo map from 998 rpm, 19.8 %) and the one generating side short of its machine's curve
+    (MC_INSIGHT_draft's -36 of -46.5 N·m, 22.6 %) within IDLE_BELOW_TABLES and
+    GENERATING_MAP_SHORTFALL; every other axis covers its range."""
+    from hevsim.vehicles import tables
+
+    for name in hevsim.list_vehicles():
+        hevsim.load_vehicle(name)
+    conventional = hevsim.load_vehicle("advisor_small_conventional")
+    lowest = conventional.maps.fuel_speed_rad_s[0][0]
+    assert 0.19 < 1.0 - conventional.spec.engine.idle_speed_rad_s / lowest < tables.IDLE_BELOW_TABLES
+    insight = hevsim.load_vehicle("insight2000")
+    short = 1.0 + insight.maps.motor_torque_nm[0][0] / np.max(insight.maps.motor_max_torque_nm)
+    assert 0.22 < short < tables.GENERATING_MAP_SHORTFALL
 
 
 # --- files and names ---------------------------------------------------------------------------

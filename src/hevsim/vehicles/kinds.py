@@ -422,12 +422,89 @@ def shaping_tables(vehicle) -> tuple[str, ...]:
 BELT_LOADED = {"conventional": conventional, "ima_parallel": ima_hybrid}  # accessories on the engine's belt
 
 
-def check_built(source: str, kind: str, parameters: np.ndarray, maps) -> None:
+def check_built(source: str, kind: str, parameters: np.ndarray, maps, spec: VehicleBase | None = None) -> None:
     """The rules between parts that only the built parameters show (``check_belt_load``,
-    ``check_pack_voltage``); InputError naming the key otherwise."""
+    ``check_pack_voltage``, ``check_fuel_map_reach``); with the vehicle's ``spec``, which names its
+    tables, ``check_table_reach`` too. InputError naming the key or the table otherwise."""
     check_belt_load(source, kind, parameters, maps)
     check_pack_voltage(source, kind, parameters, maps)
     check_fuel_map_reach(source, kind, parameters, maps)
+    if spec is not None:
+        check_table_reach(kind, parameters, maps, spec)
+
+
+# The machines on a map of each kind: (its key in the vehicle file, its tables' prefix in Maps, the
+# slot of its top speed (None: its torque curve's last speed), whether its map is read at |T|).
+MAP_MACHINES = {"ima_parallel": (("motor", "motor", "engine_max_speed_rad_s", False),),
+                "series": (("machine", "machine", None, False),), "bev": (("machine", "machine", None, False),),
+                "power_split": (("generator", "generator", "generator_max_speed_rad_s", True),
+                                ("motor", "motor", "motor_max_speed_rad_s", True))}
+
+
+def check_table_reach(kind: str, parameters: np.ndarray, maps, spec: VehicleBase) -> None:
+    """Every table's axes over the range the model reads it at (``tables.axis_covers``): beyond an
+    axis a look-up holds its edge value, and the model would run on it as if it were data. The
+    engine's torque curve and fuel map from its lowest running speed (idle; a series genset's
+    cranking speed) to its governed speed (the fuel map's top: ``check_fuel_map_reach``); a
+    machine's torque curve and map from standstill to its top speed (the engine's governed speed
+    for the Insight's crank-mounted motor, its own for the power split's, else its curve's last),
+    its map's torques to its curve's most, generating as motoring; the battery's table over its
+    SOC window. Not checked: a gearbox loss map's axes (see the note at ``GEARBOX_MAP_AXES``)."""
+    names, P = TOPOLOGIES[kind].DECLARATION.parameters, TOPOLOGIES[kind].P
+
+    def value(name: str) -> float:
+        return float(parameters[getattr(P, name.upper())])
+
+    if "engine_max_speed_rad_s" in names and not any(flag in names and value(flag) > 0.0
+                                                     for flag in ("lumped", "power_curve_engine")):
+        e = spec.engine
+        lowest_key = "idle_speed_rad_s" if "engine_idle_speed_rad_s" in names else "crank_speed_rad_s"
+        lowest, top = value(f"engine_{lowest_key}"), value("engine_max_speed_rad_s")
+        needed = f"the engine runs from its engine.{lowest_key} to its engine.max_speed_rad_s"
+        for file, speeds in ((e.torque_curves_file, maps.engine_speed_rad_s[0]),
+                             (e.fuel_map_file, maps.fuel_speed_rad_s[0])):
+            tables.axis_covers(file, "speed_rad_s", speeds, lowest, top, needed, tables.IDLE_BELOW_TABLES * speeds[0])
+    for key, prefix, top_slot, by_magnitude in MAP_MACHINES.get(kind, ()):
+        if "power_curve_machine" in names and value("power_curve_machine") > 0.0:
+            continue
+        machine = getattr(spec, key)
+        curve_speeds = getattr(maps, f"{prefix}_limit_speed_rad_s")[0]
+        if top_slot is None:
+            top, needed = float(curve_speeds[-1]), f"{key}'s torque curve, which ends there"
+        else:
+            top = value(top_slot)
+            owner = "engine" if top_slot.startswith("engine") else key
+            needed = f"{key} turns from standstill to {owner}.max_speed_rad_s"
+            tables.axis_covers(machine.torque_limits_file, "speed_rad_s", curve_speeds, 0.0, top, needed)
+        tables.axis_covers(machine.efficiency_map_file, "speed_rad_s", getattr(maps, f"{prefix}_speed_rad_s")[0], 0.0,
+                           top, needed)
+        most = float(np.max(getattr(maps, f"{prefix}_max_torque_nm")))
+        torques = getattr(maps, f"{prefix}_torque_nm")[0]
+        if by_magnitude:  # read at |T|
+            tables.axis_covers(machine.efficiency_map_file, "torque_Nm", torques, 0.0, most,
+                               f"the map is read at |T| up to {key}'s torque curve")
+        else:
+            tables.axis_covers(machine.efficiency_map_file, "torque_Nm", torques, -most, most,
+                               f"{key} motors and generates up to its torque curve",
+                               tables.GENERATING_MAP_SHORTFALL * most)
+    battery = getattr(spec, "battery", None)
+    if getattr(battery, "table_file", None) is not None:
+        window = "soc_min" in names
+        low, high = (value("soc_min"), value("soc_max")) if window else (0.0, 1.0)
+        tables.axis_covers(battery.table_file, "soc", maps.battery_soc[0], low, high,
+                           "the battery's SOC window, battery.soc_min to soc_max" if window else
+                           "this pack has no SOC window: its SOC may go from 0 to 1")
+
+
+# GEARBOX_MAP_AXES: a gearbox loss map's axes are not held to the speeds and torques it carries.
+# Beyond its last torque the held loss stops growing (the gearbox passing each further N·m whole),
+# and the shipped maps all stop short: TX_5SPD's and the Insight's at ±700 N·m of output torque,
+# where first gear carries up to 1,088 N·m (the Geo engine's 80.9 N·m × 13.45) and 1,525 N·m (the
+# Insight's engine and motor, 137.3 N·m × 11.1), 1,030 and 979 N·m read over the shipped cycles;
+# TX_1SPD's at ±1,000 N·m, where the series car's machine gives 1,809 N·m at the wheels (1,775
+# read); their speeds stop at 200 rad/s (198 km/h), below the Geo's and the Insight's governed
+# speed in top gear (210 and 276 rad/s), which their road load keeps them from. Refusing would
+# refuse every shipped manual gearbox; extending the loss beyond the map is a modelling choice.
 
 
 def check_fuel_map_reach(source: str, kind: str, parameters: np.ndarray, maps) -> None:

@@ -301,7 +301,7 @@ def build(spec: VehicleBase, vehicle_dir: Path, source: str, tables_read: list[P
         return path
 
     parameters, maps = BUILDERS[spec.powertrain.kind](spec, table)
-    check_built(source, spec.powertrain.kind, parameters, maps)
+    check_built(source, spec.powertrain.kind, parameters, maps, spec)
     for array in (parameters, *maps):  # shared by every caller of the cache: nobody may change it
         array.flags.writeable = False
     return Vehicle(spec, parameters, maps, source)

@@ -35,6 +35,21 @@ MIN_SHORT_CIRCUIT_A = 10.0
 # full-load peak: a map in rpm converted to rad/s, or a value given to a few digits (5,700 rpm
 # is 596.9026 rad/s; the Geo map's column says 596.9).
 FUEL_MAP_ROUNDING = 1e-4
+# How far below its tables' lowest speed an engine may idle. Below a map's first row a look-up
+# holds that row: at the same torque the fuel of a faster engine, a brake efficiency T·ω/(ṁ·LHV)
+# lower by ω/ω₀, never above the map's (above its last row the power grows on the held fuel,
+# and a map short of the governed speed is refused). ADVISOR's PTC_CONV idles FC_SI41_emis at
+# 800 rpm (its vc_idle_spd floor) on a map and torque curve from 998 rpm, 19.8 % below: the held
+# row reads 0.154 g/s at idle's 8.4 N·m, against 0.127 g/s along the map's first two rows
+# extended (21 % more fuel at idle). An idle further below is refused.
+IDLE_BELOW_TABLES = 0.2
+# How far a machine map's generating side (its negative torques) may stop short of the torque
+# the machine generates at, its motoring curve's mirror: a look-up holds the last column's
+# efficiency. ADVISOR's MC_INSIGHT_draft stops at -36 N·m of the -46.5 N·m it generates at below
+# 262 rad/s (22.6 % short), and insight2000 regenerates there on UDDS; its motoring side falls
+# from 0.713 to 0.598 over the same 10.5 N·m at 52 rad/s, so the held column overstates the
+# charge such regeneration gives. A map further short is refused.
+GENERATING_MAP_SHORTFALL = 0.25
 # The most a gearbox's loss may grow per N·m of output torque: the loop solves
 # T_w = N·T_in − T_loss(T_w) by fixed-point iteration (``crank.output_torque``), each pass
 # shrinking the error by this slope; a map at 1 % had one of 99 (and lost gigajoules). Shipped
@@ -193,6 +208,20 @@ def fuel_map_reaches_full_load(path: Path, torque_nm: np.ndarray, full_load_nm: 
     if torque_nm[-1] < most * (1.0 - FUEL_MAP_ROUNDING):
         raise InputError(path, "torque_Nm", f"torques up to the full-load curve's {most:.7g} N·m",
                          float(torque_nm[-1]))
+
+
+def axis_covers(path: Path | str, column: str, axis: np.ndarray, low: float, high: float, needed: str,
+                low_allowance: float = 0.0) -> None:
+    """A table's ``axis`` (its knots, increasing) from at most ``low`` to at least ``high``, within a
+    map's rounding (``FUEL_MAP_ROUNDING`` of the range's size) and ``low_allowance`` (how far, in
+    the axis's unit, its first value may lie above ``low``): beyond its axis a look-up holds the
+    edge value, which the model would read as data. InputError naming the range needed
+    (``needed`` says what sets it) and the range given otherwise."""
+    slack = FUEL_MAP_ROUNDING * max(abs(low), abs(high))
+    first, last = float(axis[0]), float(axis[-1])
+    if first > low + slack + low_allowance or last < high - slack:
+        raise InputError(path, column, f"values from at most {low:.7g} to at least {high:.7g} ({needed}; beyond its "
+                         f"values a look-up holds the edge)", (float(f"{first:.7g}"), float(f"{last:.7g}")))
 
 
 def plausible_machine_map(path: Path, efficiency: np.ndarray) -> None:
