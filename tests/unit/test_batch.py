@@ -143,16 +143,26 @@ def test_factorial_every_combination_first_path_slowest() -> None:
     assert rows[-1] == (1100.0, 6.0, 0.5)
 
 
-def perturbed(owner, name: str, value: float) -> float:
-    """A value other than ``value`` that the schema accepts for this key."""
+def perturbed(owner, name: str, value: float, accepted=lambda candidate: True) -> float:
+    """A value other than ``value`` that the schema accepts for this key, and ``accepted`` (the
+    rules between parts: the Geo engine, idling 19.8 % below its tables, may idle no lower)."""
     steps = (value + 1, value - 1) if isinstance(value, int) else (value * 0.95, value * 1.05, value - 0.01, value + 0.01)
     for candidate in steps:
         try:
             type(owner).model_validate({**owner.model_dump(), name: candidate})
         except ValidationError:
             continue
-        return candidate
+        if accepted(candidate):
+            return candidate
     raise AssertionError(f"no valid value near {value} for {name}")
+
+
+def batch_accepts(vehicle, path: str, value: float) -> bool:
+    try:
+        checked_variants(vehicle, {path: [value]})
+    except hevsim.InputError:
+        return False
+    return True
 
 
 @pytest.mark.parametrize("name", hevsim.list_vehicles())
@@ -172,7 +182,7 @@ def test_every_slot_sets_what_the_loader_sets(name: str) -> None:
     for path in paths:
         owner = schema_owner(vehicle.spec, path)
         key = path.rpartition(".")[2]
-        value = perturbed(owner, key, getattr(owner, key))
+        value = perturbed(owner, key, getattr(owner, key), lambda v, path=path: batch_accepts(vehicle, path, v))
         row = parameter_rows(vehicle, checked_variants(vehicle, {path: [value]}), 0, 1)[0]
         data = vehicle.spec.model_dump()
         node = data
