@@ -29,7 +29,7 @@ from .cycles import DriveCycle, load_cycle
 from .errors import InputError
 from .powertrains import TOPOLOGIES
 from .results import Result, Summary, fuel_economy
-from .simulate import as_cycle, as_vehicle, initial_soc_range, simulate
+from .simulate import as_cycle, as_vehicle, initial_soc_range, no_warm_up_model, simulate
 from .units import L_PER_US_GALLON, M_PER_MILE
 from .vehicles import Vehicle
 
@@ -378,8 +378,7 @@ def carried(state_end: float) -> float | None:
 def has_warm_up_model(vehicle: Vehicle) -> bool:
     """Whether the vehicle's engine warms up (its topology has the lumped thermal model, and its
     file turns it on); without one an engine is always warm."""
-    return ("thermal_model" in TOPOLOGIES[vehicle.kind].DECLARATION.parameters
-            and parameter(vehicle, "thermal_model") > 0.0)
+    return no_warm_up_model(vehicle) is None
 
 
 def charge_sustaining(vehicle: Vehicle) -> bool:

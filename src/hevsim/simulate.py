@@ -198,17 +198,36 @@ def run_parameters(vehicle: Vehicle, soc_initial: float | None, engine_temperatu
         low, high = initial_soc_range(vehicle)
         parameters[declaration.P.SOC_INITIAL] = check_number("soc_initial", soc_initial, low, high,
                                                               f"a state of charge between {low:g} and {high:g}")
-    thermal = "thermal_model" in declaration.parameters  # the others have no warm-up model: nothing to set
     if ambient_c is not None:
         ambient_c = check_number("ambient_c", ambient_c, -40.0, 50.0, "an ambient temperature between -40 and 50 °C")
-        if thermal:
-            parameters[declaration.P.AMBIENT_C] = ambient_c
     if engine_temperature_c is not None:
         engine_temperature_c = check_number("engine_temperature_c", engine_temperature_c, -40.0, 130.0,
                                             "an engine temperature between -40 and 130 °C")
-        if thermal:
-            parameters[declaration.P.ENGINE_TEMPERATURE_INITIAL_C] = engine_temperature_c
+    absent = no_warm_up_model(vehicle)
+    for field, given in (("engine_temperature_c", engine_temperature_c), ("ambient_c", ambient_c)):
+        if given is not None and absent is not None:  # a cold start asked of an always-warm engine had run warm
+            raise InputError(vehicle.source, field, f"no {field}: {absent}", given)
+    if ambient_c is not None:
+        parameters[declaration.P.AMBIENT_C] = ambient_c
+    if engine_temperature_c is not None:
+        parameters[declaration.P.ENGINE_TEMPERATURE_INITIAL_C] = engine_temperature_c
     return parameters
+
+
+def no_warm_up_model(vehicle: Vehicle) -> str | None:
+    """Why the vehicle's engine has no warm-up model to start cold or put in other air (no engine;
+    none in its topology or its file; the model switched off), or None where it has one."""
+    declaration = TOPOLOGIES[vehicle.kind].DECLARATION
+    engine = getattr(vehicle.spec, "engine", None)
+    if engine is None:
+        return "this vehicle has no engine"
+    if "thermal_model" not in declaration.parameters:
+        return f"this vehicle's engine has no warm-up model (a {vehicle.kind} powertrain has none: it is always warm)"
+    if vehicle.parameters[declaration.P.THERMAL_MODEL] <= 0.0:
+        if getattr(engine, "thermal", None) is None:
+            return "this vehicle's engine has no warm-up model (its file gives no engine.thermal: it is always warm)"
+        return "this vehicle's engine warm-up model is switched off (it is always warm)"
+    return None
 
 
 def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: float | None = None, *,
@@ -221,7 +240,8 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
     ``vehicle`` and ``cycle`` may be objects, shipped names or file paths. ``soc_initial``
     overrides the vehicle file's initial state of charge; ``engine_temperature_c`` starts the
     engine at that temperature (default: warm) and ``ambient_c`` sets the air temperature
-    (default 25 °C), both used only by vehicles with an engine warm-up model. Returns a
+    (default 25 °C), both only for a vehicle with an engine warm-up model (``InputError`` for
+    any other: its engine is always warm). Returns a
     ``Result`` whose ``summary`` has the run totals and whose ``trace`` (unless
     ``trace=False``) has one row per step with every component's signals. ``trace_to``, a
     function, receives the trace instead, in pieces of at least ``chunked.CHUNK_STEPS`` rows

@@ -480,6 +480,47 @@ def test_soc_initial_is_honoured_by_compare_optimal(capsys) -> None:
 
 
 
+@pytest.mark.parametrize("vehicle, keyword, fragment", [
+    ("leaf2016", "engine_temperature_c", "leaf2016.json: engine_temperature_c: expected no engine_temperature_c: "
+                                         "this vehicle has no engine, got -7.0"),
+    ("prius_jpn", "engine_temperature_c", "prius_jpn.json: engine_temperature_c: expected no engine_temperature_c: "
+                                          "this vehicle's engine has no warm-up model (a power_split powertrain"),
+    ("advisor_small_series", "ambient_c", "advisor_small_series.json: ambient_c: expected no ambient_c: this "
+                                          "vehicle's engine has no warm-up model (a series powertrain has none"),
+    ("thesis", "engine_temperature_c", "thesis.json: engine_temperature_c: expected no engine_temperature_c: this "
+                                       "vehicle's engine has no warm-up model (its file gives no engine.thermal"),
+    ("thesis", "ambient_c", "thesis.json: ambient_c: expected no ambient_c:"),
+])
+def test_a_cold_start_of_an_engine_without_a_warm_up_model_is_refused(vehicle: str, keyword: str,
+                                                                        fragment: str) -> None:
+    """It had run warm without a word: a cold start asked of an always-warm engine."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate(vehicle, "nycc", trace=False, **{keyword: -7.0})
+    one_line(error, fragment)
+
+
+def test_a_cold_start_with_the_warm_up_model_switched_off_is_refused() -> None:
+    from hevsim.procedures import has_warm_up_model, with_parameter
+
+    warm = with_parameter(hevsim.load_vehicle("insight2000"), "thermal_model", 0.0)
+    assert not has_warm_up_model(warm)
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate(warm, "nycc", trace=False, engine_temperature_c=-7.0)
+    one_line(error, "engine_temperature_c: expected no engine_temperature_c: this vehicle's engine warm-up model is "
+                    "switched off")
+    cold = hevsim.simulate("insight2000", "nycc", trace=False, engine_temperature_c=-7.0, ambient_c=-7.0).summary
+    assert cold.engine_temperature_start_c == -7.0
+
+
+@pytest.mark.parametrize("vehicle", ["thesis", "advisor_small_series"])
+def test_the_epa_tests_of_an_always_warm_engine_still_run(vehicle: str) -> None:
+    """The procedures pass an engine temperature only to an engine with a warm-up model."""
+    from hevsim import procedures
+
+    assert math.isfinite(procedures.ftp75(vehicle, trace=False).fuel_l_per_100km_soc_corrected)
+    assert math.isfinite(procedures.hwfet_epa(vehicle, trace=False).fuel_l_per_100km_soc_corrected)
+
+
 def test_soc_initial_on_a_car_without_a_battery_is_refused(capsys) -> None:
     code, _, err = in_process(["run", "--vehicle", "fusion2012", "--cycle", "ftp75", "--soc-initial", "0.5"], capsys)
     assert code == 2 and err.endswith("\n") and len(err.splitlines()) == 1
