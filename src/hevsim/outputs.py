@@ -61,9 +61,26 @@ def is_file(path: Path) -> bool:
         return False
 
 
+PACKAGE = Path(__file__).resolve().parent  # hevsim's own files: its vehicles, tables and cycles
+
+
+def check_outside_package(output: Output) -> None:
+    """An output anywhere but inside hevsim's own folder, even with ``--force``: an editable install's
+    shipped cycle, vehicle or table (one the run does not read) had been overwritten by a trace."""
+    try:
+        key, package = same_file_key(output.path), os.path.normcase(str(PACKAGE))
+        inside = key == package or key.startswith(package + os.sep)
+    except ValueError:  # a NUL in the name: its reader says so
+        return
+    if inside:
+        raise InputError(output.path, output.option, f"a path outside hevsim's own folder ({PACKAGE}: its shipped "
+                                                     "files are not to be overwritten)")
+
+
 def check_file(output: Output, force: bool) -> None:
     path, option = output.path, output.option
     with file_system_errors(output):
+        check_outside_package(output)
         if path.is_dir():
             raise InputError(path, option, "a file name, not a folder")
         if (path.exists() or path.is_symlink()) and not force:  # a link to nothing would be replaced
@@ -78,6 +95,7 @@ def check_folder(output: Output, force: bool) -> None:
     """A report folder: new (its missing parents are made), empty, or with ``force`` any folder."""
     path, option = output.path, output.option
     with file_system_errors(output):
+        check_outside_package(output)
         if path.exists() and not path.is_dir():
             raise InputError(path, option, "a folder, not an existing file")
         if path.is_dir() and any(path.iterdir()) and not force:

@@ -78,6 +78,32 @@ def test_a_trace_on_the_shipped_cycle_it_reads(tmp_path: Path, capsys, monkeypat
     assert target.read_bytes() == before
 
 
+def package_file(*parts: str) -> Path:
+    import hevsim
+
+    return Path(hevsim.__file__).resolve().parent.joinpath(*parts)
+
+
+@pytest.mark.parametrize("args", [
+    # a shipped cycle the run does not read: in an editable install --force had overwritten it
+    ["run", "--vehicle", "thesis", "--cycle", "{short}", "--trace", "{package}/cycles/data/nycc.csv", "--force"],
+    ["run", "--vehicle", "thesis", "--cycle", "{short}", "--trace", "{package}/vehicles/data/new_trace.csv"],
+    ["run", "--vehicle", "thesis", "--cycle", "{short}", "--plot", "{package}/vehicles/thesis.png", "--force"],
+    ["batch", "--vehicle", "thesis", "--cycle", "{short}", "--vary", "chassis.mass_kg=900", "--out",
+     "{package}/cycles/data/udds.csv", "--force"],
+    ["study", "--out", "{package}/report", "--force"],
+    ["study", "--out", "{package}", "--force"],
+])
+def test_no_output_is_written_inside_the_package(short_cycle: Path, capsys, args: list[str]) -> None:
+    """Even with --force: hevsim's own cycles, vehicles and tables are not outputs."""
+    package = package_file()
+    before = {path: path.read_bytes() for path in (package / "cycles" / "data").glob("*.csv")}
+    args = [arg.replace("{short}", str(short_cycle)).replace("{package}", str(package)) for arg in args]
+    refused(args, capsys, "expected a path outside hevsim's own folder")
+    assert all(path.read_bytes() == data for path, data in before.items())
+    assert not (package / "vehicles" / "data" / "new_trace.csv").exists() and not (package / "report").exists()
+
+
 @pytest.mark.parametrize("where, fragment", [
     ("missing/x.csv", "expected a path in an existing folder"),
     ("afile/x.csv", "expected a path through folders only ("),
