@@ -44,7 +44,7 @@ MAX_RECUTS = 2
 # The time constant, s, with which the driver closes a gap to the trace after falling behind.
 # Closing it within one step, whatever the step, would make a 0.01 s step ask for a hundred times
 # the acceleration a 1 s step asks for, and a driver does neither: a second, the trace's own
-# resolution.
+# resolution. A gap opened by one piece of a step is closed so too, over the rest of the step.
 CATCH_UP_S = 1.0
 
 
@@ -231,12 +231,17 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, max_piec
                     row[state_at + s] = state[s]
             remaining = dt_s
             binding = 0.0  # the limit of any piece that fell behind, for the step's trace row
-            behind = False
+            behind, shortfall = False, 0.0
             for pieces_left in range(max_pieces - 1, -1, -1):
                 # The trace is linear within the step: end this piece where a choice changes. A car
                 # that fell behind in this step's last piece will not reach the next change in it
-                # either: splitting again would only cut ever shorter pieces short of it.
-                h, aim = remaining, target
+                # either: splitting again would only cut ever shorter pieces short of it. The rest
+                # of the step then aims at the step's target less what is left of the piece's
+                # shortfall (``gap_left``): aiming at the target itself had asked the 15 ms left
+                # of a step after an engine-off coast to make up the coast's shortfall at once, and
+                # the driver had launched at full throttle, the engine blipped to 4,580 rpm
+                # (thesis, WVU suburban, 469 s at 1 s: 2.4 g of the cycle's 340 g).
+                h, aim = remaining, max(target - shortfall * gap_left(remaining), 0.0) if behind else target
                 share = boundary(p, maps, state, v, target, remaining) if pieces_left > 0 and not behind else np.nan
                 if MIN_PIECE_S < remaining * share < remaining - MIN_PIECE_S:  # (not NaN)
                     h, aim = remaining * share, v + (target - v) * share
@@ -252,6 +257,7 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, max_piec
                     aim, h = v + (aim - v) * (cut_s / h), cut_s
                 grade_cell = cell_after
                 behind = v_next < aim - SPEED_TOLERANCE_MPS * (1.0 + aim)
+                shortfall = aim - v_next
                 account(totals, sub, h)
                 if sub[c_limit] > 0.0:
                     binding = sub[c_limit]
