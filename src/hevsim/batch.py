@@ -101,7 +101,7 @@ def simulate_batch(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path
             parameters = parameter_rows(vehicle, variants, start, stop)
             states = np.array([topology.initial_state(row, speed[0]) for row in parameters])
             totals = np.zeros((stop - start, lay.n_totals))
-            scratch = np.zeros((stop - start, lay.n_columns))
+            scratch = np.zeros((stop - start, lay.n_scratch))
             cells = np.zeros((stop - start, topology.CELLS), dtype=np.int64)
 
             def turn(rows: slice) -> None:

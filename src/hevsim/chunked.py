@@ -64,7 +64,7 @@ def run_in_pieces(run, declaration: Declaration, parameters: np.ndarray, maps, p
     rests = at_rest_samples(speed)
     totals = None
     start, driven_m = 0, 0.0
-    scratch = np.zeros((1, lay.n_columns))
+    scratch = np.zeros((1, lay.n_scratch))
     with tqdm(total=last, unit="step", leave=False, disable=True if last < PROGRESS_MIN_STEPS else None) as bar:
         while start < last:
             end = piece_end(rests, start + CHUNK_STEPS, last)

@@ -295,7 +295,7 @@ def run_whole(loops, declaration, parameters: np.ndarray, maps, prepared: Prepar
     loops.run(
         parameters[None], maps, np.ascontiguousarray(prepared.uniform.speed_mps), prepared.grade_distance_m,
         prepared.grade, prepared.band_low_mps, prepared.band_high_mps, dt, state[None], totals[None], rows,
-        np.zeros((1, lay.n_columns)), cells[None], trace)
+        np.zeros((1, lay.n_scratch)), cells[None], trace)
     if not trace:
         return totals, None
     frame = trace_frame(rows, declaration)

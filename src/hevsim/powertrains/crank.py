@@ -22,8 +22,9 @@ import numpy as np
 
 from ..components import engine, engine_thermal, motor, transmission, vehicle
 from ..components.interpolation import KNOTS
-from ..jit import compiled, inlined
+from ..jit import called, compiled, inlined
 from .declaration import CHASSIS, COMMON_POINT, Declaration, slots
+from .loop import MIN_PIECE_S, SPEED_TOLERANCE_MPS, road_load, vehicle_effective_mass
 
 # The engine's lumped warm-up model (``warm_up``): whether the vehicle file has one, its
 # parameters, the air around it and the temperature a run starts at.
@@ -607,6 +608,85 @@ def crank_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> floa
     NaN if none."""
     return earliest(speed_share(v, v_next, gear_boundary(p, maps, state, v, v_next)),
                     run_down_share(p, maps, state, v, v_next, dt_s))
+
+
+def gear_crossing(strategy, advance):
+    """The ``crossing`` (``loop.compile_loop``) of a strategy that chooses the gear on this crank:
+    the time into a piece at which the gear the strategy chose at the piece's mean speed stops
+    being the one it would choose at that instant, NaN if it is the same throughout.
+
+    A step is evaluated at its mean speed, and a gear that delivers there may not at the step's
+    start (the car slower: the engine's full load lower, the road load less but the same
+    acceleration asked) or its end: a fine step kicks down the moment the gear stops delivering,
+    then holds the lower gear its minimum time, where a 1 s step evaluated at its mean had not
+    kicked down at all (the Insight on US06 at 14 s: 2nd gear at the battery's power limit at
+    11.6 m/s delivers, at 10.65 m/s it does not). The strategy is asked at an instant as a fine
+    step asks it: a piece of MIN_PIECE_S from the speed the car has there, with the acceleration
+    and grade of the piece (``gear_at``). Asked only of a piece that reached its aim, its point at
+    a binding limit with the clutch engaged and the wheels driven (a gear changes within a piece
+    only where it stops or starts delivering; the speed schedule's changes are ``boundary``'s):
+    the common piece costs one comparison. Not of a piece that fell behind: what is left of its
+    step would then ask to close the whole gap in what remains of it, a far larger acceleration
+    than a fine step asks (the driver closes a gap over ``loop.CATCH_UP_S``), and at 0.01 s on
+    UDDS at 193 s such a 2.5 ms remainder had kicked down from 3rd to 1st, not to 2nd.
+
+    If the gear chosen at the piece's start differs from the piece's, the piece is cut there
+    (0: the loop ends it MIN_PIECE_S in, and that short piece, evaluated at its start, makes
+    the start's choice); else, or if the start's choice then holds to the piece's end, at the
+    first instant the choice departs from the start's, found by bisection to half of
+    MIN_PIECE_S (the loop ends the piece MIN_PIECE_S past it, so the next one starts past the
+    change)."""
+    choose = called(strategy)
+
+    @compiled
+    def gear_at(p, maps, state, point, dt_s, t, v, v_next, aim, grade, spare_point, spare_u, saved, cells):
+        """The gear (from 1) the strategy chooses ``t`` into a piece of ``dt_s`` from ``v`` to
+        ``v_next``, asked for ``aim``: over MIN_PIECE_S from the speed there, at the piece's
+        acceleration asked, M_eff·(aim − v)/dt plus the road load on its grade. Past the start the
+        state is the one the piece leaves there: the topology's ``advance`` over ``t`` (SOC, time
+        in gear, temperature), the wheels and the crank at their speeds then (the piece's own
+        change, linear within it). ``state`` is restored from ``saved``."""
+        r = p[P.WHEEL_RADIUS_M]
+        share = t / dt_s
+        speed = v + (v_next - v) * share
+        for s in range(saved.shape[0]):
+            saved[s] = state[s]
+        if t > 0.0:
+            advance(p, maps, state, point, t)
+            state[S.WHEEL_SPEED_BEFORE_RAD_S] = speed / r
+            start = 2.0 * point[Pt.ENGINE_SPEED_RAD_S] - point[Pt.ENGINE_SPEED_END_RAD_S]
+            state[S.ENGINE_SPEED_BEFORE_RAD_S] = start + (point[Pt.ENGINE_SPEED_END_RAD_S] - start) * share
+        accel = (aim - v) / dt_s
+        middle = speed + 0.5 * accel * MIN_PIECE_S
+        f_roll, f_aero, f_grade = road_load(p, middle, grade)
+        force = vehicle_effective_mass(p) * accel + f_roll + f_aero + f_grade
+        choose(p, maps, middle / r, force * r, state, MIN_PIECE_S, spare_u, spare_point, cells)
+        for s in range(saved.shape[0]):
+            state[s] = saved[s]
+        return spare_point[Pt.GEAR]
+
+    @inlined
+    def crossing(p, maps, state, point, dt_s, v, v_next, aim, grade, spare_point, spare_u, saved, cells):
+        if point[Pt.LIMIT] == NO_LIMIT or point[Pt.CLUTCH] != CLUTCH_ENGAGED or point[Pt.WHEEL_TORQUE_NM] <= 0.0 \
+                or dt_s < 3.0 * MIN_PIECE_S or v_next < aim - SPEED_TOLERANCE_MPS * (1.0 + aim):
+            return np.nan
+        gear = point[Pt.GEAR]
+        first = gear_at(p, maps, state, point, dt_s, 0.0, v, v_next, aim, grade, spare_point, spare_u, saved, cells)
+        last_s = dt_s - MIN_PIECE_S
+        if gear_at(p, maps, state, point, dt_s, last_s, v, v_next, aim, grade, spare_point, spare_u, saved,
+                   cells) == first:
+            return np.nan if first == gear else 0.0
+        low, high = 0.0, last_s
+        while high - low > 0.5 * MIN_PIECE_S:
+            middle = 0.5 * (low + high)
+            if gear_at(p, maps, state, point, dt_s, middle, v, v_next, aim, grade, spare_point, spare_u, saved,
+                       cells) == first:
+                low = middle
+            else:
+                high = middle
+        return low
+
+    return crossing
 
 
 @inlined

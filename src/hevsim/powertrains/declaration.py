@@ -187,3 +187,8 @@ class Layout:
     gear_at: int            # time in gear 0, then each gear; -1 without a gear
     n_gear_slots: int
     state_totals_at: int   # min, max, end of each state slot
+
+    @property
+    def n_scratch(self) -> int:
+        """The width of a run's scratch row: a piece's working row and a spare one (``loop.compile_loop``)."""
+        return 2 * self.n_columns

@@ -562,5 +562,7 @@ def recharge_efficiency(parameters: np.ndarray) -> float:
 
 # Does a fuel figure need its battery brought back to where it began (SOC correction)?
 CHARGE_SUSTAINING = True
-STRATEGIES = {name: compile_strategy(DECLARATION, strategy_of(rule), boundary, advance)
-              for name, rule in (("thesis_rules", thesis_rules), ("honda_ima", honda_ima))}
+STRATEGIES = {name: compile_strategy(DECLARATION, strategy, boundary, advance,
+                                     crossing=crank.gear_crossing(strategy, advance))
+              for name, strategy in (("thesis_rules", strategy_of(thesis_rules)),
+                                     ("honda_ima", strategy_of(honda_ima)))}

@@ -61,11 +61,15 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, max_piec
     a clutch state), NaN if none: the loop ends a piece of the step there, so that a choice
     changes where the trace makes it change, not at the next step.
     ``advance(p, maps, state, point, dt_s)`` moves the topology's state on.
-    ``crossing(p, maps, state, point, dt_s)`` (default: none) is the time, s, into a piece just
-    evaluated at which its own flows carry the state to where a choice changes (a SOC threshold),
-    NaN if they do not within it: what ``boundary`` can only predict before the piece, from the
-    state; the loop then evaluates the piece again, ending it just past that time. The
-    declaration's column numbers are constants of the compiled code.
+    ``crossing(p, maps, state, point, dt_s, v, v_next, aim, grade, spare_point, spare_u, saved, cells)``
+    (default: none) is the time, s, into a piece just evaluated (from ``v`` to ``v_next``, asked for
+    ``aim``, on ``grade``) at which its own flows carry the state to where a choice changes (a SOC
+    threshold) or the choice made at its mean speed stops being the one made at that instant (a
+    kick-down), NaN if none within it: what ``boundary`` can only predict before the piece, from
+    the state; the loop then evaluates the piece again, ending it just past that time. It may
+    evaluate the powertrain into ``spare_point`` and ``spare_u`` and keep a copy of the state in
+    ``saved`` (a second row of the scratch, ``Layout.n_scratch``), and must leave ``state`` as it
+    found it. The declaration's column numbers are constants of the compiled code.
     """
     crossing = no_crossing if crossing is None else crossing
     lay = declaration.layout
@@ -81,6 +85,7 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, max_piec
     has_running = "engine_running" in declaration.state
     s_running = declaration.state.index("engine_running") if has_running else 0
     point_at, point_end, state_at, n_state = lay.point_at, lay.point_at + lay.n_point, lay.state_at, lay.n_state
+    n_columns = lay.n_columns
     control_at, control_end = lay.control_at, lay.control_at + lay.n_controls
     flow_columns = lay.flow_columns
     state_columns = tuple(range(lay.state_at, lay.state_at + lay.n_state))
@@ -206,8 +211,11 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, max_piec
         at the final one; ``totals`` is filled; if ``record``, ``trace`` gets a row per step
         (flows as the step's means, the rest from its longest piece, or from the last piece that
         records the declaration's event, so that a row shows the gear the step ends in and why
-        it changed); else it is not touched. ``sub`` is each piece's working row. Nothing is
-        allocated."""
+        it changed); else it is not touched. ``sub`` is each piece's working row, followed by a
+        spare one for ``crossing`` (``Layout.n_scratch``). Nothing is allocated."""
+        spare = sub[n_columns:]
+        spare_point, spare_u = spare[point_at:point_end], spare[control_at:control_end]
+        saved = spare[state_at:state_at + n_state]
         totals[:] = 0.0
         for s in range(n_state):
             totals[state_totals_at + 3 * s] = state[s]
@@ -245,7 +253,8 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, max_piec
                                                grade, grade_cell)
                     # End the piece MIN_PIECE_S past where its own flows make a choice change, so that
                     # the next piece starts past it although the shorter piece's rate differs a little.
-                    cut_s = MIN_PIECE_S + crossing(p, maps, state, sub[point_at:point_end], h) \
+                    cut_s = MIN_PIECE_S + crossing(p, maps, state, sub[point_at:point_end], h, v, v_next, aim,
+                                                   sub[c_grade], spare_point, spare_u, saved, cells) \
                         if pieces_left > 0 and recut < MAX_RECUTS else np.nan
                     if not cut_s < h - MIN_PIECE_S:  # (NaN: none)
                         break
@@ -382,7 +391,8 @@ def no_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
 
 
 @compiled
-def no_crossing(p, maps, state, point, dt_s: float) -> float:
+def no_crossing(p, maps, state, point, dt_s: float, v: float, v_next: float, aim: float, grade: float, spare_point,
+                spare_u, saved, cells) -> float:
     """For a topology whose choices ``boundary`` finds before the piece."""
     return np.nan
 

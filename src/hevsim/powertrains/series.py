@@ -628,7 +628,8 @@ def threshold_share(p, maps, state, v: float, v_next: float, dt_s: float) -> flo
 
 
 @compiled
-def threshold_crossing_s(p, maps, state, point: np.ndarray, dt_s: float) -> float:
+def threshold_crossing_s(p, maps, state, point: np.ndarray, dt_s: float, v: float, v_next: float, aim: float,
+                         grade: float, spare_point, spare_u, saved, cells) -> float:
     """The time, s, into an evaluated piece of ``dt_s`` at which its own SOC rate (constant within
     it, ``soc_rate_of``) takes the SOC to the genset's threshold for the engine as the piece runs
     it (``threshold_time_s``), NaN if not within it: the loop then ends the piece there, so that
