@@ -147,7 +147,10 @@ def initial_state(parameters: np.ndarray, speed_mps: float) -> np.ndarray:
 
 # Does a fuel figure need its battery brought back to where it began (SOC correction)?
 CHARGE_SUSTAINING = False
-STRATEGIES = {"shift_schedule": compile_strategy(DECLARATION, shift_schedule, shift_boundary, advance)}
+# the kick-down where the gear stops delivering within a step (``crank.gear_crossing``); the lumped
+# model has no gear, its points no engaged clutch, and is never cut for it
+STRATEGIES = {"shift_schedule": compile_strategy(DECLARATION, shift_schedule, shift_boundary, advance,
+                                                 crossing=crank.gear_crossing(shift_schedule, advance))}
 
 
 def recharge_efficiency(parameters: np.ndarray) -> float:
