@@ -31,13 +31,10 @@ def fine_step(vehicle: str, cycle: str) -> hevsim.Summary:
     return hevsim.simulate(vehicle, cycle, 0.01, trace=False).summary
 
 
-# Measured with ADVISOR's axle drag on the cars made from its files (+0.10 % before it).
-DEFAULT_STEP_MISSES = {
-    ("insight2000", "us06"): "406.8 g at 1 s against 410.5 g at 0.01 s (-0.90 %), ending 0.011 lower in SOC: at "
-                             "14, 505 and 518 s the 1 s run drives the second in 2nd gear, assisting at the "
-                             "battery's or the engine's limit, where the 0.01 s run, short of torque in 2nd for a "
-                             "moment, has kicked down to 1st for its minimum time in gear and charges",
-}
+# Where the default step misses the fine step's answer, and why: none since the kick-down is found
+# within the step (crank.gear_crossing; insight2000 on US06 had been 406.8 g at 1 s against 410.5 g
+# at 0.01 s, -0.90 %).
+DEFAULT_STEP_MISSES: dict[tuple[str, str], str] = {}
 
 
 @pytest.mark.parametrize(("vehicle", "cycle"), [
