@@ -625,10 +625,9 @@ def gear_crossing(strategy, advance):
     and grade of the piece (``gear_at``). Asked only of a piece that reached its aim, its point at
     a binding limit with the clutch engaged and the wheels driven (a gear changes within a piece
     only where it stops or starts delivering; the speed schedule's changes are ``boundary``'s):
-    the common piece costs one comparison. Not of a piece that fell behind: what is left of its
-    step would then ask to close the whole gap in what remains of it, a far larger acceleration
-    than a fine step asks (the driver closes a gap over ``loop.CATCH_UP_S``), and at 0.01 s on
-    UDDS at 193 s such a 2.5 ms remainder had kicked down from 3rd to 1st, not to 2nd.
+    the common piece costs one comparison. Not of a piece that fell behind: its strategy has
+    already gone down the gears for the one that gives the most (or may not shift yet), so the
+    powertrain, not the gear's choice, binds it.
 
     If the gear chosen at the piece's start differs from the piece's, the piece is cut there
     (0: the loop ends it MIN_PIECE_S in, and that short piece, evaluated at its start, makes
