@@ -130,7 +130,7 @@ US06_SHORT = {
                             "without the ceiling, before the axle's drag)",
     "prius_jpn": "adaptive ECMS ends the power split's US06 0.030 below its start, the car behind the trace for "
                  "its power (the same without the ceiling, before the axle's drag)",
-    "thesis": "adaptive ECMS ends the thesis set's US06 0.020 below its start (0.017 without the ceiling)",
+    "thesis": "adaptive ECMS ends the thesis set's US06 0.030 below its start, the car behind the trace in places",
 }
 
 
