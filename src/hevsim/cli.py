@@ -156,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-COMPILING = "hevsim: compiling the simulation for this machine, once: a minute or two (cached for later runs)"
+COMPILING = "hevsim: compiling the simulation for this machine, once: a few minutes (cached for later runs)"
 
 
 class CompileNotice(event.Listener):
