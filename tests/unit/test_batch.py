@@ -146,7 +146,8 @@ def test_factorial_every_combination_first_path_slowest() -> None:
 def perturbed(owner, name: str, value: float, accepted=lambda candidate: True) -> float:
     """A value other than ``value`` that the schema accepts for this key, and ``accepted`` (the
     rules between parts: the Geo engine, idling 19.8 % below its tables, may idle no lower)."""
-    steps = (value + 1, value - 1) if isinstance(value, int) else (value * 0.95, value * 1.05, value - 0.01, value + 0.01)
+    steps = (value + 1, value - 1) if isinstance(value, int) else \
+        (value * 0.95, value * 1.05, value - 0.01, value + 0.01)
     for candidate in steps:
         try:
             type(owner).model_validate({**owner.model_dump(), name: candidate})

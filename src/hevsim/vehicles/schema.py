@@ -246,8 +246,8 @@ class Transmission(Strict):
             raise ValueError("gear_ratios must decrease from first gear to top")
         down = self.downshift_speeds_kmh
         if down is not None and len(down) != len(self.upshift_speeds_kmh):
-            raise ValueError(f"downshift_speeds_kmh must give one speed per gear change, {len(self.upshift_speeds_kmh)} "
-                             f"as upshift_speeds_kmh (it gives {len(down)})")
+            raise ValueError(f"downshift_speeds_kmh must give one speed per gear change, "
+                             f"{len(self.upshift_speeds_kmh)} as upshift_speeds_kmh (it gives {len(down)})")
         if down is not None and any(d > u for d, u in zip(down, self.upshift_speeds_kmh)):
             raise ValueError("downshift_speeds_kmh must not exceed the upshift speeds")
         if down is not None and any(b <= a for a, b in pairwise(down)):
