@@ -619,10 +619,13 @@ def gear_crossing(strategy, advance):
     start (the car slower: the engine's full load lower, the road load less but the same
     acceleration asked) or its end: a fine step kicks down the moment the gear stops delivering,
     then holds the lower gear its minimum time, where a 1 s step evaluated at its mean had not
-    kicked down at all (the Insight on US06 at 14 s: 2nd gear at the battery's power limit at
-    11.6 m/s delivers, at 10.65 m/s it does not). The strategy is asked at an instant as a fine
-    step asks it: a piece of MIN_PIECE_S from the speed the car has there, with the acceleration
-    and grade of the piece (``gear_at``). Asked only of a piece that reached its aim, its point at
+    kicked down at all (the Insight on US06: 517 to 519 s in 2nd at the battery's power limit,
+    where a fine step, short in 2nd from 517.91 s, kicks down to 1st). The strategy is asked at
+    an instant as a fine step asks it: a piece of MIN_PIECE_S from the speed the car has there,
+    with the acceleration and grade of the piece (``gear_at``): the piece's mean acceleration, not
+    the one a fine step's driver asks there, which is higher at its start where the car is behind
+    the trace (its kick-down at 14 s, 1.85 against 2.05 m/s², is still a step late at 1 s). Asked
+    only of a piece that reached its aim, its point at
     a binding limit with the clutch engaged and the wheels driven (a gear changes within a piece
     only where it stops or starts delivering; the speed schedule's changes are ``boundary``'s):
     the common piece costs one comparison. Not of a piece that fell behind: its strategy has
