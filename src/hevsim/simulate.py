@@ -203,9 +203,9 @@ def run_parameters(vehicle: Vehicle, soc_initial: float | None, engine_temperatu
     if engine_temperature_c is not None:
         engine_temperature_c = check_number("engine_temperature_c", engine_temperature_c, -40.0, 130.0,
                                             "an engine temperature between -40 and 130 °C")
-    absent = no_warm_up_model(vehicle)
     for field, given in (("engine_temperature_c", engine_temperature_c), ("ambient_c", ambient_c)):
-        if given is not None and absent is not None:  # a cold start asked of an always-warm engine had run warm
+        absent = no_warm_up_model(vehicle) if given is not None else None
+        if absent is not None:  # a cold start asked of an always-warm engine had run warm
             raise InputError(vehicle.source, field, f"no {field}: {absent}", given)
     if ambient_c is not None:
         parameters[declaration.P.AMBIENT_C] = ambient_c

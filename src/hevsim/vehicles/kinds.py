@@ -455,8 +455,7 @@ def check_table_reach(kind: str, parameters: np.ndarray, maps, spec: VehicleBase
     def value(name: str) -> float:
         return float(parameters[getattr(P, name.upper())])
 
-    if "engine_max_speed_rad_s" in names and not any(flag in names and value(flag) > 0.0
-                                                     for flag in ("lumped", "power_curve_engine")):
+    if has_mapped_engine(kind, parameters):
         e = spec.engine
         lowest_key = "idle_speed_rad_s" if "engine_idle_speed_rad_s" in names else "crank_speed_rad_s"
         lowest, top = value(f"engine_{lowest_key}"), value("engine_max_speed_rad_s")
@@ -507,14 +506,21 @@ def check_table_reach(kind: str, parameters: np.ndarray, maps, spec: VehicleBase
 # refuse every shipped manual gearbox; extending the loss beyond the map is a modelling choice.
 
 
+def has_mapped_engine(kind: str, parameters: np.ndarray) -> bool:
+    """Whether the vehicle has an engine read from a torque curve and a fuel map (not a lumped one,
+    nor one whose efficiency is a curve of its power)."""
+    names, P = TOPOLOGIES[kind].DECLARATION.parameters, TOPOLOGIES[kind].P
+    return "engine_max_speed_rad_s" in names and not any(flag in names and parameters[getattr(P, flag.upper())] > 0.0
+                                                         for flag in ("lumped", "power_curve_engine"))
+
+
 def check_fuel_map_reach(source: str, kind: str, parameters: np.ndarray, maps) -> None:
     """An engine on a fuel map governed no faster than the map's last speed: beyond it a look-up
     holds that speed's fuel while the power T·ω grows (a map cut at 200 rad/s of an engine
     turning to 628 ran it at 113 % brake efficiency)."""
-    names, P = TOPOLOGIES[kind].DECLARATION.parameters, TOPOLOGIES[kind].P
-    if "engine_max_speed_rad_s" not in names or any(flag in names and parameters[getattr(P, flag.upper())] > 0.0
-                                                    for flag in ("lumped", "power_curve_engine")):
+    if not has_mapped_engine(kind, parameters):
         return  # no engine, or one whose efficiency is a curve of its power
+    P = TOPOLOGIES[kind].P
     top = float(maps.fuel_speed_rad_s[0][-1])
     if parameters[P.ENGINE_MAX_SPEED_RAD_S] > top * (1.0 + tables.FUEL_MAP_ROUNDING):
         raise InputError(source, "engine.max_speed_rad_s", f"at most the fuel map's last speed, {top:.7g} rad/s (beyond "
