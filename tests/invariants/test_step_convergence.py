@@ -64,6 +64,15 @@ def test_a_boundary_a_rounding_error_away_cuts_no_piece() -> None:
     assert s.trace_followed and s.speed_error_max_mps < 0.1
 
 
+def test_the_rest_of_a_step_closes_a_pieces_shortfall_over_the_step() -> None:
+    """The thesis set's WVU suburban at 469 s: an engine-off coast falls behind, and the 15 ms left
+    of that 1 s step, asked to make the shortfall up at once, had launched at full throttle (2.4 g,
+    +0.78 % of the cycle's fuel against a 0.01 s step). Closed over the rest of the step as a
+    fine step's driver closes it (``loop.CATCH_UP_S``), the 1 s step gives the fine step's answer."""
+    coarse = hevsim.simulate("thesis", "wvu_suburban", trace=False).summary
+    assert figure(coarse) == pytest.approx(figure(fine_step("thesis", "wvu_suburban")), rel=TOLERANCE)
+
+
 def test_a_heavy_launch_does_not_depend_on_the_step() -> None:
     """A 1,500 kg Insight launched at 2 m/s² twenty times (0 to 8 m/s in 4 s, back in 4 s, 1 s
     parked): where the crank cannot keep up once the clutch is in, a whole 1 s step had slipped
