@@ -57,7 +57,7 @@ def test_interp1_exact_at_grid_points_linear_between_and_clamped() -> None:
 def test_search_from_any_starting_cell_finds_the_bisection_cell() -> None:
     """The look-ups start from the cell read a step before; wherever they start, the cell and
     fraction found are bisection's, at knots, between them and outside the grid."""
-    torques = MAPS.gearbox_torque_nm  # 50 uneven knots
+    torques = MAPS.gearbox_torque_nm  # 52 uneven knots
     knots = torques[KNOTS]
     points = np.concatenate([knots, 0.5 * (knots[1:] + knots[:-1]), [-1e4, 1e4, np.nextafter(knots[-1], 0.0)]])
     for x in points:

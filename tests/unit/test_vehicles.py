@@ -224,7 +224,30 @@ def test_gearbox_loss_from_efficiency_is_finite_non_negative_and_exact_at_valid_
     assert driving.sum() > 2000 and braking.sum() > 2000
     np.testing.assert_allclose(loss[driving], t[driving] * (1.0 / eff[driving] - 1.0), rtol=1e-12)
     np.testing.assert_allclose(loss[braking], -t[braking] * (1.0 - eff[braking]), rtol=1e-12)
-    np.testing.assert_array_equal(load_vehicle("insight2000").maps.gearbox_loss_nm, loss)
+    np.testing.assert_array_equal(load_vehicle("insight2000").maps.gearbox_loss_nm[..., 1:-1], loss)
+
+
+@pytest.mark.parametrize("name", ["insight2000", "advisor_small_conventional", "advisor_small_series"])
+def test_gearbox_loss_beyond_the_map_follows_its_last_cells_line(name: str) -> None:
+    """Beyond its last torques (±700 N·m; ±1,000 N·m for the series car's reduction), where first
+    gear carries up to 1,525 N·m, a map's loss goes on along the line of its last cell at each
+    speed (ADVISOR made these maps from a loss model linear in torque), not held at its edge."""
+    from hevsim.components.transmission import loss_torque
+
+    maps = load_vehicle(name).maps
+    prefix = "reduction" if name == "advisor_small_series" else "gearbox"
+    speed, torque, loss = (getattr(maps, f"{prefix}_{what}") for what in ("speed_rad_s", "torque_nm", "loss_nm"))
+    knots = torque[KNOTS]
+    assert knots[0] == -tables.FAR_TORQUE_NM and knots[-1] == tables.FAR_TORQUE_NM
+    edge_low, edge_high = knots[1], knots[-2]
+    for gear in range(loss.shape[0]):
+        for w in (6.0, 41.3, 80.0):
+            def at(t):
+                return loss_torque(gear, w, t, speed, torque, loss, (0, 0))[0]
+            for edge, inner, beyond in ((edge_high, knots[-3], 1.5 * edge_high), (edge_low, knots[2], 1.5 * edge_low)):
+                slope = max((at(edge) - at(inner)) / abs(edge - inner), 0.0)
+                assert at(beyond) == pytest.approx(at(edge) + slope * abs(beyond - edge), rel=1e-12)
+                assert at(beyond) >= at(edge) > 0.0
 
 
 def test_constant_gearbox_efficiency_gives_five_percent_loss() -> None:

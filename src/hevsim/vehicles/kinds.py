@@ -226,7 +226,7 @@ def gearbox(spec: ConventionalSpec, table: Table) -> tuple[np.ndarray, ...]:
         tables.require(path, "efficiency", efficiency, "values in [0, 1]", (efficiency >= 0.0) & (efficiency <= 1.0))
         if efficiency.shape[0] != len(t.gear_ratios):
             raise InputError(path, "gear", f"one page per gear ({len(t.gear_ratios)})", efficiency.shape[0])
-        loss = tables.gearbox_loss_from_efficiency(torque, efficiency, path)
+        torque, loss = tables.extended_in_torque(torque, tables.gearbox_loss_from_efficiency(torque, efficiency, path))
     ratios = np.asarray(t.gear_ratios) * t.final_drive_ratio
     upshift = np.asarray(t.upshift_speeds_kmh) * MPS_PER_KMH
     # NaN: none in the file, the default worked out as the car drives (crank.downshift_speed_mps)
@@ -338,7 +338,8 @@ def reduction_loss(spec: SeriesSpec, table: Table) -> tuple[np.ndarray, ...]:
     tables.require(path, "efficiency", efficiency, "values in [0, 1]", (efficiency >= 0.0) & (efficiency <= 1.0))
     if efficiency.shape[0] != 1:
         raise InputError(path, "gear", "one gear (a single reduction)", efficiency.shape[0])
-    return grid(speed), grid(torque), tables.gearbox_loss_from_efficiency(torque, efficiency, path)
+    torque, loss = tables.extended_in_torque(torque, tables.gearbox_loss_from_efficiency(torque, efficiency, path))
+    return grid(speed), grid(torque), loss
 
 
 def build_series(spec: SeriesSpec, table: Table) -> tuple[np.ndarray, series.Maps]:
@@ -449,7 +450,7 @@ def check_table_reach(kind: str, parameters: np.ndarray, maps, spec: VehicleBase
     machine's torque curve and map from standstill to its top speed (the engine's governed speed
     for the Insight's crank-mounted motor, its own for the power split's, else its curve's last),
     its map's torques to its curve's most, generating as motoring; the battery's table over its
-    SOC window. Not checked: a gearbox loss map's axes (see the note at ``GEARBOX_MAP_AXES``)."""
+    SOC window. Not checked: a gearbox loss map's speeds (see the note at ``GEARBOX_MAP_AXES``)."""
     names, P = TOPOLOGIES[kind].DECLARATION.parameters, TOPOLOGIES[kind].P
 
     def value(name: str) -> float:
@@ -495,15 +496,12 @@ def check_table_reach(kind: str, parameters: np.ndarray, maps, spec: VehicleBase
                            "this pack has no SOC window: its SOC may go from 0 to 1")
 
 
-# GEARBOX_MAP_AXES: a gearbox loss map's axes are not held to the speeds and torques it carries.
-# Beyond its last torque the held loss stops growing (the gearbox passing each further N·m whole),
-# and the shipped maps all stop short: TX_5SPD's and the Insight's at ±700 N·m of output torque,
-# where first gear carries up to 1,088 N·m (the Geo engine's 80.9 N·m × 13.45) and 1,525 N·m (the
-# Insight's engine and motor, 137.3 N·m × 11.1), 1,030 and 979 N·m read over the shipped cycles;
-# TX_1SPD's at ±1,000 N·m, where the series car's machine gives 1,809 N·m at the wheels (1,775
-# read); their speeds stop at 200 rad/s (198 km/h), below the Geo's and the Insight's governed
-# speed in top gear (210 and 276 rad/s), which their road load keeps them from. Refusing would
-# refuse every shipped manual gearbox; extending the loss beyond the map is a modelling choice.
+# GEARBOX_MAP_AXES: a gearbox loss map's torques are carried on beyond the map along its last cells'
+# lines (``tables.extended_in_torque``): the shipped maps stop at ±700 N·m (TX_5SPD's, the Insight's)
+# and ±1,000 N·m (TX_1SPD's), where first gear or the series car's reduction carries up to 1,088 to
+# 1,809 N·m. Their speeds stop at 200 rad/s (198 km/h), below the Geo's and the Insight's governed
+# speed in top gear (210 and 276 rad/s), which their road load keeps them from; beyond, the loss is
+# held: spin losses grow with speed by no rule the map gives, so that axis is not checked.
 
 
 def has_mapped_engine(kind: str, parameters: np.ndarray) -> bool:

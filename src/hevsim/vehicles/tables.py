@@ -55,6 +55,9 @@ GENERATING_MAP_SHORTFALL = 0.25
 # shrinking the error by this slope; a map at 1 % had one of 99 (and lost gigajoules). Shipped
 # maps: at most 0.11.
 MAX_GEARBOX_LOSS_SLOPE = 0.5
+# How far a gearbox loss map reaches in output torque, N·m, either way, once carried on beyond its
+# last torques (``extended_in_torque``): further than any car's wheels carry.
+FAR_TORQUE_NM = 1.0e5
 
 
 def unit_range(column: str) -> tuple[str, float, float] | None:
@@ -288,9 +291,31 @@ def gearbox_loss_grows_slowly(path: Path, torque_nm: np.ndarray, loss_nm: np.nda
                          round(slope, 3))
 
 
+def extended_in_torque(torque_nm: np.ndarray, loss_nm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A gearbox loss map [gear, speed, torque] carried on to ±``FAR_TORQUE_NM`` of output torque,
+    each speed's loss along the line of its last cell at that end, never falling: (torques, loss).
+
+    A look-up holds a map's edge value, and a loss held there stops growing: the gearbox would
+    pass each N·m beyond the map whole. The shipped maps stop at ±700 N·m (ADVISOR's TX_5SPD and
+    the Insight's) and ±1,000 N·m (TX_1SPD), where first gear or the series car's reduction
+    carries up to 1,088 to 1,809 N·m. ADVISOR's tx_eff_mapper made them from a loss model linear
+    in torque at each speed (VW's coefficients: TX_5SPD's loss grows 10.31 N·m per 200 N·m from
+    300 to 500 and from 500 to 700 N·m at 6 rad/s), so the line of the last cell is that model's,
+    and bilinear look-up along the added cell gives it exactly, whatever the speed."""
+    if torque_nm.size < 2:
+        return torque_nm, loss_nm
+    rising = np.maximum((loss_nm[..., -1] - loss_nm[..., -2]) / (torque_nm[-1] - torque_nm[-2]), 0.0)
+    falling = np.maximum((loss_nm[..., 0] - loss_nm[..., 1]) / (torque_nm[1] - torque_nm[0]), 0.0)
+    low, high = min(-FAR_TORQUE_NM, torque_nm[0] - 1.0), max(FAR_TORQUE_NM, torque_nm[-1] + 1.0)
+    below = loss_nm[..., 0] + falling * (torque_nm[0] - low)
+    above = loss_nm[..., -1] + rising * (high - torque_nm[-1])
+    return (np.concatenate([[low], torque_nm, [high]]),
+            np.concatenate([below[..., None], loss_nm, above[..., None]], axis=-1))
+
+
 def constant_gearbox_loss(efficiency: float, gears: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A constant efficiency η as a loss map: T_loss = (1 − η)·|T|, exact under bilinear look-up."""
     speed = np.array([0.0, 1.0e4])
-    torque = np.array([-1.0e5, 0.0, 1.0e5])
+    torque = np.array([-FAR_TORQUE_NM, 0.0, FAR_TORQUE_NM])
     page = np.tile((1.0 - efficiency) * np.abs(torque), (2, 1))
     return speed, torque, np.tile(page, (gears, 1, 1))
