@@ -603,11 +603,24 @@ def earliest(a: float, b: float) -> float:
 
 
 @inlined
+def settle_share(p, state, dt_s: float) -> float:
+    """The share of the step at which the gear engaged has been held its minimum time
+    (``scheduled_gear``), NaN if not within the step: from there the driver may shift again. A
+    shift held back by that time, or a kick-down the gear's full load now asks for, is made there,
+    as a fine step makes it, not at the next step (the `thesis` set on LA92 kicked down from 2nd
+    at 975.15 and 1,038.38 s, the moment 2nd's second ran out, a step later at 1 s)."""
+    if state[S.ENGAGED_GEAR] <= 0.0:
+        return np.nan
+    share = (p[P.MIN_TIME_IN_GEAR_S] - state[S.TIME_IN_GEAR_S]) / dt_s
+    return share if 0.0 < share < 1.0 else np.nan
+
+
+@inlined
 def crank_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> float:
-    """The first share of the step at which a gear or the clutch changes (``gear_boundary``),
-    NaN if none."""
-    return earliest(speed_share(v, v_next, gear_boundary(p, maps, state, v, v_next)),
-                    run_down_share(p, maps, state, v, v_next, dt_s))
+    """The first share of the step at which a gear or the clutch changes (``gear_boundary``) or the
+    driver may shift again (``settle_share``), NaN if none."""
+    return earliest(earliest(speed_share(v, v_next, gear_boundary(p, maps, state, v, v_next)),
+                             run_down_share(p, maps, state, v, v_next, dt_s)), settle_share(p, state, dt_s))
 
 
 def gear_crossing(strategy, advance):
