@@ -146,3 +146,19 @@ def test_a_shift_reason_goes_the_way_the_gear_went(name):
         assert (moved["gear"][reason.isin(UPWARD)] > moved["previous"][reason.isin(UPWARD)]).all()
         assert (moved["gear"][reason.isin(DOWNWARD)] < moved["previous"][reason.isin(DOWNWARD)]).all()
     assert "full_load_upshift" in set(changes(launch)["shift_reason"].astype(str))
+
+
+@pytest.mark.parametrize(("engaged", "held_s", "expected"), [(2.0, 0.4, 0.6), (2.0, 0.99, 0.01), (0.0, 0.4, None),
+                                                            (2.0, 1.0, None), (2.0, 0.0, None), (3.0, 5.0, None)])
+def test_a_step_is_cut_where_the_gears_minimum_time_runs_out(engaged, held_s, expected):
+    """A 1 s step in a gear held 0.4 s of its minimum second ends a piece 0.6 s in: from there
+    the driver may shift (or kick down) again, as a fine step would, not a step later. Declutched,
+    or held its minimum already (or only just engaged: a whole step to go), nothing is cut."""
+    from hevsim.powertrains import conventional
+
+    p = hevsim.load_vehicle(CAR).parameters
+    assert p[conventional.P.MIN_TIME_IN_GEAR_S] == 1.0
+    state = conventional.initial_state(p, 5.0)
+    state[crank.S.ENGAGED_GEAR], state[crank.S.TIME_IN_GEAR_S] = engaged, held_s
+    share = crank.settle_share.py_func(p, state, 1.0)
+    assert share == pytest.approx(expected, abs=1e-12) if expected is not None else np.isnan(share)
