@@ -269,6 +269,17 @@ def named_as(option: str):
         raise InputError(option, error.field, error.expected, error.got) from None
 
 
+@contextmanager
+def argument_named_as(option: str):
+    """An error in the argument itself (a blank name) named as the option that gave it."""
+    try:
+        yield
+    except InputError as error:
+        if error.source != ARGUMENT:
+            raise
+        raise InputError(ARGUMENT, option, error.expected, error.got) from None
+
+
 def test_name(cycle: str) -> str | None:
     """The EPA test procedure ``--cycle`` names (any case), if it names one."""
     from .procedures import TESTS
@@ -575,7 +586,8 @@ TEST_PROCEDURES = {
 
 def command_vehicles(args: argparse.Namespace) -> None:
     if args.show is not None:
-        load_vehicle(args.show)  # a vehicle file, whole and valid: not any file at all
+        with argument_named_as("show"):
+            load_vehicle(args.show)  # a vehicle file, whole and valid: not any file at all
         print(resolve_vehicle_path(args.show).read_text(encoding="utf-8"), end="")
         return
     names = list_vehicles()

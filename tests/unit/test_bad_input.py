@@ -551,7 +551,7 @@ def test_soc_initial_on_a_car_without_a_battery_is_refused(capsys) -> None:
     (["run", "--vehicle", "insight2000", "--cycle", "nycc", "--compare-optimal", "--plot", "{tmp}/co.png"],
      "--plot: expected no --plot with --compare-optimal, which draws no plot"),
     (["vehicles", "--show", "{tmp}/notes.txt"], "notes.txt: line 1: expected valid JSON"),  # had printed it
-    (["vehicles", "--show", ""], "vehicle: expected one of"),  # had listed the vehicles
+    (["vehicles", "--show", ""], "--show: expected a shipped vehicle's name (one of"),  # had listed the vehicles
 ])
 def test_conflicting_or_wrong_command_line_arguments(tmp_path: Path, capsys, args: list[str], fragment: str) -> None:
     (tmp_path / "notes.txt").write_text("not a vehicle\n")
@@ -926,3 +926,17 @@ def test_a_file_named_like_a_shipped_name_is_told_how_to_be_read(tmp_path: Path,
     assert err.rstrip().endswith(f"(a file is read by a path with a {suffix} suffix or a folder in it: ./no_ext)")
     code, _, err = in_process(["run", "--vehicle", "insight2000", "--cycle", "no_such_cycle"], capsys)
     assert code == 2 and "folder in it" not in err  # no file of that name: the shipped names alone
+
+
+@pytest.mark.parametrize("args, option", [(["run", "--vehicle", "insight2000", "--cycle", ""], "--cycle"),
+                                          (["run", "--vehicle", " ", "--cycle", "nycc"], "--vehicle"),
+                                          (["vehicles", "--show", ""], "--show")])
+def test_a_blank_name_is_named_by_its_option(capsys, args: list[str], option: str) -> None:
+    """A blank name (an unset shell variable) had been the error's source: ': cycle: expected one
+    of ...', naming nothing."""
+    code, out, err = in_process(args, capsys)
+    assert code == 2 and out == "" and len(err.splitlines()) == 1, err
+    assert err.startswith(f"hevsim: error: {option}: expected a shipped ") and "or the path of a" in err
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_cycle("") if option == "--cycle" else hevsim.load_vehicle("")
+    one_line(error, f"argument: {'cycle' if option == '--cycle' else 'vehicle'}: expected a shipped ")

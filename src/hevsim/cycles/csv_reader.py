@@ -72,6 +72,9 @@ def _located(name_or_path: str | Path) -> tuple[str, str, Path]:
         check_path_name(path)
         return str(path), path.stem, path
     name = text.strip().lower()
+    if not name:  # a blank name (an unset shell variable) has no name for the error to begin with
+        raise InputError(ARGUMENT, "cycle", "a shipped cycle's name (one of " + ", ".join(list_cycles()) +
+                         ") or the path of a cycle CSV", text)
     if name not in _SHIPPED:
         raise InputError(text, "cycle", "one of " + ", ".join(list_cycles()) + bare_name_hint(text, ".csv"))
     return name, name, _shipped_data() / _SHIPPED[name]

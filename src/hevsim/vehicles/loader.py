@@ -215,6 +215,9 @@ def resolve_vehicle_path(name_or_path: str | Path) -> Path:
             raise InputError(path, "file", "an existing vehicle JSON file")
         return path
     name = text.strip().lower()  # as for cycles: Insight2000 is insight2000
+    if not name:  # as for cycles: a blank name is the argument's, not a name to begin the error with
+        raise InputError(ARGUMENT, "vehicle", f"a shipped vehicle's name (one of {', '.join(list_vehicles())}) or the "
+                         "path of a vehicle JSON file", text)
     if name not in list_vehicles():
         raise InputError(text, "vehicle", f"one of {', '.join(list_vehicles())} or a path to a vehicle JSON file"
                          + bare_name_hint(text, ".json"))
