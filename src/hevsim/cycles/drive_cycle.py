@@ -14,9 +14,9 @@ from hevsim.limits import MAX_ACCELERATION_MPS2, MAX_GRADE_ANY, MAX_SPEED_MPS, c
 def _frozen(name: str, field: str, values: object) -> np.ndarray:
     """A read-only float64 copy, so a cycle can be shared without being changed behind its back.
     Only numbers (not text, not a table: one column each) are accepted."""
-    kind = np.asarray(values).dtype.kind if not hasattr(values, "columns") else "table"
+    kind = _kind(values)
     if kind not in "iuf":
-        got = type(values).__name__ if kind in ("table", "O") else f"an array of {np.asarray(values).dtype}"
+        got = type(values).__name__ if kind in ("table", "ragged", "O") else f"an array of {np.asarray(values).dtype}"
         raise InputError(name, field, "a 1-D sequence of numbers", got)
     if (isinstance(values, np.ndarray) and values.dtype == np.float64 and values.base is None
             and not values.flags.writeable):
@@ -24,6 +24,17 @@ def _frozen(name: str, field: str, values: object) -> np.ndarray:
     array = np.array(values, dtype=np.float64, copy=True)
     array.flags.writeable = False
     return array
+
+
+def _kind(values: object) -> str:
+    """NumPy's kind of the array ``values`` make; "table" for a DataFrame, "ragged" for rows of
+    unequal length (of which NumPy makes no array)."""
+    if hasattr(values, "columns"):
+        return "table"
+    try:
+        return np.asarray(values).dtype.kind
+    except ValueError:
+        return "ragged"
 
 
 def _seconds(origin: str, field: str, value: object) -> float:
