@@ -132,6 +132,8 @@ def test_a_cycle_of_the_wrong_type(cycle, fragment: str) -> None:
     ([[0, 1], [2, 3]], [0, 1], "time_s: expected a 1-D array of at least two times"),
     ([0, [1, 2]], [0, 1], "time_s: expected a 1-D sequence of numbers, got 'list'"),  # had raised NumPy's ValueError
     ([0, 1], [[0], [1, 2]], "speed_mps: expected a 1-D sequence of numbers, got 'list'"),
+    # the value under the mask had been driven as if it were data
+    ([0, 1, 2], np.ma.masked_array([0.0, 99.0, 0.0], [0, 1, 0]), "speed_mps: expected numbers with none missing"),
 ])
 def test_a_drive_cycle_of_the_wrong_shape_or_type(time, speed, fragment: str) -> None:
     with pytest.raises(hevsim.InputError) as error:

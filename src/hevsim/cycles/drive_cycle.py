@@ -18,6 +18,9 @@ def _frozen(name: str, field: str, values: object) -> np.ndarray:
     if kind not in "iuf":
         got = type(values).__name__ if kind in ("table", "ragged", "O") else f"an array of {np.asarray(values).dtype}"
         raise InputError(name, field, "a 1-D sequence of numbers", got)
+    if np.ma.is_masked(values):  # NumPy's copy keeps the values under the mask, which would be driven as data
+        raise InputError(name, field, "numbers with none missing (no masked values)",
+                         f"{np.ma.count_masked(values)} masked")
     if (isinstance(values, np.ndarray) and values.dtype == np.float64 and values.base is None
             and not values.flags.writeable):
         return values  # read-only and its own memory already: a copy would only double a long cycle's
