@@ -841,6 +841,13 @@ def rows(column: str, keep):
      ("soc: expected values from at most 0.2 to at least 0.95", "SOC window", "got (0.3, 1.0)")),
     ("insight2000", "battery.table_file", "insight_battery_module.csv", rows("soc", lambda s: (s > 0.05) & (s < 0.95)),
      ("soc: expected values from at most 0 to at least 1", "no SOC window", "got (0.1, 0.9)")),
+    # FASTSim's curves against the fraction of full power: the Leaf's held its 0.95 at 40 % up to full power
+    ("leaf2016", "machine.efficiency_file", "fastsim_leaf2016_motor_efficiency.csv",
+     rows("power_fraction", lambda f: f <= 0.4), ("power_fraction: expected values from at most 0 to at least 1",
+                                                  "no power to full power", "got (0.0, 0.4)")),
+    ("fusion2012", "engine.efficiency_file", "fastsim_fusion2012_engine_efficiency.csv",
+     rows("power_fraction", lambda f: f >= 0.1), ("power_fraction: expected values from at most 0 to at least 1",
+                                                  "got (0.1, 1.0)")),
 ])
 def test_a_table_short_of_where_the_model_reads_it_is_refused(tmp_path: Path, vehicle: str, key: str, shipped: str,
                                                                 change, fragments: tuple[str, ...]) -> None:

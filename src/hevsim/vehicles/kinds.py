@@ -181,6 +181,7 @@ def efficiency_curve(path: Path, least_peak: float = tables.MIN_PEAK_MACHINE_EFF
     0.01, had run a Fusion at 686 L/100 km)."""
     fraction, efficiency = tables.curve(path, "power_fraction", ("efficiency",))
     tables.require(path, "power_fraction", fraction, "values in [0, 1]", (fraction >= 0.0) & (fraction <= 1.0))
+    tables.axis_covers(path, "power_fraction", fraction, 0.0, 1.0, "no power to full power, where the model reads it")
     tables.require(path, "efficiency", efficiency, "values in (0, 1]", (efficiency > 0.0) & (efficiency <= 1.0))
     if np.max(efficiency) < least_peak:
         raise InputError(path, "efficiency", f"a curve whose best efficiency is at least {least_peak:.0%} "
