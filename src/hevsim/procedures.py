@@ -29,7 +29,7 @@ from .cycles import DriveCycle, load_cycle
 from .errors import InputError
 from .powertrains import TOPOLOGIES
 from .results import Result, Summary, fuel_economy
-from .simulate import as_cycle, as_vehicle, initial_soc_range, no_warm_up_model, simulate
+from .simulate import as_cycle, as_vehicle, checked_sink, initial_soc_range, no_warm_up_model, simulate
 from .units import L_PER_US_GALLON, M_PER_MILE
 from .vehicles import Vehicle
 
@@ -336,7 +336,7 @@ def hwfet_epa(vehicle: Vehicle | str, dt: float | None = None, *, trace: bool = 
     """EPA highway test (40 CFR 600 subpart B): one HWFET to precondition (from a cold engine
     and ``soc_initial``, default the vehicle file's), then the measured HWFET from the state it
     left."""
-    vehicle = engine_tested(as_vehicle(vehicle), "hwfet_epa")
+    vehicle, trace_to = engine_tested(as_vehicle(vehicle), "hwfet_epa"), checked_sink(trace_to)  # before a run
     hwfet = load_cycle(TEST_CYCLES["hwfet_epa"])
     ambient = parameter(vehicle, "ambient_c") if has_warm_up_model(vehicle) else None
     warm_up = simulate(vehicle, hwfet, dt, engine_temperature_c=ambient, trace=False, soc_initial=soc_initial)
@@ -349,7 +349,9 @@ def hwfet_epa(vehicle: Vehicle | str, dt: float | None = None, *, trace: bool = 
 def first_run_only(trace_to: TraceSink | None, phases: int = 1):
     """``sink(phase)``: for the first ``phases`` runs (the raw test) a function passing each piece
     of their trace to ``trace_to(phase, piece)``; None for every later run (the repetitions that
-    balance the charge, whose traces nobody reads)."""
+    balance the charge, whose traces nobody reads). ``trace_to`` is checked here, before it is
+    wrapped: ``functools.partial`` of what is no function raises a TypeError."""
+    checked_sink(trace_to)
     calls = itertools.count()
 
     def sink(phase: str):

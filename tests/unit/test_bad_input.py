@@ -409,6 +409,20 @@ def test_simulate_refuses_wrong_types(keywords: dict, fragment: str) -> None:
     one_line(error, fragment)
 
 
+@pytest.mark.parametrize("test, keywords, fragment", [
+    # had raised functools' TypeError ('the first argument must be callable'), after a run for hwfet_epa
+    ("single_cycle", {"cycle": "nycc", "trace_to": 5}, "argument: trace_to: expected a function"),
+    ("hwfet_epa", {"trace_to": "trace.csv"}, "argument: trace_to: expected a function"),
+    ("ftp75", {"trace_to": 5}, "argument: trace_to: expected a function"),
+])
+def test_the_test_procedures_refuse_wrong_types(test: str, keywords: dict, fragment: str) -> None:
+    from hevsim import procedures
+
+    with pytest.raises(hevsim.InputError) as error:
+        getattr(procedures, test)("thesis", **keywords)
+    one_line(error, fragment)
+
+
 @pytest.mark.parametrize("overrides, fragment", [
     ({"chassis.mass_kg": ["1000", "1200"]}, "chassis.mass_kg: expected finite numbers"),
     ({"chassis.mass_kg": "1000"}, "chassis.mass_kg: expected finite numbers"),
