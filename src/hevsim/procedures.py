@@ -29,7 +29,7 @@ from .cycles import DriveCycle, load_cycle
 from .errors import InputError
 from .powertrains import TOPOLOGIES
 from .results import Result, Summary, fuel_economy
-from .simulate import as_cycle, as_vehicle, checked_sink, initial_soc_range, no_warm_up_model, simulate
+from .simulate import as_cycle, as_vehicle, check_flag, checked_sink, initial_soc_range, no_warm_up_model, simulate
 from .units import L_PER_US_GALLON, M_PER_MILE
 from .vehicles import Vehicle
 
@@ -289,6 +289,7 @@ def ftp75(vehicle: Vehicle | str, dt: float | None = None, *, warm_up_model: boo
     engine warm-up model runs it). ``soc_initial``: the raw test's first SOC (default: the
     vehicle file's)."""
     vehicle = engine_tested(as_vehicle(vehicle), "ftp75")
+    warm_up_model = check_flag("warm_up_model", warm_up_model)  # "False" is true
     udds = load_cycle(TEST_CYCLES["ftp75"])
     phases = ftp_phases(vehicle)
     cold, stabilised, hot, *hot_stabilised = (

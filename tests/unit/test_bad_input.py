@@ -414,6 +414,8 @@ def test_simulate_refuses_wrong_types(keywords: dict, fragment: str) -> None:
     ("single_cycle", {"cycle": "nycc", "trace_to": 5}, "argument: trace_to: expected a function"),
     ("hwfet_epa", {"trace_to": "trace.csv"}, "argument: trace_to: expected a function"),
     ("ftp75", {"trace_to": 5}, "argument: trace_to: expected a function"),
+    # any text is true: warm_up_model="False" had run the test from a cold engine
+    ("ftp75", {"warm_up_model": "False"}, "argument: warm_up_model: expected True or False, got 'False'"),
 ])
 def test_the_test_procedures_refuse_wrong_types(test: str, keywords: dict, fragment: str) -> None:
     from hevsim import procedures
