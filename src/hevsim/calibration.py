@@ -194,10 +194,7 @@ def check_finite_figures(vehicle: Vehicle, targets: tuple[Target, ...], figures_
 def checked_bounds(vehicle: Vehicle, parameters) -> dict[str, tuple[float, float]]:
     """Each parameter's (low, high) bounds: given, within the schema's range, or that range
     (``schema_bounds``); ``InputError`` for a path the vehicle cannot vary, a count, or none."""
-    if isinstance(parameters, str) or not parameters:
-        raise InputError(SOURCE, "parameters", "a non-empty list of schema paths, such as "
-                                               "'chassis.rolling_resistance_coefficient'", parameters)
-    given = dict(parameters) if isinstance(parameters, Mapping) else dict.fromkeys(parameters)
+    given = named_parameters(parameters)
     bounds = {}
     for name, pair in given.items():
         try:
@@ -221,6 +218,19 @@ def checked_bounds(vehicle: Vehicle, parameters) -> dict[str, tuple[float, float
             raise InputError(SOURCE, name, f"(low, high) bounds around the vehicle's own value {own:g}", pair)
         bounds[name] = (low, high)
     return bounds
+
+
+def named_parameters(parameters) -> dict:
+    """``{path: (low, high) or None}`` of the paths, or the mapping, given; ``InputError`` for
+    anything else (a path alone, a number, a list of lists: no paths to look up)."""
+    try:
+        given = dict(parameters) if isinstance(parameters, Mapping) else dict.fromkeys(parameters)
+    except TypeError:  # not iterable, or its items unhashable
+        given = {}
+    if isinstance(parameters, str) or not given:
+        raise InputError(SOURCE, "parameters", "a non-empty list of schema paths, such as "
+                                               "'chassis.rolling_resistance_coefficient'", parameters)
+    return given
 
 
 def schema_bounds(owner, name: str) -> tuple[float, float]:

@@ -90,6 +90,9 @@ def test_rolling_resistance_on_the_highway_test():
     ({CRR: ("a", "b")}, [("hwfet_epa", 89.7, 0.37)], CRR),
     # beyond the schema's (0, 0.05]: had failed in the fit, naming a value the user never gave
     ({CRR: (-0.01, 0.2)}, [("hwfet_epa", 89.7, 0.37)], CRR),
+    # no paths to look up: had raised TypeError ('int' object is not iterable, unhashable type: 'list')
+    (5, [("hwfet_epa", 89.7, 0.37)], "parameters"),
+    ([[CRR]], [("hwfet_epa", 89.7, 0.37)], "parameters"),
 ])
 def test_bad_input_is_one_line(parameters, targets, field):
     with pytest.raises(InputError) as error:
