@@ -130,6 +130,10 @@ def test_a_cycle_of_the_wrong_type(cycle, fragment: str) -> None:
     (["0", "1"], [0, 1], "time_s: expected a 1-D sequence of numbers"),
     ([0, 1], [0, None], "speed_mps: expected a 1-D sequence of numbers"),
     ([[0, 1], [2, 3]], [0, 1], "time_s: expected a 1-D array of at least two times"),
+    ([0, [1, 2]], [0, 1], "time_s: expected a 1-D sequence of numbers, got 'list'"),  # had raised NumPy's ValueError
+    ([0, 1], [[0], [1, 2]], "speed_mps: expected a 1-D sequence of numbers, got 'list'"),
+    # the value under the mask had been driven as if it were data
+    ([0, 1, 2], np.ma.masked_array([0.0, 99.0, 0.0], [0, 1, 0]), "speed_mps: expected numbers with none missing"),
 ])
 def test_a_drive_cycle_of_the_wrong_shape_or_type(time, speed, fragment: str) -> None:
     with pytest.raises(hevsim.InputError) as error:
@@ -405,6 +409,22 @@ def test_simulate_refuses_wrong_types(keywords: dict, fragment: str) -> None:
     one_line(error, fragment)
 
 
+@pytest.mark.parametrize("test, keywords, fragment", [
+    # had raised functools' TypeError ('the first argument must be callable'), after a run for hwfet_epa
+    ("single_cycle", {"cycle": "nycc", "trace_to": 5}, "argument: trace_to: expected a function"),
+    ("hwfet_epa", {"trace_to": "trace.csv"}, "argument: trace_to: expected a function"),
+    ("ftp75", {"trace_to": 5}, "argument: trace_to: expected a function"),
+    # any text is true: warm_up_model="False" had run the test from a cold engine
+    ("ftp75", {"warm_up_model": "False"}, "argument: warm_up_model: expected True or False, got 'False'"),
+])
+def test_the_test_procedures_refuse_wrong_types(test: str, keywords: dict, fragment: str) -> None:
+    from hevsim import procedures
+
+    with pytest.raises(hevsim.InputError) as error:
+        getattr(procedures, test)("thesis", **keywords)
+    one_line(error, fragment)
+
+
 @pytest.mark.parametrize("overrides, fragment", [
     ({"chassis.mass_kg": ["1000", "1200"]}, "chassis.mass_kg: expected finite numbers"),
     ({"chassis.mass_kg": "1000"}, "chassis.mass_kg: expected finite numbers"),
@@ -551,7 +571,7 @@ def test_soc_initial_on_a_car_without_a_battery_is_refused(capsys) -> None:
     (["run", "--vehicle", "insight2000", "--cycle", "nycc", "--compare-optimal", "--plot", "{tmp}/co.png"],
      "--plot: expected no --plot with --compare-optimal, which draws no plot"),
     (["vehicles", "--show", "{tmp}/notes.txt"], "notes.txt: line 1: expected valid JSON"),  # had printed it
-    (["vehicles", "--show", ""], "vehicle: expected one of"),  # had listed the vehicles
+    (["vehicles", "--show", ""], "--show: expected a shipped vehicle's name (one of"),  # had listed the vehicles
 ])
 def test_conflicting_or_wrong_command_line_arguments(tmp_path: Path, capsys, args: list[str], fragment: str) -> None:
     (tmp_path / "notes.txt").write_text("not a vehicle\n")
@@ -837,6 +857,13 @@ def rows(column: str, keep):
      ("soc: expected values from at most 0.2 to at least 0.95", "SOC window", "got (0.3, 1.0)")),
     ("insight2000", "battery.table_file", "insight_battery_module.csv", rows("soc", lambda s: (s > 0.05) & (s < 0.95)),
      ("soc: expected values from at most 0 to at least 1", "no SOC window", "got (0.1, 0.9)")),
+    # FASTSim's curves against the fraction of full power: the Leaf's held its 0.95 at 40 % up to full power
+    ("leaf2016", "machine.efficiency_file", "fastsim_leaf2016_motor_efficiency.csv",
+     rows("power_fraction", lambda f: f <= 0.4), ("power_fraction: expected values from at most 0 to at least 1",
+                                                  "no power to full power", "got (0.0, 0.4)")),
+    ("fusion2012", "engine.efficiency_file", "fastsim_fusion2012_engine_efficiency.csv",
+     rows("power_fraction", lambda f: f >= 0.1), ("power_fraction: expected values from at most 0 to at least 1",
+                                                  "got (0.1, 1.0)")),
 ])
 def test_a_table_short_of_where_the_model_reads_it_is_refused(tmp_path: Path, vehicle: str, key: str, shipped: str,
                                                                 change, fragments: tuple[str, ...]) -> None:
@@ -926,3 +953,17 @@ def test_a_file_named_like_a_shipped_name_is_told_how_to_be_read(tmp_path: Path,
     assert err.rstrip().endswith(f"(a file is read by a path with a {suffix} suffix or a folder in it: ./no_ext)")
     code, _, err = in_process(["run", "--vehicle", "insight2000", "--cycle", "no_such_cycle"], capsys)
     assert code == 2 and "folder in it" not in err  # no file of that name: the shipped names alone
+
+
+@pytest.mark.parametrize("args, option", [(["run", "--vehicle", "insight2000", "--cycle", ""], "--cycle"),
+                                          (["run", "--vehicle", " ", "--cycle", "nycc"], "--vehicle"),
+                                          (["vehicles", "--show", ""], "--show")])
+def test_a_blank_name_is_named_by_its_option(capsys, args: list[str], option: str) -> None:
+    """A blank name (an unset shell variable) had been the error's source: ': cycle: expected one
+    of ...', naming nothing."""
+    code, out, err = in_process(args, capsys)
+    assert code == 2 and out == "" and len(err.splitlines()) == 1, err
+    assert err.startswith(f"hevsim: error: {option}: expected a shipped ") and "or the path of a" in err
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_cycle("") if option == "--cycle" else hevsim.load_vehicle("")
+    one_line(error, f"argument: {'cycle' if option == '--cycle' else 'vehicle'}: expected a shipped ")
