@@ -106,3 +106,16 @@ def test_the_power_splits_engine_request_is_judged_with_the_soc_as_it_falls() ->
     assert 0.9 < share < 1.0
     soc = 0.555541 - 0.000684 * share
     assert power_split.request_excess(p, soc, v, v_next, v_next - v, share) == pytest.approx(0.0, abs=1e-3)
+
+
+def test_a_gear_held_below_the_schedule_is_left_within_the_step_where_a_higher_one_delivers() -> None:
+    """The thesis set on SC03: kicked down to 1st, at 288.00 s a fine step finds 2nd delivering
+    at full load again and shifts up. The 1 s step from 288 s, asked its mean speed's torque,
+    which 2nd cannot give, had stayed in 1st at 5,300 rpm (3.17 g against the fine run's 1.62 g
+    over that second); tested at its start (``crank.gear_crossing``), it shifts up there too."""
+    coarse = hevsim.simulate("thesis", "sc03", 1.0).trace.set_index("time_s")
+    fine = hevsim.simulate("thesis", "sc03", 0.01).trace
+    assert fine["gear"].iloc[28800] == 2 and fine["gear"].iloc[28799] == 1  # 288.00 s, and just before
+    assert coarse.loc[287.0, "gear"] == 1 and coarse.loc[288.0, "gear"] == 2
+    second = fine.iloc[28800:28900]
+    assert coarse.loc[288.0, "fuel_rate_g_s"] == pytest.approx(second["fuel_rate_g_s"].mean(), rel=0.02)

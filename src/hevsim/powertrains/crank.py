@@ -638,10 +638,14 @@ def gear_crossing(strategy, advance):
     with the acceleration and grade of the piece (``gear_at``): the piece's mean acceleration, not
     the one a fine step's driver asks there, which is higher at its start where the car is behind
     the trace (its kick-down at 14 s, 1.85 against 2.05 m/s², is still a step late at 1 s). Asked
-    only of a piece that reached its aim, its point at
-    a binding limit with the clutch engaged and the wheels driven (a gear changes within a piece
-    only where it stops or starts delivering; the speed schedule's changes are ``boundary``'s):
-    the common piece costs one comparison. Not of a piece that fell behind: its strategy has
+    only of a piece that reached its aim with the clutch engaged and the wheels driven, its point
+    at a binding limit or in a gear below the schedule's (a kick-down still in force): a gear
+    changes within a piece only where it stops or starts delivering, and the speed schedule's
+    changes are ``boundary``'s. The second: a 1 s step of the `thesis` set on SC03 at 288 s,
+    asked its mean's 605 N·m at 13.7 m/s, stayed in 1st, where 2nd at full load gives 603 N·m and
+    a fine step is back in 2nd from 288.00 s (1.55 g more fuel in that step; on LA92 such steps
+    had summed to −0.55 % of the cycle's fuel, now −0.05 %). The common piece costs a comparison
+    or two. Not of a piece that fell behind: its strategy has
     already gone down the gears for the one that gives the most (or may not shift yet), so the
     powertrain, not the gear's choice, binds it.
 
@@ -682,8 +686,11 @@ def gear_crossing(strategy, advance):
 
     @inlined
     def crossing(p, maps, state, point, dt_s, v, v_next, aim, grade, spare_point, spare_u, saved, cells):
-        if point[Pt.LIMIT] == NO_LIMIT or point[Pt.CLUTCH] != CLUTCH_ENGAGED or point[Pt.WHEEL_TORQUE_NM] <= 0.0 \
-                or dt_s < 3.0 * MIN_PIECE_S or v_next < aim - SPEED_TOLERANCE_MPS * (1.0 + aim):
+        if point[Pt.CLUTCH] != CLUTCH_ENGAGED or point[Pt.WHEEL_TORQUE_NM] <= 0.0 or dt_s < 3.0 * MIN_PIECE_S \
+                or v_next < aim - SPEED_TOLERANCE_MPS * (1.0 + aim):
+            return np.nan
+        if point[Pt.LIMIT] == NO_LIMIT and point[Pt.GEAR] >= 1.0 + schedule_gear(
+                p, maps, 0.5 * (v + v_next), int(state[S.ENGAGED_GEAR]) - 1):
             return np.nan
         gear = point[Pt.GEAR]
         first = gear_at(p, maps, state, point, dt_s, 0.0, v, v_next, aim, grade, spare_point, spare_u, saved, cells)
