@@ -51,9 +51,9 @@ def test_epa_figure_within_the_predictions_across_the_knobs(validation, test):
     assert ends.min() - 2 * sigma <= epa <= ends.max() + 2 * sigma
 
 
-@pytest.mark.xfail(strict=True, reason="with the highway test matched by any one knob the city reads 68.5 to 69.7 "
-                                       "mpg (+1.1 to +2.8 %): the EPA's 67.8 lies 0.08 mpg below that spread less "
-                                       "twice the label's rounding; the car reads +3.1 % city and +1.0 % highway")
+@pytest.mark.xfail(strict=True, reason="with the highway test matched by any one knob the city reads 68.6 to 69.7 "
+                                       "mpg (+1.1 to +2.8 %): the EPA's 67.8 lies 0.13 mpg below that spread less "
+                                       "twice the label's rounding; the car reads +3.2 % city and +1.0 % highway")
 def test_epa_city_within_the_knob_spread(validation):
     _, knobs = validation
     epa, sigma = EPA["ftp75"]
