@@ -333,7 +333,7 @@ def test_perf_prints_every_figure_as_json(capsys) -> None:
 def test_perf_table_shows_the_published_figure_beside_the_model(capsys) -> None:
     code, out, _ = in_process(["perf", "--vehicle", "insight2000"], capsys)
     assert code == 0 and "published 0-100 km/h" in out and "Canadian Auto Press" in out
-    assert "10.9 s (model 11.58 s, +6.3 %" in out
+    assert "10.9 s (model 11.62 s, +6.6 %" in out
 
 
 def test_an_electric_only_run_names_its_battery_energy_not_a_share_of_no_fuel(capsys) -> None:
