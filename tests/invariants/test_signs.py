@@ -28,7 +28,8 @@ def one_piece(trace, vehicle) -> np.ndarray:
     columns from its longest piece): those whose speed, from its start to the speed the driver
     aims at, crosses none of the speeds at which a choice of the hybrid can change (an upshift
     speed; the gearbox input at the engine's idle or launch speed, in any gear; the strategy's
-    lowest regeneration speed and its engine-off speed)."""
+    lowest regeneration speed and its engine-off speed), the gear's minimum time does not run
+    out and the gear does not change."""
     r = vehicle.spec.chassis.wheel_radius_m
     ratios = vehicle.maps.overall_ratios * parameter(vehicle, "final_drive_scale")
     edges = np.concatenate([vehicle.maps.upshift_speeds_mps,
@@ -42,7 +43,12 @@ def one_piece(trace, vehicle) -> np.ndarray:
     low, high = np.minimum(speed, aim), np.maximum(speed, aim)
     crossed = ((edges[None, :] >= low[:, None]) & (edges[None, :] <= high[:, None])).any(axis=1)
     crossed[-1] = True  # the last step's aim is not in the trace
-    return ~crossed
+    # cut where the gear's minimum time runs out (crank.settle_share), or where the gear changed
+    # (a kick-down or its end found within the step: crank.gear_crossing)
+    held_s = parameter(vehicle, "min_time_in_gear_s") - trace.time_in_gear_s.to_numpy()
+    settles = (trace.engaged_gear.to_numpy() > 0.0) & (held_s > 0.0) & (held_s < DT)
+    shifted = trace.shift_reason.astype(str).to_numpy() != "none"
+    return ~(crossed | settles | shifted)
 
 
 @pytest.fixture(scope="module", params=["insight2000", "thesis"])
