@@ -147,7 +147,9 @@ def compile_loop(declaration: Declaration, strategy, boundary, advance, max_piec
         force_pt = point[c_wheel - point_at] / r
         if v <= 0.0 and aim <= 0.0:  # parked: the brakes hold the car, no force does work
             v_next = accel = 0.0
-            friction = max(vehicle.grade_force(mass, g, theta) - force_pt, 0.0)
+            # |M·g·sin θ − F_pt|, N: the brakes hold against the grade whichever way it pulls (facing
+            # downhill the force had read 0 N, where the Insight on a 15 % descent needs 1,455 N)
+            friction = abs(vehicle.grade_force(mass, g, theta) - force_pt)
         else:
             friction = brakes.friction_force(force_asked, force_pt)
             if delivered:
