@@ -150,6 +150,7 @@ CHARGE_SUSTAINING = False
 # the kick-down where the gear stops delivering within a step (``crank.gear_crossing``); the lumped
 # model has no gear, its points no engaged clutch, and is never cut for it
 STRATEGIES = {"shift_schedule": compile_strategy(DECLARATION, shift_schedule, shift_boundary, advance,
+                                                 crank.CRANK_MAX_PIECES,
                                                  crossing=crank.gear_crossing(shift_schedule, advance))}
 
 

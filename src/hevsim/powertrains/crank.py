@@ -64,6 +64,11 @@ NO_LIMIT, ENGINE_TORQUE, ENGINE_SPEED, ENGINE_STOPPED = range(4)
 # torque curves at idle (a restart's drag); a topology's own cells follow from CRANK_CELLS.
 CURVE_CELL, FUEL_CELLS, GEARBOX_CELLS, IDLE_CELL = 0, (1, 2), (3, 4), 5
 CRANK_CELLS = 6
+# Pieces a step may be cut into: a hard stop within one step crosses every downshift speed and then
+# the input's launch and idle speeds. With the loop's default of 4 the last piece, engaged at its
+# mean speed, dragged the crank to rest (advisor_small_conventional from 15 m/s to rest in 1 s:
+# the engine stalled, and restarted the next step on no energy, 417 J).
+CRANK_MAX_PIECES = 16
 LAUNCH_BISECTIONS = 30  # a knot interval of the engine map (≤ 100 rad/s) to below 1e-6 rad/s
 GEARBOX_ITERATIONS = 4  # T_w = N·T_in − T_loss(T_w): the loss map's slope is far below 1, a few suffice
 
@@ -610,10 +615,27 @@ def crank_boundary(p, maps, state, v: float, v_next: float, dt_s: float) -> floa
                     run_down_share(p, maps, state, v, v_next, dt_s))
 
 
+@compiled
+def declutch_s(p, point: np.ndarray, dt_s: float) -> float:
+    """The time into a piece, s, at which a crank engaged at its mean speed falls to idle, less
+    MIN_PIECE_S (the loop ends the piece that much past it); NaN if it ends at idle or above. The
+    crank turns with the gearbox input, linear in time from ω₀ = 2·ω_mid − ω₁ to ω₁: it reaches
+    ω_idle at dt·(ω₀ − ω_idle)/(ω₀ − ω₁). Past it the driver declutches; a piece engaged to its end
+    had dragged the engine below idle, to rest on a hard stop."""
+    if point[Pt.CLUTCH] != CLUTCH_ENGAGED:
+        return np.nan
+    idle, end = p[P.ENGINE_IDLE_SPEED_RAD_S], point[Pt.ENGINE_SPEED_END_RAD_S]
+    start = 2.0 * point[Pt.ENGINE_SPEED_RAD_S] - end
+    if not end < idle * (1.0 - 1e-9) or start <= idle:
+        return np.nan
+    return max(dt_s * (start - idle) / (start - end) - MIN_PIECE_S, 0.0)
+
+
 def gear_crossing(strategy, advance):
     """The ``crossing`` (``loop.compile_loop``) of a strategy that chooses the gear on this crank:
     the time into a piece at which the gear the strategy chose at the piece's mean speed stops
-    being the one it would choose at that instant, NaN if it is the same throughout.
+    being the one it would choose at that instant, NaN if it is the same throughout; first, where
+    a piece engaged to its end falls to idle (``declutch_s``).
 
     A step is evaluated at its mean speed, and a gear that delivers there may not at the step's
     start (the car slower: the engine's full load lower, the road load less but the same
@@ -669,6 +691,9 @@ def gear_crossing(strategy, advance):
 
     @inlined
     def crossing(p, maps, state, point, dt_s, v, v_next, aim, grade, spare_point, spare_u, saved, cells):
+        stall_s = declutch_s(p, point, dt_s)
+        if stall_s == stall_s:  # (not NaN)
+            return stall_s
         if point[Pt.LIMIT] == NO_LIMIT or point[Pt.CLUTCH] != CLUTCH_ENGAGED or point[Pt.WHEEL_TORQUE_NM] <= 0.0 \
                 or dt_s < 3.0 * MIN_PIECE_S or v_next < aim - SPEED_TOLERANCE_MPS * (1.0 + aim):
             return np.nan

@@ -562,7 +562,7 @@ def recharge_efficiency(parameters: np.ndarray) -> float:
 
 # Does a fuel figure need its battery brought back to where it began (SOC correction)?
 CHARGE_SUSTAINING = True
-STRATEGIES = {name: compile_strategy(DECLARATION, strategy, boundary, advance,
+STRATEGIES = {name: compile_strategy(DECLARATION, strategy, boundary, advance, crank.CRANK_MAX_PIECES,
                                      crossing=crank.gear_crossing(strategy, advance))
               for name, strategy in (("thesis_rules", strategy_of(thesis_rules)),
                                      ("honda_ima", strategy_of(honda_ima)))}
