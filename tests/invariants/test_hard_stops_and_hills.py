@@ -29,6 +29,7 @@ def below_idle_running(trace, idle_rad_s: float) -> list[str]:
     return [f"step {k} (t = {trace.time_s.iloc[k]:g} s): engine at {speed[k]:.6g} rad/s" for k in bad[:5]]
 
 
+@pytest.mark.filterwarnings("ignore::hevsim.OffSampleStepWarning")  # 0.5 s to rest: a 1 s step cuts across it
 @pytest.mark.parametrize("name", CRANKED)
 @pytest.mark.parametrize("dt", [1.0, 0.5])
 @pytest.mark.parametrize("speed_mps, within_s", [(15.0, 1.0), (30.0, 2.0), (40.0, 0.5)])
