@@ -82,7 +82,6 @@ def test_cost_to_go_never_leaks_out_of_an_infeasible_node():
     assert dp.future_cost(row, -0.5, 0.1, PENALTY_G) == pytest.approx(0.05 * PENALTY_G)
 
 
-
 @pytest.mark.parametrize("soc", [0.1, 0.95])
 def test_the_dp_refuses_a_start_outside_its_window(soc):
     """From 0.1, below the Insight's window (0.2 to 0.8), the DP had planned from its floor, ended
