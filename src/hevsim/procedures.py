@@ -29,7 +29,8 @@ from .cycles import DriveCycle, load_cycle
 from .errors import InputError
 from .powertrains import TOPOLOGIES
 from .results import Result, Summary, fuel_economy
-from .simulate import as_cycle, as_vehicle, check_flag, checked_sink, initial_soc_range, no_warm_up_model, simulate
+from .simulate import (as_cycle, as_vehicle, check_dp_start, check_flag, checked_sink, initial_soc_range,
+                       initial_soc_range_of_dp, no_warm_up_model, simulate)
 from .units import L_PER_US_GALLON, M_PER_MILE
 from .vehicles import Vehicle
 
@@ -265,6 +266,8 @@ def single_cycle(vehicle: Vehicle | str, cycle: DriveCycle | str, dt: float | No
     piece)`` receives the raw run's trace as it is made; ``strategy`` replaces the vehicle's
     own (see ``simulate``)."""
     vehicle, cycle = as_vehicle(vehicle), as_cycle(cycle)
+    if strategy == "dp" and soc_initial is None:  # the balance's runs name the SOC they start from as soc_initial
+        check_dp_start(vehicle, vehicle.parameters, None)
     raw_sink = first_run_only(trace_to)
 
     def run(soc: float | None) -> tuple[Result, ...]:
@@ -276,7 +279,8 @@ def single_cycle(vehicle: Vehicle | str, cycle: DriveCycle | str, dt: float | No
         corr = SocCorrection("not_applicable", 1, results[0].summary.soc_start, net_battery_j(results), 0.0)
         return assemble(cycle.name, vehicle, [results], corr, weights=None)
     soc0 = parameter(vehicle, "soc_initial") if soc_initial is None else soc_initial
-    repetitions, corr = charge_balance(run, soc0, initial_soc_range(vehicle))
+    soc_range = initial_soc_range_of_dp(vehicle) if strategy == "dp" else initial_soc_range(vehicle)
+    repetitions, corr = charge_balance(run, soc0, soc_range)
     return assemble(cycle.name, vehicle, repetitions, corr, weights=None)
 
 

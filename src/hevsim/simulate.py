@@ -262,6 +262,8 @@ def simulate(vehicle: Vehicle | str | Path, cycle: DriveCycle | str | Path, dt: 
     steps = prepared.uniform.time_s.size - 1
     state = topology.initial_state(parameters, prepared.uniform.speed_mps[0])
     strategy = check_strategy(vehicle, strategy)
+    if strategy == "dp":
+        check_dp_start(vehicle, parameters, soc_initial)
     if strategy == vehicle.strategy:
         loops, maps, optimum = topology.STRATEGIES[strategy], vehicle.maps, {}
     else:
@@ -296,6 +298,30 @@ def check_strategy(vehicle: Vehicle, strategy: object) -> str:
                          f"{', '.join(OPTIMISING_STRATEGIES)}",
                          strategy if isinstance(strategy, str) else type(strategy).__name__)
     return strategy
+
+
+def initial_soc_range_of_dp(vehicle: Vehicle) -> tuple[float, float]:
+    """The SOCs a run of ``vehicle`` by strategy dp may start from: its grid, the control window
+    (the battery's, ``initial_soc_range``, for a car the DP cannot drive, which it refuses)."""
+    declaration = TOPOLOGIES[vehicle.kind].DECLARATION
+    if "soc_low" not in declaration.parameters:
+        return initial_soc_range(vehicle)
+    return float(vehicle.parameters[declaration.P.SOC_LOW]), float(vehicle.parameters[declaration.P.SOC_HIGH])
+
+
+def check_dp_start(vehicle: Vehicle, parameters: np.ndarray, soc_initial: float | None) -> None:
+    """InputError unless the DP's run starts within its SOC grid, the control window: from below
+    it the DP had planned from a node off its grid (the Insight from 0.1 on NYCC: a price of
+    stored charge below zero), from above it had found no control."""
+    declaration = TOPOLOGIES[vehicle.kind].DECLARATION
+    if "soc_low" not in declaration.parameters:  # no hybrid: the optimiser refuses it
+        return
+    (low, high), start = initial_soc_range_of_dp(vehicle), float(parameters[declaration.P.SOC_INITIAL])
+    if not low <= start <= high:
+        source, field = (ARGUMENT, "soc_initial") if soc_initial is not None else \
+            (vehicle.source, "battery.soc_initial")
+        raise InputError(source, field, f"a state of charge between {low:g} and {high:g} for strategy dp (its grid "
+                         "is the control window, control.soc_low to soc_high)", start)
 
 
 def checked_sink(trace_to):

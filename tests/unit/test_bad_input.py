@@ -97,6 +97,28 @@ def test_a_bev_cannot_be_started_outside_its_window() -> None:
     one_line(error, "soc_initial: expected a state of charge between 0.05 and 0.95")
 
 
+@pytest.mark.parametrize("soc", [0.1, 0.85])
+def test_the_dp_cannot_be_started_outside_its_grid(tmp_path: Path, soc: float) -> None:
+    """The DP's grid is the control window: from 0.1 it had planned from a node off the grid (a
+    price of stored charge of -525 g, its plan 106 g against 93 g replayed), from 0.85 it had found
+    no control."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate("insight2000", "nycc", soc_initial=soc, strategy="dp")
+    one_line(error, "argument: soc_initial: expected a state of charge between 0.2 and 0.8 for strategy dp", f"{soc}")
+    path = write_vehicle(tmp_path, edit(spec("insight2000"), "battery.soc_initial", soc))
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate(path, "nycc", strategy="dp")
+    one_line(error, f"{path}: battery.soc_initial: expected a state of charge between 0.2 and 0.8 for strategy dp")
+
+
+def test_the_dp_run_of_the_command_line_names_the_files_soc(tmp_path: Path, capsys) -> None:
+    """The charge balance gives each run its SOC, which had been named --soc-initial."""
+    path = write_vehicle(tmp_path, edit(spec("insight2000"), "battery.soc_initial", 0.1))
+    code, _, err = in_process(["run", "--vehicle", str(path), "--cycle", "nycc", "--strategy", "dp"], capsys)
+    assert code == 2 and err == f"hevsim: error: {path}: battery.soc_initial: expected a state of charge between " \
+        "0.2 and 0.8 for strategy dp (its grid is the control window, control.soc_low to soc_high), got 0.1\n"
+
+
 @pytest.mark.parametrize("rows, fragment", [
     ("0,0\n1,2\n1,3\n", "time_s (line 4): expected a time after 1 s"),
     ("0,0\n\n1,nan\n", "speed_mps (line 4): expected a finite number"),
