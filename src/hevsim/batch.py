@@ -31,8 +31,8 @@ from .cycles import DriveCycle
 from .errors import InputError, expectation
 from .limits import check_variants
 from .powertrains import TOPOLOGIES
-from .simulate import (as_cycle, as_vehicle, check_dt, check_flag, check_strategy, initial_soc, prepared_cycle,
-                       simulate, summary_of)
+from .simulate import (as_cycle, as_vehicle, check_dp_start, check_dt, check_flag, check_strategy, initial_soc,
+                       prepared_cycle, simulate, summary_of)
 from .vehicles import Vehicle
 from .vehicles.tables import MAX_BRAKE_EFFICIENCY
 from .vehicles.kinds import SLOTS, check_built, shaping_tables
@@ -121,9 +121,16 @@ def optimised_batch(vehicle: Vehicle, cycle: DriveCycle, variants: Variants, dt:
     """``simulate_batch`` by an optimising strategy: each variant ``simulate``d in turn."""
     rows = []
     shown = (None if variants.count > 1 else True) if progress is None else not progress  # each takes a while
+    vehicles = [Vehicle(vehicle.spec, parameters, vehicle.maps, vehicle.source)
+                for parameters in parameter_rows(vehicle, variants, 0, variants.count)]
+    if strategy == "dp":  # every variant's start checked before the first runs, named as the batch's
+        for one in vehicles:
+            try:
+                check_dp_start(one, one.parameters, None)
+            except InputError as error:
+                raise InputError(SOURCE, error.field, error.expected, error.got) from None
     with numba_threads(workers), tqdm(total=variants.count, unit="variant", disable=shown) as bar:
-        for parameters in parameter_rows(vehicle, variants, 0, variants.count):
-            one = Vehicle(vehicle.spec, parameters, vehicle.maps, vehicle.source)
+        for one in vehicles:
             rows.append(simulate(one, cycle, dt, trace=False, strategy=strategy).summary.flat())
             bar.update()
     return pd.concat([pd.DataFrame(variants.columns), pd.DataFrame(rows)], axis=1)

@@ -111,6 +111,15 @@ def test_the_dp_cannot_be_started_outside_its_grid(tmp_path: Path, soc: float) -
     one_line(error, f"{path}: battery.soc_initial: expected a state of charge between 0.2 and 0.8 for strategy dp")
 
 
+@pytest.mark.parametrize("overrides", [{"battery.soc_initial": [0.5, 0.1]}, {"control.soc_low": [0.2, 0.65]}])
+def test_a_dp_batch_checks_every_variants_start_before_the_first_runs(overrides: dict) -> None:
+    """The second variant's error had come after the first's DP, and named the vehicle file's
+    battery.soc_initial (0.6 in the file)."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate_batch("insight2000", "nycc", overrides, strategy="dp")
+    one_line(error, "simulate_batch: battery.soc_initial: expected a state of charge between", "for strategy dp")
+
+
 def test_the_dp_run_of_the_command_line_names_the_files_soc(tmp_path: Path, capsys) -> None:
     """The charge balance gives each run its SOC, which had been named --soc-initial."""
     path = write_vehicle(tmp_path, edit(spec("insight2000"), "battery.soc_initial", 0.1))
