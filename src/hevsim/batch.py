@@ -36,6 +36,7 @@ from .simulate import (as_cycle, as_vehicle, check_dp_start, check_dt, check_fla
 from .vehicles import Vehicle
 from .vehicles.tables import MAX_BRAKE_EFFICIENCY
 from .vehicles.kinds import SLOTS, check_built, shaping_tables
+from .vehicles.loader import located_table
 
 SOURCE = "simulate_batch"
 CHUNK_VARIANTS = 1024   # variants per parallel pass: memory bound, one progress-bar tick each
@@ -185,11 +186,12 @@ def checked_variants(vehicle: Vehicle, overrides: dict[str, object]) -> Variants
         try:
             variant_spec(vehicle, {path: float(values[index]) for path, values in variants.columns.items()})
             check_built(SOURCE, vehicle.kind, parameter_rows(vehicle, variants, index, index + 1)[0], vehicle.maps,
-                        vehicle.spec)
+                        vehicle.spec, lambda name: located_table(vehicle.source, name))
         except InputError as error:
             if variants.count == 1:
                 raise
-            raise InputError(SOURCE, f"variant {index}: {error.field}", error.expected, error.got) from None
+            table = "" if error.source in (SOURCE, vehicle.source) else f"{error.source}: "  # a table's axis
+            raise InputError(SOURCE, f"variant {index}: {table}{error.field}", error.expected, error.got) from None
     check_heating_value(vehicle, variants)
     return variants
 

@@ -914,6 +914,20 @@ def test_a_table_short_of_where_the_model_reads_it_is_refused_on_the_command_lin
     assert "prius_jpn_motor_torque_limits.csv: speed_rad_s: expected values from at most 0 to at least 700" in err
 
 
+def test_a_table_short_of_where_the_model_reads_it_is_named_by_its_path(tmp_path: Path) -> None:
+    """A copy beside the vehicle file under the shipped table's name had been named by that name
+    alone, as if the shipped table were short; a batch's variant had named its column alone."""
+    table = pd.read_csv(SHIPPED / "data" / "insight_battery_module.csv")
+    table[table.soc <= 0.7].to_csv(tmp_path / "insight_battery_module.csv", index=False)
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, spec("insight2000")))
+    one_line(error, f"{tmp_path / 'insight_battery_module.csv'}: soc: expected values from at most 0 to at least 1")
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate_batch("prius_jpn", "nycc", {"motor.max_speed_rad_s": [600.0, 700.0]})
+    one_line(error, "simulate_batch: variant 1: ", f"{SHIPPED / 'data' / 'prius_jpn_motor_torque_limits.csv'}: "
+             "speed_rad_s: expected values from at most 0 to at least 700")
+
+
 def test_every_shipped_vehicle_reads_its_tables_within_their_axes_or_the_stated_allowances() -> None:
     """The shipped tables load: the one idle below its engine's tables (ADVISOR's 800 rpm on the
     Geo map from 998 rpm, 19.8 %) and the one generating side short of its machine's curve

@@ -424,15 +424,17 @@ def shaping_tables(vehicle) -> tuple[str, ...]:
 BELT_LOADED = {"conventional": conventional, "ima_parallel": ima_hybrid}  # accessories on the engine's belt
 
 
-def check_built(source: str, kind: str, parameters: np.ndarray, maps, spec: VehicleBase | None = None) -> None:
+def check_built(source: str, kind: str, parameters: np.ndarray, maps, spec: VehicleBase | None = None,
+                where: Callable[[str], Path] = Path) -> None:
     """The rules between parts that only the built parameters show (``check_belt_load``,
     ``check_pack_voltage``, ``check_fuel_map_reach``); with the vehicle's ``spec``, which names its
-    tables, ``check_table_reach`` too. InputError naming the key or the table otherwise."""
+    tables, ``check_table_reach`` too, its errors naming the file ``where`` finds a table's name in.
+    InputError naming the key or the table otherwise."""
     check_belt_load(source, kind, parameters, maps)
     check_pack_voltage(source, kind, parameters, maps)
     check_fuel_map_reach(source, kind, parameters, maps)
     if spec is not None:
-        check_table_reach(kind, parameters, maps, spec)
+        check_table_reach(kind, parameters, maps, spec, where)
 
 
 # The machines on a map of each kind: (its key in the vehicle file, its tables' prefix in Maps, the
@@ -443,7 +445,8 @@ MAP_MACHINES = {"ima_parallel": (("motor", "motor", "engine_max_speed_rad_s", Fa
                                 ("motor", "motor", "motor_max_speed_rad_s", True))}
 
 
-def check_table_reach(kind: str, parameters: np.ndarray, maps, spec: VehicleBase) -> None:
+def check_table_reach(kind: str, parameters: np.ndarray, maps, spec: VehicleBase,
+                      where: Callable[[str], Path] = Path) -> None:
     """Every table's axes over the range the model reads it at (``tables.axis_covers``): beyond an
     axis a look-up holds its edge value, and the model would run on it as if it were data. The
     engine's torque curve and fuel map from its lowest running speed (idle; a series genset's
@@ -464,7 +467,8 @@ def check_table_reach(kind: str, parameters: np.ndarray, maps, spec: VehicleBase
         needed = f"the engine runs from its engine.{lowest_key} to its engine.max_speed_rad_s"
         for file, speeds in ((e.torque_curves_file, maps.engine_speed_rad_s[0]),
                              (e.fuel_map_file, maps.fuel_speed_rad_s[0])):
-            tables.axis_covers(file, "speed_rad_s", speeds, lowest, top, needed, tables.IDLE_BELOW_TABLES * speeds[0])
+            tables.axis_covers(where(file), "speed_rad_s", speeds, lowest, top, needed,
+                               tables.IDLE_BELOW_TABLES * speeds[0])
     for key, prefix, top_slot, by_magnitude in MAP_MACHINES.get(kind, ()):
         if "power_curve_machine" in names and value("power_curve_machine") > 0.0:
             continue
@@ -476,23 +480,23 @@ def check_table_reach(kind: str, parameters: np.ndarray, maps, spec: VehicleBase
             top = value(top_slot)
             owner = "engine" if top_slot.startswith("engine") else key
             needed = f"{key} turns from standstill to {owner}.max_speed_rad_s"
-            tables.axis_covers(machine.torque_limits_file, "speed_rad_s", curve_speeds, 0.0, top, needed)
-        tables.axis_covers(machine.efficiency_map_file, "speed_rad_s", getattr(maps, f"{prefix}_speed_rad_s")[0], 0.0,
-                           top, needed)
+            tables.axis_covers(where(machine.torque_limits_file), "speed_rad_s", curve_speeds, 0.0, top, needed)
+        tables.axis_covers(where(machine.efficiency_map_file), "speed_rad_s", getattr(maps, f"{prefix}_speed_rad_s")[0],
+                           0.0, top, needed)
         most = float(np.max(getattr(maps, f"{prefix}_max_torque_nm")))
         torques = getattr(maps, f"{prefix}_torque_nm")[0]
         if by_magnitude:  # read at |T|
-            tables.axis_covers(machine.efficiency_map_file, "torque_Nm", torques, 0.0, most,
+            tables.axis_covers(where(machine.efficiency_map_file), "torque_Nm", torques, 0.0, most,
                                f"the map is read at |T| up to {key}'s torque curve")
         else:
-            tables.axis_covers(machine.efficiency_map_file, "torque_Nm", torques, -most, most,
+            tables.axis_covers(where(machine.efficiency_map_file), "torque_Nm", torques, -most, most,
                                f"{key} motors and generates up to its torque curve",
                                tables.GENERATING_MAP_SHORTFALL * most)
     battery = getattr(spec, "battery", None)
     if getattr(battery, "table_file", None) is not None:
         window = "soc_min" in names
         low, high = (value("soc_min"), value("soc_max")) if window else (0.0, 1.0)
-        tables.axis_covers(battery.table_file, "soc", maps.battery_soc[0], low, high,
+        tables.axis_covers(where(battery.table_file), "soc", maps.battery_soc[0], low, high,
                            "the battery's SOC window, battery.soc_min to soc_max" if window else
                            "this pack has no SOC window: its SOC may go from 0 to 1")
 

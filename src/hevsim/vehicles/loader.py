@@ -298,6 +298,15 @@ def table_path(name: str, vehicle_dir: Path, field: str, source: str) -> Path:
                                     "and among hevsim's tables)")
 
 
+def located_table(source: str, name: str) -> Path:
+    """The file the vehicle file ``source`` reads its table ``name`` from (``table_path``); the
+    name as given where it finds none (a vehicle made in code)."""
+    try:
+        return table_path(name, Path(source).parent, "", source)
+    except InputError:
+        return Path(name)
+
+
 def build(spec: VehicleBase, vehicle_dir: Path, source: str, tables_read: list[Path]) -> Vehicle:
     from .kinds import BUILDERS, check_built
 
@@ -307,7 +316,7 @@ def build(spec: VehicleBase, vehicle_dir: Path, source: str, tables_read: list[P
         return path
 
     parameters, maps = BUILDERS[spec.powertrain.kind](spec, table)
-    check_built(source, spec.powertrain.kind, parameters, maps, spec)
+    check_built(source, spec.powertrain.kind, parameters, maps, spec, lambda name: located_table(source, name))
     for array in (parameters, *maps):  # shared by every caller of the cache: nobody may change it
         array.flags.writeable = False
     return Vehicle(spec, parameters, maps, source)
