@@ -352,6 +352,21 @@ def test_a_table_value_past_its_units_range(tmp_path: Path) -> None:
     one_line(error, "torque.csv: speed_rad_s: expected a speed from -3000 to 3000", "1000000000.0")
 
 
+@pytest.mark.parametrize("key, shipped", [("engine.torque_curves_file", "insight_engine_torque_limits.csv"),
+                                           ("motor.efficiency_map_file", "insight_motor_efficiency_map.csv")])
+def test_a_speed_in_rpm_unlike_the_one_in_rad_s_beside_it_is_refused(tmp_path: Path, key: str, shipped: str) -> None:
+    """The model reads speed_rad_s: a speed edited in rpm alone had run on the old one without a word."""
+    table = pd.read_csv(SHIPPED / "data" / shipped)
+    table.loc[3, "speed_rpm"] = 2 * table.loc[3, "speed_rpm"] + 100
+    table.to_csv(tmp_path / "table.csv", index=False)
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec("insight2000"), key, "table.csv")))
+    one_line(error, "table.csv: speed_rpm (line 5): expected the speed of speed_rad_s beside it", "edit both")
+    table.loc[3, "speed_rpm"] = round(table.loc[3, "speed_rad_s"] * 30 / math.pi)  # to whole rpm: the same speed
+    table.to_csv(tmp_path / "table.csv", index=False)
+    hevsim.load_vehicle(tmp_path / "car.json")
+
+
 @pytest.mark.parametrize("column", ["r_discharge_module_ohm", "r_charge_module_ohm"])
 def test_a_battery_resistance_in_milliohms_is_refused(tmp_path: Path, column: str) -> None:
     """The Insight's module resistances in mΩ under an ohm column had run: 0.2 A into a short
