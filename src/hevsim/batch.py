@@ -322,6 +322,9 @@ def range_error(owner: BaseModel, owner_path: str, names: list[str], row: np.nda
         return InputError(SOURCE, path, rule if first["type"] == "value_error" else allowed(owner, path),
                           float(row[names.index(name)]))
     paths = " and ".join(f"{owner_path}.{n}" for n in names)
+    key, colon, rest = rule.partition(": ")
+    if colon and "." in key and " " not in key:  # a rule that names the key it is about, as the loader reads it
+        paths, rule = key, rest
     # a rule that names the value it found says what it got: not a second "got"
     return InputError(SOURCE, paths, expectation(rule), None if ", got " in rule else row.tolist())
 

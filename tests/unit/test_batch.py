@@ -237,10 +237,14 @@ def test_a_count_is_varied_in_whole_numbers() -> None:
 @pytest.mark.parametrize(("vehicle", "overrides", "message"), [
     ("insight2000", {"chassis.rolling_resistance_coefficient": [5e-324]},
      "chassis.rolling_resistance_coefficient: expected 0 or a number of magnitude at least 1e-100, got 5e-324"),
-    ("leaf2016", {"battery.soc_max": [0.9215]}, "between soc_min and soc_max (0.05 to 0.9215), got 0.95")])
+    ("leaf2016", {"battery.soc_max": [0.9215]}, "between soc_min and soc_max (0.05 to 0.9215), got 0.95"),
+    ("advisor_small_series", {"battery.soc_initial": [0.1]},
+     "simulate_batch: battery.soc_initial: expected a state of charge between soc_min and soc_max (0.2 to 0.95), "
+     "got 0.1")])
 def test_a_rule_is_reported_as_the_schema_states_it(vehicle, overrides, message) -> None:
     """A validator's own rule, not the field's range (5e-324 lies inside (0, 0.05]), and one "got"
-    (a rule that names the value it found had been given the override's as a second)."""
+    (a rule that names the value it found had been given the override's as a second); a rule that
+    names its key is named by it once (it had read 'battery.soc_initial: expected battery.soc_initial: ...')."""
     with pytest.raises(InputError) as error:
         hevsim.variant(vehicle, overrides, 0)
     assert str(error.value).endswith(message) and str(error.value).count(", got ") == 1
