@@ -313,8 +313,10 @@ def check_dp_start(vehicle: Vehicle, parameters: np.ndarray, soc_initial: float 
     """InputError unless the DP's run starts within its SOC grid, the control window: from below
     it the DP had planned from a node off its grid (the Insight from 0.1 on NYCC: a price of
     stored charge below zero), from above it had found no control."""
+    from .optimal import dp_models
+
     declaration = TOPOLOGIES[vehicle.kind].DECLARATION
-    if "soc_low" not in declaration.parameters:  # no hybrid: the optimiser refuses it
+    if "soc_low" not in declaration.parameters or not dp_models(vehicle, parameters):  # the DP refuses the car
         return
     (low, high), start = initial_soc_range_of_dp(vehicle), float(parameters[declaration.P.SOC_INITIAL])
     if not low <= start <= high:

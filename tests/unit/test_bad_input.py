@@ -120,6 +120,14 @@ def test_a_dp_batch_checks_every_variants_start_before_the_first_runs(overrides:
     one_line(error, "simulate_batch: battery.soc_initial: expected a state of charge between", "for strategy dp")
 
 
+def test_a_battery_the_dp_cannot_model_is_named_before_its_start() -> None:
+    """The Volt's constant-efficiency pack, from its file's 0.9 (above its control window), had
+    been told its initial SOC, not that the DP cannot model it."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate("volt2016", "nycc", strategy="dp")
+    one_line(error, "volt2016.json: battery.model: expected a battery the DP can model")
+
+
 def test_the_dp_run_of_the_command_line_names_the_files_soc(tmp_path: Path, capsys) -> None:
     """The charge balance gives each run its SOC, which had been named --soc-initial."""
     path = write_vehicle(tmp_path, edit(spec("insight2000"), "battery.soc_initial", 0.1))
