@@ -213,6 +213,14 @@ def test_a_byte_order_mark_is_accepted(tmp_path: Path) -> None:
     assert hevsim.load_vehicle(path).kind == "ima_parallel"
 
 
+def test_a_table_with_a_space_after_each_comma_is_read_as_a_cycle_is(tmp_path: Path) -> None:
+    """Its columns had been ' speed_rad_s' and so on: 'expected a column named 'speed_rad_s''."""
+    text = (SHIPPED / "data" / "insight_engine_fuel_map.csv").read_text(encoding="utf-8")
+    (tmp_path / "fuel.csv").write_text(text.replace(",", ", "), encoding="utf-8")
+    edited = hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec("insight2000"), "engine.fuel_map_file", "fuel.csv")))
+    np.testing.assert_array_equal(edited.maps.fuel_rate_g_s, hevsim.load_vehicle("insight2000").maps.fuel_rate_g_s)
+
+
 def test_vehicle_names_in_any_case_as_cycle_names() -> None:
     assert hevsim.load_vehicle("Insight2000") is hevsim.load_vehicle("insight2000")
     assert hevsim.load_cycle("UDDS") is hevsim.load_cycle("udds")

@@ -96,6 +96,7 @@ def read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
     repeated = [name for i, name in enumerate(header) if name in header[:i]]
     if repeated:
         raise InputError(path, repeated[0], "each column once (this one is given twice)")
+    frame = frame.rename(columns=str.strip)  # 'speed_rpm, speed_rad_s': a space after each comma, as a cycle may have
     for column in columns:
         if column not in frame.columns:
             raise InputError(path, column, f"a column named {column!r} (columns needed: {', '.join(columns)})")
