@@ -31,11 +31,12 @@ from .cycles import DriveCycle
 from .errors import InputError, expectation
 from .limits import check_variants
 from .powertrains import TOPOLOGIES
-from .simulate import (as_cycle, as_vehicle, check_dt, check_flag, check_strategy, initial_soc, prepared_cycle,
-                       simulate, summary_of)
+from .simulate import (as_cycle, as_vehicle, check_dp_start, check_dt, check_flag, check_strategy, initial_soc,
+                       prepared_cycle, simulate, summary_of)
 from .vehicles import Vehicle
 from .vehicles.tables import MAX_BRAKE_EFFICIENCY
 from .vehicles.kinds import SLOTS, check_built, shaping_tables
+from .vehicles.loader import located_table
 
 SOURCE = "simulate_batch"
 CHUNK_VARIANTS = 1024   # variants per parallel pass: memory bound, one progress-bar tick each
@@ -121,9 +122,16 @@ def optimised_batch(vehicle: Vehicle, cycle: DriveCycle, variants: Variants, dt:
     """``simulate_batch`` by an optimising strategy: each variant ``simulate``d in turn."""
     rows = []
     shown = (None if variants.count > 1 else True) if progress is None else not progress  # each takes a while
+    vehicles = [Vehicle(vehicle.spec, parameters, vehicle.maps, vehicle.source)
+                for parameters in parameter_rows(vehicle, variants, 0, variants.count)]
+    if strategy == "dp":  # every variant's start checked before the first runs, named as the batch's
+        for one in vehicles:
+            try:
+                check_dp_start(one, one.parameters, None)
+            except InputError as error:
+                raise InputError(SOURCE, error.field, error.expected, error.got) from None
     with numba_threads(workers), tqdm(total=variants.count, unit="variant", disable=shown) as bar:
-        for parameters in parameter_rows(vehicle, variants, 0, variants.count):
-            one = Vehicle(vehicle.spec, parameters, vehicle.maps, vehicle.source)
+        for one in vehicles:
             rows.append(simulate(one, cycle, dt, trace=False, strategy=strategy).summary.flat())
             bar.update()
     return pd.concat([pd.DataFrame(variants.columns), pd.DataFrame(rows)], axis=1)
@@ -178,11 +186,12 @@ def checked_variants(vehicle: Vehicle, overrides: dict[str, object]) -> Variants
         try:
             variant_spec(vehicle, {path: float(values[index]) for path, values in variants.columns.items()})
             check_built(SOURCE, vehicle.kind, parameter_rows(vehicle, variants, index, index + 1)[0], vehicle.maps,
-                        vehicle.spec)
+                        vehicle.spec, lambda name: located_table(vehicle.source, name))
         except InputError as error:
             if variants.count == 1:
                 raise
-            raise InputError(SOURCE, f"variant {index}: {error.field}", error.expected, error.got) from None
+            table = "" if error.source in (SOURCE, vehicle.source) else f"{error.source}: "  # a table's axis
+            raise InputError(SOURCE, f"variant {index}: {table}{error.field}", error.expected, error.got) from None
     check_heating_value(vehicle, variants)
     return variants
 
@@ -313,6 +322,9 @@ def range_error(owner: BaseModel, owner_path: str, names: list[str], row: np.nda
         return InputError(SOURCE, path, rule if first["type"] == "value_error" else allowed(owner, path),
                           float(row[names.index(name)]))
     paths = " and ".join(f"{owner_path}.{n}" for n in names)
+    key, colon, rest = rule.partition(": ")
+    if colon and "." in key and " " not in key:  # a rule that names the key it is about, as the loader reads it
+        paths, rule = key, rest
     # a rule that names the value it found says what it got: not a second "got"
     return InputError(SOURCE, paths, expectation(rule), None if ", got " in rule else row.tolist())
 

@@ -97,6 +97,45 @@ def test_a_bev_cannot_be_started_outside_its_window() -> None:
     one_line(error, "soc_initial: expected a state of charge between 0.05 and 0.95")
 
 
+@pytest.mark.parametrize("soc", [0.1, 0.85])
+def test_the_dp_cannot_be_started_outside_its_grid(tmp_path: Path, soc: float) -> None:
+    """The DP's grid is the control window: from 0.1 it had planned from a node off the grid (a
+    price of stored charge of -525 g, its plan 106 g against 93 g replayed), from 0.85 it had found
+    no control."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate("insight2000", "nycc", soc_initial=soc, strategy="dp")
+    one_line(error, "argument: soc_initial: expected a state of charge between 0.2 and 0.8 for strategy dp", f"{soc}")
+    path = write_vehicle(tmp_path, edit(spec("insight2000"), "battery.soc_initial", soc))
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate(path, "nycc", strategy="dp")
+    one_line(error, f"{path}: battery.soc_initial: expected a state of charge between 0.2 and 0.8 for strategy dp")
+
+
+@pytest.mark.parametrize("overrides", [{"battery.soc_initial": [0.5, 0.1]}, {"control.soc_low": [0.2, 0.65]}])
+def test_a_dp_batch_checks_every_variants_start_before_the_first_runs(overrides: dict) -> None:
+    """The second variant's error had come after the first's DP, and named the vehicle file's
+    battery.soc_initial (0.6 in the file)."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate_batch("insight2000", "nycc", overrides, strategy="dp")
+    one_line(error, "simulate_batch: battery.soc_initial: expected a state of charge between", "for strategy dp")
+
+
+def test_a_battery_the_dp_cannot_model_is_named_before_its_start() -> None:
+    """The Volt's constant-efficiency pack, from its file's 0.9 (above its control window), had
+    been told its initial SOC, not that the DP cannot model it."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate("volt2016", "nycc", strategy="dp")
+    one_line(error, "volt2016.json: battery.model: expected a battery the DP can model")
+
+
+def test_the_dp_run_of_the_command_line_names_the_files_soc(tmp_path: Path, capsys) -> None:
+    """The charge balance gives each run its SOC, which had been named --soc-initial."""
+    path = write_vehicle(tmp_path, edit(spec("insight2000"), "battery.soc_initial", 0.1))
+    code, _, err = in_process(["run", "--vehicle", str(path), "--cycle", "nycc", "--strategy", "dp"], capsys)
+    assert code == 2 and err == f"hevsim: error: {path}: battery.soc_initial: expected a state of charge between " \
+        "0.2 and 0.8 for strategy dp (its grid is the control window, control.soc_low to soc_high), got 0.1\n"
+
+
 @pytest.mark.parametrize("rows, fragment", [
     ("0,0\n1,2\n1,3\n", "time_s (line 4): expected a time after 1 s"),
     ("0,0\n\n1,nan\n", "speed_mps (line 4): expected a finite number"),
@@ -172,6 +211,14 @@ def test_a_byte_order_mark_is_accepted(tmp_path: Path) -> None:
     path = tmp_path / "bom.json"
     path.write_text("\ufeff" + json.dumps(spec("thesis")), encoding="utf-8")
     assert hevsim.load_vehicle(path).kind == "ima_parallel"
+
+
+def test_a_table_with_a_space_after_each_comma_is_read_as_a_cycle_is(tmp_path: Path) -> None:
+    """Its columns had been ' speed_rad_s' and so on: 'expected a column named 'speed_rad_s''."""
+    text = (SHIPPED / "data" / "insight_engine_fuel_map.csv").read_text(encoding="utf-8")
+    (tmp_path / "fuel.csv").write_text(text.replace(",", ", "), encoding="utf-8")
+    edited = hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec("insight2000"), "engine.fuel_map_file", "fuel.csv")))
+    np.testing.assert_array_equal(edited.maps.fuel_rate_g_s, hevsim.load_vehicle("insight2000").maps.fuel_rate_g_s)
 
 
 def test_vehicle_names_in_any_case_as_cycle_names() -> None:
@@ -319,6 +366,21 @@ def test_a_table_value_past_its_units_range(tmp_path: Path) -> None:
     with pytest.raises(hevsim.InputError) as error:
         hevsim.load_vehicle(write_vehicle(tmp_path, raw))
     one_line(error, "torque.csv: speed_rad_s: expected a speed from -3000 to 3000", "1000000000.0")
+
+
+@pytest.mark.parametrize("key, shipped", [("engine.torque_curves_file", "insight_engine_torque_limits.csv"),
+                                           ("motor.efficiency_map_file", "insight_motor_efficiency_map.csv")])
+def test_a_speed_in_rpm_unlike_the_one_in_rad_s_beside_it_is_refused(tmp_path: Path, key: str, shipped: str) -> None:
+    """The model reads speed_rad_s: a speed edited in rpm alone had run on the old one without a word."""
+    table = pd.read_csv(SHIPPED / "data" / shipped)
+    table.loc[3, "speed_rpm"] = 2 * table.loc[3, "speed_rpm"] + 100
+    table.to_csv(tmp_path / "table.csv", index=False)
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec("insight2000"), key, "table.csv")))
+    one_line(error, "table.csv: speed_rpm (line 5): expected the speed of speed_rad_s beside it", "edit both")
+    table.loc[3, "speed_rpm"] = round(table.loc[3, "speed_rad_s"] * 30 / math.pi)  # to whole rpm: the same speed
+    table.to_csv(tmp_path / "table.csv", index=False)
+    hevsim.load_vehicle(tmp_path / "car.json")
 
 
 @pytest.mark.parametrize("column", ["r_discharge_module_ohm", "r_charge_module_ohm"])
@@ -881,6 +943,20 @@ def test_a_table_short_of_where_the_model_reads_it_is_refused_on_the_command_lin
                                  "motor.max_speed_rad_s=700"], capsys)
     assert code == 2 and out == "" and len(err.splitlines()) == 1, err
     assert "prius_jpn_motor_torque_limits.csv: speed_rad_s: expected values from at most 0 to at least 700" in err
+
+
+def test_a_table_short_of_where_the_model_reads_it_is_named_by_its_path(tmp_path: Path) -> None:
+    """A copy beside the vehicle file under the shipped table's name had been named by that name
+    alone, as if the shipped table were short; a batch's variant had named its column alone."""
+    table = pd.read_csv(SHIPPED / "data" / "insight_battery_module.csv")
+    table[table.soc <= 0.7].to_csv(tmp_path / "insight_battery_module.csv", index=False)
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, spec("insight2000")))
+    one_line(error, f"{tmp_path / 'insight_battery_module.csv'}: soc: expected values from at most 0 to at least 1")
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.simulate_batch("prius_jpn", "nycc", {"motor.max_speed_rad_s": [600.0, 700.0]})
+    one_line(error, "simulate_batch: variant 1: ", f"{SHIPPED / 'data' / 'prius_jpn_motor_torque_limits.csv'}: "
+             "speed_rad_s: expected values from at most 0 to at least 700")
 
 
 def test_every_shipped_vehicle_reads_its_tables_within_their_axes_or_the_stated_allowances() -> None:
