@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 import hevsim
-from hevsim.errors import InputError
 from hevsim.optimal import dp
 
 PENALTY_G = 1e3
@@ -81,15 +80,6 @@ def test_cost_to_go_never_leaks_out_of_an_infeasible_node():
     assert dp.interpolated(row, 2.0) == 1.0
     assert dp.future_cost(row, -0.5, 0.1, PENALTY_G) == pytest.approx(0.05 * PENALTY_G)
 
-
-@pytest.mark.parametrize("soc", [0.1, 0.95])
-def test_the_dp_refuses_a_start_outside_its_window(soc):
-    """From 0.1, below the Insight's window (0.2 to 0.8), the DP had planned from its floor, ended
-    at 0.202 and priced the charge off the grid's far end; from 0.95 it said no control could end
-    where it began."""
-    with pytest.raises(InputError, match=r"^argument: soc_initial: expected a start SOC within the window the DP "
-                                         r"keeps to, 0.2 to 0.8 .*, got 0\.(1|95)$"):
-        hevsim.simulate("insight2000", "udds", 1.0, soc_initial=soc, strategy="dp", trace=False)
 
 
 def test_an_optimum_from_the_edge_of_the_window_is_the_one_beside_it():

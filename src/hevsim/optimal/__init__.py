@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..errors import ARGUMENT, InputError
+from ..errors import InputError
 from ..limits import check_dp_memory
 from ..powertrains import TOPOLOGIES
 from . import dp
@@ -162,18 +162,6 @@ def stage_tables(topology):
     return dp.compile_stage_tables(topology)
 
 
-def check_start_in_window(vehicle, parameters: np.ndarray, P) -> None:
-    """``InputError`` for a run that starts outside the SOC window: the DP's optimum ends where it
-    began and stays in the window, which no path from outside it does (from below the window the
-    start had been taken as its floor, and the charge's price read off the grid's far end)."""
-    low, high, start = parameters[P.SOC_LOW], parameters[P.SOC_HIGH], parameters[P.SOC_INITIAL]
-    if not low <= start <= high:
-        own = start == vehicle.parameters[P.SOC_INITIAL]
-        raise InputError(vehicle.source if own else ARGUMENT, "battery.soc_initial" if own else "soc_initial",
-                         f"a start SOC within the window the DP keeps to, {low:g} to {high:g} (control.soc_low and "
-                         "soc_high)", float(start))
-
-
 def stages(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.ndarray, *,
            soc_step: float = DP_SOC_STEP, splits: int = DP_SPLITS, speed_mps: np.ndarray | None = None) -> Stages:
     """The DP's problem on ``prepared`` (a ``simulate.PreparedCycle``) at step ``dt_s``, from the
@@ -184,7 +172,6 @@ def stages(vehicle, parameters: np.ndarray, prepared, dt_s: float, gears: np.nda
     if not dp_models(vehicle, parameters):
         raise InputError(vehicle.source, "battery.model", "a battery the DP can model: internal_resistance "
                          "(Voc and R against SOC, its capacity in A·h)", vehicle.spec.battery.model)
-    check_start_in_window(vehicle, parameters, P)
     speed = np.ascontiguousarray(prepared.uniform.speed_mps if speed_mps is None else speed_mps)
     n = speed.size - 1
     candidates = int(topology.candidate_count(parameters, maps, splits))
