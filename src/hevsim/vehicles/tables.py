@@ -11,6 +11,7 @@ import pandas as pd
 
 from ..errors import InputError
 from ..file_stamp import file_stamp
+from ..units import RAD_S_PER_RPM
 
 
 # Physical ranges by the unit a column's name carries: a value past them is a wrong unit or a typo.
@@ -114,9 +115,6 @@ def read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
     if "speed_rad_s" in columns and "speed_rpm" in frame.columns:
         same_speed_in_rpm(path, frame)
     return frame
-
-
-RAD_S_PER_RPM = np.pi / 30.0
 
 
 def same_speed_in_rpm(path: Path, frame: pd.DataFrame) -> None:
