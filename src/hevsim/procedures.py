@@ -370,9 +370,8 @@ def first_run_only(trace_to: TraceSink | None, phases: int = 1):
 def engine_tested(vehicle: Vehicle, test: str) -> Vehicle:
     """The vehicle, if the fuel-economy test applies to it: EPA tests a BEV by another procedure."""
     if not hasattr(vehicle.spec, "engine"):
-        raise InputError(vehicle.source, "--cycle", f"a drive cycle: {test} is a fuel-economy test and this vehicle "
-                                                    "has no engine (EPA's BEV test, SAE J1634, is not modelled: "
-                                                    "run udds or hwfet)", test)
+        raise InputError(vehicle.source, "powertrain.kind", f"a vehicle with an engine for {test}, a fuel-economy "
+                         "test (EPA's BEV test, SAE J1634, is not modelled: run udds or hwfet)", vehicle.kind)
     return vehicle
 
 

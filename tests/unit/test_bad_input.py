@@ -576,6 +576,17 @@ def test_soc_initial_is_honoured_by_compare_optimal(capsys) -> None:
 
 
 
+@pytest.mark.parametrize("test", ["ftp75", "hwfet_epa"])
+def test_a_fuel_economy_test_of_a_bev_names_its_kind(test: str) -> None:
+    """From Python the error had named the field ``--cycle``, an option of the command line only."""
+    from hevsim import procedures
+
+    with pytest.raises(hevsim.InputError) as error:
+        getattr(procedures, test)("leaf2016")
+    one_line(error, f"leaf2016.json: powertrain.kind: expected a vehicle with an engine for {test}, a fuel-economy "
+                    "test", "got 'bev'")
+
+
 @pytest.mark.parametrize("vehicle, keyword, fragment", [
     ("leaf2016", "engine_temperature_c", "leaf2016.json: engine_temperature_c: expected no engine_temperature_c: "
                                          "this vehicle has no engine, got -7.0"),
