@@ -81,7 +81,6 @@ def test_cost_to_go_never_leaks_out_of_an_infeasible_node():
     assert dp.future_cost(row, -0.5, 0.1, PENALTY_G) == pytest.approx(0.05 * PENALTY_G)
 
 
-
 def test_an_optimum_from_the_edge_of_the_window_is_the_one_beside_it():
     """A stage is costed at the initial SOC; at the window's floor evaluate's limit had forbidden
     every discharge of the cycle: the Insight's DP burnt 277.3 g on UDDS from SOC 0.2 against

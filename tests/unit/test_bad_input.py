@@ -575,7 +575,6 @@ def test_soc_initial_is_honoured_by_compare_optimal(capsys) -> None:
     assert all(row["soc_start"] == 0.45 for row in rows)
 
 
-
 @pytest.mark.parametrize("test", ["ftp75", "hwfet_epa"])
 def test_a_fuel_economy_test_of_a_bev_names_its_kind(test: str) -> None:
     """From Python the error had named the field ``--cycle``, an option of the command line only."""
@@ -890,7 +889,6 @@ def test_a_generating_limit_unlike_the_motoring_one_is_refused(tmp_path: Path) -
     path = with_table(tmp_path, "insight2000", "motor.torque_limits_file", "insight_motor_torque_limits.csv",
                       lambda table: table.__setitem__("max_generating_torque_Nm", -1.0))
     refused(path, "max_generating_torque_Nm", "the motoring limit's mirror")
-
 
 
 def rows(column: str, keep):
