@@ -229,6 +229,9 @@ def check_heating_value(vehicle: Vehicle, variants: Variants) -> None:
 def numeric_column(path: str, given: object, expected: str) -> np.ndarray:
     """``given`` (a number or a 1-D sequence of numbers) as a float array: text ("1000"), bools,
     None and nested sequences are refused, not converted."""
+    if np.ma.is_masked(given):  # NumPy's copy keeps the values under the mask, which would run as variants
+        raise InputError(SOURCE, path, "numbers with none missing (no masked values)",
+                         f"{np.ma.count_masked(given)} masked")
     try:
         values = np.asarray(given)
     except (ValueError, TypeError):  # a ragged list

@@ -493,6 +493,8 @@ def test_the_test_procedures_refuse_wrong_types(test: str, keywords: dict, fragm
     ({"chassis.mass_kg": [[1000.0], [1200.0, 1300.0]]}, "got 'list'"),
     ({"chassis.mass_kg": [True, False]}, "chassis.mass_kg: expected finite numbers"),
     ({"chassis.mass_kg": [1000.0, None]}, "chassis.mass_kg: expected finite numbers"),
+    ({"chassis.mass_kg": np.ma.masked_array([1000.0, 1100.0], [0, 1])},  # NumPy's copy had run the masked 1100
+     "chassis.mass_kg: expected numbers with none missing (no masked values), got '1 masked'"),
     ({"chassis.mass_kg": [*range(1000, 1020), math.inf]}, "got '21 values, among them inf'"),
     ({1: [1000.0]}, "overrides: expected schema paths as text"),
     ([("chassis.mass_kg", 1000.0)], "overrides: expected a dict"),
