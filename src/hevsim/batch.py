@@ -50,7 +50,10 @@ def factorial(values: dict[str, object]) -> dict[str, np.ndarray]:
     slowest. Returns ``{path: array}``, all of length ∏ len(values), ready for ``simulate_batch``."""
     if not isinstance(values, dict):
         raise InputError("factorial", "values", "a dict of schema path -> values", type(values).__name__)
-    columns = [np.atleast_1d(numeric_column(path, v, "finite numbers")) for path, v in values.items()]
+    columns = [np.atleast_1d(numeric_column(path, v, "finite numbers", "factorial")) for path, v in values.items()]
+    for path, column in zip(values, columns, strict=True):
+        if column.size == 0:  # a product of none: no variant at all
+            raise InputError("factorial", path, "at least one value", [])
     check_variants("factorial", "values", math.prod(column.size for column in columns))  # exact: 10^400 too
     grids = np.meshgrid(*columns, indexing="ij")
     return {path: grid.ravel() for path, grid in zip(values, grids, strict=True)}
@@ -226,18 +229,18 @@ def check_heating_value(vehicle: Vehicle, variants: Variants) -> None:
                          f"map would have a brake efficiency above {MAX_BRAKE_EFFICIENCY:.0%}", float(column.min()))
 
 
-def numeric_column(path: str, given: object, expected: str) -> np.ndarray:
+def numeric_column(path: str, given: object, expected: str, source: str = SOURCE) -> np.ndarray:
     """``given`` (a number or a 1-D sequence of numbers) as a float array: text ("1000"), bools,
-    None and nested sequences are refused, not converted."""
+    None and nested sequences are refused, not converted (``InputError`` from ``source``)."""
     if np.ma.is_masked(given):  # NumPy's copy keeps the values under the mask, which would run as variants
-        raise InputError(SOURCE, path, "numbers with none missing (no masked values)",
+        raise InputError(source, path, "numbers with none missing (no masked values)",
                          f"{np.ma.count_masked(given)} masked")
     try:
         values = np.asarray(given)
     except (ValueError, TypeError):  # a ragged list
         values = np.asarray([None], dtype=object)
     if values.dtype.kind not in "iuf" or values.ndim > 1 or not np.all(np.isfinite(values)):
-        raise InputError(SOURCE, path, expected, shown(given, values))
+        raise InputError(source, path, expected, shown(given, values))
     return values.astype(float)
 
 

@@ -826,6 +826,18 @@ def test_a_factorial_past_any_integer_is_refused() -> None:
     one_line(error, "factorial: values: expected at most")
 
 
+@pytest.mark.parametrize("values, fragment", [
+    ({"chassis.mass_kg": ["900"]},  # had been named simulate_batch's
+     "factorial: chassis.mass_kg: expected finite numbers, got ['900']"),
+    ({"chassis.mass_kg": [], "battery.capacity_ah": [5.0, 6.0]},  # had made no variant and named no path
+     "factorial: chassis.mass_kg: expected at least one value, got []"),
+])
+def test_a_factorial_names_itself_and_a_path_without_values(values: dict, fragment: str) -> None:
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.factorial(values)
+    one_line(error, fragment)
+
+
 def test_a_batchs_workers_and_progress_are_checked() -> None:
     """True had run as one thread and 'no' as a progress bar; numpy's integers were refused."""
     frame = hevsim.simulate_batch("insight2000", "nycc", {"chassis.mass_kg": [1000.0]}, workers=np.int64(1),
