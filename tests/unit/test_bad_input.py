@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -754,6 +755,26 @@ def test_a_name_the_file_system_refuses(name: str, capsys) -> None:
     if "\0" not in name:  # (no NUL can reach a command line)
         code, _, err = in_process(["run", "--vehicle", "insight2000", "--cycle", name], capsys)
         assert code == 2 and "expected a path the file system accepts" in err and "Traceback" not in err
+
+
+def test_a_file_name_that_is_not_utf8_names_its_cycle_and_vehicle_in_text(tmp_path: Path, capsys) -> None:
+    """A file name's undecodable byte (b'\\xff', read as a lone surrogate) had made the plot's title
+    and the batch's table file fail with a traceback, once the run was done."""
+    try:
+        cycle = write_cycle(tmp_path, "time_s,speed_mps\n0,0\n5,3\n10,5\n15,0\n20,0\n", os.fsdecode(b"\xff.csv"))
+    except (OSError, UnicodeError):
+        pytest.skip("the file system takes no such name")
+    vehicle = tmp_path / os.fsdecode(b"my\xffcar.json")
+    vehicle.write_text((SHIPPED / "insight2000.json").read_text(encoding="utf-8"), encoding="utf-8")
+    assert hevsim.load_cycle(cycle).name == "\\xff"
+    assert hevsim.load_vehicle(vehicle).name == "my\\xffcar"
+    code, _, err = in_process(["run", "--vehicle", str(vehicle), "--cycle", str(cycle), "--plot",
+                               str(tmp_path / "run.png")], capsys)
+    assert code == 0, err
+    code, _, err = in_process(["batch", "--vehicle", "insight2000", "--cycle", str(cycle), "--vary",
+                               "chassis.mass_kg=900,1000", "--out", str(tmp_path / "table.csv")], capsys)
+    assert code == 0, err
+    assert pd.read_csv(tmp_path / "table.csv")["cycle"].tolist() == ["\\xff", "\\xff"]
 
 
 @pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")

@@ -70,7 +70,7 @@ def _located(name_or_path: str | Path) -> tuple[str, str, Path]:
     if isinstance(name_or_path, os.PathLike) or "/" in text or "\\" in text or text.lower().endswith(".csv"):
         path = Path(name_or_path)
         check_path_name(path)
-        return str(path), path.stem, path
+        return str(path), text_of(path.stem), path
     name = text.strip().lower()
     if not name:  # a blank name (an unset shell variable) has no name for the error to begin with
         raise InputError(ARGUMENT, "cycle", "a shipped cycle's name (one of " + ", ".join(list_cycles()) +
@@ -78,6 +78,12 @@ def _located(name_or_path: str | Path) -> tuple[str, str, Path]:
     if name not in _SHIPPED:
         raise InputError(text, "cycle", "one of " + ", ".join(list_cycles()) + bare_name_hint(text, ".csv"))
     return name, name, _shipped_data() / _SHIPPED[name]
+
+
+def text_of(file_name: str) -> str:
+    """A file's name as text that can be written anywhere: an undecodable byte of it (which Python
+    reads as a lone surrogate, and no plot, UTF-8 file or strict terminal takes) as its escape, \\xff."""
+    return os.fsencode(file_name).decode("utf-8", "backslashreplace")
 
 
 @cache

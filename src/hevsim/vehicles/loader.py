@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
+from ..cycles.csv_reader import text_of
 from ..errors import ARGUMENT, InputError, bare_name_hint, check_path_name, expectation
 from ..file_stamp import file_stamp
 from . import tables
@@ -44,7 +45,7 @@ class Vehicle:
         shipped = list_vehicles()
         if self.spec.name in shipped and not is_shipped(self.source):
             stem = Path(self.source).stem
-            return stem if stem not in shipped else self.source
+            return text_of(stem if stem not in shipped else self.source)
         return self.spec.name
 
     @property
