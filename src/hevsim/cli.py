@@ -18,6 +18,7 @@ from tqdm import tqdm
 
 from . import __version__
 from .cycles import cycle_path, list_cycles, load_cycle
+from .cycles.csv_reader import text_of
 from .errors import ARGUMENT, InputError
 from .outputs import (TRACE_SUFFIXES, Output, TraceWriter, check_files, check_folder, check_suffix, phase_paths,
                       plot_suffixes, require_parquet, writing)
@@ -467,7 +468,7 @@ def command_batch(args: argparse.Namespace) -> None:
     with TraceWriter(out) as writer:
         writer.write(table)
     variants = f"{len(table)} variant{'' if len(table) == 1 else 's'}"
-    print(f"wrote {variants} of {vehicle.name} on {table['cycle'].iloc[0]} to {args.out}")
+    print(f"wrote {variants} of {vehicle.name} on {table['cycle'].iloc[0]} to {text_of(str(args.out))}")
 
 
 def command_perf(args: argparse.Namespace) -> None:
@@ -494,7 +495,7 @@ def command_study(args: argparse.Namespace) -> None:
     with writing(out):
         files = write_report(study, args.out, plot_run)
     print(markdown(study))
-    print(f"wrote {len(files)} files to {args.out}/")
+    print(f"wrote {len(files)} files to {text_of(str(args.out))}/")
 
 
 def number(value: float, digits: int = 4) -> str:

@@ -423,6 +423,22 @@ def test_batch_writes_its_table_once_and_not_over_a_file_unasked(tmp_path: Path,
     assert in_process([*args, "--force"], capsys)[0] == 0 and len(pd.read_csv(out)) == 2
 
 
+def test_batch_says_where_it_wrote_a_file_name_that_is_not_utf8(tmp_path: Path, capsys, short_cycle: Path) -> None:
+    """Its undecodable byte (read as a lone surrogate) had ended the batch, its table written, in a
+    traceback on a terminal that takes UTF-8 only (as capsys does)."""
+    try:
+        out = tmp_path / os.fsdecode(b"\xff.csv")
+        out.write_text("", encoding="utf-8")
+        out.unlink()
+    except (OSError, UnicodeError):
+        pytest.skip("the file system takes no such name")
+    code, printed, err = in_process(["batch", "--vehicle", "thesis", "--cycle", str(short_cycle), "--vary",
+                                     "chassis.mass_kg=1200", "--out", str(out)], capsys)
+    assert code == 0, err
+    assert printed == f"wrote 1 variant of thesis on short to {tmp_path}/\\xff.csv\n"
+    assert len(pd.read_csv(out)) == 1
+
+
 def test_a_parquet_table_without_pyarrow_is_not_called_a_trace(tmp_path: Path, capsys, monkeypatch) -> None:
     """The batch's --out had been refused as "a Parquet trace"."""
     monkeypatch.setitem(sys.modules, "pyarrow", None)  # an import of it fails, as where it is not installed
