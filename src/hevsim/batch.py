@@ -266,6 +266,8 @@ def variant_count(columns: dict[str, np.ndarray]) -> int:
 def owner_of(vehicle: Vehicle, path: str) -> BaseModel:
     """The part of the vehicle's schema that holds ``path`` (its ``control`` for
     ``control.soc_low``); ``InputError`` if a batch cannot vary ``path`` on this vehicle."""
+    if any(character.isspace() for character in path):  # an error's one line would name 'mass_kg ' as mass_kg
+        raise InputError(SOURCE, repr(path), "a schema path with no spaces in or around it")
     slots, fixed = slots_of(vehicle), shaping_tables(vehicle)
     if path in fixed:
         raise InputError(SOURCE, path, f"a value a batch can vary on {vehicle.name}, not one that shapes the "

@@ -498,6 +498,8 @@ def test_the_test_procedures_refuse_wrong_types(test: str, keywords: dict, fragm
      "chassis.mass_kg: expected numbers with none missing (no masked values), got '1 masked'"),
     ({"chassis.mass_kg": [*range(1000, 1020), math.inf]}, "got '21 values, among them inf'"),
     ({1: [1000.0]}, "overrides: expected schema paths as text"),
+    ({"chassis.mass_kg ": [1000.0]},  # had read 'chassis.mass_kg: expected ... one of chassis.mass_kg, ...'
+     "'chassis.mass_kg ': expected a schema path with no spaces in or around it"),
     ([("chassis.mass_kg", 1000.0)], "overrides: expected a dict"),
 ])
 def test_simulate_batch_refuses_wrong_types(overrides, fragment: str) -> None:
