@@ -1051,6 +1051,17 @@ def test_an_escape_in_a_key_is_named_by_its_path(tmp_path: Path) -> None:
     str(error.value).encode("utf-8")  # printable: the command line prints it
 
 
+@pytest.mark.parametrize("key, field", [("mass_kg ", "chassis.'mass_kg '"), ("mass\nkg", "chassis.'mass\\nkg'")])
+def test_a_key_with_a_space_in_it_is_named_as_written(tmp_path: Path, key: str, field: str) -> None:
+    """The error's one line had named 'mass_kg ' as mass_kg: "chassis.mass_kg: expected no such key
+    (did you mean 'mass_kg'?)"."""
+    raw = spec("insight2000")
+    raw["chassis"][key] = raw["chassis"].pop("mass_kg")
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, raw))
+    one_line(error, f"{field}: expected no such key")
+
+
 def test_a_copy_saved_under_a_shipped_name_is_named_by_its_path(tmp_path: Path) -> None:
     path = write_vehicle(tmp_path, edit(spec("insight2000"), "chassis.mass_kg", 1500.0), "insight2000.json")
     assert hevsim.load_vehicle(path).name == str(path)

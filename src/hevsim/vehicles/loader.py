@@ -276,14 +276,21 @@ def key_path(raw: object, location: tuple, name_absent_last: bool = True) -> lis
     keys, node = [], raw
     for i, part in enumerate(location):
         if isinstance(node, dict) and part in node:
-            keys.append(str(part))
+            keys.append(shown_key(part))
             node = node[part]
         elif isinstance(node, list) and isinstance(part, int) and part < len(node):
             keys.append(str(part))
             node = node[part]
         elif (i == len(location) - 1 and name_absent_last) or not isinstance(node, dict):
-            keys.append(str(part))
+            keys.append(shown_key(part))
     return keys
+
+
+def shown_key(key: object) -> str:
+    """A key as an error names it: quoted if it has a space in it (the error's one line would name
+    'mass_kg ' as mass_kg, the key it is not)."""
+    text = str(key)
+    return repr(text) if any(character.isspace() for character in text) else text
 
 
 def table_path(name: str, vehicle_dir: Path, field: str, source: str) -> Path:
