@@ -83,6 +83,8 @@ def check_file(output: Output, force: bool) -> None:
         check_outside_package(output)
         if path.is_dir():
             raise InputError(path, option, "a file name, not a folder")
+        if path.exists() and not path.is_file():  # /dev/null, /dev/stdout: the file written would take its place
+            raise InputError(path, option, "a regular file, not a pipe or device (the file written would replace it)")
         if (path.exists() or path.is_symlink()) and not force:  # a link to nothing would be replaced
             raise InputError(path, option, "a file that does not exist yet (use --force to overwrite it)")
         if path.exists() and not os.access(path, os.W_OK):

@@ -54,6 +54,19 @@ def test_trace_and_plot_on_one_file(tmp_path: Path, short_cycle: Path, capsys, m
             "--plot: expected a plot file")
 
 
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs named pipes")
+@pytest.mark.parametrize("option", ["--trace", "--plot"])
+def test_an_output_onto_a_pipe_or_device_is_refused_even_with_force(tmp_path: Path, short_cycle: Path, capsys,
+                                                                    option: str) -> None:
+    """The file written had taken the pipe's place (as it would /dev/null's or /dev/stdout's, where
+    the folder may be written): nothing reached the reader, and the pipe was gone."""
+    pipe = tmp_path / ("pipe.csv" if option == "--trace" else "pipe.png")
+    os.mkfifo(pipe)
+    refused(run_args(short_cycle, option, str(pipe), "--force"), capsys,
+            f"pipe.{pipe.suffix[1:]}: {option}: expected a regular file, not a pipe or device")
+    assert pipe.is_fifo()
+
+
 def test_a_trace_on_the_cycle_it_reads(short_cycle: Path, capsys) -> None:
     before = short_cycle.read_bytes()
     refused(run_args(short_cycle, "--trace", str(short_cycle), "--force"), capsys,
