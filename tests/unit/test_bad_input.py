@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -493,8 +494,12 @@ def test_the_test_procedures_refuse_wrong_types(test: str, keywords: dict, fragm
     ({"chassis.mass_kg": [[1000.0], [1200.0, 1300.0]]}, "got 'list'"),
     ({"chassis.mass_kg": [True, False]}, "chassis.mass_kg: expected finite numbers"),
     ({"chassis.mass_kg": [1000.0, None]}, "chassis.mass_kg: expected finite numbers"),
+    ({"chassis.mass_kg": np.ma.masked_array([1000.0, 1100.0], [0, 1])},  # NumPy's copy had run the masked 1100
+     "chassis.mass_kg: expected numbers with none missing (no masked values), got '1 masked'"),
     ({"chassis.mass_kg": [*range(1000, 1020), math.inf]}, "got '21 values, among them inf'"),
     ({1: [1000.0]}, "overrides: expected schema paths as text"),
+    ({"chassis.mass_kg ": [1000.0]},  # had read 'chassis.mass_kg: expected ... one of chassis.mass_kg, ...'
+     "'chassis.mass_kg ': expected a schema path with no spaces in or around it"),
     ([("chassis.mass_kg", 1000.0)], "overrides: expected a dict"),
 ])
 def test_simulate_batch_refuses_wrong_types(overrides, fragment: str) -> None:
@@ -753,6 +758,26 @@ def test_a_name_the_file_system_refuses(name: str, capsys) -> None:
         assert code == 2 and "expected a path the file system accepts" in err and "Traceback" not in err
 
 
+def test_a_file_name_that_is_not_utf8_names_its_cycle_and_vehicle_in_text(tmp_path: Path, capsys) -> None:
+    """A file name's undecodable byte (b'\\xff', read as a lone surrogate) had made the plot's title
+    and the batch's table file fail with a traceback, once the run was done."""
+    try:
+        cycle = write_cycle(tmp_path, "time_s,speed_mps\n0,0\n5,3\n10,5\n15,0\n20,0\n", os.fsdecode(b"\xff.csv"))
+    except (OSError, UnicodeError):
+        pytest.skip("the file system takes no such name")
+    vehicle = tmp_path / os.fsdecode(b"my\xffcar.json")
+    vehicle.write_text((SHIPPED / "insight2000.json").read_text(encoding="utf-8"), encoding="utf-8")
+    assert hevsim.load_cycle(cycle).name == "\\xff"
+    assert hevsim.load_vehicle(vehicle).name == "my\\xffcar"
+    code, _, err = in_process(["run", "--vehicle", str(vehicle), "--cycle", str(cycle), "--plot",
+                               str(tmp_path / "run.png")], capsys)
+    assert code == 0, err
+    code, _, err = in_process(["batch", "--vehicle", "insight2000", "--cycle", str(cycle), "--vary",
+                               "chassis.mass_kg=900,1000", "--out", str(tmp_path / "table.csv")], capsys)
+    assert code == 0, err
+    assert pd.read_csv(tmp_path / "table.csv")["cycle"].tolist() == ["\\xff", "\\xff"]
+
+
 @pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
 def test_a_full_standard_output_is_one_line_not_a_traceback() -> None:
     import subprocess
@@ -821,6 +846,18 @@ def test_a_factorial_past_any_integer_is_refused() -> None:
     with pytest.raises(hevsim.InputError) as error:
         hevsim.factorial({f"chassis.mass_kg{i}": range(10) for i in range(400)})
     one_line(error, "factorial: values: expected at most")
+
+
+@pytest.mark.parametrize("values, fragment", [
+    ({"chassis.mass_kg": ["900"]},  # had been named simulate_batch's
+     "factorial: chassis.mass_kg: expected finite numbers, got ['900']"),
+    ({"chassis.mass_kg": [], "battery.capacity_ah": [5.0, 6.0]},  # had made no variant and named no path
+     "factorial: chassis.mass_kg: expected at least one value, got []"),
+])
+def test_a_factorial_names_itself_and_a_path_without_values(values: dict, fragment: str) -> None:
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.factorial(values)
+    one_line(error, fragment)
 
 
 def test_a_batchs_workers_and_progress_are_checked() -> None:
@@ -1010,6 +1047,17 @@ def test_an_escape_in_a_key_is_named_by_its_path(tmp_path: Path) -> None:
         hevsim.load_vehicle(write_vehicle(tmp_path, text))
     one_line(error, "engine.idle_\\udc00speed_rad_s: expected text")
     str(error.value).encode("utf-8")  # printable: the command line prints it
+
+
+@pytest.mark.parametrize("key, field", [("mass_kg ", "chassis.'mass_kg '"), ("mass\nkg", "chassis.'mass\\nkg'")])
+def test_a_key_with_a_space_in_it_is_named_as_written(tmp_path: Path, key: str, field: str) -> None:
+    """The error's one line had named 'mass_kg ' as mass_kg: "chassis.mass_kg: expected no such key
+    (did you mean 'mass_kg'?)"."""
+    raw = spec("insight2000")
+    raw["chassis"][key] = raw["chassis"].pop("mass_kg")
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, raw))
+    one_line(error, f"{field}: expected no such key")
 
 
 def test_a_copy_saved_under_a_shipped_name_is_named_by_its_path(tmp_path: Path) -> None:
