@@ -18,8 +18,7 @@ from tqdm import tqdm
 
 from . import __version__
 from .cycles import cycle_path, list_cycles, load_cycle
-from .cycles.csv_reader import text_of
-from .errors import ARGUMENT, InputError
+from .errors import ARGUMENT, InputError, text_of
 from .outputs import (TRACE_SUFFIXES, Output, TraceWriter, check_files, check_folder, check_suffix, phase_paths,
                       plot_suffixes, require_parquet, writing)
 from .results import Summary

@@ -52,6 +52,12 @@ def bare_name_hint(text: str, suffix: str) -> str:
     return f" (a file is read by a path with a {suffix} suffix or a folder in it: {os.path.join(os.curdir, text)})"
 
 
+def text_of(file_name: str) -> str:
+    """A file's name as text that can be written anywhere: an undecodable byte of it (which Python
+    reads as a lone surrogate, and no plot, UTF-8 file or strict terminal takes) as its escape, \\xff."""
+    return os.fsencode(file_name).decode("utf-8", "backslashreplace")
+
+
 def check_path_name(path: str | os.PathLike) -> None:
     """InputError unless the operating system accepts ``path`` as a name (whether or not the
     file exists): not too long, no NUL, encodable in the file system's encoding."""

@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from hevsim.cycles.drive_cycle import DriveCycle
-from hevsim.errors import ARGUMENT, InputError, bare_name_hint, check_path_name
+from hevsim.errors import ARGUMENT, InputError, bare_name_hint, check_path_name, text_of
 from hevsim.file_stamp import file_stamp
 from hevsim.limits import MAX_GRADE
 from hevsim.units import MPS_PER_KMH, MPS_PER_MPH
@@ -78,12 +78,6 @@ def _located(name_or_path: str | Path) -> tuple[str, str, Path]:
     if name not in _SHIPPED:
         raise InputError(text, "cycle", "one of " + ", ".join(list_cycles()) + bare_name_hint(text, ".csv"))
     return name, name, _shipped_data() / _SHIPPED[name]
-
-
-def text_of(file_name: str) -> str:
-    """A file's name as text that can be written anywhere: an undecodable byte of it (which Python
-    reads as a lone surrogate, and no plot, UTF-8 file or strict terminal takes) as its escape, \\xff."""
-    return os.fsencode(file_name).decode("utf-8", "backslashreplace")
 
 
 @cache

@@ -15,8 +15,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from ..cycles.csv_reader import text_of
-from ..errors import ARGUMENT, InputError, bare_name_hint, check_path_name, expectation
+from ..errors import ARGUMENT, InputError, bare_name_hint, check_path_name, expectation, text_of
 from ..file_stamp import file_stamp
 from . import tables
 from .schema import SPECS, ConstantVoltageBattery, VehicleBase
