@@ -181,6 +181,22 @@ def test_a_drive_cycle_of_the_wrong_shape_or_type(time, speed, fragment: str) ->
     one_line(error, "mine: ", fragment)
 
 
+@pytest.mark.parametrize("name, source, fragment", [
+    (3, "", "DriveCycle: name: expected a str, got 'int'"),
+    ("mine", 3, "DriveCycle: source: expected a str or a path (the file it was read from), got 'int'"),
+])
+def test_a_drive_cycle_named_by_what_is_not_text(name, source, fragment: str) -> None:
+    """A source of 3 had been taken, and its errors had named the cycle 3."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.DriveCycle(name, [0.0, 1.0], [0.0, 1.0], source=source)
+    one_line(error, fragment)
+
+
+def test_a_drive_cycle_from_a_path_names_it_as_text(tmp_path: Path) -> None:
+    assert hevsim.DriveCycle("mine", [0.0, 1.0], [0.0, 1.0], source=tmp_path / "mine.csv").origin == \
+        str(tmp_path / "mine.csv")
+
+
 # --- vehicle files ------------------------------------------------------------------------------
 
 def test_json_nested_200000_deep(tmp_path: Path) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -99,6 +100,11 @@ class DriveCycle:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
             raise InputError("DriveCycle", "name", "a str", type(self.name).__name__)
+        if isinstance(self.source, os.PathLike):
+            object.__setattr__(self, "source", os.fspath(self.source))
+        if not isinstance(self.source, str):  # its errors name it, as the file the cycle was read from
+            raise InputError("DriveCycle", "source", "a str or a path (the file it was read from)",
+                             type(self.source).__name__)
         where = self.origin
         time = _frozen(where, "time_s", self.time_s)
         speed = _frozen(where, "speed_mps", self.speed_mps)
