@@ -12,6 +12,7 @@ however many there are.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import typing
@@ -28,7 +29,7 @@ from pydantic import BaseModel, ValidationError
 from tqdm import tqdm
 
 from .cycles import DriveCycle
-from .errors import InputError, expectation
+from .errors import InputError, check_unmasked, expectation
 from .limits import check_variants
 from .powertrains import TOPOLOGIES
 from .simulate import (as_cycle, as_vehicle, check_dp_start, check_dt, check_flag, check_strategy, initial_soc,
@@ -185,11 +186,12 @@ def checked_variants(vehicle: Vehicle, overrides: dict[str, object]) -> Variants
     for owner_path in {path.rpartition(".")[0] for path in columns}:
         check_ranges(vehicle, owner_path, {p: c for p, c in variants.columns.items()
                                            if p.rpartition(".")[0] == owner_path})
+    where = functools.cache(functools.partial(located_table, vehicle.source))  # each table found once
     for index in rule_rows(variants):  # the rules between parts
         try:
             variant_spec(vehicle, {path: float(values[index]) for path, values in variants.columns.items()})
             check_built(SOURCE, vehicle.kind, parameter_rows(vehicle, variants, index, index + 1)[0], vehicle.maps,
-                        vehicle.spec, lambda name: located_table(vehicle.source, name))
+                        vehicle.spec, where)
         except InputError as error:
             if variants.count == 1:
                 raise
@@ -232,9 +234,7 @@ def check_heating_value(vehicle: Vehicle, variants: Variants) -> None:
 def numeric_column(path: str, given: object, expected: str, source: str = SOURCE) -> np.ndarray:
     """``given`` (a number or a 1-D sequence of numbers) as a float array: text ("1000"), bools,
     None and nested sequences are refused, not converted (``InputError`` from ``source``)."""
-    if np.ma.is_masked(given):  # NumPy's copy keeps the values under the mask, which would run as variants
-        raise InputError(source, path, "numbers with none missing (no masked values)",
-                         f"{np.ma.count_masked(given)} masked")
+    check_unmasked(source, path, given)  # the values under a mask would run as variants
     try:
         values = np.asarray(given)
     except (ValueError, TypeError):  # a ragged list

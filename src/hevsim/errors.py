@@ -5,6 +5,8 @@ from __future__ import annotations
 import errno
 import os
 
+import numpy as np
+
 ARGUMENT = "argument"  # the source of an error in a call's argument, named by the field
 MAX_GOT_CHARS = 80     # a 100,000-character cell or a whole DataFrame is shown by its start only
 
@@ -56,6 +58,14 @@ def text_of(file_name: str) -> str:
     """A file's name as text that can be written anywhere: an undecodable byte of it (which Python
     reads as a lone surrogate, and no plot, UTF-8 file or strict terminal takes) as its escape, \\xff."""
     return os.fsencode(file_name).decode("utf-8", "backslashreplace")
+
+
+def check_unmasked(source: str, field: str, values: object) -> None:
+    """InputError for a NumPy masked array with values masked: NumPy's copy keeps the values under
+    the mask, which would then be used as data."""
+    if np.ma.is_masked(values):
+        raise InputError(source, field, "numbers with none missing (no masked values)",
+                         f"{np.ma.count_masked(values)} masked")
 
 
 def check_path_name(path: str | os.PathLike) -> None:

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hevsim.errors import ARGUMENT, InputError
+from hevsim.errors import ARGUMENT, InputError, check_unmasked
 from hevsim.limits import MAX_ACCELERATION_MPS2, MAX_GRADE_ANY, MAX_SPEED_MPS, check_steps
 
 
@@ -19,9 +19,7 @@ def _frozen(name: str, field: str, values: object) -> np.ndarray:
     if kind not in "iuf":
         got = type(values).__name__ if kind in ("table", "ragged", "O") else f"an array of {np.asarray(values).dtype}"
         raise InputError(name, field, "a 1-D sequence of numbers", got)
-    if np.ma.is_masked(values):  # NumPy's copy keeps the values under the mask, which would be driven as data
-        raise InputError(name, field, "numbers with none missing (no masked values)",
-                         f"{np.ma.count_masked(values)} masked")
+    check_unmasked(name, field, values)  # the values under a mask would be driven as data
     if (isinstance(values, np.ndarray) and values.dtype == np.float64 and values.base is None
             and not values.flags.writeable):
         return values  # read-only and its own memory already: a copy would only double a long cycle's
