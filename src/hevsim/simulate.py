@@ -160,11 +160,21 @@ def is_number(value: object) -> bool:
 
 
 def check_number(field: str, value: object, low: float, high: float, expected: str) -> float:
-    """``value`` as a float in [low, high]; ``InputError`` naming the argument otherwise."""
+    """``value`` as a float in [low, high]; ``InputError`` naming the argument otherwise. A NumPy
+    scalar or 0-d array (``np.array(0.6)``) is its one Python value, so an error shows it plainly."""
+    if isinstance(value, np.generic) or isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value.item()
     if not (is_number(value) and low <= value <= high):  # NaN fails both comparisons
         raise InputError(ARGUMENT, field, expected, value if is_number(value) or isinstance(value, str)
-                         else type(value).__name__)
+                         else described(value))
     return float(value)
+
+
+def described(value: object) -> str:
+    """What an error says it got when that is not a number: an array's shape, else the type."""
+    if isinstance(value, np.ndarray):
+        return f"ndarray of shape {value.shape}"
+    return type(value).__name__
 
 
 def check_dt(dt_s: float | None) -> float:

@@ -471,7 +471,9 @@ def test_a_rule_between_keys_names_their_component(tmp_path: Path, vehicle: str,
 
 @pytest.mark.parametrize("keywords, fragment", [
     ({"dt": "0.1"}, "argument: dt: expected a time step between 0.001 and 1 s (a number), got '0.1'"),
-    ({"dt": np.array([0.1, 0.2])}, "argument: dt: expected a time step"),
+    ({"dt": np.array([0.1, 0.2])}, "argument: dt: expected a time step between 0.001 and 1 s (a number), "
+                                   "got 'ndarray of shape (2,)'"),
+    ({"dt": np.float64("nan")}, "expected a time step between 0.001 and 1 s (a number), got nan"),  # not np.float64(nan)
     ({"dt": True}, "argument: dt: expected a time step"),
     ({"dt": float("nan")}, "argument: dt: expected a time step"),
     ({"soc_initial": "0.5"}, "argument: soc_initial: expected a state of charge between 0 and 1"),
@@ -486,6 +488,14 @@ def test_simulate_refuses_wrong_types(keywords: dict, fragment: str) -> None:
     with pytest.raises(hevsim.InputError) as error:
         hevsim.simulate("thesis", "nycc", **keywords)
     one_line(error, fragment)
+
+
+def test_a_number_in_a_numpy_scalar_or_0d_array_is_that_number() -> None:
+    """``np.array(0.6)`` (what a NumPy reduction gives) had been refused as 'got ndarray'."""
+    plain = hevsim.simulate("insight2000", "nycc", 1.0, soc_initial=0.6, trace=False).summary
+    for soc in (np.array(0.6), np.float64(0.6), np.array([0.6])[0]):
+        wrapped = hevsim.simulate("insight2000", "nycc", np.array(1.0), soc_initial=soc, trace=False).summary
+        assert wrapped.fuel_g == plain.fuel_g
 
 
 @pytest.mark.parametrize("test, keywords, fragment", [
