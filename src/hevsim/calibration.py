@@ -95,7 +95,7 @@ def calibrate(vehicle: Vehicle | str, parameters: Sequence[str] | Mapping[str, t
     fields), from the vehicle's own values. ``parameters``: schema paths, or a mapping of each to
     its (low, high) bounds (default: the schema's range). Minimises Σ((model − measured)/σ)²
     by least squares (trust-region reflective, bounded) on the parameters relative to their
-    starting values, so that a mass and a coefficient weigh alike."""
+    starting values (``fit_coordinates``), so that a mass and a coefficient weigh alike."""
     vehicle = as_vehicle(vehicle)
     targets = checked_targets(targets)
     bounds = checked_bounds(vehicle, parameters)
@@ -103,20 +103,20 @@ def calibrate(vehicle: Vehicle | str, parameters: Sequence[str] | Mapping[str, t
         raise InputError(SOURCE, "diff_step", "a relative step between 0 and 1", diff_step)
     names = tuple(bounds)
     start = np.array([batch.own_value(vehicle, name) for name in names], dtype=float)
-    scale = np.where(start != 0.0, np.abs(start), 1.0)
-    low, high = (np.array([bounds[n][i] for n in names]) / scale for i in (0, 1))
+    origin, scale = fit_coordinates(start, bounds)
+    low, high = ((np.array([bounds[n][i] for n in names]) - origin) / scale for i in (0, 1))
     measured = np.array([t.value for t in targets])
     sigma = np.array([t.uncertainty for t in targets])
 
     def residuals(relative: np.ndarray) -> np.ndarray:
-        model = figures(varied(vehicle, names, relative * scale), targets, dt)
+        model = figures(varied(vehicle, names, origin + relative * scale), targets, dt)
         check_finite_figures(vehicle, targets, model)
         return (model - measured) / sigma
 
-    solution = least_squares(residuals, np.clip(start / scale, low, high), bounds=(low, high),
+    solution = least_squares(residuals, np.clip((start - origin) / scale, low, high), bounds=(low, high),
                              diff_step=diff_step, x_scale=1.0, xtol=1e-8, ftol=1e-10)
     covariance = covariance_of(solution.jac) * np.outer(scale, scale)
-    values = solution.x * scale
+    values = origin + solution.x * scale
     fitted = varied(vehicle, names, values)
     at_bound = tuple(name for name, active in zip(names, solution.active_mask, strict=True) if active != 0)
     errors = np.where(solution.active_mask != 0, np.nan, np.sqrt(np.diag(covariance)))
@@ -129,6 +129,17 @@ def calibrate(vehicle: Vehicle | str, parameters: Sequence[str] | Mapping[str, t
                                           "reach, or the bounds too narrow"), stacklevel=2)
     return Fit(names, values, covariance, errors, targets, predicted, float(2.0 * solution.cost), int(solution.nfev),
                fitted, at_bound)
+
+
+def fit_coordinates(start: np.ndarray, bounds: dict[str, tuple[float, float]]) -> tuple[np.ndarray, np.ndarray]:
+    """(origin, scale) of the coordinates x the fit moves, value = origin + x·scale: relative to the
+    starting value (origin 0, scale |start|), so that a mass and a coefficient weigh alike. SciPy's
+    steps are shares of x, so a start of zero is put at x = 1, a unit of x the width of the bounds
+    (1 where they have none): from x = 0 the fit of an accessory load of 0 W had stepped by
+    nothing, found no slope and ended where it began."""
+    width = np.array([high - low for low, high in bounds.values()])
+    scale = np.where(start != 0.0, np.abs(start), np.where(np.isfinite(width), width, 1.0))
+    return np.where(start != 0.0, 0.0, -scale), scale
 
 
 def covariance_of(jacobian: np.ndarray) -> np.ndarray:

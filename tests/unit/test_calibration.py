@@ -122,3 +122,12 @@ def test_a_figure_the_car_does_not_have_is_refused():
     with pytest.raises(InputError, match=r"targets\.quantity: expected a figure leaf2016 has a finite value") as error:
         calibration.calibrate("leaf2016", ["chassis.mass_kg"], [("udds", 120.0, 1.0)])
     assert "\n" not in str(error.value)
+
+
+def test_a_parameter_that_starts_at_zero_is_fitted():
+    """The thesis car draws no accessory power: a fit of it had stepped 1 % of nothing, found no slope
+    and warned that 60 mpg on the highway was beyond the bounds' reach, ending where it began."""
+    fit = calibration.calibrate("thesis", {"accessory.electrical_load_w": (0.0, 2000.0)}, [("hwfet_epa", 60.0, 0.5)])
+    assert fit.at_bound == () and 100.0 < fit.value("accessory.electrical_load_w") < 2000.0
+    assert fit.predicted[0] == pytest.approx(60.0, abs=0.5)
+
