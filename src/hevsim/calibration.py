@@ -15,6 +15,7 @@ what the city test would then read.
 
 from __future__ import annotations
 
+import itertools
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -99,6 +100,7 @@ def calibrate(vehicle: Vehicle | str, parameters: Sequence[str] | Mapping[str, t
     vehicle = as_vehicle(vehicle)
     targets = checked_targets(targets)
     bounds = checked_bounds(vehicle, parameters)
+    check_corners(vehicle, bounds)
     if not (is_number(diff_step) and 0.0 < diff_step < 1.0):
         raise InputError(SOURCE, "diff_step", "a relative step between 0 and 1", diff_step)
     names = tuple(bounds)
@@ -229,6 +231,22 @@ def checked_bounds(vehicle: Vehicle, parameters) -> dict[str, tuple[float, float
             raise InputError(SOURCE, name, f"(low, high) bounds around the vehicle's own value {own:g}", pair)
         bounds[name] = (low, high)
     return bounds
+
+
+def check_corners(vehicle: Vehicle, bounds: dict[str, tuple[float, float]]) -> None:
+    """InputError for bounds within which the vehicle's rules refuse a vehicle (an engine governed
+    beyond its fuel map, soc_low above soc_high): the fit had failed on its way there, the error
+    naming the batch and a value nobody gave. Each rule holds or fails monotonically in each value
+    (``batch.rule_rows``), so the bounds' corners tell; an unbounded end is checked at the vehicle's
+    own value."""
+    ends = [[end if np.isfinite(end) else batch.own_value(vehicle, name) for end in pair]
+            for name, pair in bounds.items()]
+    for corner in itertools.product(*ends):
+        try:
+            batch.checked_variants(vehicle, dict(zip(bounds, corner, strict=True)))
+        except InputError as error:
+            raise InputError(SOURCE, error.field, f"(low, high) bounds within which {vehicle.name} can be built, "
+                             f"{error.expected}", error.got) from None
 
 
 def named_parameters(parameters) -> dict:

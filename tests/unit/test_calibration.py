@@ -131,3 +131,17 @@ def test_a_parameter_that_starts_at_zero_is_fitted():
     assert fit.at_bound == () and 100.0 < fit.value("accessory.electrical_load_w") < 2000.0
     assert fit.predicted[0] == pytest.approx(60.0, abs=0.5)
 
+
+@pytest.mark.parametrize(("parameters", "field", "fragment"), [
+    # the schema's range runs to 1500 rad/s, the fuel map to 628: the fit had failed on its first step,
+    # the error naming simulate_batch and 634.6 rad/s, a speed nobody gave
+    ({"engine.max_speed_rad_s": (500.0, 1500.0)}, "engine.max_speed_rad_s", "at most the fuel map's last speed"),
+    (["engine.max_speed_rad_s"], "engine.max_speed_rad_s", "to exceed launch_speed_rad_s"),
+    ({"control.soc_low": (0.1, 0.9)}, "control.soc_low", "soc_high to exceed soc_low"),
+])
+def test_bounds_that_reach_a_vehicle_its_rules_refuse_are_refused_before_the_fit(parameters, field, fragment):
+    with pytest.raises(InputError) as error:
+        calibration.calibrate("insight2000", parameters, [("hwfet_epa", 89.7, 0.37)])
+    assert error.value.source == "calibrate" and field in error.value.field, str(error.value)
+    assert fragment in str(error.value) and "\n" not in str(error.value)
+
