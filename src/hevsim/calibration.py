@@ -18,12 +18,13 @@ from __future__ import annotations
 import itertools
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import least_squares
 
 from . import batch
+from .cycles import load_cycle
 from .errors import InputError
 from .procedures import TESTS, Test, single_cycle
 from .simulate import as_vehicle, is_number
@@ -185,6 +186,7 @@ def checked_targets(targets: Sequence[Target | tuple]) -> tuple[Target, ...]:
                              given) from None
         if not isinstance(target.test, str):
             raise InputError(SOURCE, "targets.test", "a test procedure or drive cycle, by name", target.test)
+        target = with_known_test(target)
         if target.quantity not in QUANTITIES:
             raise InputError(SOURCE, "targets.quantity", f"one of {', '.join(QUANTITIES)}", target.quantity)
         if not (is_number(target.value) and is_number(target.uncertainty) and np.isfinite(target.value)
@@ -192,6 +194,24 @@ def checked_targets(targets: Sequence[Target | tuple]) -> tuple[Target, ...]:
             raise InputError(SOURCE, "targets", "a finite measured value and a positive standard uncertainty", given)
         checked.append(target)
     return tuple(checked)
+
+
+def with_known_test(target: Target) -> Target:
+    """``target`` with its test a test procedure's name as ``TESTS`` spells it (the command line
+    takes "FTP75" too), or a cycle ``load_cycle`` reads; ``InputError`` otherwise, before any run
+    (an unknown name had been found only once the targets before it had run, and told as no cycle,
+    the tests left out of what it could be)."""
+    name = target.test.strip().lower()
+    if name in TESTS:
+        return replace(target, test=name)
+    try:
+        load_cycle(target.test)
+    except InputError as error:
+        if error.field != "cycle":  # a cycle file's own error names the file
+            raise
+        raise InputError(SOURCE, "targets.test", f"a test procedure ({', '.join(TESTS)}) or a drive cycle, "
+                         f"{error.expected}", target.test) from None
+    return target
 
 
 def check_finite_figures(vehicle: Vehicle, targets: tuple[Target, ...], figures_now: np.ndarray) -> None:

@@ -145,3 +145,12 @@ def test_bounds_that_reach_a_vehicle_its_rules_refuse_are_refused_before_the_fit
     assert error.value.source == "calibrate" and field in error.value.field, str(error.value)
     assert fragment in str(error.value) and "\n" not in str(error.value)
 
+
+def test_a_test_is_named_in_any_case_and_an_unknown_one_before_the_fit_runs():
+    """"FTP75" had been refused as no cycle, the error listing the cycles and not the tests; a name of
+    neither was found only once the targets before it had run."""
+    fit = calibration.calibrate("insight2000", [CRR], [("HWFET_EPA", 89.7, 0.37)])
+    assert fit.predicted[0] == pytest.approx(calibration.EPA_HWFET_RAW_MPG, abs=calibration.EPA_HWFET_ROUNDING_MPG)
+    with pytest.raises(InputError) as error:
+        calibration.calibrate("insight2000", [CRR], [("hwfet_epa", 89.7, 0.37), ("ftp", 67.8, 0.32)])
+    assert error.value.field == "targets.test" and "ftp75, hwfet_epa" in str(error.value)
