@@ -80,7 +80,7 @@ def check_dp_memory(source: str, field: str, bytes_needed: float) -> None:
     """The dynamic programme's tables within ``HEVSIM_MAX_DP_GB`` (``DEFAULT_MAX_DP_GB`` unset),
     checked before they are made; the message says how to raise it."""
     limit_gb = limit_from(MAX_DP_GB_VARIABLE, DEFAULT_MAX_DP_GB, 1, "GB")
-    if bytes_needed > limit_gb * 1e9:
+    if bytes_needed / 1e9 > limit_gb:  # not limit_gb * 1e9: a limit of 400 digits is past any float
         raise InputError(source, field, f"a dynamic programme within {limit_gb} GB (this one needs "
                                         f"{bytes_needed / 1e9:.3g} GB: a longer step or a shorter cycle; set "
                                         f"{MAX_DP_GB_VARIABLE} to allow more)")

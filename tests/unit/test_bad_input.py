@@ -17,7 +17,7 @@ import pytest
 
 import hevsim
 from hevsim.cycles import csv_reader
-from hevsim.limits import MAX_STEPS_VARIABLE
+from hevsim.limits import MAX_DP_GB_VARIABLE, MAX_STEPS_VARIABLE, check_dp_memory
 
 from ..helpers import DELETE, SHIPPED, edit, in_process, spec, write_vehicle
 
@@ -64,6 +64,16 @@ def test_the_step_limit_can_be_raised_and_lowered(tmp_path: Path, monkeypatch) -
     with pytest.raises(hevsim.InputError) as error:
         hevsim.simulate("thesis", path, 0.5, trace=False)
     one_line(error, MAX_STEPS_VARIABLE, "a whole number of steps")
+
+
+def test_a_memory_limit_past_any_float_is_no_traceback(monkeypatch) -> None:
+    # 400 nines had raised OverflowError (int too large to convert to float) in every DP run
+    monkeypatch.setenv(MAX_DP_GB_VARIABLE, "9" * 400)
+    check_dp_memory("dp", "steps", 1e15)
+    monkeypatch.setenv(MAX_DP_GB_VARIABLE, "1")
+    with pytest.raises(hevsim.InputError) as error:
+        check_dp_memory("dp", "steps", 2e9)
+    one_line(error, "within 1 GB", MAX_DP_GB_VARIABLE)
 
 
 def test_a_cell_over_the_csv_field_limit_names_its_line(tmp_path: Path) -> None:
