@@ -877,6 +877,13 @@ def test_a_cycles_methods_refuse_wrong_types(call) -> None:
     one_line(error, "expected a")
 
 
+def test_a_step_too_small_to_count_the_steps_of_is_refused() -> None:
+    """1369 s in steps of 5e-324 s are infinitely many: OverflowError (cannot convert float infinity to integer)."""
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_cycle("udds").resample(5e-324)
+    one_line(error, "udds: steps of 4.94066e-324 s over 1369 s: expected at most", MAX_STEPS_VARIABLE)
+
+
 def test_a_factorial_past_any_integer_is_refused() -> None:
     """10^400 combinations had raised OverflowError converting an infinite float."""
     with pytest.raises(hevsim.InputError) as error:

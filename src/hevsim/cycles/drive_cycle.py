@@ -220,8 +220,11 @@ class DriveCycle:
         if not (np.isfinite(dt_s) and dt_s > 0):
             raise InputError(self.origin, "dt_s", "a positive finite time step in s", got=dt_s)
         steps = self.duration_s / dt_s
+        what = f"steps of {dt_s:g} s over {self.duration_s:g} s"
+        if not np.isfinite(steps):  # a step of a few ulps: infinitely many, no count to make an int of
+            check_steps(self.origin, what, steps)
         count = int(np.floor(steps + 1e-9 * max(1.0, steps))) + 1  # tolerance: 0.7 / 0.1 is 6.999...
-        check_steps(self.origin, f"steps of {dt_s:g} s over {self.duration_s:g} s", count - 1)  # before allocating
+        check_steps(self.origin, what, count - 1)  # before allocating
         if count < 2:
             raise InputError(self.origin, "time_s", f"a cycle at least one time step ({dt_s:g} s) long",
                              self.duration_s)
