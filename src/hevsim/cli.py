@@ -19,7 +19,7 @@ from tqdm import tqdm
 from . import __version__
 from .cycles import cycle_path, list_cycles, load_cycle
 from .errors import ARGUMENT, InputError, text_of
-from .outputs import (TRACE_SUFFIXES, Output, TraceWriter, check_files, check_folder, check_suffix, phase_paths,
+from .outputs import (TRACE_SUFFIXES, Output, TraceWriter, check_files, check_suffix, phase_paths,
                       plot_suffixes, require_parquet, writing)
 from .results import Summary
 from .units import J_PER_KWH
@@ -483,11 +483,11 @@ def command_perf(args: argparse.Namespace) -> None:
 def command_study(args: argparse.Namespace) -> None:
     from .plots import plot_run
     from .simulate import check_dt
-    from .study import markdown, run_study, write_report
+    from .study import check_report_folder, markdown, run_study, write_report
 
     dt = check_dt(args.dt)  # every argument checked before the folder is made
     out = Output("--out", args.out)
-    check_folder(out, args.force)
+    check_report_folder(out, args.force)
     with writing(out):  # made before the study runs, so that a folder that cannot be is told at once
         args.out.mkdir(parents=True, exist_ok=True)
     study = run_study(dt)

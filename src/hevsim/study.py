@@ -12,7 +12,9 @@ from tqdm import tqdm
 
 from . import batch, calibration, procedures
 from .compile_ahead import compile_ahead, groups_by_topology
+from .errors import InputError
 from .optimality import compare, gap_row, optimisable_hybrids
+from .outputs import Output, check_file, check_folder
 from .performance import TOP_SPEED_RUN_S, Performance, performance, top_speed_note
 from .results import combined_behaviour
 from .units import J_PER_KWH
@@ -426,13 +428,35 @@ def knob_text(knobs: pd.DataFrame) -> str:
             "correction, its slope held to 5 J of fuel per J of battery energy, priced that energy as fuel.")
 
 
+# The report's tables, in the order ``write_report`` writes them, and its folder of plots: known
+# before the study runs, so that a folder whose entries the report cannot replace is told at once.
+REPORT_TABLES = ("study.md", "thesis_study.csv", "validation.csv", "knob_spread.csv", "performance.csv", "fleet.csv",
+                 "optimality.csv", "behaviour.csv")
+PLOTS = "plots"
+
+
+def check_report_folder(out: Output, force: bool) -> None:
+    """``out`` a report folder (``outputs.check_folder``) in which, with ``force``, each of the
+    report's files can replace what is there: a folder named like one of its tables or plots, or
+    a file named like its folder of plots, had stopped the report only once the study had run."""
+    check_folder(out, force)
+    if not out.path.is_dir():
+        return  # new: nothing in it to replace
+    for name in REPORT_TABLES:
+        check_file(Output(out.option, out.path / name), force)
+    plots = out.path / PLOTS
+    if plots.exists() and not plots.is_dir():
+        raise InputError(plots, out.option, "a folder for the plots, not a file")
+    for entry in plots.glob("*.png") if plots.is_dir() else ():  # a plot's name is known once its run is
+        check_file(Output(out.option, entry), force)
+
+
 def write_report(study: Study, out: Path, plot, progress: bool | None = None) -> list[Path]:
     """Write the tables (Markdown, CSV) and one PNG per run into ``out``; returns the files.
     ``progress``: a bar on stderr over the plots (default: only on a terminal)."""
     out.mkdir(parents=True, exist_ok=True)
-    (out / "plots").mkdir(exist_ok=True)
-    files = [out / "study.md", out / "thesis_study.csv", out / "validation.csv", out / "knob_spread.csv",
-             out / "performance.csv", out / "fleet.csv", out / "optimality.csv", out / "behaviour.csv"]
+    (out / PLOTS).mkdir(exist_ok=True)
+    files = [out / name for name in REPORT_TABLES]
     files[0].write_text(markdown(study), encoding="utf-8")
     study.thesis_table.to_csv(files[1], index=False)
     study.validation_table.to_csv(files[2], index=False)
@@ -444,6 +468,6 @@ def write_report(study: Study, out: Path, plot, progress: bool | None = None) ->
     runs = [(name, test, result) for name, test in study.tests.items() for result in test.raw]
     for name, test, result in tqdm(runs, unit="plot", desc="hevsim study plots", disable=hidden_unless(progress),
                                    leave=False):
-        path = out / "plots" / f"{name}{'' if len(test.raw) == 1 else '_' + result.summary.cycle}.png"
+        path = out / PLOTS / f"{name}{'' if len(test.raw) == 1 else '_' + result.summary.cycle}.png"
         files.append(plot(result, load_vehicle(test.summary.vehicle_name), path))
     return files

@@ -179,6 +179,23 @@ def test_study_folder_checked_before_the_study_runs(tmp_path: Path, capsys, out:
     refused(["study", "--out", str(tmp_path / out)], capsys, fragment)
 
 
+@pytest.mark.parametrize("entry, make, fragment", [
+    ("plots", lambda path: path.write_text("", encoding="utf-8"), "plots: --out: expected a folder for the plots"),
+    ("study.md", Path.mkdir, "study.md: --out: expected a file name, not a folder"),
+    ("behaviour.csv", Path.mkdir, "behaviour.csv: --out: expected a file name, not a folder"),
+    ("plots/thesis_nycc.png", lambda path: path.mkdir(parents=True), "thesis_nycc.png: --out: expected a file name"),
+])
+def test_study_folder_whose_entries_the_report_cannot_replace(tmp_path: Path, capsys, monkeypatch, entry: str, make,
+                                                              fragment: str) -> None:
+    # under --force a file named plots, or a folder named study.md, had stopped the report only once the study had run
+    import hevsim.study
+
+    monkeypatch.setattr(hevsim.study, "run_study", lambda dt: pytest.fail("the study ran"))
+    (tmp_path / "report").mkdir()
+    make(tmp_path / "report" / entry)
+    refused(["study", "--out", str(tmp_path / "report"), "--force"], capsys, fragment)
+
+
 def test_study_makes_no_folder_before_its_arguments_are_checked(tmp_path: Path, capsys) -> None:
     """``--dt 0 --out new/deeper`` had made both folders, then refused the step."""
     refused(["study", "--dt", "0", "--out", str(tmp_path / "new" / "deeper")], capsys, "--dt: expected a time step")
