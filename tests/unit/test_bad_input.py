@@ -971,6 +971,15 @@ def test_a_generating_limit_unlike_the_motoring_one_is_refused(tmp_path: Path) -
     refused(path, "max_generating_torque_Nm", "the motoring limit's mirror")
 
 
+@pytest.mark.parametrize("vehicle", ["insight2000", "prius_jpn", "advisor_small_series"])
+def test_an_open_circuit_voltage_that_falls_with_charge_is_refused(tmp_path: Path, vehicle: str) -> None:
+    # module voltages listed from full to empty (by depth of discharge) had run: the Insight 74.25 mpg on UDDS (74.18)
+    path = with_table(tmp_path, vehicle, "battery.table_file", "insight_battery_module.csv",
+                      lambda table: table.__setitem__("voc_module_V", table.voc_module_V.to_numpy()[::-1]))
+    refused(path, "voc_module_V (line 3): expected an open-circuit voltage that does not fall as soc rises",
+            "got 7.9143")
+
+
 def rows(column: str, keep):
     """A ``change`` for ``with_table``: only the rows whose ``column`` passes ``keep``."""
     return lambda table: table[keep(table[column])]

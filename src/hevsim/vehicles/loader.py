@@ -345,8 +345,20 @@ def battery_tables(spec: VehicleBase, table) -> tuple[np.ndarray, ...]:
         tables.require(path, column, values, f"resistances at which a module's short-circuit current Voc/R is at "
                        f"least {tables.MIN_SHORT_CIRCUIT_A:g} A (ohms, not milliohms?)",
                        voc >= tables.MIN_SHORT_CIRCUIT_A * values)
+    voltage_rises_with_charge(path, voc)
     n = b.modules_in_series
     return soc, voc * n, r_dis * n, r_chg * n
+
+
+def voltage_rises_with_charge(path: Path, voc: np.ndarray) -> None:
+    """A module's open-circuit voltage, in the table's order of rising SOC, never falling: every
+    chemistry's rises with its charge (or holds, as a flat LFP plateau does). A column listed by
+    depth of discharge had run the Insight as if its pack grew weaker the more it held."""
+    falling = np.flatnonzero(np.diff(voc) < 0.0)
+    if falling.size:
+        row = int(falling[0]) + 1
+        raise InputError(path, f"voc_module_V (line {row + 2})", "an open-circuit voltage that does not fall as soc "
+                         "rises (a column by depth of discharge?)", float(voc[row]))
 
 
 def value_at(spec: VehicleBase, path: str) -> float | None:
