@@ -477,6 +477,19 @@ def test_a_rule_between_keys_names_their_component(tmp_path: Path, vehicle: str,
     assert str(error.value).endswith(line)
 
 
+def test_a_planetary_with_no_room_for_its_planets_is_refused(tmp_path: Path) -> None:
+    """A ring of 31 teeth around prius_jpn's sun of 30 leaves the planets between them half a tooth
+    each: it had run, 55.4 mpg on UDDS against 58.7."""
+    for ring in (31, 39):
+        with pytest.raises(hevsim.InputError) as error:
+            hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec("prius_jpn"), "planetary.ring_teeth", ring)))
+        one_line(error, "car.json: planetary.ring_teeth: expected at least sun_teeth + 10", f"got {ring}")
+    with pytest.raises(hevsim.InputError) as error:  # nor may a batch
+        hevsim.variant("prius_jpn", {"planetary.ring_teeth": [31]}, 0)
+    one_line(error, "planetary.ring_teeth: expected at least sun_teeth + 10")
+    hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec("prius_jpn"), "planetary.ring_teeth", 40)))
+
+
 # --- the Python API -----------------------------------------------------------------------------
 
 @pytest.mark.parametrize("keywords, fragment", [

@@ -680,16 +680,26 @@ class SplitMotor(Strict):
     rotor_inertia_kg_m2: RotorInertia = 0.0
 
 
+# The fewest teeth a gear of the planetary may have: the sun's least, and a planet's.
+MIN_GEAR_TEETH = 5
+
+
 class Planetary(Strict):
-    sun_teeth: Annotated[int, Field(ge=5, le=500)]
+    sun_teeth: Annotated[int, Field(ge=MIN_GEAR_TEETH, le=500)]
     ring_teeth: Annotated[int, Field(ge=10, le=1000)]
     final_drive_ratio: Annotated[float, Field(gt=0.5, le=30.0)]
     final_drive_efficiency: Annotated[float, Field(gt=0.5, le=1.0)] = 1.0
 
     @model_validator(mode="after")
-    def _ring_larger(self) -> Planetary:
+    def _room_for_planets(self) -> Planetary:
+        """The planets mesh between sun and ring, each of (ring − sun)/2 teeth (prius_jpn's 24): a
+        ring of 31 around a sun of 30 had run on planets of half a tooth."""
         if self.ring_teeth <= self.sun_teeth:
             raise ValueError("ring_teeth must exceed sun_teeth")
+        least = self.sun_teeth + 2 * MIN_GEAR_TEETH
+        if self.ring_teeth < least:
+            raise ValueError(f"planetary.ring_teeth: at least sun_teeth + {2 * MIN_GEAR_TEETH}, {least} (a planet "
+                             f"between them has (ring − sun)/2 teeth, at least {MIN_GEAR_TEETH}), got {self.ring_teeth}")
         return self
 
 
