@@ -410,6 +410,24 @@ def test_a_speed_in_rpm_unlike_the_one_in_rad_s_beside_it_is_refused(tmp_path: P
     hevsim.load_vehicle(tmp_path / "car.json")
 
 
+@pytest.mark.parametrize("vehicle, shipped, column", [
+    ("advisor_small_conventional", "advisor_si41_engine_fuel_map.csv", "bsfc_g_per_kWh_as_in_source"),
+    ("prius_jpn", "prius_jpn_engine_fuel_map.csv", "bsfc_g_per_kWh_derived")])
+def test_a_fuel_map_edited_in_g_per_kwh_alone_is_refused(tmp_path: Path, vehicle: str, shipped: str,
+                                                         column: str) -> None:
+    """The model reads fuel_rate_g_s: the Geo map's specific fuel consumption, the unit its source
+    gives, cut by a fifth had run on the old fuel without a word (533.9 g on UDDS either way)."""
+    table = pd.read_csv(SHIPPED / "data" / shipped)
+    table.loc[0, column] *= 0.8
+    table.to_csv(tmp_path / "table.csv", index=False)
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec(vehicle), "engine.fuel_map_file", "table.csv")))
+    one_line(error, f"table.csv: {column} (line 2): expected the fuel rate of fuel_rate_g_s beside it", "edit both")
+    table.loc[0, column] = round(table.loc[0, column] / 0.8)  # to whole g/kWh: the same fuel
+    table.to_csv(tmp_path / "table.csv", index=False)
+    hevsim.load_vehicle(tmp_path / "car.json")
+
+
 @pytest.mark.parametrize("column", ["r_discharge_module_ohm", "r_charge_module_ohm"])
 def test_a_battery_resistance_in_milliohms_is_refused(tmp_path: Path, column: str) -> None:
     """The Insight's module resistances in mΩ under an ohm column had run: 0.2 A into a short

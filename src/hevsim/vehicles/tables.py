@@ -36,6 +36,10 @@ MIN_SHORT_CIRCUIT_A = 10.0
 # full-load peak: a map in rpm converted to rad/s, or a value given to a few digits (5,700 rpm
 # is 596.9026 rad/s; the Geo map's column says 596.9).
 FUEL_MAP_ROUNDING = 1e-4
+# A fuel map's column of specific fuel consumption (``bsfc_g_per_kWh...``), which the model does
+# not read, and how far it may stray from the fuel rate beside it: rounding to three digits.
+BSFC_PREFIX = "bsfc_g_per_kwh"
+BSFC_ROUNDING = 0.005
 # How far below its tables' lowest speed an engine may idle. Below a map's first row a look-up
 # holds that row: at the same torque the fuel of a faster engine, a brake efficiency T·ω/(ṁ·LHV)
 # lower by ω/ω₀, never above the map's (above its last row the power grows on the held fuel,
@@ -114,6 +118,9 @@ def read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
                     frame[column].between(low, high).to_numpy())
     if "speed_rad_s" in columns and "speed_rpm" in frame.columns:
         same_speed_in_rpm(path, frame)
+    if {"speed_rad_s", "torque_Nm", "fuel_rate_g_s"} <= set(columns):
+        for column in (name for name in frame.columns if name.lower().startswith(BSFC_PREFIX)):
+            same_fuel_as_bsfc(path, frame, column)
     return frame
 
 
@@ -129,6 +136,24 @@ def same_speed_in_rpm(path: Path, frame: pd.DataFrame) -> None:
         given = frame["speed_rpm"].iloc[row]
         raise InputError(path, f"speed_rpm (line {row + 2})", f"the speed of speed_rad_s beside it, {rad_s[row]:g} "
                          f"rad/s = {rad_s[row] / RAD_S_PER_RPM:.6g} rpm (the model reads speed_rad_s: edit both)",
+                         given.item() if isinstance(given, np.generic) else given)
+
+
+def same_fuel_as_bsfc(path: Path, frame: pd.DataFrame, column: str) -> None:
+    """A fuel map's specific fuel consumption in g/kWh, where it gives one beside fuel_rate_g_s
+    (which the model reads), the same fuel within ``BSFC_ROUNDING`` at every cell where the engine
+    gives power: the Geo map's, the unit its source gives, edited alone had been ignored without a word."""
+    bsfc = pd.to_numeric(frame[column], errors="coerce").to_numpy(dtype=float)
+    power_kw = frame["speed_rad_s"].to_numpy() * frame["torque_Nm"].to_numpy() / 1000.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        implied = frame["fuel_rate_g_s"].to_numpy() * 3600.0 / power_kw
+    off = (power_kw > 0.0) & ~(np.abs(bsfc - implied) <= BSFC_ROUNDING * np.abs(implied))
+    if off.any():
+        row = int(np.flatnonzero(off)[0])
+        given, fuel = frame[column].iloc[row], frame["fuel_rate_g_s"].iloc[row]
+        raise InputError(path, f"{column} (line {row + 2})", f"the fuel rate of fuel_rate_g_s beside it, {fuel:g} g/s "
+                         f"at {power_kw[row]:.6g} kW = {implied[row]:.6g} g/kWh (the model reads fuel_rate_g_s: "
+                         "edit both)",
                          given.item() if isinstance(given, np.generic) else given)
 
 
