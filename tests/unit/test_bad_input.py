@@ -988,6 +988,16 @@ def test_a_gearbox_map_that_loses_most_of_each_newton_metre_is_refused(tmp_path:
     refused(path, "efficiency", "a loss that grows by at most 0.5 N·m per N·m")
 
 
+@pytest.mark.parametrize("vehicle, key, shipped", [
+    ("insight2000", "transmission.efficiency_map_file", "insight_transmission_efficiency_map.csv"),
+    ("advisor_small_series", "reduction.efficiency_map_file", "advisor_tx1spd_transmission_efficiency_map.csv")])
+def test_a_gearbox_map_without_braking_torques_is_refused(tmp_path: Path, vehicle: str, key: str, shipped: str) -> None:
+    # cut to its driving torques, a map had held its loss at 2 N·m for every braking torque: regeneration through
+    # a gearbox of no torque loss, the Insight 74.27 mpg on UDDS against 74.18
+    refused(with_table(tmp_path, vehicle, key, shipped, rows("output_torque_Nm", lambda t: t > 0.0)),
+            "output_torque_Nm: expected torques below 0 as well as above", "got 2.0")
+
+
 def test_a_machine_map_in_hundredths_is_refused(tmp_path: Path) -> None:
     """prius_jpn's MG1 at 1 % of its efficiency had run its battery to a SOC of −1.1."""
     path = with_table(tmp_path, "prius_jpn", "generator.efficiency_map_file", "prius_jpn_generator_efficiency_map.csv",

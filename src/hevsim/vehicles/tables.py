@@ -300,8 +300,10 @@ def gearbox_loss_from_efficiency(torque_nm: np.ndarray, efficiency: np.ndarray, 
     the map's clipped placeholders (a loss larger than the torque, or a loss model gone
     negative at crawling speed); they are filled from their row by linear interpolation in
     torque, and rows with too few valid cells from the nearest valid speeds. The loss may grow
-    by at most ``MAX_GEARBOX_LOSS_SLOPE`` per N·m (``gearbox_loss_grows_slowly``).
+    by at most ``MAX_GEARBOX_LOSS_SLOPE`` per N·m (``gearbox_loss_grows_slowly``), and the map
+    gives braking torques (``gearbox_map_brakes``).
     """
+    gearbox_map_brakes(path, torque_nm)
     with np.errstate(divide="ignore", invalid="ignore"):
         loss = np.where(torque_nm > 0.0, torque_nm * (1.0 / efficiency - 1.0), -torque_nm * (1.0 - efficiency))
     loss = np.where((efficiency > 0.0) & (efficiency < 1.0), loss, np.nan)
@@ -321,6 +323,16 @@ def gearbox_loss_from_efficiency(torque_nm: np.ndarray, efficiency: np.ndarray, 
             gear_loss[:, j] = np.interp(index, index[rows_ok], gear_loss[rows_ok, j])
     gearbox_loss_grows_slowly(path, torque_nm, loss)
     return loss
+
+
+def gearbox_map_brakes(path: Path | str, torque_nm: np.ndarray) -> None:
+    """A gearbox map with torques below 0: regeneration drives the gearbox from the wheels, and
+    below a map's first torque its loss is carried on along its first cells' line, never falling
+    (``extended_in_torque``): a map of driving torques alone held its loss at its first cell's for
+    every braking torque, the gearbox passing a braking torque of any size at no more loss."""
+    if torque_nm[0] >= 0.0:
+        raise InputError(path, "output_torque_Nm", "torques below 0 as well as above (regeneration drives it from the "
+                         "wheels; or give a constant efficiency)", float(torque_nm[0]))
 
 
 def gearbox_loss_grows_slowly(path: Path, torque_nm: np.ndarray, loss_nm: np.ndarray) -> None:
