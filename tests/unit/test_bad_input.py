@@ -410,6 +410,24 @@ def test_a_speed_in_rpm_unlike_the_one_in_rad_s_beside_it_is_refused(tmp_path: P
     hevsim.load_vehicle(tmp_path / "car.json")
 
 
+@pytest.mark.parametrize("key, shipped, column", [
+    ("engine.torque_curves_file", "prius_jpn_engine_torque_limits.csv", "max_torque_lbft_as_in_source"),
+    ("engine.fuel_map_file", "prius_jpn_engine_fuel_map.csv", "torque_lbft_as_in_source")])
+def test_a_torque_in_lbft_unlike_the_one_in_nm_beside_it_is_refused(tmp_path: Path, key: str, shipped: str,
+                                                                    column: str) -> None:
+    """The model reads the N·m column: prius_jpn's torque curve raised by a tenth in lb·ft, the unit
+    of its source, had run on the old curve without a word."""
+    table = pd.read_csv(SHIPPED / "data" / shipped)
+    table.loc[3, column] *= 1.1
+    table.to_csv(tmp_path / "table.csv", index=False)
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(write_vehicle(tmp_path, edit(spec("prius_jpn"), key, "table.csv")))
+    one_line(error, f"table.csv: {column} (line 5): expected the torque of ", "edit both")
+    table.loc[3, column] = round(table.loc[3, column] / 1.1, 1)  # to a tenth of a lb·ft, as the source: the same
+    table.to_csv(tmp_path / "table.csv", index=False)
+    hevsim.load_vehicle(tmp_path / "car.json")
+
+
 @pytest.mark.parametrize("vehicle, shipped, column", [
     ("advisor_small_conventional", "advisor_si41_engine_fuel_map.csv", "bsfc_g_per_kWh_as_in_source"),
     ("prius_jpn", "prius_jpn_engine_fuel_map.csv", "bsfc_g_per_kWh_derived")])

@@ -11,7 +11,7 @@ import pandas as pd
 
 from ..errors import InputError
 from ..file_stamp import file_stamp
-from ..units import RAD_S_PER_RPM
+from ..units import N_PER_LBF, RAD_S_PER_RPM
 
 
 # Physical ranges by the unit a column's name carries: a value past them is a wrong unit or a typo.
@@ -36,6 +36,10 @@ MIN_SHORT_CIRCUIT_A = 10.0
 # full-load peak: a map in rpm converted to rad/s, or a value given to a few digits (5,700 rpm
 # is 596.9026 rad/s; the Geo map's column says 596.9).
 FUEL_MAP_ROUNDING = 1e-4
+# N·m in a lb·ft (a pound-force at a foot, 0.3048 m), and how far a torque in lb·ft beside one in
+# N·m may stray from it: ADVISOR's Prius tables convert by 1.356, 0.013 % off.
+NM_PER_LBFT = N_PER_LBF * 0.3048
+LBFT_ROUNDING = 1e-3
 # A fuel map's column of specific fuel consumption (``bsfc_g_per_kWh...``), which the model does
 # not read, and how far it may stray from the fuel rate beside it: rounding to three digits.
 BSFC_PREFIX = "bsfc_g_per_kwh"
@@ -118,6 +122,10 @@ def read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
                     frame[column].between(low, high).to_numpy())
     if "speed_rad_s" in columns and "speed_rpm" in frame.columns:
         same_speed_in_rpm(path, frame)
+    for column in (name for name in columns if name.lower().endswith("_nm")):
+        stem = column.lower().removesuffix("_nm") + "_lbft"
+        for partner in (name for name in frame.columns if name.lower().startswith(stem)):
+            same_torque_in_lbft(path, frame, column, partner)
     if {"speed_rad_s", "torque_Nm", "fuel_rate_g_s"} <= set(columns):
         for column in (name for name in frame.columns if name.lower().startswith(BSFC_PREFIX)):
             same_fuel_as_bsfc(path, frame, column)
@@ -136,6 +144,22 @@ def same_speed_in_rpm(path: Path, frame: pd.DataFrame) -> None:
         given = frame["speed_rpm"].iloc[row]
         raise InputError(path, f"speed_rpm (line {row + 2})", f"the speed of speed_rad_s beside it, {rad_s[row]:g} "
                          f"rad/s = {rad_s[row] / RAD_S_PER_RPM:.6g} rpm (the model reads speed_rad_s: edit both)",
+                         given.item() if isinstance(given, np.generic) else given)
+
+
+def same_torque_in_lbft(path: Path, frame: pd.DataFrame, column: str, partner: str) -> None:
+    """A torque in lb·ft (``partner``: ``max_torque_lbft_as_in_source``, the unit of ADVISOR's
+    Prius tables) beside the one in N·m the model reads (``column``), the same torque within a
+    twentieth of a lb·ft (a tenth, rounded) or ``LBFT_ROUNDING`` of it: one edited alone had been
+    ignored without a word."""
+    lbft = pd.to_numeric(frame[partner], errors="coerce").to_numpy(dtype=float)
+    nm = frame[column].to_numpy()
+    off = ~(np.abs(lbft * NM_PER_LBFT - nm) <= (0.05 + LBFT_ROUNDING * np.abs(lbft)) * NM_PER_LBFT)
+    if off.any():
+        row = int(np.flatnonzero(off)[0])
+        given = frame[partner].iloc[row]
+        raise InputError(path, f"{partner} (line {row + 2})", f"the torque of {column} beside it, {nm[row]:g} N·m = "
+                         f"{nm[row] / NM_PER_LBFT:.6g} lb·ft (the model reads {column}: edit both)",
                          given.item() if isinstance(given, np.generic) else given)
 
 
