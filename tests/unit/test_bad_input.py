@@ -408,6 +408,12 @@ def test_a_speed_in_rpm_unlike_the_one_in_rad_s_beside_it_is_refused(tmp_path: P
     table.loc[3, "speed_rpm"] = round(table.loc[3, "speed_rad_s"] * 30 / math.pi)  # to whole rpm: the same speed
     table.to_csv(tmp_path / "table.csv", index=False)
     hevsim.load_vehicle(tmp_path / "car.json")
+    # nor by a header in other capitals: Speed_RPM edited alone had been ignored as speed_rpm had been
+    table.loc[3, "speed_rpm"] += 500
+    table.rename(columns={"speed_rpm": "Speed_RPM"}).to_csv(tmp_path / "table.csv", index=False)
+    with pytest.raises(hevsim.InputError) as error:
+        hevsim.load_vehicle(tmp_path / "car.json")
+    one_line(error, "table.csv: Speed_RPM (line 5): expected the speed of speed_rad_s beside it")
 
 
 @pytest.mark.parametrize("key, shipped, column", [

@@ -120,8 +120,9 @@ def read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
             what, low, high = bounds
             require(path, column, frame[column].to_numpy(), f"{what} from {low:g} to {high:g}",
                     frame[column].between(low, high).to_numpy())
-    if "speed_rad_s" in columns and "speed_rpm" in frame.columns:
-        same_speed_in_rpm(path, frame)
+    if "speed_rad_s" in columns:  # whatever its capitals: a Speed_RPM edited alone is no less ignored
+        for partner in (name for name in frame.columns if name.lower() == "speed_rpm"):
+            same_speed_in_rpm(path, frame, partner)
     for column in (name for name in columns if name.lower().endswith("_nm")):
         stem = column.lower().removesuffix("_nm") + "_lbft"
         for partner in (name for name in frame.columns if name.lower().startswith(stem)):
@@ -132,17 +133,17 @@ def read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
     return frame
 
 
-def same_speed_in_rpm(path: Path, frame: pd.DataFrame) -> None:
-    """A table's speed_rpm, where it gives one beside speed_rad_s (which the model reads), the
-    same speed within half an rpm (a speed rounded to whole rpm) or ``FUEL_MAP_ROUNDING`` of it:
-    a speed edited in rpm alone had been ignored without a word."""
-    rpm = pd.to_numeric(frame["speed_rpm"], errors="coerce").to_numpy(dtype=float)
+def same_speed_in_rpm(path: Path, frame: pd.DataFrame, column: str) -> None:
+    """A table's speed_rpm (``column``), where it gives one beside speed_rad_s (which the model
+    reads), the same speed within half an rpm (a speed rounded to whole rpm) or ``FUEL_MAP_ROUNDING``
+    of it: a speed edited in rpm alone had been ignored without a word."""
+    rpm = pd.to_numeric(frame[column], errors="coerce").to_numpy(dtype=float)
     rad_s = frame["speed_rad_s"].to_numpy()
     off = ~(np.abs(rpm * RAD_S_PER_RPM - rad_s) <= 0.5 * RAD_S_PER_RPM + FUEL_MAP_ROUNDING * np.abs(rad_s))
     if off.any():
         row = int(np.flatnonzero(off)[0])
-        given = frame["speed_rpm"].iloc[row]
-        raise InputError(path, f"speed_rpm (line {row + 2})", f"the speed of speed_rad_s beside it, {rad_s[row]:g} "
+        given = frame[column].iloc[row]
+        raise InputError(path, f"{column} (line {row + 2})", f"the speed of speed_rad_s beside it, {rad_s[row]:g} "
                          f"rad/s = {rad_s[row] / RAD_S_PER_RPM:.6g} rpm (the model reads speed_rad_s: edit both)",
                          given.item() if isinstance(given, np.generic) else given)
 
