@@ -1045,6 +1045,14 @@ def test_an_open_circuit_voltage_that_falls_with_charge_is_refused(tmp_path: Pat
             "got 7.9143")
 
 
+def test_an_open_circuit_voltage_with_a_measured_dip_runs(tmp_path: Path) -> None:
+    """A plateau's measurement noise (a tenth of a percent below the point before) is no depth-of-discharge column."""
+    def dip(table):
+        table.loc[5, "voc_module_V"] = table.loc[4, "voc_module_V"] * 0.999
+    path = with_table(tmp_path, "insight2000", "battery.table_file", "insight_battery_module.csv", dip)
+    assert hevsim.simulate(path, "nycc", 1.0, trace=False).summary.fuel_g > 0.0
+
+
 def rows(column: str, keep):
     """A ``change`` for ``with_table``: only the rows whose ``column`` passes ``keep``."""
     return lambda table: table[keep(table[column])]

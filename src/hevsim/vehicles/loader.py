@@ -350,13 +350,19 @@ def battery_tables(spec: VehicleBase, table) -> tuple[np.ndarray, ...]:
     return soc, voc * n, r_dis * n, r_chg * n
 
 
+# How far, as a share of the voltage, a module's open-circuit voltage may dip below the highest
+# before it as the SOC rises: a measured plateau's noise, not a column by depth of discharge
+# (the Insight's falls by 13 % from full to empty).
+OCV_DIP = 0.005
+
+
 def voltage_rises_with_charge(path: Path, voc: np.ndarray) -> None:
-    """A module's open-circuit voltage, in the table's order of rising SOC, never falling: every
-    chemistry's rises with its charge (or holds, as a flat LFP plateau does). A column listed by
-    depth of discharge had run the Insight as if its pack grew weaker the more it held."""
-    falling = np.flatnonzero(np.diff(voc) < 0.0)
+    """A module's open-circuit voltage, in the table's order of rising SOC, not falling beyond
+    ``OCV_DIP``: every chemistry's rises with its charge (or holds, as a flat LFP plateau does). A
+    column listed by depth of discharge had run the Insight as if its pack grew weaker the more it held."""
+    falling = np.flatnonzero(voc < np.maximum.accumulate(voc) * (1.0 - OCV_DIP))
     if falling.size:
-        row = int(falling[0]) + 1
+        row = int(falling[0])
         raise InputError(path, f"voc_module_V (line {row + 2})", "an open-circuit voltage that does not fall as soc "
                          "rises (a column by depth of discharge?)", float(voc[row]))
 
