@@ -10,8 +10,13 @@ from .errors import InputError
 MAX_SPEED_MPS = 150.0         # 540 km/h: above any road vehicle's top speed
 # 10 g between two samples: far above any car's (WVU 5-peak's step to its peak asks 17.9 m/s²,
 # the full-throttle runs' demand 90 m/s², which a driver follows as far as the car can); past it,
-# the times are in the wrong unit (milliseconds give a thousand times the acceleration).
+# the times are in the wrong unit (times in hours give 3,600 times the acceleration).
 MAX_ACCELERATION_MPS2 = 100.0
+# From rest a road vehicle reaches 5 m/s within 250 s, somewhere at 0.02 m/s² (a laden truck
+# manages 0.3): a trace that stands and goes faster yet never changes speed faster than that is
+# timed in the wrong unit (a log's milliseconds give a thousandth of its accelerations).
+MIN_PEAK_ACCELERATION_MPS2 = 0.02
+LAUNCH_SPEED_MPS = 5.0
 MAX_GRADE = 0.5                 # rise/run in a cycle file, steeper than any road: a larger value is a wrong unit
 MAX_GRADE_ANY = 1.0             # 45°: no cycle at all, the gradeability search's included, goes steeper
 DEFAULT_MAX_STEPS = 10_000_000  # 116 days of driving at the 1 s default step, 11.6 at 0.1 s

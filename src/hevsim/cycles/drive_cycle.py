@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hevsim.errors import ARGUMENT, InputError, check_unmasked
-from hevsim.limits import MAX_ACCELERATION_MPS2, MAX_GRADE_ANY, MAX_SPEED_MPS, check_steps
+from hevsim.limits import (LAUNCH_SPEED_MPS, MAX_ACCELERATION_MPS2, MAX_GRADE_ANY, MAX_SPEED_MPS,
+                           MIN_PEAK_ACCELERATION_MPS2, check_steps)
 
 
 def _frozen(name: str, field: str, values: object) -> np.ndarray:
@@ -350,6 +351,11 @@ def _check_plausible(name: str, time: np.ndarray, speed: np.ndarray, grade: np.n
         raise InputError(name, f"speed_mps (from {time[steepest]:g} to {time[steepest + 1]:g} s)",
                          f"accelerations up to {MAX_ACCELERATION_MPS2:g} m/s² between samples (are the times "
                          "in seconds?)", float(acceleration[steepest]))
+    if (speed.min() <= NEGLIGIBLE_SPEED_MPS and speed[fastest] >= LAUNCH_SPEED_MPS
+            and acceleration[steepest] < MIN_PEAK_ACCELERATION_MPS2):
+        raise InputError(name, "time_s", f"an acceleration of at least {MIN_PEAK_ACCELERATION_MPS2:g} m/s² somewhere "
+                         f"between samples, from rest to {speed[fastest]:g} m/s (are the times in seconds, not "
+                         "milliseconds?)", float(acceleration[steepest]))
     if max(grade.max(), -grade.min()) > MAX_GRADE_ANY:  # no |grade| array: a flat road's zeros stay unwritten
         at = int(np.argmax(np.abs(grade)))
         raise InputError(name, f"grade (at {time[at]:g} s)", f"a grade from {-MAX_GRADE_ANY:g} to {MAX_GRADE_ANY:g}",
