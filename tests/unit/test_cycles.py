@@ -96,6 +96,13 @@ def test_reader_tolerates_bom_spaces_and_blank_lines(tmp_path: Path) -> None:
     np.testing.assert_array_equal(load_cycle(path).speed_mps, [0.0, 2.0])
 
 
+def test_a_log_creeping_at_its_stops_stands_there(tmp_path: Path) -> None:
+    # A logger's 0.01 m/s at the stops had been driven: the Insight ran its engine through each (UDDS, +8 % fuel).
+    udds = load_cycle("udds")
+    rows = "".join(f"{t:g},{max(float(v), 0.01)!r}\n" for t, v in zip(udds.time_s, udds.speed_mps))
+    np.testing.assert_array_equal(load_cycle(write(tmp_path, "time_s,speed_mps\n" + rows)).speed_mps, udds.speed_mps)
+
+
 BAD_FILES = {  # file text -> the field the error must name
     "": "header",
     "speed_mps\n0\n1\n": "time_s",

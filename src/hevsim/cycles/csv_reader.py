@@ -32,6 +32,10 @@ from hevsim.units import MPS_PER_KMH, MPS_PER_MPH
 _TIME = {"time_s": 1.0}
 _SPEED = {"speed_mps": 1.0, "speed_kmh": MPS_PER_KMH, "speed_kph": MPS_PER_KMH, "speed_mph": MPS_PER_MPH}
 _GRADE = {"grade": 1.0, "grade_fraction": 1.0, "grade_percent": 0.01}
+# A logged speed below 2 cm/s is a sensor's offset at rest, not driving: a logger's 0.01 m/s at the
+# stops had kept the Insight's engine running through each (UDDS, 8 % more fuel). The shipped
+# cycles' least speed is 0.1 mph, 0.045 m/s.
+STANDSTILL_MPS = 0.02
 
 # Shipped cycle name -> file in data/. wvu_5peak_source_points.csv is shipped but not listed:
 # five of its times repeat (speed steps), which a DriveCycle forbids; wvu_5peak is its 1 Hz form.
@@ -112,7 +116,9 @@ def _parse(source: str, name: str, path: Path) -> DriveCycle:
     if columns is None or not _valid(columns, time_col, speed_col, grade_col):
         columns = _checked_rows(source, path, header, time_col, speed_col, grade_col)
     grade = None if grade_col is None else columns[grade_col] * _GRADE[grade_col]
-    return DriveCycle(name, columns[time_col], columns[speed_col] * _SPEED[speed_col], grade, source)
+    speed = columns[speed_col] * _SPEED[speed_col]
+    speed[speed < STANDSTILL_MPS] = 0.0
+    return DriveCycle(name, columns[time_col], speed, grade, source)
 
 
 @contextmanager
