@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+import hevsim
 from hevsim.cycles import DriveCycle, concatenate, list_cycles, load_cycle
 from hevsim.errors import InputError
 from hevsim.units import MPS_PER_KMH, MPS_PER_MPH
+from tests.helpers import in_process
 
 EXPECTED_NAMES = [
     "hwfet", "japan_10_15", "la92", "midc", "nedc", "nycc", "sc03", "udds", "us06",
@@ -252,6 +255,23 @@ def test_errors_found_in_a_read_cycle_name_its_file(tmp_path: Path, rows: str, f
         hevsim.simulate("insight2000", path, 1.0, trace=False)
     assert str(error.value).startswith(f"{path}: {field}: ")
     assert error.value.source == str(path)
+
+
+def test_a_log_that_dropped_out_while_driving_warns(tmp_path: Path, capsys) -> None:
+    # UDDS logged with nothing from 300 to 601 s had been driven along a straight line across the gap, 2.3 km
+    # further, without a word; a breakpoint's cruise of an hour is a straight line as given.
+    udds = load_cycle("udds")
+    kept = (udds.time_s <= 300) | (udds.time_s > 600)
+    log = write(tmp_path, "time_s,speed_mps\n" + "".join(f"{t:g},{float(v)!r}\n" for t, v in
+                                                        zip(udds.time_s[kept], udds.speed_mps[kept])), "log.csv")
+    for args in ([], ["--smooth", "1"]):
+        code, out, err = in_process(["run", "--vehicle", "fusion2012", "--cycle", str(log), *args], capsys)
+        assert code == 0 and out and err.count("\n") == 1
+        assert err.startswith(f"hevsim: warning: {log}: time_s: no sample from 300 to 601 s (301 s)")
+    cruise = DriveCycle("cruise", [0.0, 20.0, 3620.0, 3640.0], [0.0, 20.0, 20.0, 0.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        hevsim.simulate("fusion2012", cruise, trace=False)
 
 
 @pytest.mark.parametrize("separator", [";", "\t"])

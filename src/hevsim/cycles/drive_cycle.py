@@ -69,12 +69,21 @@ FLUCTUATION_WARNING_MPS2 = 0.05
 # A mean over a window is the difference of two running distances over the window: over less than
 # this the difference loses the digits that matter (over 1e-12 s, UDDS lost 467 m).
 MIN_SMOOTHING_WINDOW_S = 0.01
+# Samples this far apart with the speed changing between them are a log's dropout, not a ramp: the
+# shipped cycles' longest between two samples is 22 s (Japan 10-15's breakpoints). A stop or a
+# cruise given by its ends is a straight line as meant, however long.
+GAP_WARNING_S = 60.0
 
 
 class FluctuatingCycleWarning(UserWarning):
     """A cycle whose speed changes within each second ask much more kinetic energy than its means
     over a second (``DriveCycle.fluctuation``): a logged speed's noise, which a run at a step
     below a second drives as if the car had."""
+
+
+class CycleGapWarning(UserWarning):
+    """A cycle with samples more than ``GAP_WARNING_S`` apart and a different speed at each:
+    a log's dropout, which a run drives as a straight line from the one speed to the other."""
 
 
 class OffSampleStepWarning(UserWarning):
@@ -180,6 +189,14 @@ class DriveCycle:
     def sample_spacing_s(self) -> float:
         """The median time between samples, s."""
         return float(np.median(np.diff(self.time_s)))
+
+    def longest_gap(self) -> tuple[int, int]:
+        """(the sample before the longest of its pieces over ``GAP_WARNING_S`` s along which the
+        speed changes, how many such pieces it has); (-1, 0) for a cycle without one."""
+        steps = np.diff(self.time_s)
+        gaps = (steps > GAP_WARNING_S) & (self.speed_mps[1:] != self.speed_mps[:-1])
+        count = int(np.count_nonzero(gaps))
+        return (int(np.argmax(np.where(gaps, steps, 0.0))), count) if count else (-1, 0)
 
     def smoothed(self, window_s: float, name: str | None = None) -> DriveCycle:
         """The cycle with each speed and grade its mean over ``window_s`` s centred on its time
