@@ -18,7 +18,7 @@ from numpy.lib.stride_tricks import sliding_window_view
 from . import chunked
 from .cycles import DriveCycle, load_cycle
 from .cycles.drive_cycle import (FLUCTUATION_WARNING, FLUCTUATION_WARNING_MPS2, CycleGapWarning,
-                                 FluctuatingCycleWarning, OffSampleStepWarning)
+                                 FluctuatingCycleWarning, OffSampleStepWarning, moment)
 from .errors import ARGUMENT, InputError
 from .powertrains import TOPOLOGIES
 from .powertrains.loop import grade_by_distance
@@ -117,9 +117,9 @@ def warn_if_gaps(cycle: DriveCycle) -> None:
     (start, end), (v_start, v_end) = cycle.time_s[before:before + 2], cycle.speed_mps[before:before + 2]
     others = f" (and {count - 1} more such)" if count > 1 else ""
     warnings.warn(CycleGapWarning(
-        f"{warned_as(cycle)}: time_s: no sample from {start:.10g} to {end:.10g} s ({end - start:.10g} s){others}, "
-        f"where the speed goes from {v_start:.3g} to {v_end:.3g} m/s: a logger's dropout? A run drives a straight line "
-        "across it: split the log there (DriveCycle.segment) unless the car drove so"),
+        f"{warned_as(cycle)}: time_s: no sample from {moment(start)} to {moment(end)} s ({end - start:.6g} s){others}, "
+        f"where the speed goes from {v_start:.3g} to {v_end:.3g} m/s: a logger's dropout? A run drives a straight "
+        "line across it: split the log there (DriveCycle.segment) unless the car drove so"),
         stacklevel=4)
 
 

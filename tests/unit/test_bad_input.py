@@ -42,12 +42,14 @@ def write_cycle(tmp_path: Path, text: str, name: str = "cycle.csv") -> Path:
     ("0,0\n1,1e16\n2,0\n", ("speeds up to 150 m/s",)),
     ("0,0\n0.001,30\n0.002,0\n", ("accelerations up to 100 m/s²", "are the times in seconds?")),
     ("0,0\n1000000000,0\n", ("steps of 1 s over 1e+09 s", "at most 10,000,000", MAX_STEPS_VARIABLE)),
+    ("1700000000,0\n1700000001,30\n1700000001.25,0\n", ("speed_mps (from 1700000001 to 1700000001.25 s)",)),
     ("0,0\n100000,10\n200000,10\n300000,0\n", ("time_s: expected an acceleration of at least 0.02 m/s²",
                                                 "not milliseconds?", "0.0001")),
 ])
 def test_implausible_cycles_are_refused(tmp_path: Path, rows: str, fragments: tuple[str, ...]) -> None:
     """1e6 m/s once reported 60.8 mpg; 1e16 m/s an energy residual of 1e32 J; 1e9 s tried to
-    allocate 74 GiB; a log timed in milliseconds had run as a drive a thousand times as long."""
+    allocate 74 GiB; a log timed in milliseconds had run as a drive a thousand times as long; a
+    log in epoch seconds had been told "from 1.7e+09 to 1.7e+09 s"."""
     path = write_cycle(tmp_path, "time_s,speed_mps\n" + rows)
     with pytest.raises(hevsim.InputError) as error:
         hevsim.simulate("thesis", path, trace=False)

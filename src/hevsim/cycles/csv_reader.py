@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from hevsim.cycles.drive_cycle import DriveCycle
+from hevsim.cycles.drive_cycle import DriveCycle, moment
 from hevsim.errors import ARGUMENT, InputError, bare_name_hint, check_path_name, text_of
 from hevsim.file_stamp import file_stamp
 from hevsim.limits import MAX_GRADE
@@ -210,7 +210,7 @@ def _checked_rows(source: str, path: Path, header: list[str], time_col: str, spe
                 raise InputError(source, f"{time_col} (line {line})", "time >= 0 s", got=time[0])
             if rows > 0 and not time[-1] > time[-2]:
                 raise InputError(source, f"{time_col} (line {line})",
-                                 f"a time after {time[-2]:g} s (strictly increasing)", got=time[-1])
+                                 f"a time after {moment(time[-2])} s (strictly increasing)", got=time[-1])
             if not speed[-1] >= 0:
                 raise InputError(source, f"{speed_col} (line {line})", "speed >= 0", got=speed[-1])
             if grade_limit is not None and not abs(values[grade_col][-1]) <= grade_limit:

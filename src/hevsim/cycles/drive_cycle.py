@@ -47,6 +47,12 @@ def _seconds(origin: str, field: str, value: object) -> float:
     return float(value)
 
 
+def moment(t_s: float) -> str:
+    """A time, s, as the digits an error names it by: a log's epoch time 1700000001.25, which
+    ``:g`` made 1.7e+09, the same for every sample of the log."""
+    return f"{t_s:.15g}"
+
+
 def _read_only(array: np.ndarray) -> np.ndarray:
     """``array``, made read-only: a cycle takes it without a copy (``_frozen``)."""
     array.flags.writeable = False
@@ -266,7 +272,7 @@ class DriveCycle:
         first, last = self.time_s[0], self.time_s[-1]
         t_start_s, t_end_s = _seconds(self.origin, "t_start_s", t_start_s), _seconds(self.origin, "t_end_s", t_end_s)
         if not (first <= t_start_s < t_end_s <= last):
-            raise InputError(self.origin, "segment", f"{first:g} <= t_start_s < t_end_s <= {last:g}",
+            raise InputError(self.origin, "segment", f"{moment(first)} <= t_start_s < t_end_s <= {moment(last)}",
                              got=(t_start_s, t_end_s))
         inside = self.time_s[(self.time_s > t_start_s) & (self.time_s < t_end_s)]
         time = np.concatenate(([t_start_s], inside, [t_end_s]))
@@ -359,13 +365,13 @@ def _check_plausible(name: str, time: np.ndarray, speed: np.ndarray, grade: np.n
     """Speeds and accelerations a road vehicle could be asked for, grades a road could have."""
     fastest = int(np.argmax(speed))
     if speed[fastest] > MAX_SPEED_MPS:
-        raise InputError(name, f"speed_mps (at {time[fastest]:g} s)", f"speeds up to {MAX_SPEED_MPS:g} m/s",
+        raise InputError(name, f"speed_mps (at {moment(time[fastest])} s)", f"speeds up to {MAX_SPEED_MPS:g} m/s",
                          float(speed[fastest]))
     with np.errstate(over="ignore"):  # a step of a few ulps overflows to inf, which is refused below
         acceleration = np.abs(np.diff(speed) / np.diff(time))
     steepest = int(np.argmax(acceleration))
     if acceleration[steepest] > MAX_ACCELERATION_MPS2:
-        raise InputError(name, f"speed_mps (from {time[steepest]:g} to {time[steepest + 1]:g} s)",
+        raise InputError(name, f"speed_mps (from {moment(time[steepest])} to {moment(time[steepest + 1])} s)",
                          f"accelerations up to {MAX_ACCELERATION_MPS2:g} m/s² between samples (are the times "
                          "in seconds?)", float(acceleration[steepest]))
     if (speed.min() <= NEGLIGIBLE_SPEED_MPS and speed[fastest] >= LAUNCH_SPEED_MPS
@@ -375,6 +381,6 @@ def _check_plausible(name: str, time: np.ndarray, speed: np.ndarray, grade: np.n
                          "milliseconds?)", float(acceleration[steepest]))
     if max(grade.max(), -grade.min()) > MAX_GRADE_ANY:  # no |grade| array: a flat road's zeros stay unwritten
         at = int(np.argmax(np.abs(grade)))
-        raise InputError(name, f"grade (at {time[at]:g} s)", f"a grade from {-MAX_GRADE_ANY:g} to {MAX_GRADE_ANY:g}",
-                         float(grade[at]))
+        raise InputError(name, f"grade (at {moment(time[at])} s)",
+                         f"a grade from {-MAX_GRADE_ANY:g} to {MAX_GRADE_ANY:g}", float(grade[at]))
 
