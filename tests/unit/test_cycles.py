@@ -274,6 +274,13 @@ def test_a_log_that_dropped_out_while_driving_warns(tmp_path: Path, capsys) -> N
         hevsim.simulate("fusion2012", cruise, trace=False)
 
 
+def test_a_decimal_comma_is_told_so(tmp_path: Path) -> None:
+    # A European export's quoted "12,5" had been told only "expected a number".
+    with pytest.raises(InputError, match=r"speed_kmh \(line 3\): expected a number with a decimal point, not a "
+                                         r"comma, got '12,5'"):
+        load_cycle(write(tmp_path, 'time_s,speed_kmh\n"0","0"\n"1","12,5"\n'))
+
+
 @pytest.mark.parametrize("separator", [";", "\t"])
 def test_a_file_not_separated_by_commas_is_told_so(tmp_path: Path, separator: str) -> None:
     """A spreadsheet's semicolon or tab export reads as one column: the error says what the reader expects."""

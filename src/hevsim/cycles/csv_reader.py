@@ -260,7 +260,17 @@ def _number(source: str, col: str, line: int, cell: str) -> float:
             raise ValueError(cell)
         value = float(cell)
     except ValueError:
-        raise InputError(source, f"{col} (line {line})", "a number", got=cell) from None
+        raise InputError(source, f"{col} (line {line})", _a_number_unlike(cell), got=cell) from None
     if not math.isfinite(value):
         raise InputError(source, f"{col} (line {line})", "a finite number", got=cell)
     return value
+
+
+def _a_number_unlike(cell: str) -> str:
+    """What a cell that is no number was expected to be; a European spreadsheet's decimal comma
+    ("12,5", a cell of its own only when quoted) is told apart."""
+    digits = cell.strip().lstrip("+-")
+    whole, comma, fraction = digits.partition(",")
+    if comma and whole.isdigit() and fraction.isdigit() and fraction.isascii() and whole.isascii():
+        return "a number with a decimal point, not a comma"
+    return "a number"
