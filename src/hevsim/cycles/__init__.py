@@ -4,5 +4,5 @@ from hevsim.cycles.csv_reader import cycle_path, list_cycles, load_cycle
 from hevsim.cycles.drive_cycle import (CycleGapWarning, DriveCycle, FluctuatingCycleWarning, OffSampleStepWarning,
                                       concatenate)
 
-__all__ = ["CycleGapWarning", "DriveCycle", "FluctuatingCycleWarning", "OffSampleStepWarning", "concatenate", "cycle_path", "list_cycles",
-           "load_cycle"]
+__all__ = ["CycleGapWarning", "DriveCycle", "FluctuatingCycleWarning", "OffSampleStepWarning", "concatenate",
+           "cycle_path", "list_cycles", "load_cycle"]
