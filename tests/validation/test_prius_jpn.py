@@ -54,7 +54,9 @@ def test_every_launch_is_electric() -> None:
     trace = measured_trace_run().trace
     moving = trace.speed_mps.to_numpy() > 0.0
     launches = np.flatnonzero(moving[1:] & ~moving[:-1]) + 1
-    assert launches.size >= 10
+    # the 10-15 mode's seven, as the shipped cycle has; the log's 1 mm/s at some stops, read as rest
+    # (csv_reader.STANDSTILL_MPS), had counted as seven more
+    assert launches.size == 7
     assert (trace.soc.to_numpy()[launches] > hevsim.load_vehicle("prius_jpn").spec.control.engine_must_run_below_soc).all()
     assert (trace.engine_speed_rad_s.to_numpy()[launches] == 0.0).all()
 
