@@ -121,6 +121,18 @@ def fuel_energy_j(results: tuple[Result, ...]) -> float:
     return sum(r.summary.fuel_energy_j for r in results)
 
 
+def share_of_fuel(net_battery: float, fuel: float) -> float:
+    """The net battery energy as a share of the fuel energy; NaN where no fuel was burnt (0 had read as balanced)."""
+    return float(net_battery / fuel) if fuel else np.nan
+
+
+def not_applicable(results: tuple[Result, ...]) -> SocCorrection:
+    """The correction of a car with nothing to balance (no traction battery, or nothing but one)."""
+    net = net_battery_j(results)
+    return SocCorrection("not_applicable", 1, results[0].summary.soc_start, net,
+                         share_of_fuel(net, fuel_energy_j(results)))
+
+
 def charge_balance(run, soc_initial: float, soc_range: tuple[float, float]) -> tuple[list[tuple[Result, ...]],
                                                                                      SocCorrection]:
     """Repeat ``run(soc)`` (a tuple of phase results) from the SOC where the previous repetition
@@ -147,8 +159,7 @@ def charge_balance(run, soc_initial: float, soc_range: tuple[float, float]) -> t
         results = cycle
     soc, net, fuel = results[0].summary.soc_start, net_battery_j(results), fuel_energy_j(results)
     method = "charge_balanced" if balanced(results) else "not_converged"
-    share = float(net / fuel) if fuel else np.nan  # no fuel burnt: no share of it (0 had read as balanced)
-    corr = SocCorrection(method, runs, float(soc), float(net), share, searched=searched,
+    corr = SocCorrection(method, runs, float(soc), float(net), share_of_fuel(net, fuel), searched=searched,
                          cycle=len(cycle) // len(repetitions[0]))
     if not cycle and len(repetitions) >= 2 and correction_pair(repetitions) is None:
         # The car has settled where it neither recovers nor loses charge faster: no two
@@ -276,7 +287,7 @@ def single_cycle(vehicle: Vehicle | str, cycle: DriveCycle | str, dt: float | No
 
     if not charge_sustaining(vehicle):
         results = run(soc_initial)
-        corr = SocCorrection("not_applicable", 1, results[0].summary.soc_start, net_battery_j(results), 0.0)
+        corr = not_applicable(results)
         return assemble(cycle.name, vehicle, [results], corr, weights=None)
     soc0 = parameter(vehicle, "soc_initial") if soc_initial is None else soc_initial
     soc_range = initial_soc_range_of_dp(vehicle) if strategy == "dp" else initial_soc_range(vehicle)
@@ -324,7 +335,7 @@ def ftp75(vehicle: Vehicle | str, dt: float | None = None, *, warm_up_model: boo
 
     if not charge_sustaining(vehicle):  # no battery to balance
         results = run(soc_initial)
-        corr = SocCorrection("not_applicable", 1, results[0].summary.soc_start, net_battery_j(results), 0.0)
+        corr = not_applicable(results)
         return assemble(name, vehicle, [results], corr, weights=FTP_WEIGHTS)
     repetitions, corr = charge_balance(run, parameter(vehicle, "soc_initial") if soc_initial is None else soc_initial,
                                       initial_soc_range(vehicle))

@@ -233,6 +233,12 @@ def test_no_fuel_burnt_gives_no_corrected_figure(tmp_path) -> None:
     assert np.isnan(test.fuel_l_per_100km_soc_corrected) and np.isnan(test.mpg_us_soc_corrected)
 
 
+def test_a_bevs_battery_energy_is_no_share_of_fuel() -> None:
+    """The Leaf draws 0.21 kWh on NYCC and burns nothing: its correction had read a share of fuel of 0 (balanced)."""
+    test = procedures.single_cycle("leaf2016", "nycc", trace=False)
+    assert test.correction.net_battery_energy_j > 0.0 and np.isnan(test.correction.net_battery_share_of_fuel)
+
+
 def descent() -> hevsim.DriveCycle:
     """600 s at 15 m/s (reached at 1 m/s²) down a 5 % grade."""
     time = np.arange(601.0)
