@@ -100,7 +100,7 @@ SPRINTS = {"zero_to_60_mph_s": (0.0, 60.0 * MPS_PER_MPH, REST_S),
 
 @dataclass(frozen=True)
 class Performance:
-    """One vehicle's full-throttle figures (NaN where a speed is never reached)."""
+    """One vehicle's full-throttle figures (NaN where a speed is not reached: a sprint's within SPRINT_S)."""
 
     vehicle: str
     dt_s: float
@@ -258,7 +258,7 @@ def performance_table(figures: Performance) -> str:
     """The figures as aligned text, with the published ones where there are."""
     notes = figure_notes(figures)
     rows = [("vehicle", figures.vehicle), ("time step", f"{figures.dt_s:g} s")]
-    rows += [(label, figure_text(getattr(figures, field), unit) + notes.get(field, ""))
+    rows += [(label, figure_text(getattr(figures, field), unit, field) + notes.get(field, ""))
              for field, (label, unit) in FIGURES.items()]
     rows.append(("0-100 km/h, time at each limit", ", ".join(f"{k} {100 * v:.0f} %"
                                                              for k, v in figures.launch_limits.items() if v >= 0.005)))
@@ -281,15 +281,18 @@ def top_speed_note(figures: Performance) -> str:
     return figures.top_speed_limit + (f"; {status}" if status else "")
 
 
-def figure_text(value: float, unit: str) -> str:
-    """A figure and its unit; a time to a speed the car never reached (NaN) says so."""
-    return "not reached" if value != value else f"{value:.2f} {unit}"
+def figure_text(value: float, unit: str, field: str) -> str:
+    """A figure and its unit; one not reached (NaN) says so, a sprint's within how long it ran (a car that
+    takes longer may still hold a higher top speed)."""
+    if value == value:
+        return f"{value:.2f} {unit}"
+    return f"not reached in {SPRINT_S:g} s" if field in SPRINTS else "not reached"
 
 
 def published_text(row: dict) -> str:
     """One published figure beside the model's, in a line."""
     if row["model_s"] != row["model_s"]:
-        return f"{row['published_s']:g} s (the model does not reach it): {row['source']}"
+        return f"{row['published_s']:g} s (the model does not reach it in {SPRINT_S:g} s): {row['source']}"
     text = f"{row['published_s']:g} s (model {row['model_s']:.2f} s, {row['error_percent']:+.1f} %"
     low, high = row["error_percent_lightest"], row["error_percent_heaviest"]
     if low == low:

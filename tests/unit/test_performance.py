@@ -85,3 +85,12 @@ def test_an_electric_car_that_starts_empty_has_no_top_speed(monkeypatch) -> None
     run = run_of(np.zeros(TIME_S.size), np.full(TIME_S.size, 0.05), np.full(TIME_S.size, "soc_low"))
     speed, status, _ = top_speed(monkeypatch, "leaf2016", run)
     assert speed != speed and status == "battery_ran_out"
+
+
+def test_a_speed_not_reached_in_the_sprint_is_not_read_as_never_reached() -> None:
+    """A 4,000 kg Geo holds 131.9 km/h but takes over a minute to 60 mph: its table had read "0-60 mph  not
+    reached" beside that top speed."""
+    figures = perf.Performance("advisor_small_conventional", 0.025, np.nan, np.nan, np.nan, 131.87, "sustained",
+                               "engine_torque", 1.79, False, {"engine_torque": 1.0})
+    rows = dict(line.split("  ", 1) for line in perf.performance_table(figures).splitlines())
+    assert rows["0-60 mph"].strip() == rows["50-70 mph"].strip() == f"not reached in {perf.SPRINT_S:g} s"
