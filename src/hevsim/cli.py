@@ -204,9 +204,13 @@ def vehicle_of(args: argparse.Namespace):
         return vehicle
     from .batch import variant
 
-    overrides = assignments(args.set, "set", "PATH=VALUE with a number, such as chassis.mass_kg=936", one_value)
     with named_as("--set"):
-        return variant(vehicle, overrides, 0)
+        return variant(vehicle, held_values(args), 0)
+
+
+def held_values(args: argparse.Namespace) -> dict[str, list[float]]:
+    """``{path: [value]}`` of each ``--set PATH=VALUE``."""
+    return assignments(args.set, "set", "PATH=VALUE with a number, such as chassis.mass_kg=936", one_value)
 
 
 def assignments(items: list[str], option: str, expected: str, values_of) -> dict[str, list[float]]:
@@ -464,6 +468,9 @@ def command_batch(args: argparse.Namespace) -> None:
     cycle = cycle_of(args)  # not under named_as: a cycle's error names the cycle, even one called "factorial"
     with named_as("--vary"):
         table = simulate_batch(vehicle, cycle, factorial(varied), args.dt, strategy=args.strategy)
+    # beside the varied paths, what --set held for every variant: the table then says every value it changed
+    for at, (path, (value,)) in enumerate(held_values(args).items(), start=len(varied)):
+        table.insert(at, path, value)
     if out is None:
         table.to_csv(sys.stdout, index=False)
         return

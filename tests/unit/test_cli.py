@@ -409,6 +409,16 @@ def test_batch_runs_every_combination_as_the_batch_would(capsys, short_cycle: Pa
     assert (table["vehicle.drag_coefficient"] == 0.3).all()
 
 
+def test_a_batch_table_names_the_values_set_for_every_variant(capsys, short_cycle: Path) -> None:
+    """A sweep's table had shown only the varied paths: one made with --set battery.capacity_ah=10 read as the
+    file's."""
+    code, out, _ = in_process(["batch", "--vehicle", "insight2000", "--cycle", str(short_cycle), "--vary",
+                               "chassis.mass_kg=900,1000", "--set", "battery.capacity_ah=10"], capsys)
+    table = pd.read_csv(io.StringIO(out))
+    assert code == 0 and list(table.columns[:3]) == ["chassis.mass_kg", "battery.capacity_ah", "vehicle_name"]
+    assert (table["battery.capacity_ah"] == 10.0).all()
+
+
 def test_batch_writes_its_table_once_and_not_over_a_file_unasked(tmp_path: Path, capsys, short_cycle: Path) -> None:
     out = tmp_path / "sweep.csv"
     args = ["batch", "--vehicle", "thesis", "--cycle", str(short_cycle), "--vary", "chassis.mass_kg=1200,1300",
