@@ -382,7 +382,9 @@ def compare_optimal(vehicle, cycle, dt: float | None, soc_initial: float | None,
 
     table = compare(vehicle, cycle, dt, soc_initial=soc_initial)
     if output_format == "json":
-        rows = [{"strategy": strategy, **row} for strategy, row in table.to_dict(orient="index").items()]
+        price = table.attrs["fuel_per_soc_g"]  # g per unit of SOC, the fuel at the start SOC was reckoned at
+        rows = [{"strategy": strategy, **row, "fuel_per_soc_g": price}
+                for strategy, row in table.to_dict(orient="index").items()]
         print(json.dumps(finite_or_null(rows), indent=2, allow_nan=False))
         return
     print(f"{vehicle.name} on {cycle.name}: fuel brought to the initial SOC at the optimum's price of charge, "

@@ -345,6 +345,17 @@ def test_an_electric_only_run_names_its_battery_energy_not_a_share_of_no_fuel(ca
     assert json.loads(out)["soc_correction"]["net_battery_share_of_fuel"] is None
 
 
+def test_compare_optimal_json_gives_the_price_its_corrected_fuel_was_reckoned_at(capsys) -> None:
+    """The table prints the DP's grams per unit of SOC; the JSON had left it out, so its fuel at the start SOC could
+    not be told from its raw fuel and SOC."""
+    code, out, err = in_process(["run", "--vehicle", "insight2000", "--cycle", "nycc", "--compare-optimal",
+                                 "--format", "json"], capsys)
+    assert code == 0, err
+    for row in json.loads(out):
+        assert row["fuel_g_at_start_soc"] == pytest.approx(
+            row["fuel_g"] + row["fuel_per_soc_g"] * (row["soc_start"] - row["soc_end"]), rel=1e-12)
+
+
 def test_a_gradeability_at_the_searchs_ceiling_reads_as_a_lower_bound(capsys) -> None:
     """A 500 kg Fusion holds 55 mph up the steepest grade searched: that had read as a measured 60.00 %."""
     args = ["perf", "--vehicle", "fusion2012", "--set", "chassis.mass_kg=500"]
