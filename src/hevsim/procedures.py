@@ -100,7 +100,7 @@ class Test:
         return self.raw[0].summary
 
     def to_dict(self) -> dict:
-        base = self.summary.to_dict() if len(self.raw) == 1 else {"cycle": self.name}
+        base = self.summary.to_dict() if len(self.raw) == 1 else self.identity()
         base.update(test=self.name, fuel_l=self.fuel_l, fuel_l_per_100km=self.fuel_l_per_100km,
                     mpg_us=self.mpg_us, fuel_l_soc_corrected=self.fuel_l_soc_corrected,
                     fuel_l_per_100km_soc_corrected=self.fuel_l_per_100km_soc_corrected,
@@ -109,6 +109,12 @@ class Test:
             base["phases"] = [r.summary.to_dict() for r in self.raw]
             base["phases_soc_corrected"] = [r.summary.to_dict() for r in self.balanced]
         return base
+
+    def identity(self) -> dict:
+        """What a multi-phase test's record has beside its figures, as a single cycle's summary has it."""
+        s = self.summary
+        return {"vehicle_name": s.vehicle_name, "cycle": self.name, "dt_s": s.dt_s,
+                "powertrain_kind": s.powertrain_kind}
 
 
 def net_battery_j(results: tuple[Result, ...]) -> float:

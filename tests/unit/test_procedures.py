@@ -239,6 +239,15 @@ def test_a_bevs_battery_energy_is_no_share_of_fuel() -> None:
     assert test.correction.net_battery_energy_j > 0.0 and np.isnan(test.correction.net_battery_share_of_fuel)
 
 
+def test_a_multi_phase_tests_record_names_its_vehicle_as_a_single_cycles_does() -> None:
+    """The FTP-75's JSON had carried its vehicle, kind and step only in its phases: a script reading a run's
+    vehicle_name met a KeyError on this test alone."""
+    record, single = procedures.ftp75("fusion2012", trace=False).to_dict(), procedures.hwfet_epa("fusion2012").to_dict()
+    for key in ("vehicle_name", "powertrain_kind", "dt_s"):
+        assert record[key] == single[key] == record["phases"][0][key], key
+    assert record["cycle"] == "ftp75"
+
+
 def descent() -> hevsim.DriveCycle:
     """600 s at 15 m/s (reached at 1 m/s²) down a 5 % grade."""
     time = np.arange(601.0)
