@@ -140,12 +140,8 @@ def same_speed_in_rpm(path: Path, frame: pd.DataFrame, column: str) -> None:
     rpm = pd.to_numeric(frame[column], errors="coerce").to_numpy(dtype=float)
     rad_s = frame["speed_rad_s"].to_numpy()
     off = ~(np.abs(rpm * RAD_S_PER_RPM - rad_s) <= 0.5 * RAD_S_PER_RPM + FUEL_MAP_ROUNDING * np.abs(rad_s))
-    if off.any():
-        row = int(np.flatnonzero(off)[0])
-        given = frame[column].iloc[row]
-        raise InputError(path, f"{column} (line {row + 2})", f"the speed of speed_rad_s beside it, {rad_s[row]:g} "
-                         f"rad/s = {rad_s[row] / RAD_S_PER_RPM:.6g} rpm (the model reads speed_rad_s: edit both)",
-                         given.item() if isinstance(given, np.generic) else given)
+    first_disagreement(path, frame, column, off, lambda row: f"the speed of speed_rad_s beside it, {rad_s[row]:g} "
+                       f"rad/s = {rad_s[row] / RAD_S_PER_RPM:.6g} rpm (the model reads speed_rad_s: edit both)")
 
 
 def same_torque_in_lbft(path: Path, frame: pd.DataFrame, column: str, partner: str) -> None:
@@ -156,12 +152,8 @@ def same_torque_in_lbft(path: Path, frame: pd.DataFrame, column: str, partner: s
     lbft = pd.to_numeric(frame[partner], errors="coerce").to_numpy(dtype=float)
     nm = frame[column].to_numpy()
     off = ~(np.abs(lbft * NM_PER_LBFT - nm) <= (0.05 + LBFT_ROUNDING * np.abs(lbft)) * NM_PER_LBFT)
-    if off.any():
-        row = int(np.flatnonzero(off)[0])
-        given = frame[partner].iloc[row]
-        raise InputError(path, f"{partner} (line {row + 2})", f"the torque of {column} beside it, {nm[row]:g} N·m = "
-                         f"{nm[row] / NM_PER_LBFT:.6g} lb·ft (the model reads {column}: edit both)",
-                         given.item() if isinstance(given, np.generic) else given)
+    first_disagreement(path, frame, partner, off, lambda row: f"the torque of {column} beside it, {nm[row]:g} N·m = "
+                       f"{nm[row] / NM_PER_LBFT:.6g} lb·ft (the model reads {column}: edit both)")
 
 
 def same_fuel_as_bsfc(path: Path, frame: pd.DataFrame, column: str) -> None:
@@ -173,12 +165,19 @@ def same_fuel_as_bsfc(path: Path, frame: pd.DataFrame, column: str) -> None:
     with np.errstate(divide="ignore", invalid="ignore"):
         implied = frame["fuel_rate_g_s"].to_numpy() * 3600.0 / power_kw
     off = (power_kw > 0.0) & ~(np.abs(bsfc - implied) <= BSFC_ROUNDING * np.abs(implied))
+    fuel = frame["fuel_rate_g_s"].to_numpy()
+    first_disagreement(path, frame, column, off, lambda row: f"the fuel rate of fuel_rate_g_s beside it, "
+                       f"{fuel[row]:g} g/s at {power_kw[row]:.6g} kW = {implied[row]:.6g} g/kWh (the model reads "
+                       "fuel_rate_g_s: edit both)")
+
+
+def first_disagreement(path: Path, frame: pd.DataFrame, column: str, off: np.ndarray, expected) -> None:
+    """InputError naming the first row of ``column``, a second unit's copy of a column the model
+    reads, where ``off``; ``expected(row)`` says what it should read there."""
     if off.any():
         row = int(np.flatnonzero(off)[0])
-        given, fuel = frame[column].iloc[row], frame["fuel_rate_g_s"].iloc[row]
-        raise InputError(path, f"{column} (line {row + 2})", f"the fuel rate of fuel_rate_g_s beside it, {fuel:g} g/s "
-                         f"at {power_kw[row]:.6g} kW = {implied[row]:.6g} g/kWh (the model reads fuel_rate_g_s: "
-                         "edit both)",
+        given = frame[column].iloc[row]
+        raise InputError(path, f"{column} (line {row + 2})", expected(row),
                          given.item() if isinstance(given, np.generic) else given)
 
 
