@@ -45,6 +45,7 @@ def write_cycle(tmp_path: Path, text: str, name: str = "cycle.csv") -> Path:
     ("1700000000,0\n1700000001,30\n1700000001.25,0\n", ("speed_mps (from 1700000001 to 1700000001.25 s)",)),
     ("0,0\n100000,10\n200000,10\n300000,0\n", ("time_s: expected an acceleration of at least 0.02 m/s²",
                                                 "not milliseconds?", "0.0001")),
+    ("0,0\n300000,10\n600000,0\n", ("got 3.33333e-05",)),  # had read 3.3333333333333335e-05
 ])
 def test_implausible_cycles_are_refused(tmp_path: Path, rows: str, fragments: tuple[str, ...]) -> None:
     """1e6 m/s once reported 60.8 mpg; 1e16 m/s an energy residual of 1e32 J; 1e9 s tried to

@@ -378,7 +378,7 @@ def _check_plausible(name: str, time: np.ndarray, speed: np.ndarray, grade: np.n
             and acceleration[steepest] < MIN_PEAK_ACCELERATION_MPS2):
         raise InputError(name, "time_s", f"an acceleration of at least {MIN_PEAK_ACCELERATION_MPS2:g} m/s² somewhere "
                          f"between samples, from rest to {speed[fastest]:g} m/s (are the times in seconds, not "
-                         "milliseconds?)", float(acceleration[steepest]))
+                         "milliseconds?)", float(f"{acceleration[steepest]:.6g}"))  # not 0.001475232000000001
     if max(grade.max(), -grade.min()) > MAX_GRADE_ANY:  # no |grade| array: a flat road's zeros stay unwritten
         at = int(np.argmax(np.abs(grade)))
         raise InputError(name, f"grade (at {moment(time[at])} s)",
