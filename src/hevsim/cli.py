@@ -186,9 +186,6 @@ def cycle_of(args: argparse.Namespace):
     cycle = load_cycle(args.cycle)
     if args.smooth is None:
         return cycle
-    from .simulate import warn_if_gaps
-
-    warn_if_gaps(cycle)  # the smoothed cycle has samples across a gap: a run would see none
     try:
         return cycle.smoothed(args.smooth)
     except InputError as error:  # a window out of range is the option's; anything else, the cycle's

@@ -17,8 +17,8 @@ from numpy.lib.stride_tricks import sliding_window_view
 
 from . import chunked
 from .cycles import DriveCycle, load_cycle
-from .cycles.drive_cycle import (FLUCTUATION_WARNING, FLUCTUATION_WARNING_MPS2, CycleGapWarning,
-                                 FluctuatingCycleWarning, OffSampleStepWarning, moment)
+from .cycles.drive_cycle import (FLUCTUATION_WARNING, FLUCTUATION_WARNING_MPS2, FluctuatingCycleWarning,
+                                 OffSampleStepWarning, warn_if_gaps, warned_as)
 from .errors import ARGUMENT, InputError
 from .powertrains import TOPOLOGIES
 from .powertrains.loop import grade_by_distance
@@ -87,7 +87,7 @@ def prepared_cycle(cycle: DriveCycle, dt_s: float) -> PreparedCycle:
         prepared = PreparedCycle(uniform, *epa_band(uniform.speed_mps, dt_s), uniform.distance_m, *grade_grid(uniform))
         if per_step is None:
             per_step = _PREPARED[cycle] = {}
-            warn_if_gaps(cycle)
+            warn_if_gaps(cycle, stacklevel=4)
             warn_if_fluctuating(cycle)
         warn_if_off_samples(cycle, uniform, dt_s)
         per_step[dt_s] = prepared
@@ -106,26 +106,6 @@ def warn_if_fluctuating(cycle: DriveCycle) -> None:
             "its means over a second: noise a driver would not follow? A run drives it, every wiggle at a step "
             "below 1 s; unless the car drove them, smooth the log first (--smooth SECONDS of hevsim run or batch, "
             "DriveCycle.smoothed; over a second or more)"), stacklevel=4)
-
-
-def warn_if_gaps(cycle: DriveCycle) -> None:
-    """A ``CycleGapWarning`` for a cycle with samples more than ``GAP_WARNING_S`` apart and a
-    different speed at each (``DriveCycle.longest_gap``), naming the longest such gap."""
-    before, count = cycle.longest_gap()
-    if count == 0:
-        return
-    (start, end), (v_start, v_end) = cycle.time_s[before:before + 2], cycle.speed_mps[before:before + 2]
-    others = f" (and {count - 1} more such)" if count > 1 else ""
-    warnings.warn(CycleGapWarning(
-        f"{warned_as(cycle)}: time_s: no sample from {moment(start)} to {moment(end)} s ({end - start:.6g} s){others}, "
-        f"where the speed goes from {v_start:.3g} to {v_end:.3g} m/s: a logger's dropout? A run drives a straight "
-        "line across it: split the log there (DriveCycle.segment) unless the car drove so"),
-        stacklevel=4)
-
-
-def warned_as(cycle: DriveCycle) -> str:
-    """How a warning names a cycle: its file, and its name where the file does not say it."""
-    return cycle.origin if cycle.name in cycle.origin else f"{cycle.origin} ({cycle.name})"
 
 
 def warn_if_off_samples(cycle: DriveCycle, uniform: DriveCycle, dt_s: float) -> None:

@@ -272,6 +272,10 @@ def test_a_log_that_dropped_out_while_driving_warns(tmp_path: Path, capsys) -> N
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         hevsim.simulate("fusion2012", cruise, trace=False)
+    # smoothed from Python, as the command line smooths it, the gap (filled by the smoothing) had gone unsaid
+    with pytest.warns(hevsim.CycleGapWarning, match="no sample from 300 to 601 s") as caught:
+        load_cycle(log).smoothed(1.0)
+    assert caught[0].filename == __file__
 
 
 def test_a_decimal_comma_is_told_so(tmp_path: Path) -> None:

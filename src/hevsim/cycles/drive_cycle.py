@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -226,6 +227,7 @@ class DriveCycle:
         speed, grade = (np.interp(time, self.time_s, values) for values in (self.speed_mps, self.grade))
         speed = np.maximum(_window_means(time, speed, window_s), 0.0)
         grade = _window_means(time, grade, window_s) if self.grade.any() else None
+        warn_if_gaps(self, stacklevel=3)  # the smoothed cycle has samples across a gap: a run of it sees none
         return DriveCycle(name or f"{self.name} smoothed over {window_s:g} s", time, speed, grade, self.source)
 
     def speed_at(self, t_s: float | np.ndarray) -> float | np.ndarray:
@@ -384,3 +386,24 @@ def _check_plausible(name: str, time: np.ndarray, speed: np.ndarray, grade: np.n
         raise InputError(name, f"grade (at {moment(time[at])} s)",
                          f"a grade from {-MAX_GRADE_ANY:g} to {MAX_GRADE_ANY:g}", float(grade[at]))
 
+
+def warned_as(cycle: DriveCycle) -> str:
+    """How a warning names a cycle: its file, and its name where the file does not say it."""
+    return cycle.origin if cycle.name in cycle.origin else f"{cycle.origin} ({cycle.name})"
+
+
+def warn_if_gaps(cycle: DriveCycle, stacklevel: int) -> None:
+    """A ``CycleGapWarning`` for a cycle with samples more than ``GAP_WARNING_S`` apart and a
+    different speed at each (``DriveCycle.longest_gap``), naming the longest such gap; given by a
+    run of the cycle and by its smoothing, which fills the gap. ``stacklevel``: warnings.warn's,
+    the frame counted from this function's."""
+    before, count = cycle.longest_gap()
+    if count == 0:
+        return
+    (start, end), (v_start, v_end) = cycle.time_s[before:before + 2], cycle.speed_mps[before:before + 2]
+    others = f" (and {count - 1} more such)" if count > 1 else ""
+    warnings.warn(CycleGapWarning(
+        f"{warned_as(cycle)}: time_s: no sample from {moment(start)} to {moment(end)} s ({end - start:.6g} s){others}, "
+        f"where the speed goes from {v_start:.3g} to {v_end:.3g} m/s: a logger's dropout? A run drives a straight "
+        "line across it: split the log there (DriveCycle.segment) unless the car drove so"),
+        stacklevel=stacklevel)
